@@ -1,0 +1,1 @@
+//! The decisions of afford: candidate pixels, acquisition strategies and the exploration loop.

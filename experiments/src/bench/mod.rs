@@ -1,0 +1,82 @@
+//! The sections of `afford bench`: each measures one part of afford on fixed, seeded data and
+//! returns named figures (the keys of `afford bench --json`).
+
+pub mod agent;
+pub mod env;
+pub mod features;
+pub mod learner;
+pub mod reproduce;
+
+use serde::Serialize;
+use std::time::Instant;
+
+/// One measured figure of a benchmark section.
+#[derive(Debug, Clone, Serialize)]
+pub struct Figure {
+    /// Dotted key, `section.name`, as printed by `afford bench --json`.
+    pub key: String,
+    /// The measured value (a median where the measurement is repeated).
+    pub value: f64,
+    /// Unit or kind of the value, for the table.
+    pub unit: &'static str,
+    /// The target, for the table (for example `<= 10`), if it has one.
+    pub target: Option<&'static str>,
+}
+
+impl Figure {
+    /// A figure with a target.
+    pub fn new(key: &str, value: f64, unit: &'static str, target: Option<&'static str>) -> Self {
+        Self {
+            key: key.to_string(),
+            value,
+            unit,
+            target,
+        }
+    }
+}
+
+/// A benchmark section: its name and the function that measures it.
+pub struct Section {
+    /// The name given to `--only`.
+    pub name: &'static str,
+    /// Runs the measurements.
+    pub run: fn() -> anyhow::Result<Vec<Figure>>,
+}
+
+/// Every section, in the order `afford bench` runs them.
+pub const SECTIONS: &[Section] = &[
+    Section {
+        name: "env",
+        run: env::run,
+    },
+    Section {
+        name: "features",
+        run: features::run,
+    },
+    Section {
+        name: "learner",
+        run: learner::run,
+    },
+    Section {
+        name: "agent",
+        run: agent::run,
+    },
+    Section {
+        name: "reproduce",
+        run: reproduce::run,
+    },
+];
+
+/// Runs `f` `reps` times after one warm-up and returns the median wall time in seconds.
+pub fn median_seconds(reps: usize, mut f: impl FnMut()) -> f64 {
+    f();
+    let mut times: Vec<f64> = (0..reps.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}

@@ -1,0 +1,86 @@
+//! Argument parsing and dispatch of every `afford` subcommand, and the exit-code policy.
+
+use clap::{Parser, Subcommand};
+use std::ffi::OsString;
+
+use crate::cmd;
+
+/// afford: learn where objects can be grasped from your own grasp attempts.
+#[derive(Parser, Debug)]
+#[command(name = "afford", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// The smoothed Beta learner on CSV data: predict, leave-one-out loss, bandwidth fit.
+    Learner(cmd::learner::Args),
+    /// The paper's Fig. 3: a sinusoidal success probability learned from Bernoulli trials.
+    Sinus(cmd::sinus::Args),
+    /// The 151-filter bank: list, response maps, descriptors at pixels, pictures.
+    Features(cmd::features::Args),
+    /// The object catalogue.
+    Objects(cmd::objects::Args),
+    /// Render a scene: RGB, depth, mask, camera.
+    Render(cmd::render::Args),
+    /// Run one grasp trial at a pixel.
+    Grasp(cmd::grasp::Args),
+    /// Monte-Carlo ground-truth success probability at a pixel or over an image.
+    Truth(cmd::truth::Args),
+    /// Explore: one agent, one strategy, grasping and learning.
+    Explore(cmd::explore::Args),
+    /// The main job: compare acquisition strategies across seeds, with learning curves.
+    Compare(cmd::compare::Args),
+    /// Rebuild aggregates, tables and plots from one or more comparison folders.
+    Report(cmd::report::Args),
+    /// The paper's experiment end to end.
+    Reproduce(cmd::reproduce::Args),
+    /// Probability and variance maps of an image under a fitted model.
+    Map(cmd::map::Args),
+    /// Benchmarks of every part.
+    Bench(cmd::bench::Args),
+}
+
+/// Parses `args`, runs the subcommand and returns the process exit code: 0 on success, 2 on
+/// bad input or any other failure, after one line on standard error.
+pub fn run<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let result = match cli.command {
+        Command::Learner(a) => cmd::learner::run(a),
+        Command::Sinus(a) => cmd::sinus::run(a),
+        Command::Features(a) => cmd::features::run(a),
+        Command::Objects(a) => cmd::objects::run(a),
+        Command::Render(a) => cmd::render::run(a),
+        Command::Grasp(a) => cmd::grasp::run(a),
+        Command::Truth(a) => cmd::truth::run(a),
+        Command::Explore(a) => cmd::explore::run(a),
+        Command::Compare(a) => cmd::compare::run(a),
+        Command::Report(a) => cmd::report::run(a),
+        Command::Reproduce(a) => cmd::reproduce::run(a),
+        Command::Map(a) => cmd::map::run(a),
+        Command::Bench(a) => cmd::bench::run(a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            #[allow(clippy::print_stderr)]
+            {
+                eprintln!("afford: error: {e:#}");
+            }
+            2
+        }
+    }
+}

@@ -1,0 +1,70 @@
+//! `afford bench`: runs the benchmark sections and prints a table or one JSON object.
+
+use anyhow::{Result, bail};
+use std::collections::BTreeMap;
+use std::io::Write;
+
+use crate::bench::{Figure, SECTIONS};
+
+/// Arguments of `afford bench`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Print one JSON object `{key: value}` instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Run only this section (env, features, learner, agent, reproduce).
+    #[arg(long, value_name = "SECTION")]
+    only: Option<String>,
+}
+
+/// Runs `afford bench`.
+pub fn run(args: Args) -> Result<()> {
+    let sections: Vec<_> = match &args.only {
+        Some(name) => {
+            let found: Vec<_> = SECTIONS.iter().filter(|s| s.name == name).collect();
+            if found.is_empty() {
+                let names: Vec<_> = SECTIONS.iter().map(|s| s.name).collect();
+                bail!(
+                    "unknown bench section '{name}'; known: {}",
+                    names.join(", ")
+                );
+            }
+            found
+        }
+        None => SECTIONS.iter().collect(),
+    };
+    let mut figures: Vec<Figure> = Vec::new();
+    for section in sections {
+        let mut err = std::io::stderr().lock();
+        let _ = writeln!(err, "bench: {} ...", section.name);
+        drop(err);
+        figures.extend((section.run)()?);
+    }
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        let map: BTreeMap<&str, f64> = figures.iter().map(|f| (f.key.as_str(), f.value)).collect();
+        writeln!(out, "{}", serde_json::to_string(&map)?)?;
+    } else {
+        writeln!(out, "| figure | value | unit | target |")?;
+        writeln!(out, "|---|---:|---|---|")?;
+        for f in &figures {
+            writeln!(
+                out,
+                "| {} | {} | {} | {} |",
+                f.key,
+                format_value(f.value),
+                f.unit,
+                f.target.unwrap_or("")
+            )?;
+        }
+    }
+    Ok(())
+}
+
+fn format_value(v: f64) -> String {
+    if v.abs() >= 100.0 || v == v.trunc() {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.3}")
+    }
+}

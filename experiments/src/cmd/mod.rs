@@ -1,0 +1,15 @@
+//! One module per `afford` subcommand: its clap `Args` and its `run`.
+
+pub mod bench;
+pub mod compare;
+pub mod explore;
+pub mod features;
+pub mod grasp;
+pub mod learner;
+pub mod map;
+pub mod objects;
+pub mod render;
+pub mod report;
+pub mod reproduce;
+pub mod sinus;
+pub mod truth;

@@ -1,0 +1,13 @@
+//! The studies of afford: the `afford` command line, run folders, evaluation, aggregation,
+//! tables, plots and benchmarks.
+//!
+//! This is the only crate that prints or writes result files: `env`, `learner` and `agent`
+//! return values and errors, and everything a person sees is made here. Every subcommand lives
+//! in its own module under [`cmd`]; shared file handling (atomic writes, CSV, run folders) lives
+//! in [`io`], charts in [`plot`], and the `afford bench` sections in [`bench`].
+
+pub mod bench;
+pub mod cli;
+pub mod cmd;
+pub mod io;
+pub mod plot;
