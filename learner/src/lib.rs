@@ -2,3 +2,9 @@
 //!
 //! Invariant: this crate knows nothing about physics or rapier; it works on images as plain
 //! arrays and on feature vectors as plain numbers.
+
+#![warn(missing_docs)]
+
+pub mod posterior;
+
+pub use posterior::Posterior;
