@@ -1,0 +1,219 @@
+//! Run folders: the resolved config written first, `meta.json`, and the resume/overwrite rules.
+
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use crate::io::{write_atomic, write_json_atomic};
+
+/// A run folder whose `config.toml` holds the fully resolved configuration of its run.
+pub struct RunFolder {
+    dir: PathBuf,
+    started: SystemTime,
+    resumed: bool,
+}
+
+/// The contents of `meta.json`.
+#[derive(Serialize)]
+struct Meta<'a> {
+    afford_version: &'a str,
+    git_commit: Option<String>,
+    command: &'a str,
+    started_unix_s: f64,
+    ended_unix_s: Option<f64>,
+    wall_s: Option<f64>,
+    resumed: bool,
+}
+
+impl RunFolder {
+    /// Opens `dir` for a run of `command` with `config`.
+    ///
+    /// A new or empty folder gets `config.toml` at once. A folder that already holds a run is
+    /// reopened only with `resume`, and only if its `config.toml` equals `config`; otherwise the
+    /// first differing key is named. Without `resume`, a folder holding a run is refused and
+    /// nothing in it is touched.
+    pub fn open<C: Serialize>(dir: &Path, command: &str, config: &C, resume: bool) -> Result<Self> {
+        let wanted = toml::Value::try_from(config).context("config does not serialise to TOML")?;
+        let path = dir.join("config.toml");
+        let resumed = if path.exists() {
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("{}: cannot read", path.display()))?;
+            let found: toml::Value = toml::from_str(&text)
+                .with_context(|| format!("{}: not a valid config", path.display()))?;
+            if !resume {
+                bail!(
+                    "{} already holds a run; pass --resume to continue it or choose another --out",
+                    dir.display()
+                );
+            }
+            if let Some(key) = first_difference(&found, &wanted, "") {
+                bail!(
+                    "{}: cannot resume: the folder's config differs at key '{key}'",
+                    path.display()
+                );
+            }
+            true
+        } else {
+            if resume && dir.exists() && std::fs::read_dir(dir)?.next().is_some() {
+                bail!("{}: cannot resume: no config.toml in it", dir.display());
+            }
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+            let text = toml::to_string_pretty(config).context("config does not serialise")?;
+            write_atomic(&path, text.as_bytes())?;
+            false
+        };
+        let folder = Self {
+            dir: dir.to_path_buf(),
+            started: SystemTime::now(),
+            resumed,
+        };
+        folder.write_meta(command, false)?;
+        Ok(folder)
+    }
+
+    /// The folder's path.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// A path inside the folder.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    /// Whether this run continues an earlier one.
+    pub fn resumed(&self) -> bool {
+        self.resumed
+    }
+
+    /// Writes `meta.json`: at the start (`finished = false`) and again when the run ends.
+    pub fn write_meta(&self, command: &str, finished: bool) -> Result<()> {
+        let started = unix_seconds(self.started);
+        let ended = finished.then(|| unix_seconds(SystemTime::now()));
+        let meta = Meta {
+            afford_version: env!("CARGO_PKG_VERSION"),
+            git_commit: git_commit(),
+            command,
+            started_unix_s: started,
+            ended_unix_s: ended,
+            wall_s: ended.map(|e| e - started),
+            resumed: self.resumed,
+        };
+        write_json_atomic(&self.path("meta.json"), &meta)
+    }
+}
+
+/// The dotted path of the first key where two TOML values differ, if any.
+pub fn first_difference(a: &toml::Value, b: &toml::Value, prefix: &str) -> Option<String> {
+    let join = |k: &str| {
+        if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        }
+    };
+    match (a, b) {
+        (toml::Value::Table(ta), toml::Value::Table(tb)) => {
+            let mut keys: Vec<&String> = ta.keys().chain(tb.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| match (ta.get(k), tb.get(k)) {
+                (Some(va), Some(vb)) => first_difference(va, vb, &join(k)),
+                _ => Some(join(k)),
+            })
+        }
+        _ if a == b => None,
+        _ => Some(if prefix.is_empty() {
+            "(root)".to_string()
+        } else {
+            prefix.to_string()
+        }),
+    }
+}
+
+/// A UTC timestamp `YYYYmmdd-HHMMSS` for default run-folder names.
+pub fn timestamp() -> String {
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    // Howard Hinnant's civil_from_days.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1_460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}{month:02}{day:02}-{:02}{:02}{:02}",
+        rem / 3_600,
+        rem % 3_600 / 60,
+        rem % 60
+    )
+}
+
+fn unix_seconds(t: SystemTime) -> f64 {
+    t.duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// The commit afford was built from, when the source tree is a git checkout.
+fn git_commit() -> Option<String> {
+    let out = std::process::Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Serialize)]
+    struct Cfg {
+        trials: u32,
+        env: Inner,
+    }
+    #[derive(Serialize)]
+    struct Inner {
+        noise: f64,
+    }
+
+    #[test]
+    fn resume_refuses_a_different_config_naming_the_key() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = Cfg {
+            trials: 5,
+            env: Inner { noise: 0.01 },
+        };
+        RunFolder::open(dir.path(), "test", &a, false).unwrap();
+        let b = Cfg {
+            trials: 5,
+            env: Inner { noise: 0.02 },
+        };
+        let err = RunFolder::open(dir.path(), "test", &b, true).err().unwrap();
+        assert!(err.to_string().contains("'env.noise'"), "{err}");
+        assert!(RunFolder::open(dir.path(), "test", &a, false).is_err());
+        assert!(
+            RunFolder::open(dir.path(), "test", &a, true)
+                .unwrap()
+                .resumed()
+        );
+    }
+
+    #[test]
+    fn timestamp_has_its_shape() {
+        let t = timestamp();
+        assert_eq!(t.len(), 15);
+        assert_eq!(&t[8..9], "-");
+    }
+}
