@@ -1,0 +1,172 @@
+//! Candidate grasp pixels: the points of a stride grid where the image looks like object.
+//!
+//! "Looks like object" means saturation above a threshold: the table is grey (saturation near
+//! 0) and the objects are coloured, so the agent needs no privileged information to know where
+//! to look. The env's segmentation mask is used instead only when asked for
+//! ([`CandidateParams::use_mask`]), for experiments that want to separate "where is the object"
+//! from "where can it be grasped".
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{AgentError, Result, check_range};
+
+/// How candidates are picked from an image.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CandidateParams {
+    /// Minimum saturation, in [0, 1], of a candidate pixel (default 0.25).
+    pub threshold: f32,
+    /// Grid spacing `s` in pixels, ≥ 1 (default 2): pixels `(o + i·s, o + j·s)` with
+    /// `o = ⌊(s − 1)/2⌋`, each near the centre of its s×s cell.
+    pub stride: u32,
+    /// Use the env's segmentation mask instead of the saturation test (default false).
+    pub use_mask: bool,
+}
+
+impl Default for CandidateParams {
+    fn default() -> Self {
+        Self {
+            threshold: 0.25,
+            stride: 2,
+            use_mask: false,
+        }
+    }
+}
+
+impl CandidateParams {
+    /// Checks the threshold range and a positive stride.
+    pub fn check(&self) -> Result<()> {
+        check_range("candidates.threshold", f64::from(self.threshold), 0.0, 1.0)?;
+        if self.stride == 0 {
+            return Err(AgentError::BadParameter {
+                name: "candidates.stride",
+                problem: "must be at least 1".to_string(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The grid pixels, row by row, of a `width`×`height` image.
+    pub fn grid(&self, width: u32, height: u32) -> impl Iterator<Item = [u32; 2]> {
+        let s = self.stride.max(1);
+        let start = (s - 1) / 2;
+        (start..height)
+            .step_by(s as usize)
+            .flat_map(move |v| (start..width).step_by(s as usize).map(move |u| [u, v]))
+    }
+
+    /// The candidate pixels of an image given its saturation (row-major, `width`×`height`) and,
+    /// optionally, its object mask: grid pixels whose saturation exceeds the threshold, or
+    /// that lie on the mask when [`CandidateParams::use_mask`] is set (an error without one).
+    ///
+    /// When no grid pixel qualifies (an object out of view or washed out), every grid pixel is
+    /// a candidate: each is a legal action, and a miss there is a real trial.
+    pub fn select(
+        &self,
+        saturation: &[f32],
+        mask: Option<&[bool]>,
+        width: u32,
+        height: u32,
+    ) -> Result<Vec<[u32; 2]>> {
+        let n = width as usize * height as usize;
+        if saturation.len() != n {
+            return Err(AgentError::BadParameter {
+                name: "saturation",
+                problem: format!("{} values for a {width}x{height} image", saturation.len()),
+            });
+        }
+        let on_object: Box<dyn Fn(usize) -> bool + '_> = if self.use_mask {
+            let mask = mask.ok_or_else(|| AgentError::BadParameter {
+                name: "candidates.use_mask",
+                problem: "the world provides no object mask".to_string(),
+            })?;
+            if mask.len() != n {
+                return Err(AgentError::BadParameter {
+                    name: "mask",
+                    problem: format!("{} values for a {width}x{height} image", mask.len()),
+                });
+            }
+            Box::new(move |i| mask[i])
+        } else {
+            Box::new(|i| saturation[i] > self.threshold)
+        };
+        let index = |[u, v]: [u32; 2]| v as usize * width as usize + u as usize;
+        let chosen: Vec<[u32; 2]> = self
+            .grid(width, height)
+            .filter(|&p| on_object(index(p)))
+            .collect();
+        Ok(if chosen.is_empty() {
+            self.grid(width, height).collect()
+        } else {
+            chosen
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn blob(width: u32, height: u32) -> Vec<f32> {
+        (0..height)
+            .flat_map(|v| (0..width).map(move |u| if (4..8).contains(&u) && v < 3 { 0.9 } else { 0.0 }))
+            .collect()
+    }
+
+    #[test]
+    fn saturated_grid_pixels_only() {
+        let sat = blob(10, 6);
+        let params = CandidateParams {
+            stride: 1,
+            ..Default::default()
+        };
+        let c = params.select(&sat, None, 10, 6).unwrap();
+        assert_eq!(c.len(), 12);
+        assert!(c.iter().all(|&[u, v]| (4..8).contains(&u) && v < 3));
+        let coarse = CandidateParams {
+            stride: 2,
+            ..Default::default()
+        };
+        // Stride 2 starts at 0: columns 4 and 6, rows 0 and 2.
+        assert_eq!(
+            coarse.select(&sat, None, 10, 6).unwrap(),
+            vec![[4, 0], [6, 0], [4, 2], [6, 2]]
+        );
+    }
+
+    #[test]
+    fn mask_replaces_saturation_when_asked() {
+        let sat = blob(10, 6);
+        let mut mask = vec![false; 60];
+        mask[5 * 10 + 9] = true;
+        let params = CandidateParams {
+            stride: 1,
+            use_mask: true,
+            ..Default::default()
+        };
+        assert_eq!(params.select(&sat, Some(&mask), 10, 6).unwrap(), vec![[9, 5]]);
+        assert!(params.select(&sat, None, 10, 6).is_err());
+    }
+
+    #[test]
+    fn empty_selection_falls_back_to_the_grid() {
+        let sat = vec![0.0; 60];
+        let params = CandidateParams {
+            stride: 3,
+            ..Default::default()
+        };
+        let c = params.select(&sat, None, 10, 6).unwrap();
+        assert_eq!(c.len(), 3 * 2);
+        assert_eq!(c[0], [1, 1]);
+    }
+
+    #[test]
+    fn bad_parameters_and_shapes_are_refused() {
+        let bad = CandidateParams {
+            stride: 0,
+            ..Default::default()
+        };
+        assert!(bad.check().is_err());
+        assert!(CandidateParams::default().select(&[0.0; 5], None, 10, 6).is_err());
+    }
+}

@@ -1,0 +1,54 @@
+//! The errors of the agent: bad parameters, unknown names, a world that failed, a log that does
+//! not match its run.
+
+use thiserror::Error;
+
+/// Everything that can go wrong while configuring or running an explorer.
+#[derive(Debug, Error)]
+pub enum AgentError {
+    /// A strategy name that is not one of [`crate::acquisition::StrategySpec::KNOWN`].
+    #[error("unknown strategy '{name}'; known strategies: {known}")]
+    UnknownStrategy {
+        /// The name asked for.
+        name: String,
+        /// The known names, comma-separated.
+        known: String,
+    },
+    /// A parameter is out of its documented range.
+    #[error("invalid parameter {name}: {problem}")]
+    BadParameter {
+        /// The parameter's name (a config key).
+        name: &'static str,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// A strategy was asked to choose among no candidates.
+    #[error("no candidates to choose from")]
+    NoCandidates,
+    /// The world (simulator or synthetic problem) failed.
+    #[error("world: {0}")]
+    World(String),
+    /// A logged trial does not belong at this point of this run.
+    #[error("trial log does not match this run at trial {trial}: {problem}")]
+    LogMismatch {
+        /// The trial index where the mismatch was found.
+        trial: usize,
+        /// What differs.
+        problem: String,
+    },
+}
+
+/// Shorthand for results of this crate.
+pub type Result<T, E = AgentError> = std::result::Result<T, E>;
+
+/// Checks that a parameter is finite and within `[lo, hi]`.
+pub(crate) fn check_range(name: &'static str, value: f64, lo: f64, hi: f64) -> Result<()> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(AgentError::BadParameter {
+            name,
+            problem: format!("{value} is not a finite number in [{lo}, {hi}]"),
+        })
+    }
+}
