@@ -2,9 +2,39 @@
 //!
 //! Invariant: this crate knows nothing about physics or rapier; it works on images as plain
 //! arrays and on feature vectors as plain numbers.
+//!
+//! # The smoothed Beta learner (paper section III)
+//! Every training point i carries S_i successes and U_i failures; a query x sees them through
+//! the diagonal Gaussian kernel `K(x, x_i) = exp(−½ Σ_j w_j (x_j − x_ij)²)` and gets the
+//! posterior `Beta(α0 + Σ K S_i, β0 + Σ K U_i)` ([`SmoothedBeta`]). A weight `w_j = 0` skips
+//! feature j exactly, which is what makes a model with a dozen active features out of 151
+//! cheap to query: only the active columns are stored per query path and touched.
+//!
+//! The weights are chosen by minimising the leave-one-out squared error of the posterior mean
+//! ([`loo_loss_grad`]) over `w ≥ 0` ([`FitParams`]). The gradient of all d weights is one
+//! n×n by n×d matrix product (a tuned GEMM), while the kernel itself is computed only over
+//! the non-zero weights; the optimiser is a projected L-BFGS whose projection pins useless
+//! features at exactly zero, so the cost of every later step falls with them.
+//!
+//! Determinism: all parallel work is split into fixed blocks reduced in a fixed order, and
+//! every random start comes from a given seed, so results do not depend on the thread count.
+//! Exponentials use a branch-free polynomial ([`kernel`]-private) that vectorises, accurate
+//! to a few ulps.
 
 #![warn(missing_docs)]
 
+pub mod dataset;
+pub mod error;
+pub mod fit;
+mod kernel;
+pub mod loo;
+pub mod model;
 pub mod posterior;
+pub mod synthetic;
 
+pub use dataset::{Dataset, Prior, Standardizer};
+pub use error::LearnerError;
+pub use fit::{ACTIVE_THRESHOLD, Fit, FitParams, StartReport, Stop};
+pub use loo::{loo_loss, loo_loss_grad};
+pub use model::SmoothedBeta;
 pub use posterior::Posterior;

@@ -1,0 +1,96 @@
+//! The errors of the learner: bad data, bad parameters, bad model files.
+
+use thiserror::Error;
+
+/// Everything that can go wrong when building, querying or fitting a smoothed Beta model.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum LearnerError {
+    /// A vector has the wrong number of entries.
+    #[error("{what}: expected {expected} values, found {found}")]
+    WrongLength {
+        /// What was being checked (for example "feature row").
+        what: &'static str,
+        /// The expected length.
+        expected: usize,
+        /// The length found.
+        found: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("{what} {index}: value {value} is not finite")]
+    NotFinite {
+        /// What was being checked.
+        what: &'static str,
+        /// Position of the bad value.
+        index: usize,
+        /// The bad value.
+        value: f64,
+    },
+    /// A success or failure count is negative.
+    #[error("{what} {value} at row {row} is negative")]
+    NegativeCount {
+        /// "successes" or "failures".
+        what: &'static str,
+        /// The row of the dataset.
+        row: usize,
+        /// The bad count.
+        value: f64,
+    },
+    /// A kernel weight is negative or not finite.
+    #[error("weight {index} is {value}; weights must be finite and >= 0")]
+    BadWeight {
+        /// The feature index.
+        index: usize,
+        /// The bad weight.
+        value: f64,
+    },
+    /// The prior's shapes are not both positive and finite.
+    #[error("prior Beta({alpha}, {beta}) is invalid; both shapes must be positive and finite")]
+    BadPrior {
+        /// First shape.
+        alpha: f64,
+        /// Second shape.
+        beta: f64,
+    },
+    /// A dataset has no features.
+    #[error("a dataset needs at least one feature")]
+    NoFeatures,
+    /// The data cannot support the requested operation.
+    #[error("{0}")]
+    NotEnoughData(String),
+    /// A parameter is out of its documented range.
+    #[error("invalid parameter {name}: {problem}")]
+    BadParameter {
+        /// The parameter's name.
+        name: &'static str,
+        /// What is wrong with it.
+        problem: String,
+    },
+}
+
+/// Shorthand for results of this crate.
+pub type Result<T, E = LearnerError> = std::result::Result<T, E>;
+
+/// Checks that every value of `values` is finite, naming the first bad one.
+pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(LearnerError::NotFinite {
+            what,
+            index,
+            value: values[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Checks that `values` has `expected` entries.
+pub(crate) fn check_len(what: &'static str, values: &[f64], expected: usize) -> Result<()> {
+    if values.len() == expected {
+        Ok(())
+    } else {
+        Err(LearnerError::WrongLength {
+            what,
+            expected,
+            found: values.len(),
+        })
+    }
+}

@@ -1,0 +1,244 @@
+//! The leave-one-out loss of the smoothed Beta model and its analytic gradient in the weights.
+//!
+//! For every point i with trials, the posterior at x_i from all other indices gives
+//! `α_i = α0 + Σ_{j≠i} K_ij S_j`, `β_i = β0 + Σ_{j≠i} K_ij U_j`, `t_i = α_i + β_i`,
+//! `r_i = α_i/t_i − S_i/N_i`, and `L = Σ r_i²`. The gradient is
+//! `∂L/∂w_k = −½ Σ_{i≠j} M_ij (x_ik − x_jk)²` with `M_ij = (2 r_i/t_i²) K_ij (β_i S_j − α_i U_j)`,
+//! expanded as `−½ [Σ_i R_i x_ik² + Σ_j C_j x_jk² − 2 Σ_i x_ik (M X)_ik]` (R, C the row and
+//! column sums of M) so that all d components cost one n×n by n×d matrix product.
+//!
+//! Work is split in fixed blocks of rows, each reduced in a fixed order, so the result is the
+//! same bytes whatever the number of threads.
+
+use rayon::prelude::*;
+
+use crate::dataset::{Dataset, Prior};
+use crate::error::{LearnerError, Result, check_len};
+use crate::kernel::{kernel_from_sq_dist, matmul, weighted_sq_dist};
+
+/// Rows per work block: fixed, so the reduction order never depends on the thread count.
+const BLOCK_ROWS: usize = 32;
+
+/// The leave-one-out loss `L(w)` and its gradient (length d) on `data` with `prior`, with the
+/// conventions of the crate documentation: only index i is left out of its own prediction
+/// (duplicates at other indices count with K = 1) and points without trials are ignored.
+pub fn loo_loss_grad(data: &Dataset, weights: &[f64], prior: Prior) -> Result<(f64, Vec<f64>)> {
+    data.check()?;
+    prior.check()?;
+    check_weights(weights, data.d)?;
+    let problem = LooProblem::new(data, prior);
+    let all: Vec<usize> = (0..data.d).collect();
+    Ok(problem.evaluate(weights, Some(&all)))
+}
+
+/// The leave-one-out loss alone (cheaper than [`loo_loss_grad`]: no matrix product).
+pub fn loo_loss(data: &Dataset, weights: &[f64], prior: Prior) -> Result<f64> {
+    data.check()?;
+    prior.check()?;
+    check_weights(weights, data.d)?;
+    Ok(LooProblem::new(data, prior).evaluate(weights, None).0)
+}
+
+/// Weights must have length d and be finite and non-negative.
+pub(crate) fn check_weights(weights: &[f64], d: usize) -> Result<()> {
+    check_len("weights", weights, d)?;
+    match weights.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
+        Some(index) => Err(LearnerError::BadWeight {
+            index,
+            value: weights[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// A dataset prepared for repeated loss and gradient evaluations: features centred (distances
+/// do not change, the gradient's expansion loses less to cancellation) and stored both
+/// row-major and per feature.
+pub(crate) struct LooProblem {
+    n: usize,
+    d: usize,
+    prior: Prior,
+    centered: Vec<f64>,
+    columns: Vec<Vec<f64>>,
+    successes: Vec<f64>,
+    failures: Vec<f64>,
+    rows_with_trials: Vec<usize>,
+    variance: Vec<f64>,
+}
+
+impl LooProblem {
+    /// Prepares a checked dataset.
+    pub(crate) fn new(data: &Dataset, prior: Prior) -> Self {
+        let (n, d) = (data.n(), data.d);
+        let (mean, variance) = data.feature_moments();
+        let centered: Vec<f64> = data
+            .x
+            .chunks_exact(d)
+            .flat_map(|row| row.iter().zip(&mean).map(|(v, m)| v - m))
+            .collect();
+        let columns = (0..d)
+            .map(|k| (0..n).map(|i| centered[i * d + k]).collect())
+            .collect();
+        let rows_with_trials = (0..n).filter(|&i| data.trials(i) > 0.0).collect();
+        Self {
+            n,
+            d,
+            prior,
+            centered,
+            columns,
+            successes: data.successes.clone(),
+            failures: data.failures.clone(),
+            rows_with_trials,
+            variance,
+        }
+    }
+
+    /// Population variance of every feature.
+    pub(crate) fn variance(&self) -> &[f64] {
+        &self.variance
+    }
+
+    /// The loss at `weights` and, if `gradient_features` is given, the gradient components of
+    /// those features (the others are left at 0).
+    pub(crate) fn evaluate(
+        &self,
+        weights: &[f64],
+        gradient_features: Option<&[usize]>,
+    ) -> (f64, Vec<f64>) {
+        let active: Vec<usize> = (0..self.d).filter(|&k| weights[k] > 0.0).collect();
+        let columns: Vec<&[f64]> = active.iter().map(|&k| &self.columns[k][..]).collect();
+        let active_weights: Vec<f64> = active.iter().map(|&k| weights[k]).collect();
+        let selected = gradient_features.unwrap_or(&[]);
+        let q = selected.len();
+        let gathered: Vec<f64> = if gradient_features.is_some() {
+            (0..self.n)
+                .flat_map(|i| selected.iter().map(move |&k| self.centered[i * self.d + k]))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let context = BlockContext {
+            problem: self,
+            active: &active,
+            columns: &columns,
+            active_weights: &active_weights,
+            gradient: gradient_features.map(|_| (&gathered[..], q)),
+        };
+        let blocks: Vec<BlockResult> = self
+            .rows_with_trials
+            .par_chunks(BLOCK_ROWS)
+            .map(|rows| context.block(rows))
+            .collect();
+        let mut loss = 0.0;
+        let mut gsum = vec![0.0; q];
+        let mut colsum = vec![
+            0.0;
+            if gradient_features.is_some() {
+                self.n
+            } else {
+                0
+            }
+        ];
+        for block in &blocks {
+            loss += block.loss;
+            for (g, v) in gsum.iter_mut().zip(&block.grad) {
+                *g += v;
+            }
+            for (c, v) in colsum.iter_mut().zip(&block.colsum) {
+                *c += v;
+            }
+        }
+        let mut grad = vec![0.0; self.d];
+        if gradient_features.is_some() {
+            let mut colterm = vec![0.0; q];
+            for (row, &c) in gathered.chunks_exact(q.max(1)).zip(&colsum) {
+                for (t, &x) in colterm.iter_mut().zip(row) {
+                    *t += c * x * x;
+                }
+            }
+            for ((&k, g), t) in selected.iter().zip(&gsum).zip(&colterm) {
+                grad[k] = -0.5 * (g + t);
+            }
+        }
+        (loss, grad)
+    }
+}
+
+/// What one block of rows contributes.
+struct BlockResult {
+    loss: f64,
+    grad: Vec<f64>,
+    colsum: Vec<f64>,
+}
+
+/// The read-only state shared by the blocks of one evaluation.
+struct BlockContext<'a> {
+    problem: &'a LooProblem,
+    active: &'a [usize],
+    columns: &'a [&'a [f64]],
+    active_weights: &'a [f64],
+    /// The selected features' centred values (row-major n×q) and q, when a gradient is wanted.
+    gradient: Option<(&'a [f64], usize)>,
+}
+
+impl BlockContext<'_> {
+    fn block(&self, rows: &[usize]) -> BlockResult {
+        let p = self.problem;
+        let n = p.n;
+        let mut m = vec![0.0; rows.len() * n];
+        let mut rowsum = vec![0.0; rows.len()];
+        let mut query = vec![0.0; self.active.len()];
+        let mut loss = 0.0;
+        for ((&i, mrow), rsum) in rows.iter().zip(m.chunks_exact_mut(n)).zip(&mut rowsum) {
+            for (qk, &k) in query.iter_mut().zip(self.active) {
+                *qk = p.centered[i * p.d + k];
+            }
+            weighted_sq_dist(self.columns, self.active_weights, &query, mrow);
+            kernel_from_sq_dist(mrow);
+            mrow[i] = 0.0;
+            let (mut ks, mut ku) = (0.0, 0.0);
+            for ((&k, &s), &u) in mrow.iter().zip(&p.successes).zip(&p.failures) {
+                ks += k * s;
+                ku += k * u;
+            }
+            let alpha = p.prior.alpha + ks;
+            let beta = p.prior.beta + ku;
+            let t = alpha + beta;
+            let (s_i, u_i) = (p.successes[i], p.failures[i]);
+            let r = alpha / t - s_i / (s_i + u_i);
+            loss += r * r;
+            if self.gradient.is_some() {
+                let c = 2.0 * r / (t * t);
+                let mut sum = 0.0;
+                for ((v, &s), &u) in mrow.iter_mut().zip(&p.successes).zip(&p.failures) {
+                    *v *= c * (beta * s - alpha * u);
+                    sum += *v;
+                }
+                *rsum = sum;
+            }
+        }
+        let Some((gathered, q)) = self.gradient else {
+            return BlockResult {
+                loss,
+                grad: Vec::new(),
+                colsum: Vec::new(),
+            };
+        };
+        let mut product = vec![0.0; rows.len() * q];
+        matmul(rows.len(), n, q, &m, gathered, &mut product);
+        let mut grad = vec![0.0; q];
+        for ((&i, prow), &r) in rows.iter().zip(product.chunks_exact(q.max(1))).zip(&rowsum) {
+            let xrow = &gathered[i * q..(i + 1) * q];
+            for ((g, &x), &pk) in grad.iter_mut().zip(xrow).zip(prow) {
+                *g += r * x * x - 2.0 * x * pk;
+            }
+        }
+        let mut colsum = vec![0.0; n];
+        for mrow in m.chunks_exact(n) {
+            for (c, &v) in colsum.iter_mut().zip(mrow) {
+                *c += v;
+            }
+        }
+        BlockResult { loss, grad, colsum }
+    }
+}
