@@ -5,6 +5,7 @@
 
 #![warn(missing_docs)]
 
+pub mod features;
 pub mod posterior;
 
 pub use posterior::Posterior;
