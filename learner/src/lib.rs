@@ -25,6 +25,7 @@
 
 pub mod dataset;
 pub mod error;
+pub mod features;
 pub mod fit;
 mod kernel;
 pub mod loo;
