@@ -109,7 +109,15 @@ mod tests {
 
     fn blob(width: u32, height: u32) -> Vec<f32> {
         (0..height)
-            .flat_map(|v| (0..width).map(move |u| if (4..8).contains(&u) && v < 3 { 0.9 } else { 0.0 }))
+            .flat_map(|v| {
+                (0..width).map(move |u| {
+                    if (4..8).contains(&u) && v < 3 {
+                        0.9
+                    } else {
+                        0.0
+                    }
+                })
+            })
             .collect()
     }
 
@@ -144,7 +152,10 @@ mod tests {
             use_mask: true,
             ..Default::default()
         };
-        assert_eq!(params.select(&sat, Some(&mask), 10, 6).unwrap(), vec![[9, 5]]);
+        assert_eq!(
+            params.select(&sat, Some(&mask), 10, 6).unwrap(),
+            vec![[9, 5]]
+        );
         assert!(params.select(&sat, None, 10, 6).is_err());
     }
 
@@ -167,6 +178,10 @@ mod tests {
             ..Default::default()
         };
         assert!(bad.check().is_err());
-        assert!(CandidateParams::default().select(&[0.0; 5], None, 10, 6).is_err());
+        assert!(
+            CandidateParams::default()
+                .select(&[0.0; 5], None, 10, 6)
+                .is_err()
+        );
     }
 }

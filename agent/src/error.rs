@@ -28,6 +28,9 @@ pub enum AgentError {
     /// The world (simulator or synthetic problem) failed.
     #[error("world: {0}")]
     World(String),
+    /// The learner refused data or parameters.
+    #[error("learner: {0}")]
+    Learner(#[from] afford_learner::LearnerError),
     /// A logged trial does not belong at this point of this run.
     #[error("trial log does not match this run at trial {trial}: {problem}")]
     LogMismatch {

@@ -1,9 +1,49 @@
 //! The decisions of afford: candidate pixels, acquisition strategies and the exploration loop.
+//!
+//! # Design
+//! The agent looks at a scene, proposes candidate grasp pixels where the image looks like
+//! object ([`candidates`]), describes them with the learner's filter bank, asks the smoothed
+//! Beta model for a posterior at each, lets an [`acquisition`] strategy choose one, grasps,
+//! and grows its dataset with the descriptor of the point actually reached. Strategies see
+//! only posteriors, so each is a few lines behind one trait, and the same loop compares them.
+//!
+//! The loop is written against a small [`world::World`] trait rather than the simulator, so it
+//! runs unchanged on the physics env and on a synthetic Bernoulli problem
+//! ([`world::SyntheticWorld`]) whose truth is known: the strategies can be tested in
+//! milliseconds and the loop's bookkeeping (resume, invalid trials) without physics.
+//!
+//! Reproducibility is by construction: every random draw of trial `t` comes from a generator
+//! seeded by `(run seed, t, purpose)` ([`seeds`]), never carried over from earlier trials. A
+//! resumed run therefore needs only its trial log, and seed `i` shows every strategy the same
+//! scenes (common random numbers).
+//!
+//! # Use
+//! - [`Explorer::with_world`]`(config, world)` builds an explorer (checking the config);
+//!   [`Explorer::step`] runs one trial and returns its [`TrialRecord`];
+//!   [`Explorer::model`] is the current [`afford_learner::SmoothedBeta`] (raw descriptors in);
+//!   [`Explorer::trials`] the records so far; [`Explorer::finish`] the optional final refit.
+//! - [`Explorer::resume_with_world`]`(config, world, records)` (or [`Explorer::replay`] one
+//!   record at a time) replays a trial log into the model with the same refits, giving the
+//!   state the run had after those trials.
+//! - [`explorer::decide`] is one decision on the current scene, for callers (benchmarks,
+//!   evaluations) that hold a model of their own.
 
 pub mod acquisition;
 pub mod candidates;
+pub mod config;
 pub mod error;
+pub mod explorer;
+pub mod model;
 pub mod noise_aware;
 pub mod record;
 pub mod seeds;
 pub mod world;
+
+pub use acquisition::{Acquisition, StrategySpec};
+pub use candidates::CandidateParams;
+pub use config::{ExplorerConfig, LearnerParams, RefitSchedule};
+pub use error::AgentError;
+pub use explorer::{Decision, Explorer};
+pub use model::FitSummary;
+pub use record::TrialRecord;
+pub use world::{Outcome, Reason, SyntheticParams, SyntheticWorld, World};

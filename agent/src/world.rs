@@ -137,7 +137,12 @@ impl SyntheticWorld {
                 problem: "width and height must be positive".to_string(),
             });
         }
-        check_range("synthetic.metres_per_pixel", params.metres_per_pixel, 1e-9, 1e9)?;
+        check_range(
+            "synthetic.metres_per_pixel",
+            params.metres_per_pixel,
+            1e-9,
+            1e9,
+        )?;
         check_range("synthetic.noise", params.noise, 0.0, 1e9)?;
         check_range("synthetic.invalid_rate", params.invalid_rate, 0.0, 1.0)?;
         let mut world = Self {
@@ -185,13 +190,20 @@ impl SyntheticWorld {
     /// The exact success probability of a grasp landing on `pixel` of the current scene.
     pub fn success_probability(&self, pixel: [u32; 2]) -> f64 {
         let r = self.descriptors[self.index(pixel) * SYNTHETIC_FEATURES];
-        if r <= 1.0 { 0.9 * (-4.0 * r * r).exp() } else { 0.0 }
+        if r <= 1.0 {
+            0.9 * (-4.0 * r * r).exp()
+        } else {
+            0.0
+        }
     }
 
     fn clamp(&self, u: f64, v: f64) -> [u32; 2] {
         let max_u = f64::from(self.params.width - 1);
         let max_v = f64::from(self.params.height - 1);
-        [u.round().clamp(0.0, max_u) as u32, v.round().clamp(0.0, max_v) as u32]
+        [
+            u.round().clamp(0.0, max_u) as u32,
+            v.round().clamp(0.0, max_v) as u32,
+        ]
     }
 }
 
@@ -249,7 +261,9 @@ impl World for SyntheticWorld {
     fn grasp(&mut self, pixel: [u32; 2]) -> Result<Outcome> {
         let (w, h) = self.size();
         if pixel[0] >= w || pixel[1] >= h {
-            return Err(AgentError::World(format!("pixel {pixel:?} outside the image")));
+            return Err(AgentError::World(format!(
+                "pixel {pixel:?} outside the image"
+            )));
         }
         // The grasp's randomness is fixed by the scene seed, like the env's control noise.
         let mut rng = StdRng::seed_from_u64(self.scene_seed ^ 0x6772_6173_70);

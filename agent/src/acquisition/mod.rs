@@ -226,7 +226,10 @@ mod tests {
             assert_eq!(StrategySpec::from_name(name).unwrap().name(), name);
         }
         let err = StrategySpec::from_name("softmax").unwrap_err().to_string();
-        assert!(err.contains("softmax") && err.contains("bayes-ucb"), "{err}");
+        assert!(
+            err.contains("softmax") && err.contains("bayes-ucb"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -242,7 +245,11 @@ mod tests {
     #[test]
     fn bad_parameters_are_refused() {
         assert!(StrategySpec::Ucb { kappa: -1.0 }.build().is_err());
-        assert!(StrategySpec::EpsilonGreedy { epsilon: 1.5 }.build().is_err());
+        assert!(
+            StrategySpec::EpsilonGreedy { epsilon: 1.5 }
+                .build()
+                .is_err()
+        );
         assert!(StrategySpec::EpsilonGreedy { epsilon: 0.5 }.build().is_ok());
     }
 }

@@ -1,0 +1,214 @@
+//! The explorer's configuration: strategy, budget, seed, candidates, refit schedule, learner.
+//!
+//! Every field has a documented default except the strategy; unknown keys are refused when
+//! deserialising (the config of a run is written to its folder as TOML and compared on resume).
+
+use afford_learner::Prior;
+use serde::{Deserialize, Serialize};
+
+use crate::acquisition::StrategySpec;
+use crate::candidates::CandidateParams;
+use crate::error::{AgentError, Result};
+
+/// Everything that shapes one exploration run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExplorerConfig {
+    /// Trials in the run (default 100).
+    #[serde(default = "default_trials")]
+    pub trials: usize,
+    /// Run seed (default 0): fixes the scene of every trial (common random numbers across
+    /// strategies) and every draw of the strategy and the fits.
+    #[serde(default)]
+    pub seed: u64,
+    /// Score candidates by the posterior averaged over the control noise (default false; see
+    /// [`crate::noise_aware`]).
+    #[serde(default)]
+    pub noise_aware: bool,
+    /// The acquisition strategy.
+    pub strategy: StrategySpec,
+    /// How candidate pixels are picked.
+    #[serde(default)]
+    pub candidates: CandidateParams,
+    /// When the bandwidths are refitted.
+    #[serde(default)]
+    pub refit: RefitSchedule,
+    /// The learner's prior and fit effort.
+    #[serde(default)]
+    pub learner: LearnerParams,
+}
+
+fn default_trials() -> usize {
+    100
+}
+
+impl ExplorerConfig {
+    /// The default configuration for `strategy`.
+    pub fn new(strategy: StrategySpec) -> Self {
+        Self {
+            trials: default_trials(),
+            seed: 0,
+            noise_aware: false,
+            strategy,
+            candidates: CandidateParams::default(),
+            refit: RefitSchedule::default(),
+            learner: LearnerParams::default(),
+        }
+    }
+
+    /// Checks every part.
+    pub fn check(&self) -> Result<()> {
+        self.strategy.check()?;
+        self.candidates.check()?;
+        self.refit.check()?;
+        self.learner.check()
+    }
+}
+
+/// The refit schedule: bandwidths are refitted when the model holds `first · factor^k` points
+/// (default 25, 50, 100, 200, 400, …), each fit warm-started from the current weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RefitSchedule {
+    /// Points at the first fit, ≥ 2 (default 25).
+    pub first: usize,
+    /// Growth between fits, ≥ 2 (default 2).
+    pub factor: usize,
+    /// Refit once more at the end of a run when the last fit was on fewer points, so the
+    /// saved model is fitted to all the data (default true).
+    pub final_fit: bool,
+}
+
+impl Default for RefitSchedule {
+    fn default() -> Self {
+        Self {
+            first: 25,
+            factor: 2,
+            final_fit: true,
+        }
+    }
+}
+
+impl RefitSchedule {
+    /// Checks `first ≥ 2` and `factor ≥ 2`.
+    pub fn check(&self) -> Result<()> {
+        if self.first < 2 {
+            return Err(AgentError::BadParameter {
+                name: "refit.first",
+                problem: format!(
+                    "{} is below 2 (a leave-one-out fit needs two points)",
+                    self.first
+                ),
+            });
+        }
+        if self.factor < 2 {
+            return Err(AgentError::BadParameter {
+                name: "refit.factor",
+                problem: format!("{} is below 2", self.factor),
+            });
+        }
+        Ok(())
+    }
+
+    /// Whether a model holding `points` points is due for a refit.
+    pub fn is_due(&self, points: usize) -> bool {
+        let mut at = self.first;
+        while at < points {
+            match at.checked_mul(self.factor) {
+                Some(next) => at = next,
+                None => return false,
+            }
+        }
+        at == points
+    }
+}
+
+/// The learner's side of an exploration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LearnerParams {
+    /// Prior pseudo-successes α0 (default 1).
+    pub prior_alpha: f64,
+    /// Prior pseudo-failures β0 (default 1).
+    pub prior_beta: f64,
+    /// Random starts of each refit besides the warm start (default 2).
+    pub restarts: usize,
+    /// Iteration limit of each start (default 200).
+    pub max_iter: usize,
+}
+
+impl Default for LearnerParams {
+    fn default() -> Self {
+        Self {
+            prior_alpha: 1.0,
+            prior_beta: 1.0,
+            restarts: 2,
+            max_iter: 200,
+        }
+    }
+}
+
+impl LearnerParams {
+    /// The prior Beta(α0, β0).
+    pub fn prior(&self) -> Prior {
+        Prior {
+            alpha: self.prior_alpha,
+            beta: self.prior_beta,
+        }
+    }
+
+    /// Checks the prior and a positive iteration limit.
+    pub fn check(&self) -> Result<()> {
+        self.prior().check()?;
+        if self.max_iter == 0 {
+            return Err(AgentError::BadParameter {
+                name: "learner.max_iter",
+                problem: "must be at least 1".to_string(),
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schedule_doubles_from_first() {
+        let s = RefitSchedule::default();
+        let due: Vec<usize> = (0..=500).filter(|&n| s.is_due(n)).collect();
+        assert_eq!(due, vec![25, 50, 100, 200, 400]);
+        let t = RefitSchedule {
+            first: 10,
+            factor: 3,
+            final_fit: false,
+        };
+        assert!(t.is_due(90) && !t.is_due(60));
+    }
+
+    #[test]
+    fn config_round_trips_through_toml_and_refuses_unknown_keys() {
+        let config = ExplorerConfig::new(StrategySpec::Ucb { kappa: 1.5 });
+        let text = toml::to_string_pretty(&config).unwrap();
+        let back: ExplorerConfig = toml::from_str(&text).unwrap();
+        assert_eq!(back, config);
+        let minimal: ExplorerConfig = toml::from_str("[strategy]\nname = \"greedy\"\n").unwrap();
+        assert_eq!(minimal, ExplorerConfig::new(StrategySpec::Greedy));
+        assert!(
+            toml::from_str::<ExplorerConfig>("trails = 3\n[strategy]\nname = \"greedy\"\n")
+                .is_err()
+        );
+        assert!(toml::from_str::<ExplorerConfig>("[strategy]\nname = \"nope\"\n").is_err());
+    }
+
+    #[test]
+    fn bad_values_are_refused() {
+        let mut config = ExplorerConfig::new(StrategySpec::Greedy);
+        config.refit.factor = 1;
+        assert!(config.check().is_err());
+        let mut config = ExplorerConfig::new(StrategySpec::Greedy);
+        config.learner.prior_beta = 0.0;
+        assert!(config.check().is_err());
+    }
+}

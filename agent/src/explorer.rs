@@ -1,0 +1,320 @@
+//! The exploration loop: reset → observe → candidates → posteriors → choose → grasp → record →
+//! add to the model → refit on schedule.
+//!
+//! A trial `t` of a run with seed `s` resets the world to scene `seeds::scene_seed(s, t)`,
+//! picks the candidates, describes them on the model's active features (all of them before the
+//! first fit), asks the model for a posterior at each (averaged over the control noise with
+//! `noise_aware`), lets the strategy choose with the generator of `(s, t, Choice)`, grasps,
+//! and records the outcome with the raw descriptor at the pixel the hand actually reached.
+//! A valid trial is added to the model in O(d); when the model reaches a scheduled size the
+//! bandwidths are refitted with the seed of `(s, points, Fit)`. An invalid trial is recorded
+//! and never added.
+//!
+//! Because no random state survives from one trial to the next, [`Explorer::replay`] of the
+//! recorded trials rebuilds exactly the state the run had after them (same additions, same
+//! fits with the same seeds), and the next [`Explorer::step`] is the one the uninterrupted run
+//! would have made.
+
+use std::collections::HashMap;
+
+use afford_learner::{Posterior, SmoothedBeta, Standardizer};
+use rand::Rng;
+
+use crate::acquisition::Acquisition;
+use crate::config::ExplorerConfig;
+use crate::error::{AgentError, Result};
+use crate::model::{ExplorerModel, FitSummary};
+use crate::noise_aware::{moment_matched, offsets};
+use crate::record::TrialRecord;
+use crate::seeds::{self, Stream};
+use crate::world::World;
+
+/// The outcome of one decision on the current scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    /// Index of the chosen candidate.
+    pub index: usize,
+    /// The chosen pixel.
+    pub pixel: [u32; 2],
+    /// The model's posterior at the chosen pixel.
+    pub posterior: Posterior,
+    /// With noise-aware choice, the noise-averaged posterior the strategy scored there.
+    pub noisy: Option<Posterior>,
+}
+
+/// The model's posteriors at `pixels` of the world's current image, describing only the
+/// model's active features.
+pub fn posteriors_at<W: World + ?Sized>(
+    world: &W,
+    model: &SmoothedBeta,
+    pixels: &[[u32; 2]],
+) -> Result<Vec<Posterior>> {
+    let active = model.active_features();
+    if active.is_empty() {
+        // No feature separates any two points: every query sees every trial with K = 1.
+        return Ok(vec![model.posterior_active(&[]); pixels.len()]);
+    }
+    let xs = world.describe(pixels, &active)?;
+    Ok(model.posteriors_active(&xs))
+}
+
+/// The noise-averaged posteriors of `candidates` whose plain posteriors are `plain` (see
+/// [`crate::noise_aware`]); `plain` itself when the world has no control noise.
+pub fn noisy_posteriors<W: World + ?Sized>(
+    world: &W,
+    model: &SmoothedBeta,
+    candidates: &[[u32; 2]],
+    plain: &[Posterior],
+) -> Result<Vec<Posterior>> {
+    let sigma = world.control_noise();
+    if sigma == 0.0 {
+        return Ok(plain.to_vec());
+    }
+    let nodes = offsets();
+    let mut index: HashMap<[u32; 2], usize> = candidates
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| (p, i))
+        .collect();
+    let mut extra: Vec<[u32; 2]> = Vec::new();
+    let landings: Vec<Vec<usize>> = candidates
+        .iter()
+        .map(|&c| {
+            nodes
+                .iter()
+                .map(|&[x, y]| {
+                    let p = world.offset_pixel(c, [sigma * x, sigma * y]);
+                    *index.entry(p).or_insert_with(|| {
+                        extra.push(p);
+                        candidates.len() + extra.len() - 1
+                    })
+                })
+                .collect()
+        })
+        .collect();
+    let mut all = plain.to_vec();
+    all.extend(posteriors_at(world, model, &extra)?);
+    Ok(landings
+        .iter()
+        .enumerate()
+        .map(|(c, landing)| {
+            if landing.iter().all(|&i| i == c) {
+                plain[c]
+            } else {
+                let mixture: Vec<Posterior> = landing.iter().map(|&i| all[i]).collect();
+                moment_matched(&mixture)
+            }
+        })
+        .collect())
+}
+
+/// One decision: the posteriors of `candidates` on the world's current image (noise-averaged
+/// with `noise_aware`), and the strategy's choice among them after `trial` trials.
+pub fn decide<W: World + ?Sized>(
+    world: &W,
+    model: &SmoothedBeta,
+    strategy: &dyn Acquisition,
+    noise_aware: bool,
+    candidates: &[[u32; 2]],
+    trial: usize,
+    rng: &mut dyn Rng,
+) -> Result<Decision> {
+    let plain = posteriors_at(world, model, candidates)?;
+    let noisy = if noise_aware {
+        Some(noisy_posteriors(world, model, candidates, &plain)?)
+    } else {
+        None
+    };
+    let index = strategy.choose(noisy.as_deref().unwrap_or(&plain), trial, rng)?;
+    Ok(Decision {
+        index,
+        pixel: candidates[index],
+        posterior: plain[index],
+        noisy: noisy.map(|n| n[index]),
+    })
+}
+
+/// An agent exploring a world: its configuration, strategy, model and trial history.
+pub struct Explorer<W: World> {
+    config: ExplorerConfig,
+    world: W,
+    strategy: Box<dyn Acquisition>,
+    model: ExplorerModel,
+    trials: Vec<TrialRecord>,
+}
+
+impl<W: World> Explorer<W> {
+    /// An explorer of `world` with no trials yet. Checks the config and observes the first
+    /// scene once to set the model's default standardisation (see [`crate::model`]).
+    pub fn with_world(config: ExplorerConfig, mut world: W) -> Result<Self> {
+        config.check()?;
+        let strategy = config.strategy.build()?;
+        world.reset(seeds::scene_seed(config.seed, 0))?;
+        let candidates = world.candidates(&config.candidates)?;
+        let features: Vec<usize> = (0..world.num_features()).collect();
+        let xs = world.describe(&candidates, &features)?;
+        let scale = Standardizer::fit_rows(&xs, features.len());
+        let model = ExplorerModel::unfitted(scale, config.refit, config.learner)?;
+        Ok(Self {
+            config,
+            world,
+            strategy,
+            model,
+            trials: Vec::new(),
+        })
+    }
+
+    /// An explorer of `world` continued after the logged `records` (see [`Explorer::replay`]).
+    pub fn resume_with_world(
+        config: ExplorerConfig,
+        world: W,
+        records: impl IntoIterator<Item = TrialRecord>,
+    ) -> Result<Self> {
+        let mut explorer = Self::with_world(config, world)?;
+        for record in records {
+            explorer.replay(record)?;
+        }
+        Ok(explorer)
+    }
+
+    /// Runs the next trial and returns its record.
+    pub fn step(&mut self) -> Result<TrialRecord> {
+        let trial = self.trials.len();
+        let seed = self.config.seed;
+        let scene_seed = seeds::scene_seed(seed, trial);
+        let object = self.world.reset(scene_seed)?;
+        let candidates = self.world.candidates(&self.config.candidates)?;
+        let mut rng = seeds::rng(seed, trial, Stream::Choice);
+        let decision = decide(
+            &self.world,
+            self.model.model(),
+            self.strategy.as_ref(),
+            self.config.noise_aware,
+            &candidates,
+            trial,
+            &mut rng,
+        )?;
+        let outcome = self.world.grasp(decision.pixel)?;
+        let descriptor = match outcome.actual_pixel {
+            Some(p) => {
+                let all: Vec<usize> = (0..self.world.num_features()).collect();
+                Some(self.world.describe(&[p], &all)?)
+            }
+            None => None,
+        };
+        let posterior = decision.posterior;
+        let record = TrialRecord {
+            trial,
+            object,
+            scene_seed,
+            strategy: self.strategy.name().to_string(),
+            candidates: candidates.len(),
+            pixel: decision.pixel,
+            actual_pixel: outcome.actual_pixel,
+            success: outcome.success,
+            reason: outcome.reason,
+            lift: outcome.lift,
+            alpha: posterior.alpha,
+            beta: posterior.beta,
+            mean: posterior.mean(),
+            var: posterior.variance(),
+            noisy_mean: decision.noisy.map(|p| p.mean()),
+            noisy_var: decision.noisy.map(|p| p.variance()),
+            active_features: self.model.model().active_features().len(),
+            descriptor,
+        };
+        self.absorb(&record)?;
+        self.trials.push(record.clone());
+        Ok(record)
+    }
+
+    /// Takes a logged trial as if it had just been run: checks that it is the next trial of
+    /// this run (index, scene seed, strategy, descriptor length), then updates the model
+    /// exactly as [`Explorer::step`] did. The world is not touched.
+    pub fn replay(&mut self, record: TrialRecord) -> Result<()> {
+        let trial = self.trials.len();
+        let mismatch = |problem: String| Err(AgentError::LogMismatch { trial, problem });
+        if record.trial != trial {
+            return mismatch(format!("the record is trial {}", record.trial));
+        }
+        let scene_seed = seeds::scene_seed(self.config.seed, trial);
+        if record.scene_seed != scene_seed {
+            return mismatch(format!(
+                "scene seed {} instead of {scene_seed}",
+                record.scene_seed
+            ));
+        }
+        if record.strategy != self.strategy.name() {
+            return mismatch(format!("strategy '{}'", record.strategy));
+        }
+        let d = self.world.num_features();
+        if let Some(x) = record.descriptor.as_ref().filter(|x| x.len() != d) {
+            return mismatch(format!("descriptor of {} features instead of {d}", x.len()));
+        }
+        self.absorb(&record)?;
+        self.trials.push(record);
+        Ok(())
+    }
+
+    /// Feeds a valid trial to the model (refitting when due); an invalid one is left out.
+    fn absorb(&mut self, record: &TrialRecord) -> Result<()> {
+        if let (true, Some(x)) = (record.is_data(), &record.descriptor) {
+            let fit_seed = seeds::derive(self.config.seed, self.model.model().n() + 1, Stream::Fit);
+            self.model.add(x, record.success, fit_seed)?;
+        }
+        Ok(())
+    }
+
+    /// Ends the run: refits on all the data when the schedule's `final_fit` asks for it and
+    /// the last fit saw fewer points (and there are at least two). Returns that fit, if any.
+    pub fn finish(&mut self) -> Result<Option<&FitSummary>> {
+        let n = self.model.model().n();
+        if self.config.refit.final_fit && self.model.is_stale() && n >= 2 {
+            let fit_seed = seeds::derive(self.config.seed, n, Stream::Fit);
+            self.model.refit(fit_seed).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
+
+    /// The current model: raw descriptors in, posteriors out (its standardisation inside).
+    pub fn model(&self) -> &SmoothedBeta {
+        self.model.model()
+    }
+
+    /// Every bandwidth fit so far.
+    pub fn fits(&self) -> &[FitSummary] {
+        self.model.fits()
+    }
+
+    /// Every trial so far, in order.
+    pub fn trials(&self) -> &[TrialRecord] {
+        &self.trials
+    }
+
+    /// Whether the configured number of trials has been reached.
+    pub fn is_done(&self) -> bool {
+        self.trials.len() >= self.config.trials
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ExplorerConfig {
+        &self.config
+    }
+
+    /// The strategy.
+    pub fn strategy(&self) -> &dyn Acquisition {
+        self.strategy.as_ref()
+    }
+
+    /// The world (showing the scene of the last trial or of the last reset).
+    pub fn world(&self) -> &W {
+        &self.world
+    }
+
+    /// The world, mutably (for example to evaluate the model on other scenes between trials;
+    /// the next [`Explorer::step`] resets it anyway).
+    pub fn world_mut(&mut self) -> &mut W {
+        &mut self.world
+    }
+}
