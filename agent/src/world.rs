@@ -266,7 +266,7 @@ impl World for SyntheticWorld {
             )));
         }
         // The grasp's randomness is fixed by the scene seed, like the env's control noise.
-        let mut rng = StdRng::seed_from_u64(self.scene_seed ^ 0x6772_6173_70);
+        let mut rng = StdRng::seed_from_u64(self.scene_seed ^ 0x0067_7261_7370);
         let sigma = self.params.noise;
         let mut normal = || -> f64 { StandardNormal.sample(&mut rng) };
         let offset = [sigma * normal(), sigma * normal()];
