@@ -9,9 +9,14 @@
 //! 3. a projected backtracking line search `v(t) = max(0, v + t·dir)` halves t from 1 until
 //!    the Armijo condition `L(v(t)) ≤ L(v) + 1e-4 ∇L·(v(t) − v)` holds: the projection is what
 //!    lands weights exactly on 0;
-//! 4. it stops on the first of: the projected-gradient infinity norm ≤ `pgtol`; the relative
-//!    loss decrease `(L_old − L_new)/max(|L_old|, |L_new|, 1) ≤ ftol`; a line search that finds
-//!    no decrease even along steepest descent; `max_iter` iterations. Never a time budget.
+//! 4. gradients are computed for the free set only (a pinned weight's gradient is not needed
+//!    while it stays pinned, and skipping it is what makes late steps cheap); when the reduced
+//!    problem converges, one full gradient checks the pinned weights, and any whose gradient
+//!    is below `-pgtol` (it wants to grow) is released and the iterations go on;
+//! 5. it stops, after that full check releases nothing, on the first of: the projected-
+//!    gradient infinity norm ≤ `pgtol`; the relative loss decrease
+//!    `(L_old − L_new)/max(|L_old|, |L_new|, 1) ≤ ftol`; a line search that finds no decrease
+//!    even along steepest descent; or at `max_iter` iterations. Never on a time budget.
 //!
 //! Features with zero variance are fixed at `w = 0`. Starts run in parallel; each start is
 //! deterministic, and the best loss wins (the earliest start on ties).
@@ -243,7 +248,8 @@ impl FitParams {
                 v[j] = 0.0;
             }
         }
-        let evaluate = |v: &[f64]| -> (f64, Vec<f64>) {
+        // The loss with the scaled gradient of `features` (other components left at 0).
+        let evaluate = |v: &[f64], features: &[usize]| -> (f64, Vec<f64>) {
             let w: Vec<f64> = (0..d)
                 .map(|j| {
                     if variance[j] > 0.0 {
@@ -253,54 +259,80 @@ impl FitParams {
                     }
                 })
                 .collect();
-            let (loss, mut g) = problem.evaluate(&w, Some(&movable));
-            for &j in &movable {
+            let (loss, mut g) = problem.evaluate(&w, Some(features));
+            for &j in features {
                 g[j] /= variance[j];
             }
             (loss, g)
         };
-        let (mut loss, mut grad) = evaluate(&v);
+        let (mut loss, mut grad) = evaluate(&v, &movable);
+        // Gradient components computed at the current point; the others are stale values of
+        // weights pinned at 0 whose gradient pointed outward when last computed.
+        let mut fresh = vec![true; d];
         let mut memory = Lbfgs::new(self.memory);
         let mut iterations = 0;
+        let mut iterations_at_check = None;
         let stop = loop {
             let free: Vec<usize> = movable
                 .iter()
                 .copied()
-                .filter(|&j| v[j] > 0.0 || grad[j] < 0.0)
+                .filter(|&j| v[j] > 0.0 || (fresh[j] && grad[j] < 0.0))
                 .collect();
             let pg = free.iter().fold(0.0_f64, |m, &j| m.max(grad[j].abs()));
-            if pg <= self.pgtol {
-                break Stop::ProjectedGradient;
-            }
-            if iterations >= self.max_iter {
+            let inner_stop = if pg <= self.pgtol {
+                Some(Stop::ProjectedGradient)
+            } else if iterations >= self.max_iter {
                 break Stop::MaxIterations;
-            }
-            let mut step = None;
-            for use_memory in [true, false] {
-                if !use_memory {
-                    memory.clear();
-                }
-                let dir = memory.direction(&grad, &free, &v);
-                if let Some(found) = line_search(&v, loss, &grad, &dir, &free, &evaluate) {
-                    step = Some(found);
-                    break;
-                }
-                if memory.is_empty() {
-                    break;
-                }
-            }
-            let Some((v_new, loss_new, grad_new)) = step else {
-                break Stop::LineSearch;
+            } else {
+                None
             };
-            iterations += 1;
-            memory.push(&v, &v_new, &grad, &grad_new);
-            let decrease = (loss - loss_new) / loss.abs().max(loss_new.abs()).max(1.0);
-            v = v_new;
-            loss = loss_new;
-            grad = grad_new;
-            if decrease <= self.ftol {
-                break Stop::RelativeLoss;
+            let step = match inner_stop {
+                Some(_) => None,
+                None => self.step(&mut memory, &v, loss, &grad, &free, &evaluate),
+            };
+            let inner_stop = match (inner_stop, step) {
+                (Some(stop), _) => stop,
+                (None, None) => Stop::LineSearch,
+                (None, Some((v_new, loss_new, grad_new))) => {
+                    iterations += 1;
+                    let mut merged = grad.clone();
+                    fresh.iter_mut().for_each(|f| *f = false);
+                    for &j in &free {
+                        merged[j] = grad_new[j];
+                        fresh[j] = true;
+                    }
+                    memory.push(&v, &v_new, &grad, &merged);
+                    let decrease = (loss - loss_new) / loss.abs().max(loss_new.abs()).max(1.0);
+                    v = v_new;
+                    loss = loss_new;
+                    grad = merged;
+                    if decrease > self.ftol {
+                        continue;
+                    }
+                    Stop::RelativeLoss
+                }
+            };
+            // The reduced problem has converged: check the pinned weights with a full
+            // gradient, and go on if one of them wants to grow (unless nothing moved since the
+            // last check, which would only repeat it).
+            if fresh
+                .iter()
+                .zip(&variance[..])
+                .all(|(&f, &var)| f || var <= 0.0)
+                || iterations_at_check == Some(iterations)
+            {
+                break inner_stop;
             }
+            iterations_at_check = Some(iterations);
+            (loss, grad) = evaluate(&v, &movable);
+            fresh.iter_mut().for_each(|f| *f = true);
+            let released = movable
+                .iter()
+                .any(|&j| v[j] == 0.0 && -grad[j] > self.pgtol);
+            if !released {
+                break inner_stop;
+            }
+            memory.clear();
         };
         let active = (0..d).filter(|&j| v[j] > ACTIVE_THRESHOLD).collect();
         let weights = (0..d)
@@ -318,6 +350,29 @@ impl FitParams {
             active,
             stop,
             weights,
+        }
+    }
+
+    /// One projected L-BFGS step on the free set, falling back to steepest descent once;
+    /// the new point, its loss and its gradient on the free set.
+    fn step(
+        &self,
+        memory: &mut Lbfgs,
+        v: &[f64],
+        loss: f64,
+        grad: &[f64],
+        free: &[usize],
+        evaluate: &impl Fn(&[f64], &[usize]) -> (f64, Vec<f64>),
+    ) -> Option<(Vec<f64>, f64, Vec<f64>)> {
+        loop {
+            let dir = memory.direction(grad, free, v);
+            if let Some(found) = line_search(v, loss, grad, &dir, free, evaluate) {
+                return Some(found);
+            }
+            if memory.is_empty() {
+                return None;
+            }
+            memory.clear();
         }
     }
 }
@@ -349,7 +404,7 @@ fn line_search(
     grad: &[f64],
     dir: &[f64],
     free: &[usize],
-    evaluate: &impl Fn(&[f64]) -> (f64, Vec<f64>),
+    evaluate: &impl Fn(&[f64], &[usize]) -> (f64, Vec<f64>),
 ) -> Option<(Vec<f64>, f64, Vec<f64>)> {
     let mut t = 1.0;
     for _ in 0..MAX_HALVINGS {
@@ -360,7 +415,7 @@ fn line_search(
             predicted += grad[j] * (trial[j] - v[j]);
         }
         if predicted < 0.0 {
-            let (trial_loss, trial_grad) = evaluate(&trial);
+            let (trial_loss, trial_grad) = evaluate(&trial, free);
             if trial_loss <= loss + ARMIJO * predicted {
                 return Some((trial, trial_loss, trial_grad));
             }

@@ -42,7 +42,7 @@ pub(crate) fn exp_nonpositive(x: f64) -> f64 {
 }
 
 /// Replaces every squared distance `d` of `row` by the kernel value `exp(-d/2)`.
-#[inline]
+#[inline(never)]
 pub(crate) fn kernel_from_sq_dist(row: &mut [f64]) {
     for v in row.iter_mut() {
         *v = exp_nonpositive(-0.5 * *v);
@@ -51,7 +51,7 @@ pub(crate) fn kernel_from_sq_dist(row: &mut [f64]) {
 
 /// `out[j] = Σ_k w_k (q_k - columns[k][j])²` over the given feature columns: the weighted
 /// squared distances of one query to every stored point, summed in feature order.
-#[inline]
+#[inline(never)]
 pub(crate) fn weighted_sq_dist<C: AsRef<[f64]>>(
     columns: &[C],
     weights: &[f64],

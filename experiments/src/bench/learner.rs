@@ -1,8 +1,67 @@
-//! The `learner` section of `afford bench` (placeholder until its issue lands).
+//! The `learner` section of `afford bench`: the 5-start fit at n = 2000, d = 151 and 20,000
+//! posterior queries against 2000 points with 12 active features, on the issue's synthetic
+//! data (x ~ N(0, I_d), three relevant features, one trial per point).
 
-use super::Figure;
+use afford_learner::synthetic::three_feature;
+use afford_learner::{FitParams, Prior, SmoothedBeta};
+use anyhow::Result;
+use std::hint::black_box;
+
+use super::{Figure, median_seconds};
+
+/// Seed of the training data of both measurements.
+const DATA_SEED: u64 = 1;
 
 /// Measures the learner figures.
-pub fn run() -> anyhow::Result<Vec<Figure>> {
-    anyhow::bail!("the learner benchmarks are not built yet")
+pub fn run() -> Result<Vec<Figure>> {
+    let mut figures = fit_figures()?;
+    figures.push(predict_figure()?);
+    Ok(figures)
+}
+
+/// The fit time (median of 3 after a warm-up) with the fit's loss, iterations and number of
+/// active features, so that a faster fit is seen to be the same fit.
+fn fit_figures() -> Result<Vec<Figure>> {
+    let data = three_feature(2000, 151, DATA_SEED);
+    let params = FitParams::default();
+    let fit = params.fit(&data)?;
+    let seconds = median_seconds(3, || {
+        black_box(params.fit(&data).ok());
+    });
+    Ok(vec![
+        Figure::new("learner.fit_s_n2000_d151", seconds, "s", Some("<= 2")),
+        Figure::new("learner.fit_loss_n2000_d151", fit.loss, "loss", None),
+        Figure::new(
+            "learner.fit_iterations_n2000_d151",
+            fit.iterations as f64,
+            "iterations",
+            None,
+        ),
+        Figure::new(
+            "learner.fit_active_n2000_d151",
+            fit.active.len() as f64,
+            "features",
+            None,
+        ),
+    ])
+}
+
+/// 20,000 queries of d = 151 raw features against n = 2000 points, 12 features active.
+fn predict_figure() -> Result<Figure> {
+    let d = 151;
+    let data = three_feature(2000, d, DATA_SEED);
+    let weights: Vec<f64> = (0..d)
+        .map(|j| if j % 13 == 0 { 0.5 } else { 0.0 })
+        .collect();
+    let model = SmoothedBeta::new(data, weights, Prior::default(), None)?;
+    let queries = three_feature(20_000, d, DATA_SEED + 1).x;
+    let seconds = median_seconds(7, || {
+        black_box(model.posteriors(&queries));
+    });
+    Ok(Figure::new(
+        "learner.predict_ms_20000x2000",
+        seconds * 1e3,
+        "ms",
+        Some("<= 40"),
+    ))
 }
