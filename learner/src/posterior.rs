@@ -3,7 +3,7 @@
 use rand::Rng;
 use rand_distr::Distribution;
 use serde::{Deserialize, Serialize};
-use statrs::distribution::{Beta as StatrsBeta, ContinuousCDF};
+use statrs::distribution::{Beta as StatrsBeta, Continuous, ContinuousCDF};
 
 /// A Beta(α, β) distribution over the success probability p at one point.
 ///
@@ -49,6 +49,14 @@ impl Posterior {
         }
     }
 
+    /// The density of Beta(α, β) at `p` (0 outside [0, 1]).
+    pub fn density(&self, p: f64) -> f64 {
+        match StatrsBeta::new(self.alpha, self.beta) {
+            Ok(dist) if (0.0..=1.0).contains(&p) => dist.pdf(p),
+            _ => 0.0,
+        }
+    }
+
     /// One draw of p from Beta(α, β), using `rng`.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         match rand_distr::Beta::new(self.alpha, self.beta) {
@@ -83,6 +91,13 @@ mod tests {
         // Beta(2, 1) has cdf x^2, so its q-quantile is sqrt(q).
         let p = Posterior::new(2.0, 1.0);
         assert!((p.quantile(0.81) - 0.9).abs() < 1e-9);
+    }
+
+    #[test]
+    fn density_of_beta_2_1_is_2p() {
+        let p = Posterior::new(2.0, 1.0);
+        assert!((p.density(0.3) - 0.6).abs() < 1e-12);
+        assert_eq!(p.density(1.5), 0.0);
     }
 
     #[test]

@@ -1,10 +1,214 @@
-//! `afford learner` (placeholder until its issue lands).
+//! `afford learner`: the smoothed Beta learner on CSV files: predict, leave-one-out, fit.
+
+use afford_learner::{FitParams, Prior, SmoothedBeta, Stop, loo_loss_grad};
+use anyhow::{Result, bail};
+use clap::Subcommand;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+use crate::io::{print_json, write_atomic, write_json_atomic};
+use crate::learner_csv::{parse_prior, predictions_csv, read_queries, read_training, read_weights};
 
 /// Arguments of `afford learner`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    #[command(subcommand)]
+    command: LearnerCommand,
+}
+
+#[derive(Subcommand, Debug)]
+enum LearnerCommand {
+    /// Posteriors at query points, from training data and weights or from a fitted model.
+    Predict(PredictArgs),
+    /// The leave-one-out loss and its gradient at given weights (one JSON object).
+    Loo(LooArgs),
+    /// Choose the weights by minimising the leave-one-out loss; write the model.
+    Fit(FitArgs),
+}
+
+/// `afford learner predict`.
+#[derive(clap::Args, Debug)]
+struct PredictArgs {
+    /// Training CSV `x0,…,x{d-1},successes,failures` (with --weights).
+    #[arg(
+        long,
+        value_name = "T.csv",
+        requires = "weights",
+        conflicts_with = "model"
+    )]
+    train: Option<PathBuf>,
+    /// Weights CSV: one row of d numbers ≥ 0 (header optional).
+    #[arg(
+        long,
+        value_name = "W.csv",
+        requires = "train",
+        conflicts_with = "model"
+    )]
+    weights: Option<PathBuf>,
+    /// A fitted model (from `afford learner fit`).
+    #[arg(long, value_name = "M.json", required_unless_present = "train")]
+    model: Option<PathBuf>,
+    /// Query CSV `x0,…,x{d-1}`.
+    #[arg(long, value_name = "Q.csv")]
+    query: PathBuf,
+    /// Prior Beta(A, B), both > 0 (default 1,1; not with --model, which holds its prior).
+    #[arg(long, value_name = "A,B", conflicts_with = "model")]
+    prior: Option<String>,
+    /// Output CSV `alpha,beta,mean,var`.
+    #[arg(long, value_name = "P.csv")]
+    out: PathBuf,
+}
+
+/// `afford learner loo`.
+#[derive(clap::Args, Debug)]
+struct LooArgs {
+    /// Training CSV `x0,…,x{d-1},successes,failures`.
+    #[arg(long, value_name = "T.csv")]
+    train: PathBuf,
+    /// Weights CSV: one row of d numbers ≥ 0 (header optional).
+    #[arg(long, value_name = "W.csv")]
+    weights: PathBuf,
+    /// Prior Beta(A, B), both > 0.
+    #[arg(long, value_name = "A,B", default_value = "1,1")]
+    prior: String,
+}
+
+/// `afford learner fit`.
+#[derive(clap::Args, Debug)]
+struct FitArgs {
+    /// Training CSV `x0,…,x{d-1},successes,failures`.
+    #[arg(long, value_name = "T.csv")]
+    train: PathBuf,
+    /// Prior Beta(A, B), both > 0.
+    #[arg(long, value_name = "A,B", default_value = "1,1")]
+    prior: String,
+    /// Random starts; the best loss wins.
+    #[arg(long, default_value_t = 5)]
+    restarts: usize,
+    /// Seed of the random starts.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Z-score the features first; the model stores that and takes raw features.
+    #[arg(long)]
+    standardize: bool,
+    /// Iteration limit per start.
+    #[arg(long, default_value_t = FitParams::default().max_iter)]
+    max_iter: usize,
+    /// Output model JSON.
+    #[arg(long, value_name = "M.json")]
+    out: PathBuf,
+}
 
 /// Runs `afford learner`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`afford learner` is not built yet")
+pub fn run(args: Args) -> Result<()> {
+    match args.command {
+        LearnerCommand::Predict(a) => predict(a),
+        LearnerCommand::Loo(a) => loo(a),
+        LearnerCommand::Fit(a) => fit(a),
+    }
+}
+
+fn load_model(path: &Path) -> Result<SmoothedBeta> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(e) => bail!("{}: cannot read: {e}", path.display()),
+    };
+    match serde_json::from_str(&text) {
+        Ok(model) => Ok(model),
+        Err(e) => bail!("{}:{}: not a valid model: {e}", path.display(), e.line()),
+    }
+}
+
+/// Builds a model from training data and weights, naming the file on an error.
+fn model_from_files(train: &Path, weights: &Path, prior: Prior) -> Result<SmoothedBeta> {
+    let data = read_training(train)?;
+    let w = read_weights(weights, data.d)?;
+    match SmoothedBeta::new(data, w, prior, None) {
+        Ok(model) => Ok(model),
+        Err(e) => bail!("{}: {e}", train.display()),
+    }
+}
+
+fn predict(args: PredictArgs) -> Result<()> {
+    let model = match (&args.model, &args.train, &args.weights) {
+        (Some(path), _, _) => load_model(path)?,
+        (None, Some(train), Some(weights)) => {
+            let prior = parse_prior(args.prior.as_deref().unwrap_or("1,1"))?;
+            model_from_files(train, weights, prior)?
+        }
+        _ => bail!("predict needs --model, or --train with --weights"),
+    };
+    let queries = read_queries(&args.query, model.d())?;
+    let posteriors = model.posteriors(&queries);
+    write_atomic(&args.out, predictions_csv(&posteriors).as_bytes())
+}
+
+#[derive(Serialize)]
+struct LooOutput {
+    loss: f64,
+    grad: Vec<f64>,
+}
+
+fn loo(args: LooArgs) -> Result<()> {
+    let prior = parse_prior(&args.prior)?;
+    let data = read_training(&args.train)?;
+    let weights = read_weights(&args.weights, data.d)?;
+    let (loss, grad) = match loo_loss_grad(&data, &weights, prior) {
+        Ok(result) => result,
+        Err(e) => bail!("{}: {e}", args.train.display()),
+    };
+    print_json(&LooOutput { loss, grad })
+}
+
+#[derive(Serialize)]
+struct StartOutput {
+    loss: f64,
+    iterations: usize,
+    active: Vec<usize>,
+    stop: Stop,
+}
+
+#[derive(Serialize)]
+struct FitOutput<'a> {
+    loss: f64,
+    weights: &'a [f64],
+    active: &'a [usize],
+    iterations: usize,
+    best_start: usize,
+    standardize: bool,
+    starts: Vec<StartOutput>,
+}
+
+fn fit(args: FitArgs) -> Result<()> {
+    let prior = parse_prior(&args.prior)?;
+    let data = read_training(&args.train)?;
+    let params = FitParams::default()
+        .prior(prior)
+        .restarts(args.restarts)
+        .seed(args.seed)
+        .standardize(args.standardize)
+        .max_iter(args.max_iter);
+    let fit = match params.fit(&data) {
+        Ok(fit) => fit,
+        Err(e) => bail!("{}: {e}", args.train.display()),
+    };
+    write_json_atomic(&args.out, &fit.model)?;
+    print_json(&FitOutput {
+        loss: fit.loss,
+        weights: fit.model.weights(),
+        active: &fit.active,
+        iterations: fit.iterations,
+        best_start: fit.best,
+        standardize: args.standardize,
+        starts: fit
+            .starts
+            .iter()
+            .map(|s| StartOutput {
+                loss: s.loss,
+                iterations: s.iterations,
+                active: s.active.clone(),
+                stop: s.stop,
+            })
+            .collect(),
+    })
 }

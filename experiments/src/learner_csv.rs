@@ -1,0 +1,202 @@
+//! The learner's CSV files (DESIGN.md "Formats"): training, queries, weights, predictions,
+//! read with errors that name the file, the line and the problem.
+
+use afford_learner::{Dataset, Posterior, Prior};
+use anyhow::{Result, bail};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The non-blank lines of a file with their 1-based line numbers.
+struct Lines {
+    file: String,
+    lines: Vec<(usize, Vec<String>)>,
+}
+
+impl Lines {
+    fn read(path: &Path) -> Result<Self> {
+        let file = path.display().to_string();
+        let text = match std::fs::read_to_string(path) {
+            Ok(text) => text,
+            Err(e) => bail!("{file}: cannot read: {e}"),
+        };
+        let lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, line)| !line.trim().is_empty())
+            .map(|(i, line)| {
+                (
+                    i + 1,
+                    line.split(',').map(|f| f.trim().to_string()).collect(),
+                )
+            })
+            .collect();
+        Ok(Self { file, lines })
+    }
+
+    /// Parses the fields of a row as finite numbers, naming the column of a bad one.
+    fn numbers(&self, line: usize, fields: &[String], names: &[String]) -> Result<Vec<f64>> {
+        fields
+            .iter()
+            .zip(names)
+            .map(|(field, name)| match field.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(v) => bail!("{}:{line}: column {name}: {v} is not finite", self.file),
+                Err(_) => bail!(
+                    "{}:{line}: column {name}: '{field}' is not a number",
+                    self.file
+                ),
+            })
+            .collect()
+    }
+
+    fn check_width(&self, line: usize, fields: &[String], width: usize) -> Result<()> {
+        if fields.len() != width {
+            bail!(
+                "{}:{line}: expected {width} fields (as the header), found {}",
+                self.file,
+                fields.len()
+            );
+        }
+        Ok(())
+    }
+}
+
+/// `x0,…,x{d-1}` for the first `d` header fields, or an error naming the first wrong one.
+fn check_feature_header(file: &str, header: &[String], d: usize) -> Result<()> {
+    for (j, name) in header.iter().take(d).enumerate() {
+        if *name != format!("x{j}") {
+            bail!(
+                "{file}:1: header field {} is '{name}', expected 'x{j}'",
+                j + 1
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Reads a training file: header `x0,…,x{d-1},successes,failures`, one point per row, finite
+/// features, counts finite and ≥ 0.
+pub fn read_training(path: &Path) -> Result<Dataset> {
+    let lines = Lines::read(path)?;
+    let file = &lines.file;
+    let Some((_, header)) = lines.lines.first() else {
+        bail!("{file}:1: missing header x0,...,x{{d-1}},successes,failures");
+    };
+    let width = header.len();
+    if width < 3 || header[width - 2] != "successes" || header[width - 1] != "failures" {
+        bail!("{file}:1: header must be x0,...,x{{d-1}},successes,failures");
+    }
+    let d = width - 2;
+    check_feature_header(file, header, d)?;
+    let mut data = Dataset::new(d);
+    for (line, fields) in &lines.lines[1..] {
+        lines.check_width(*line, fields, width)?;
+        let values = lines.numbers(*line, fields, header)?;
+        let (s, u) = (values[d], values[d + 1]);
+        for (name, v) in [("successes", s), ("failures", u)] {
+            if v < 0.0 {
+                bail!("{file}:{line}: column {name}: {v} is negative");
+            }
+        }
+        data.x.extend_from_slice(&values[..d]);
+        data.successes.push(s);
+        data.failures.push(u);
+    }
+    Ok(data)
+}
+
+/// Reads a query file: header `x0,…,x{d-1}` with `d = expected_d`, finite values; returns the
+/// row-major values.
+pub fn read_queries(path: &Path, expected_d: usize) -> Result<Vec<f64>> {
+    let lines = Lines::read(path)?;
+    let file = &lines.file;
+    let Some((_, header)) = lines.lines.first() else {
+        bail!("{file}:1: missing header x0,...,x{{d-1}}");
+    };
+    check_feature_header(file, header, header.len())?;
+    if header.len() != expected_d {
+        bail!(
+            "{file}:1: the header has {} features, the model has {expected_d}",
+            header.len()
+        );
+    }
+    let mut xs = Vec::new();
+    for (line, fields) in &lines.lines[1..] {
+        lines.check_width(*line, fields, expected_d)?;
+        xs.extend(lines.numbers(*line, fields, header)?);
+    }
+    Ok(xs)
+}
+
+/// Reads a weights file: one row of d finite numbers ≥ 0, after an optional header row.
+pub fn read_weights(path: &Path, d: usize) -> Result<Vec<f64>> {
+    let lines = Lines::read(path)?;
+    let file = &lines.file;
+    let mut rows = lines.lines.iter();
+    let Some(mut first) = rows.next() else {
+        bail!("{file}:1: empty; expected one row of {d} weights");
+    };
+    let is_header = first.1.iter().any(|f| f.parse::<f64>().is_err());
+    if is_header {
+        first = match rows.next() {
+            Some(row) => row,
+            None => bail!("{file}:{}: header but no row of weights", first.0),
+        };
+    }
+    let (line, fields) = first;
+    if fields.len() != d {
+        bail!(
+            "{file}:{line}: expected {d} weights (one per feature), found {}",
+            fields.len()
+        );
+    }
+    let names: Vec<String> = (0..d).map(|j| format!("w{j}")).collect();
+    let weights = lines.numbers(*line, fields, &names)?;
+    if let Some(j) = weights.iter().position(|&w| w < 0.0) {
+        bail!(
+            "{file}:{line}: weight {j} is {}; weights must be >= 0",
+            weights[j]
+        );
+    }
+    if let Some((extra, _)) = rows.next() {
+        bail!("{file}:{extra}: expected a single row of weights");
+    }
+    Ok(weights)
+}
+
+/// Parses `--prior A,B` into a checked prior.
+pub fn parse_prior(text: &str) -> Result<Prior> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let values: Vec<f64> = parts.iter().filter_map(|p| p.parse().ok()).collect();
+    match values[..] {
+        [alpha, beta] if parts.len() == 2 => match Prior::new(alpha, beta) {
+            Ok(prior) => Ok(prior),
+            Err(_) => bail!("--prior {text}: both shapes must be positive and finite"),
+        },
+        _ => bail!("--prior {text}: expected two numbers A,B"),
+    }
+}
+
+/// The predictions file: `alpha,beta,mean,var`, shortest round-trip numbers.
+pub fn predictions_csv(posteriors: &[Posterior]) -> String {
+    let mut out = String::from("alpha,beta,mean,var\n");
+    for p in posteriors {
+        // Writing to a String cannot fail.
+        let _ = writeln!(out, "{},{},{},{}", p.alpha, p.beta, p.mean(), p.variance());
+    }
+    out
+}
+
+/// A training file of `data` (header `x0,…,successes,failures`), shortest round-trip numbers.
+pub fn training_csv(data: &Dataset) -> String {
+    let mut out = String::new();
+    let names: Vec<String> = (0..data.d).map(|j| format!("x{j}")).collect();
+    let _ = writeln!(out, "{},successes,failures", names.join(","));
+    for i in 0..data.n() {
+        for v in data.row(i) {
+            let _ = write!(out, "{v},");
+        }
+        let _ = writeln!(out, "{},{}", data.successes[i], data.failures[i]);
+    }
+    out
+}
