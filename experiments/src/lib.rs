@@ -11,5 +11,6 @@ pub mod cli;
 pub mod cmd;
 pub mod config;
 pub mod io;
+pub mod learner_csv;
 pub mod plot;
 pub mod run_folder;
