@@ -2,3 +2,47 @@
 //! rapier3d, behind a gym-style `reset`/`step` API.
 //!
 //! Invariant: this crate knows nothing about learning, features or strategies.
+//!
+//! # Design
+//! - **Physics decides.** A grasp trial only moves a kinematic palm and drives two fingers on
+//!   prismatic joints with force-limited velocity motors; the object is a free dynamic body
+//!   throughout (never welded, attached or made kinematic). Whether it comes up is decided by
+//!   rapier's contacts, friction (the smaller coefficient of the two surfaces), motors and
+//!   gravity. The descent is not simulated: a shape cast of the open hand finds where it first
+//!   touches the object or reaches the fingertip clearance above the table.
+//! - **Scenes are values.** `reset` draws a scene (object, stable pose, jittered
+//!   camera and light) from a scene seed; every trial builds a fresh rapier world from it, so no
+//!   simulator state (warm starts, contact caches) leaks between trials, the ground truth's
+//!   Monte-Carlo samples are independent of each other and of thread scheduling, and the same
+//!   seed gives the same bytes.
+//! - **Rendering is analytic.** The table is a plane and every part a closed-form shape (the
+//!   convex hulls are the physics' own hulls); the object is ray cast only inside its projected
+//!   bounding box and shadow rays only inside its projected shadow (module `render`).
+//! - Units are metres, kilograms, seconds; world y is up and the table top is y = 0; the hand
+//!   closes along world x, the camera looks from +z.
+
+mod camera;
+mod check;
+mod config;
+mod env;
+mod error;
+mod grasp;
+mod math;
+mod objects;
+mod render;
+mod spaces;
+mod vec_env;
+mod world;
+
+pub use camera::Camera;
+pub use check::check_env;
+pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig};
+pub use env::{Action, Frame, GraspEnv, Info, Observation, Step, Truth};
+pub use error::EnvError;
+pub use grasp::Reason;
+pub use objects::{
+    Geometry, ObjectSet, ObjectSpec, Part, Pattern, Rest, TEST_OBJECTS, TRAIN_OBJECTS, catalogue,
+    find_object, object_index,
+};
+pub use spaces::{ActionSpace, ObservationSpace};
+pub use vec_env::VecEnv;

@@ -1,0 +1,461 @@
+//! The gym-style environment: `reset` draws a scene, `step` runs one grasp, plus ground truth.
+
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::camera::Camera;
+use crate::config::EnvConfig;
+use crate::error::EnvError;
+use crate::grasp::{Reason, TrialOutcome, TrialView, run_trial};
+use crate::math::{Pose, arr3, derive_seed};
+use crate::objects::{ObjectSpec, catalogue, find_object};
+use crate::render::{Images, LocalShape, Solid, render};
+use crate::spaces::{ActionSpace, ObservationSpace};
+use crate::world::{PreparedObject, Scene};
+
+/// Stream ids of [`derive_seed`] within one scene seed.
+const SCENE_STREAM: u64 = 1;
+const CONTROL_STREAM: u64 = 2;
+
+/// A grasp attempt at a pixel of the current observation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Action {
+    /// `[u, v]` = `[column, row]`, from the top left.
+    pub pixel: [u32; 2],
+}
+
+/// What the camera sees: RGB, depth and mask from the same rays, and the camera model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Observation {
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Row-major RGB, `height * width * 3` bytes.
+    pub rgb: Vec<u8>,
+    /// Row-major depth along the optical axis, metres; `+inf` where the ray meets nothing.
+    pub depth: Vec<f32>,
+    /// Row-major object id per pixel (catalogue index + 1); 0 on table and background.
+    pub mask: Vec<u8>,
+    /// The camera.
+    pub camera: Camera,
+}
+
+/// One RGB frame of a trial, with the hand drawn (`step_with_frames`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Simulated time since the hand closed began, seconds.
+    pub time: f64,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Row-major RGB.
+    pub rgb: Vec<u8>,
+}
+
+/// What happened in an episode so far.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Info {
+    /// Whether the grasp succeeded (false at reset).
+    pub success: bool,
+    /// The object's catalogue name.
+    pub object: String,
+    /// The object's resting pose (for example `upright`, `lying`).
+    pub rest: String,
+    /// The seed that fixes the scene and the grasp's control noise.
+    pub scene_seed: u64,
+    /// The selected pixel (`None` at reset).
+    pub pixel: Option<[u32; 2]>,
+    /// The point the hand actually aimed at: the 3-D point under the pixel plus the control
+    /// noise on the table plane (`None` at reset, or if the pixel's ray meets nothing).
+    pub actual_point: Option<[f64; 3]>,
+    /// The pixel of `actual_point`, if it is inside the image.
+    pub actual_pixel: Option<[u32; 2]>,
+    /// Rise of the object's centre of mass, metres.
+    pub lift: f64,
+    /// Why the grasp ended so. At reset, before any grasp, this is `Missed` and `pixel` is
+    /// `None`.
+    pub reason: Reason,
+    /// Simulated physics steps.
+    pub steps: u64,
+}
+
+/// The result of [`GraspEnv::step`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Step {
+    /// The scene as observed before the grasp (the episode is over; `reset` draws a new one).
+    pub observation: Observation,
+    /// 1.0 on success, 0.0 otherwise.
+    pub reward: f64,
+    /// Always true: one grasp per episode.
+    pub terminated: bool,
+    /// Always false: there is no time limit within an episode.
+    pub truncated: bool,
+    /// The outcome.
+    pub info: Info,
+}
+
+/// Monte-Carlo ground truth at a pixel.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Truth {
+    /// Success rate over the valid samples (NaN if none is valid).
+    pub p: f64,
+    /// Its standard error, `sqrt(p (1 - p) / n)` over the n valid samples.
+    pub stderr: f64,
+    /// Samples drawn.
+    pub samples: usize,
+    /// Samples left out because their physics went bad.
+    pub invalid: usize,
+}
+
+/// The grasp world behind a gym-style API.
+#[derive(Debug, Clone)]
+pub struct GraspEnv {
+    config: EnvConfig,
+    objects: Vec<PreparedObject>,
+    /// The reset stream: scene seeds are `derive_seed(stream_seed, counter)`.
+    stream_seed: u64,
+    stream_counter: u64,
+    scene: Scene,
+    observation: Observation,
+    images: Images,
+    done: bool,
+}
+
+impl GraspEnv {
+    /// A world drawing its scenes from `config.objects` (catalogue names), reset with seed 0.
+    pub fn new(config: EnvConfig) -> Result<Self, EnvError> {
+        config.check()?;
+        let specs = config
+            .objects
+            .iter()
+            .map(|name| find_object(name).cloned())
+            .collect::<Result<Vec<_>, _>>()?;
+        Self::with_objects(config, specs)
+    }
+
+    /// A world drawing its scenes from the given object specifications (for example a catalogue
+    /// object made narrower); `config.objects` is then not used. Reset with seed 0.
+    pub fn with_objects(config: EnvConfig, specs: Vec<ObjectSpec>) -> Result<Self, EnvError> {
+        config.check()?;
+        if specs.is_empty() {
+            return Err(EnvError::InvalidArgument("no objects given".into()));
+        }
+        let objects = specs
+            .into_iter()
+            .map(|spec| {
+                let id = catalogue()
+                    .iter()
+                    .position(|o| o.name == spec.name)
+                    .map_or(255, |i| i as u8 + 1);
+                PreparedObject::new(spec, id)
+            })
+            .collect::<Vec<_>>();
+        let scene = Scene::random(&config, &objects, 0, &mut StdRng::seed_from_u64(0));
+        let camera = scene.camera.clone();
+        let mut env = Self {
+            observation: Observation {
+                width: camera.width,
+                height: camera.height,
+                rgb: Vec::new(),
+                depth: Vec::new(),
+                mask: Vec::new(),
+                camera,
+            },
+            config,
+            objects,
+            scene,
+            images: Images::default(),
+            done: false,
+            stream_seed: 0,
+            stream_counter: 0,
+        };
+        env.reset(Some(0));
+        Ok(env)
+    }
+
+    /// Starts an episode: a new scene (object, stable pose, light and camera jitter) from `seed`,
+    /// or from the current stream if `None`. A given seed makes this and every later scene
+    /// reproducible; the scene seed also fixes the control noise of the next grasp.
+    pub fn reset(&mut self, seed: Option<u64>) -> (Observation, Info) {
+        let scene_seed = match seed {
+            Some(s) => {
+                self.stream_seed = s;
+                self.stream_counter = 0;
+                s
+            }
+            None => {
+                self.stream_counter += 1;
+                derive_seed(derive_seed(self.stream_seed, 0), self.stream_counter)
+            }
+        };
+        let mut rng = StdRng::seed_from_u64(derive_seed(scene_seed, SCENE_STREAM));
+        self.scene = Scene::random(&self.config, &self.objects, scene_seed, &mut rng);
+        self.done = false;
+        let object = &self.objects[self.scene.object];
+        let solids = object.solids(&self.scene.pose);
+        render(
+            &self.scene.camera,
+            &self.scene.light(&self.config),
+            &solids,
+            &mut self.images,
+        );
+        let camera = &self.scene.camera;
+        self.observation.width = camera.width;
+        self.observation.height = camera.height;
+        self.observation.camera = camera.clone();
+        self.observation.rgb.clone_from(&self.images.rgb);
+        self.observation.depth.clone_from(&self.images.depth);
+        self.observation.mask.clone_from(&self.images.mask);
+        (self.observation.clone(), self.reset_info())
+    }
+
+    fn reset_info(&self) -> Info {
+        let object = &self.objects[self.scene.object];
+        Info {
+            success: false,
+            object: object.spec.name.clone(),
+            rest: object
+                .spec
+                .rests
+                .get(self.scene.rest)
+                .map_or("upright", |r| r.name)
+                .to_string(),
+            scene_seed: self.scene.seed,
+            pixel: None,
+            actual_point: None,
+            actual_pixel: None,
+            lift: 0.0,
+            reason: Reason::Missed,
+            steps: 0,
+        }
+    }
+
+    /// One grasp at `action`'s pixel; an error for a pixel outside the image or when the
+    /// episode is over.
+    pub fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
+        self.step_observed(action, None)
+    }
+
+    /// Like [`GraspEnv::step`], and also returns RGB frames of the trial with the hand drawn,
+    /// one every `every` physics steps (at least 1).
+    pub fn step_with_frames(
+        &mut self,
+        action: &Action,
+        every: usize,
+    ) -> Result<(Step, Vec<Frame>), EnvError> {
+        let every = every.max(1) as u64;
+        let mut frames = Vec::new();
+        let camera = self.scene.camera.clone();
+        let light = self.scene.light(&self.config);
+        let object = self.objects[self.scene.object].clone();
+        let mut images = Images::default();
+        let mut counter = 0u64;
+        let mut draw = |view: &TrialView| {
+            counter += 1;
+            if !counter.is_multiple_of(every) {
+                return;
+            }
+            let pose = *view.world.bodies[view.object].position();
+            let mut solids = object.solids(&pose);
+            let palm = view.world.bodies[view.palm].position();
+            let mut parts = vec![(*palm, view.hand.palm_half)];
+            for f in view.fingers {
+                parts.push((*view.world.bodies[f].position(), view.hand.finger_half));
+            }
+            for (pose, half) in parts {
+                let shape = rapier3d::prelude::SharedShape::cuboid(half.x, half.y, half.z);
+                solids.push(Solid::new(
+                    LocalShape::Cuboid { half },
+                    &shape,
+                    &pose,
+                    [90, 90, 100],
+                    crate::objects::Pattern::Plain,
+                    0,
+                ));
+            }
+            render(&camera, &light, &solids, &mut images);
+            frames.push(Frame {
+                time: view.time,
+                width: camera.width,
+                height: camera.height,
+                rgb: images.rgb.clone(),
+            });
+        };
+        let step = self.step_observed(action, Some(&mut draw))?;
+        Ok((step, frames))
+    }
+
+    fn step_observed(
+        &mut self,
+        action: &Action,
+        observe: Option<&mut dyn FnMut(&TrialView)>,
+    ) -> Result<Step, EnvError> {
+        self.action_space().check(action)?;
+        if self.done {
+            return Err(EnvError::NeedsReset);
+        }
+        self.done = true;
+        let noise = self.draw_noise_from_stream();
+        let (outcome, actual) = self.trial(action.pixel, noise, observe);
+        let mut info = self.reset_info();
+        info.pixel = Some(action.pixel);
+        info.actual_point = actual;
+        info.actual_pixel = actual
+            .and_then(|p| self.scene.camera.project(p))
+            .and_then(|uv| self.scene.camera.pixel_of(uv));
+        info.success = outcome.reason == Reason::Success;
+        info.reason = outcome.reason;
+        info.lift = outcome.lift;
+        info.steps = outcome.steps;
+        Ok(Step {
+            observation: self.observation.clone(),
+            reward: if info.success { 1.0 } else { 0.0 },
+            terminated: true,
+            truncated: false,
+            info,
+        })
+    }
+
+    /// The control noise of the scene's grasp, fixed by the scene seed.
+    fn draw_noise_from_stream(&self) -> [f64; 2] {
+        let mut rng = StdRng::seed_from_u64(derive_seed(self.scene.seed, CONTROL_STREAM));
+        draw_noise(&mut rng, self.config.noise)
+    }
+
+    /// The 3-D point under `pixel`: the first surface its ray meets (object or table).
+    pub fn point_at(&self, pixel: [u32; 2]) -> Option<[f64; 3]> {
+        let (origin, dir) = self.scene.camera.ray(pixel);
+        let o = crate::math::vec3(origin);
+        let d = crate::math::vec3(dir);
+        let solids = self.objects[self.scene.object].solids(&self.scene.pose);
+        let t_table = if d.y < 0.0 { -o.y / d.y } else { f32::INFINITY };
+        let t = match crate::render::cast(&solids, o, d, t_table) {
+            Some((t, ..)) => t,
+            None => {
+                let p = o + d * t_table;
+                let on_table = t_table.is_finite()
+                    && p.x.abs() <= crate::render::TABLE_HALF[0]
+                    && p.z.abs() <= crate::render::TABLE_HALF[1];
+                if !on_table {
+                    return None;
+                }
+                t_table
+            }
+        };
+        Some(arr3(o + d * t))
+    }
+
+    /// One trial from the post-reset scene at `pixel` with control noise `noise` (metres, x
+    /// and z): the outcome and the aimed point.
+    fn trial(
+        &self,
+        pixel: [u32; 2],
+        noise: [f64; 2],
+        observe: Option<&mut dyn FnMut(&TrialView)>,
+    ) -> (TrialOutcome, Option<[f64; 3]>) {
+        let Some(point) = self.point_at(pixel) else {
+            return (
+                TrialOutcome {
+                    reason: Reason::Invalid,
+                    lift: 0.0,
+                    steps: 0,
+                },
+                None,
+            );
+        };
+        let actual = [point[0] + noise[0], point[1], point[2] + noise[1]];
+        let object = &self.objects[self.scene.object];
+        let outcome = run_trial(
+            &self.config,
+            object,
+            &self.scene.pose,
+            [actual[0] as f32, actual[2] as f32],
+            observe,
+        );
+        (outcome, Some(actual))
+    }
+
+    /// The current observation (of the last reset).
+    pub fn observation(&self) -> &Observation {
+        &self.observation
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// The pixels of the image.
+    pub fn action_space(&self) -> ActionSpace {
+        ActionSpace {
+            width: self.config.camera.width,
+            height: self.config.camera.height,
+        }
+    }
+
+    /// Images of the configured size with ids of the configured objects.
+    pub fn observation_space(&self) -> ObservationSpace {
+        ObservationSpace {
+            width: self.config.camera.width,
+            height: self.config.camera.height,
+            ids: self.objects.iter().map(|o| o.id).collect(),
+        }
+    }
+
+    /// The world pose of the object in the current scene (translation, axis-angle rotation).
+    pub fn object_pose(&self) -> ([f64; 3], [f64; 3]) {
+        let pose: Pose = self.scene.pose;
+        (arr3(pose.translation), arr3(pose.rotation.to_scaled_axis()))
+    }
+
+    /// Ground truth: the success rate at `pixel` of the current scene over `samples` trials
+    /// with independent control noise, each from the post-reset scene, run in parallel. The
+    /// result depends only on the scene, `pixel`, `samples` and `seed`, not on the thread count.
+    /// Invalid samples are left out of `p` and counted.
+    pub fn success_probability(
+        &self,
+        pixel: [u32; 2],
+        samples: usize,
+        seed: u64,
+    ) -> Result<Truth, EnvError> {
+        self.action_space().check(&Action { pixel })?;
+        if samples == 0 {
+            return Err(EnvError::InvalidArgument("samples must be > 0".into()));
+        }
+        let reasons: Vec<Reason> = (0..samples)
+            .into_par_iter()
+            .map(|i| {
+                let mut rng = StdRng::seed_from_u64(derive_seed(seed, i as u64));
+                let noise = draw_noise(&mut rng, self.config.noise);
+                self.trial(pixel, noise, None).0.reason
+            })
+            .collect();
+        Ok(truth_of(&reasons))
+    }
+}
+
+/// The summary of trial outcomes: success rate over the valid ones and its standard error.
+pub(crate) fn truth_of(reasons: &[Reason]) -> Truth {
+    let invalid = reasons.iter().filter(|r| **r == Reason::Invalid).count();
+    let valid = reasons.len() - invalid;
+    let successes = reasons.iter().filter(|r| **r == Reason::Success).count();
+    let p = successes as f64 / valid as f64;
+    Truth {
+        p,
+        stderr: (p * (1.0 - p) / valid as f64).sqrt(),
+        samples: reasons.len(),
+        invalid,
+    }
+}
+
+/// Gaussian control noise of standard deviation `sigma` along x and z.
+fn draw_noise(rng: &mut StdRng, sigma: f64) -> [f64; 2] {
+    let a: f64 = StandardNormal.sample(rng);
+    let b: f64 = StandardNormal.sample(rng);
+    [sigma * a, sigma * b]
+}

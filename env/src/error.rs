@@ -1,0 +1,58 @@
+//! The error type of the world: bad configuration, unknown objects, actions outside the space.
+
+use thiserror::Error;
+
+/// Everything that can go wrong when building or driving a [`crate::GraspEnv`].
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum EnvError {
+    /// An object name that is not in the catalogue.
+    #[error("unknown object `{name}`; known objects: {known}")]
+    UnknownObject {
+        /// The name asked for.
+        name: String,
+        /// The catalogue's names, comma separated.
+        known: String,
+    },
+    /// A configuration value outside its allowed range.
+    #[error("invalid configuration: {field} = {value}: {problem}")]
+    InvalidConfig {
+        /// Dotted name of the field, as in `ENV.toml` (for example `hand.closing_force`).
+        field: String,
+        /// The offending value, printed.
+        value: String,
+        /// What is required of it.
+        problem: String,
+    },
+    /// An action whose pixel is outside the image.
+    #[error("pixel [{u}, {v}] is outside the {width}x{height} image (u < {width}, v < {height})")]
+    ActionOutOfSpace {
+        /// Column asked for.
+        u: u32,
+        /// Row asked for.
+        v: u32,
+        /// Image width.
+        width: u32,
+        /// Image height.
+        height: u32,
+    },
+    /// `step` called after the episode ended, without a `reset`.
+    #[error("the episode is over: call reset before step")]
+    NeedsReset,
+    /// A parameter of a call outside its range (for example zero Monte-Carlo samples).
+    #[error("invalid argument: {0}")]
+    InvalidArgument(String),
+    /// `check_env` found a violation of the gym contract.
+    #[error("check_env: {0}")]
+    CheckFailed(String),
+}
+
+impl EnvError {
+    /// An [`EnvError::InvalidConfig`] for `field` holding `value`.
+    pub(crate) fn config(field: &str, value: impl std::fmt::Display, problem: &str) -> Self {
+        Self::InvalidConfig {
+            field: field.to_string(),
+            value: value.to_string(),
+            problem: problem.to_string(),
+        }
+    }
+}

@@ -1,0 +1,491 @@
+//! The software camera: analytic ray casting of the table and of each part's own shape, Lambert
+//! shading with a directional light, ambient term and cast shadows.
+//!
+//! Rays are never sent through a scene-wide query pipeline: the table is a plane intersected in
+//! closed form, object parts are tested only inside the object's projected bounding box, and
+//! shadow rays only for table points inside the projected shadow of the object's bounding box.
+//! Parts are intersected analytically (spheres, boxes, cylinders, and convex hulls as the
+//! intersection of their face half-spaces, taken from the very hull the physics uses), so RGB,
+//! depth and mask come from one ray per pixel and agree pixel for pixel.
+
+use std::sync::Arc;
+
+use rapier3d::math::Pose;
+use rapier3d::prelude::SharedShape;
+
+use crate::camera::Camera;
+use crate::math::Vec3;
+use crate::objects::{Geometry, Part, Pattern};
+
+type Mat3 = rapier3d::glamx::Mat3;
+
+/// Half extents of the table top (x, z), metres; its top is the plane y = 0.
+pub const TABLE_HALF: [f32; 2] = [0.6, 0.5];
+/// Grey of the table (zero saturation).
+pub const TABLE_GREY: u8 = 150;
+/// Grey of the background, where a ray meets nothing.
+pub const BACKGROUND_GREY: u8 = 45;
+
+/// A part's shape in closed form, in the part's frame.
+#[derive(Debug, Clone)]
+pub(crate) enum LocalShape {
+    Sphere {
+        radius: f32,
+    },
+    Cuboid {
+        half: Vec3,
+    },
+    Cylinder {
+        half_height: f32,
+        radius: f32,
+    },
+    /// Face planes `n · x <= d` of a convex hull.
+    Convex {
+        planes: Arc<[(Vec3, f32)]>,
+    },
+}
+
+impl LocalShape {
+    /// The closed form of `part`, whose physics shape is `shape`.
+    pub(crate) fn of(part: &Part, shape: &SharedShape) -> Self {
+        let f = |x: f64| x as f32;
+        match &part.geometry {
+            Geometry::Sphere { radius } => Self::Sphere { radius: f(*radius) },
+            Geometry::Cuboid { half } => Self::Cuboid {
+                half: Vec3::new(f(half[0]), f(half[1]), f(half[2])),
+            },
+            Geometry::Cylinder {
+                half_height,
+                radius,
+            } => Self::Cylinder {
+                half_height: f(*half_height),
+                radius: f(*radius),
+            },
+            Geometry::Frustum { .. } | Geometry::CutSphere { .. } | Geometry::Hull { .. } => {
+                let planes: Vec<(Vec3, f32)> = match shape.as_convex_polyhedron() {
+                    Some(poly) => poly
+                        .faces()
+                        .iter()
+                        .map(|face| {
+                            let vertex = poly.vertices_adj_to_face()
+                                [face.first_vertex_or_edge as usize]
+                                as usize;
+                            (face.normal, face.normal.dot(poly.points()[vertex]))
+                        })
+                        .collect(),
+                    None => Vec::new(),
+                };
+                Self::Convex {
+                    planes: planes.into(),
+                }
+            }
+        }
+    }
+
+    /// The first intersection with `t > t_min` of the local ray `o + t d` (d need not be unit),
+    /// as (t, outward normal).
+    #[inline]
+    fn intersect(&self, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, Vec3)> {
+        match self {
+            Self::Sphere { radius } => {
+                let a = d.dot(d);
+                let b = o.dot(d);
+                let c = o.dot(o) - radius * radius;
+                let disc = b * b - a * c;
+                if disc < 0.0 {
+                    return None;
+                }
+                let s = disc.sqrt();
+                let mut t = (-b - s) / a;
+                if t <= t_min {
+                    t = (-b + s) / a;
+                }
+                (t > t_min && t < t_max).then(|| (t, (o + d * t) / *radius))
+            }
+            Self::Cuboid { half } => {
+                let mut t0 = f32::NEG_INFINITY;
+                let mut t1 = f32::INFINITY;
+                let mut n0 = Vec3::ZERO;
+                let mut n1 = Vec3::ZERO;
+                for k in 0..3 {
+                    let (ok, dk, hk) = (o[k], d[k], half[k]);
+                    if dk.abs() < 1e-12 {
+                        if ok.abs() > hk {
+                            return None;
+                        }
+                        continue;
+                    }
+                    let inv = 1.0 / dk;
+                    let (mut ta, mut tb) = ((-hk - ok) * inv, (hk - ok) * inv);
+                    let mut sign = -1.0;
+                    if ta > tb {
+                        std::mem::swap(&mut ta, &mut tb);
+                        sign = 1.0;
+                    }
+                    if ta > t0 {
+                        t0 = ta;
+                        n0 = Vec3::ZERO;
+                        n0[k] = sign;
+                    }
+                    if tb < t1 {
+                        t1 = tb;
+                        n1 = Vec3::ZERO;
+                        n1[k] = -sign;
+                    }
+                }
+                finish(t0, n0, t1, n1, t_min, t_max)
+            }
+            Self::Cylinder {
+                half_height,
+                radius,
+            } => {
+                let mut t0 = f32::NEG_INFINITY;
+                let mut t1 = f32::INFINITY;
+                let mut n0 = Vec3::ZERO;
+                let mut n1 = Vec3::ZERO;
+                // Slab of the caps.
+                if d.y.abs() < 1e-12 {
+                    if o.y.abs() > *half_height {
+                        return None;
+                    }
+                } else {
+                    let inv = 1.0 / d.y;
+                    let (mut ta, mut tb) = ((-half_height - o.y) * inv, (half_height - o.y) * inv);
+                    let mut sign = -1.0;
+                    if ta > tb {
+                        std::mem::swap(&mut ta, &mut tb);
+                        sign = 1.0;
+                    }
+                    t0 = ta;
+                    n0 = Vec3::new(0.0, sign, 0.0);
+                    t1 = tb;
+                    n1 = Vec3::new(0.0, -sign, 0.0);
+                }
+                // Infinite side.
+                let a = d.x * d.x + d.z * d.z;
+                let b = o.x * d.x + o.z * d.z;
+                let c = o.x * o.x + o.z * o.z - radius * radius;
+                if a < 1e-12 {
+                    if c > 0.0 {
+                        return None;
+                    }
+                } else {
+                    let disc = b * b - a * c;
+                    if disc < 0.0 {
+                        return None;
+                    }
+                    let s = disc.sqrt();
+                    let (ta, tb) = ((-b - s) / a, (-b + s) / a);
+                    if ta > t0 {
+                        t0 = ta;
+                        let p = o + d * ta;
+                        n0 = Vec3::new(p.x, 0.0, p.z) / *radius;
+                    }
+                    if tb < t1 {
+                        t1 = tb;
+                        let p = o + d * tb;
+                        n1 = Vec3::new(p.x, 0.0, p.z) / *radius;
+                    }
+                }
+                finish(t0, n0, t1, n1, t_min, t_max)
+            }
+            Self::Convex { planes } => {
+                let mut t0 = f32::NEG_INFINITY;
+                let mut t1 = f32::INFINITY;
+                let mut n0 = Vec3::ZERO;
+                let mut n1 = Vec3::ZERO;
+                for &(n, h) in planes.iter() {
+                    let denom = n.dot(d);
+                    let dist = h - n.dot(o);
+                    if denom.abs() < 1e-12 {
+                        if dist < 0.0 {
+                            return None;
+                        }
+                        continue;
+                    }
+                    let t = dist / denom;
+                    if denom < 0.0 {
+                        if t > t0 {
+                            t0 = t;
+                            n0 = n;
+                        }
+                    } else if t < t1 {
+                        t1 = t;
+                        n1 = n;
+                    }
+                    if t0 > t1 {
+                        return None;
+                    }
+                }
+                finish(t0, n0, t1, n1, t_min, t_max)
+            }
+        }
+    }
+}
+
+/// The hit of the interval [t0, t1] (outward normals n0 at entry, n1 at exit) after `t_min`.
+#[inline]
+fn finish(t0: f32, n0: Vec3, t1: f32, n1: Vec3, t_min: f32, t_max: f32) -> Option<(f32, Vec3)> {
+    if t0 > t1 {
+        return None;
+    }
+    if t0 > t_min {
+        (t0 < t_max).then_some((t0, n0))
+    } else if t1 > t_min {
+        (t1 < t_max).then_some((t1, n1))
+    } else {
+        None
+    }
+}
+
+/// A part placed in the world, ready for ray casting.
+#[derive(Debug, Clone)]
+pub(crate) struct Solid {
+    pub(crate) shape: LocalShape,
+    /// Local to world rotation, and its transpose.
+    rot: Mat3,
+    rot_t: Mat3,
+    pos: Vec3,
+    pub(crate) colour: [u8; 3],
+    pub(crate) pattern: Pattern,
+    /// Mask id (0 is table and background).
+    pub(crate) id: u8,
+    pub(crate) aabb: (Vec3, Vec3),
+}
+
+impl Solid {
+    /// A solid of `shape` (closed form `local`) at world `pose`.
+    pub(crate) fn new(
+        local: LocalShape,
+        shape: &SharedShape,
+        pose: &Pose,
+        colour: [u8; 3],
+        pattern: Pattern,
+        id: u8,
+    ) -> Self {
+        let rot = Mat3::from_quat(pose.rotation);
+        let aabb = shape.compute_aabb(pose);
+        Self {
+            shape: local,
+            rot,
+            rot_t: rot.transpose(),
+            pos: pose.translation,
+            colour,
+            pattern,
+            id,
+            aabb: (aabb.mins, aabb.maxs),
+        }
+    }
+
+    /// The world ray `o + t d` in the part's frame.
+    #[inline]
+    fn local_ray(&self, o: Vec3, d: Vec3) -> (Vec3, Vec3) {
+        (self.rot_t * (o - self.pos), self.rot_t * d)
+    }
+}
+
+/// The closest hit of a world ray among `solids`: (t, index, local point, world normal).
+pub(crate) fn cast(
+    solids: &[Solid],
+    o: Vec3,
+    d: Vec3,
+    t_max: f32,
+) -> Option<(f32, usize, Vec3, Vec3)> {
+    let mut best: Option<(f32, usize, Vec3, Vec3)> = None;
+    let mut limit = t_max;
+    for (i, s) in solids.iter().enumerate() {
+        let (lo, ld) = s.local_ray(o, d);
+        if let Some((t, n)) = s.shape.intersect(lo, ld, 0.0, limit) {
+            limit = t;
+            best = Some((t, i, lo + ld * t, n));
+        }
+    }
+    best.map(|(t, i, lp, n)| (t, i, lp, solids[i].rot * n))
+}
+
+fn occluded(solids: &[Solid], skip: Option<usize>, o: Vec3, d: Vec3) -> bool {
+    solids.iter().enumerate().any(|(i, s)| {
+        if Some(i) == skip {
+            return false;
+        }
+        let (lo, ld) = s.local_ray(o, d);
+        s.shape.intersect(lo, ld, 1e-5, f32::INFINITY).is_some()
+    })
+}
+
+/// The scene a camera sees: light, parts, and the images it renders into.
+pub(crate) struct Light {
+    /// Unit direction towards the light.
+    pub(crate) dir: Vec3,
+    /// Ambient share.
+    pub(crate) ambient: f32,
+}
+
+/// RGB, depth and mask buffers of one image.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Images {
+    pub(crate) rgb: Vec<u8>,
+    pub(crate) depth: Vec<f32>,
+    pub(crate) mask: Vec<u8>,
+}
+
+/// Inclusive pixel rectangle [u0, u1] x [v0, v1], empty if u0 > u1.
+#[derive(Debug, Clone, Copy)]
+struct Rect {
+    u0: i64,
+    u1: i64,
+    v0: i64,
+    v1: i64,
+}
+
+impl Rect {
+    fn contains(&self, u: i64, v: i64) -> bool {
+        u >= self.u0 && u <= self.u1 && v >= self.v0 && v <= self.v1
+    }
+}
+
+/// The pixel rectangle covering the projections of `points`; the whole image if one of them is
+/// behind the camera.
+fn projected_rect(camera: &Camera, points: &[Vec3]) -> Rect {
+    let mut r = Rect {
+        u0: i64::MAX,
+        u1: i64::MIN,
+        v0: i64::MAX,
+        v1: i64::MIN,
+    };
+    for p in points {
+        match camera.project([p.x as f64, p.y as f64, p.z as f64]) {
+            Some([u, v]) => {
+                r.u0 = r.u0.min(u.floor() as i64 - 1);
+                r.u1 = r.u1.max(u.ceil() as i64 + 1);
+                r.v0 = r.v0.min(v.floor() as i64 - 1);
+                r.v1 = r.v1.max(v.ceil() as i64 + 1);
+            }
+            None => {
+                return Rect {
+                    u0: 0,
+                    u1: camera.width as i64,
+                    v0: 0,
+                    v1: camera.height as i64,
+                };
+            }
+        }
+    }
+    r
+}
+
+fn corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|i| {
+        Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
+fn shade(colour: [u8; 3], intensity: f32) -> [u8; 3] {
+    colour.map(|c| (c as f32 * intensity).round().clamp(0.0, 255.0) as u8)
+}
+
+/// Renders `solids` on the table as seen by `camera` into `out`.
+pub(crate) fn render(camera: &Camera, light: &Light, solids: &[Solid], out: &mut Images) {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    out.rgb.resize(w * h * 3, 0);
+    out.depth.resize(w * h, 0.0);
+    out.mask.resize(w * h, 0);
+    let f = |x: f64| x as f32;
+    let o = Vec3::new(
+        f(camera.position[0]),
+        f(camera.position[1]),
+        f(camera.position[2]),
+    );
+    let ax = |k: usize| {
+        let a = camera.axis(k);
+        Vec3::new(f(a[0]), f(a[1]), f(a[2]))
+    };
+    let (right, down, forward) = (ax(0), ax(1), ax(2));
+    let step_u = right / f(camera.fx);
+    let step_v = down / f(camera.fy);
+    let origin_dir = forward - step_u * f(camera.cx - 0.5) - step_v * f(camera.cy - 0.5);
+
+    let (object_rect, shadow_rect) = if solids.is_empty() {
+        let empty = Rect {
+            u0: 1,
+            u1: 0,
+            v0: 1,
+            v1: 0,
+        };
+        (empty, empty)
+    } else {
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for s in solids {
+            lo = lo.min(s.aabb.0);
+            hi = hi.max(s.aabb.1);
+        }
+        let box_corners = corners(lo, hi);
+        // The shadow of the box on the table: its corners pushed along the light onto y = 0.
+        let mut s_lo = Vec3::splat(f32::INFINITY);
+        let mut s_hi = Vec3::splat(f32::NEG_INFINITY);
+        for c in box_corners {
+            let p = c - light.dir * (c.y.max(0.0) / light.dir.y.max(1e-3));
+            s_lo = s_lo.min(p.min(c));
+            s_hi = s_hi.max(p.max(c));
+        }
+        let s_lo = s_lo.with_y(0.0);
+        let s_hi = s_hi.with_y(0.0);
+        (
+            projected_rect(camera, &box_corners),
+            projected_rect(camera, &corners(s_lo, s_hi)),
+        )
+    };
+
+    let table_lit = light.ambient + (1.0 - light.ambient) * light.dir.y.max(0.0);
+    let table_colour = shade([TABLE_GREY; 3], table_lit);
+    let table_shadow = shade([TABLE_GREY; 3], light.ambient);
+    for v in 0..h {
+        let row_dir = origin_dir + step_v * v as f32;
+        for u in 0..w {
+            let d = row_dir + step_u * u as f32;
+            let i = v * w + u;
+            let t_table = if d.y < 0.0 { -o.y / d.y } else { f32::INFINITY };
+            let hit = if object_rect.contains(u as i64, v as i64) {
+                cast(solids, o, d, t_table)
+            } else {
+                None
+            };
+            let (rgb, depth, id) = match hit {
+                Some((t, k, local, normal)) => {
+                    let s = &solids[k];
+                    let n = if normal.dot(d) > 0.0 { -normal } else { normal };
+                    let lambert = n.dot(light.dir).max(0.0);
+                    let lit = lambert > 0.0 && !occluded(solids, Some(k), o + d * t, light.dir);
+                    let intensity = light.ambient
+                        + if lit {
+                            (1.0 - light.ambient) * lambert
+                        } else {
+                            0.0
+                        };
+                    let base = s.pattern.colour_at(s.colour, local.to_array());
+                    (shade(base, intensity), t, s.id)
+                }
+                None if t_table.is_finite() => {
+                    let p = o + d * t_table;
+                    if p.x.abs() <= TABLE_HALF[0] && p.z.abs() <= TABLE_HALF[1] {
+                        let shadowed = shadow_rect.contains(u as i64, v as i64)
+                            && occluded(solids, None, p, light.dir);
+                        let c = if shadowed { table_shadow } else { table_colour };
+                        (c, t_table, 0)
+                    } else {
+                        ([BACKGROUND_GREY; 3], f32::INFINITY, 0)
+                    }
+                }
+                None => ([BACKGROUND_GREY; 3], f32::INFINITY, 0),
+            };
+            out.rgb[3 * i..3 * i + 3].copy_from_slice(&rgb);
+            out.depth[i] = depth;
+            out.mask[i] = id;
+        }
+    }
+}

@@ -1,0 +1,211 @@
+//! Scenes: an object at a random stable pose, a jittered camera and light; and the rapier world
+//! (table and object) built from a scene.
+
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, Normal};
+use rapier3d::prelude::*;
+
+use crate::camera::Camera;
+use crate::config::EnvConfig;
+use crate::math::{Pose, Rotation, Vec3, pose_of, vec3};
+use crate::objects::ObjectSpec;
+use crate::render::{Light, LocalShape, Solid, TABLE_HALF};
+
+/// Friction of the table top (laminated wood against the objects' materials).
+pub const TABLE_FRICTION: f32 = 0.5;
+/// Half thickness of the table slab, metres.
+const TABLE_HALF_THICKNESS: f32 = 0.025;
+
+/// An object of the catalogue with its shapes built once.
+#[derive(Debug, Clone)]
+pub(crate) struct PreparedObject {
+    pub(crate) spec: ObjectSpec,
+    /// Mask id of the object.
+    pub(crate) id: u8,
+    pub(crate) shapes: Vec<SharedShape>,
+    pub(crate) locals: Vec<LocalShape>,
+    /// Uniform effective density, kg/m³: mass over the parts' volume.
+    pub(crate) density: f32,
+    /// Per rest pose: height of the object's origin above the table when resting so.
+    pub(crate) rest_heights: Vec<f32>,
+}
+
+impl PreparedObject {
+    pub(crate) fn new(spec: ObjectSpec, id: u8) -> Self {
+        let shapes: Vec<SharedShape> = spec.parts.iter().map(|p| p.shape()).collect();
+        let locals = spec
+            .parts
+            .iter()
+            .zip(&shapes)
+            .map(|(p, s)| LocalShape::of(p, s))
+            .collect();
+        let volume: f32 = shapes.iter().map(|s| s.mass_properties(1.0).mass()).sum();
+        let rest_heights = spec
+            .rests
+            .iter()
+            .map(|rest| {
+                let rot = pose_of([0.0; 3], rest.rotation);
+                let lowest = spec
+                    .parts
+                    .iter()
+                    .zip(&shapes)
+                    .map(|(p, s)| s.compute_aabb(&(rot * p.local_pose())).mins.y)
+                    .fold(f32::INFINITY, f32::min);
+                -lowest
+            })
+            .collect();
+        Self {
+            density: spec.mass as f32 / volume.max(1e-9),
+            spec,
+            id,
+            shapes,
+            locals,
+            rest_heights,
+        }
+    }
+
+    /// The world pose of each part when the object is at `pose`.
+    pub(crate) fn part_poses(&self, pose: &Pose) -> impl Iterator<Item = Pose> + '_ {
+        let pose = *pose;
+        self.spec.parts.iter().map(move |p| pose * p.local_pose())
+    }
+
+    /// The object's parts at `pose`, ready for rendering.
+    pub(crate) fn solids(&self, pose: &Pose) -> Vec<Solid> {
+        self.part_poses(pose)
+            .enumerate()
+            .map(|(i, world)| {
+                let part = &self.spec.parts[i];
+                Solid::new(
+                    self.locals[i].clone(),
+                    &self.shapes[i],
+                    &world,
+                    part.colour,
+                    part.pattern,
+                    self.id,
+                )
+            })
+            .collect()
+    }
+}
+
+/// One scene: which object, where, and how it is seen.
+#[derive(Debug, Clone)]
+pub(crate) struct Scene {
+    pub(crate) seed: u64,
+    pub(crate) object: usize,
+    pub(crate) rest: usize,
+    pub(crate) pose: Pose,
+    pub(crate) camera: Camera,
+    pub(crate) light_dir: Vec3,
+}
+
+impl Scene {
+    /// A random scene of `objects` under `config`, drawn from `rng`.
+    pub(crate) fn random(
+        config: &EnvConfig,
+        objects: &[PreparedObject],
+        seed: u64,
+        rng: &mut impl Rng,
+    ) -> Self {
+        let object = rng.random_range(0..objects.len());
+        let prepared = &objects[object];
+        let total: f64 = prepared.spec.rests.iter().map(|r| r.weight).sum();
+        let mut pick = rng.random::<f64>() * total;
+        let mut rest = 0;
+        for (i, r) in prepared.spec.rests.iter().enumerate() {
+            rest = i;
+            if pick < r.weight {
+                break;
+            }
+            pick -= r.weight;
+        }
+        let yaw = rng.random::<f64>() * std::f64::consts::TAU;
+        let half = config.workspace;
+        let x = if half > 0.0 {
+            rng.random_range(-half..=half)
+        } else {
+            0.0
+        };
+        let z = if half > 0.0 {
+            rng.random_range(-half..=half)
+        } else {
+            0.0
+        };
+        let rest_rotation = prepared
+            .spec
+            .rests
+            .get(rest)
+            .map(|r| r.rotation)
+            .unwrap_or([0.0; 3]);
+        let rotation =
+            Rotation::from_rotation_y(yaw as f32) * Rotation::from_scaled_axis(vec3(rest_rotation));
+        let height = prepared.rest_heights.get(rest).copied().unwrap_or(0.0);
+        let pose = Pose::from_parts(Vec3::new(x as f32, height, z as f32), rotation);
+        let camera = Camera::random(&config.camera, rng);
+        let jitter = Normal::new(0.0, config.light.jitter_deg.to_radians())
+            .unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("a zero standard deviation is valid"));
+        let azimuth = config.light.azimuth_deg.to_radians() + jitter.sample(rng);
+        let elevation = (config.light.elevation_deg.to_radians() + jitter.sample(rng))
+            .clamp(0.05, std::f64::consts::FRAC_PI_2);
+        // Azimuth 0 = from behind the camera (+z), positive towards the camera's right (+x).
+        let light_dir = Vec3::new(
+            (elevation.cos() * azimuth.sin()) as f32,
+            elevation.sin() as f32,
+            (elevation.cos() * azimuth.cos()) as f32,
+        )
+        .normalize();
+        Self {
+            seed,
+            object,
+            rest,
+            pose,
+            camera,
+            light_dir,
+        }
+    }
+
+    pub(crate) fn light(&self, config: &EnvConfig) -> Light {
+        Light {
+            dir: self.light_dir,
+            ambient: config.light.ambient as f32,
+        }
+    }
+}
+
+/// Handles of the table and the object in a world built by [`build_world`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct WorldHandles {
+    pub(crate) object: RigidBodyHandle,
+}
+
+/// A rapier world with the table and the object of `scene` at rest, nothing else.
+pub(crate) fn build_world(
+    config: &EnvConfig,
+    object: &PreparedObject,
+    pose: &Pose,
+) -> (PhysicsWorld, WorldHandles) {
+    let mut world = PhysicsWorld::new();
+    let p = &mut world.integration_parameters;
+    p.dt = config.dt as f32;
+    p.length_unit = 0.1;
+    p.contact_softness.natural_frequency = 120.0;
+    world.insert(
+        RigidBodyBuilder::fixed().translation(Vec3::new(0.0, -TABLE_HALF_THICKNESS, 0.0)),
+        ColliderBuilder::cuboid(TABLE_HALF[0], TABLE_HALF_THICKNESS, TABLE_HALF[1])
+            .friction(TABLE_FRICTION)
+            .friction_combine_rule(CoefficientCombineRule::Min),
+    );
+    let body = world.insert_body(RigidBodyBuilder::dynamic().pose(*pose));
+    for (part, shape) in object.spec.parts.iter().zip(&object.shapes) {
+        let collider = ColliderBuilder::new(shape.clone())
+            .position(part.local_pose())
+            .density(object.density)
+            .friction(object.spec.friction as f32)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .restitution(object.spec.restitution as f32)
+            .restitution_combine_rule(CoefficientCombineRule::Min);
+        world.insert_collider(collider, Some(body));
+    }
+    (world, WorldHandles { object: body })
+}
