@@ -3,6 +3,7 @@
 //! Every field has a documented default except the strategy; unknown keys are refused when
 //! deserialising (the config of a run is written to its folder as TOML and compared on resume).
 
+use afford_env::EnvConfig;
 use afford_learner::Prior;
 use serde::{Deserialize, Serialize};
 
@@ -36,6 +37,10 @@ pub struct ExplorerConfig {
     /// The learner's prior and fit effort.
     #[serde(default)]
     pub learner: LearnerParams,
+    /// The physics world (objects, control noise, hand, camera, …), used by
+    /// [`crate::Explorer::new`]; an explorer built on another world ignores it.
+    #[serde(default)]
+    pub env: EnvConfig,
 }
 
 fn default_trials() -> usize {
@@ -53,15 +58,17 @@ impl ExplorerConfig {
             candidates: CandidateParams::default(),
             refit: RefitSchedule::default(),
             learner: LearnerParams::default(),
+            env: EnvConfig::default(),
         }
     }
 
-    /// Checks every part.
+    /// Checks every part, the env's config included.
     pub fn check(&self) -> Result<()> {
         self.strategy.check()?;
         self.candidates.check()?;
         self.refit.check()?;
-        self.learner.check()
+        self.learner.check()?;
+        Ok(self.env.check()?)
     }
 }
 

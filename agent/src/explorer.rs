@@ -23,6 +23,7 @@ use rand::Rng;
 use crate::acquisition::Acquisition;
 use crate::config::ExplorerConfig;
 use crate::error::{AgentError, Result};
+use crate::grasp_world::GraspWorld;
 use crate::model::{ExplorerModel, FitSummary};
 use crate::noise_aware::{moment_matched, offsets};
 use crate::record::TrialRecord;
@@ -135,12 +136,31 @@ pub fn decide<W: World + ?Sized>(
 }
 
 /// An agent exploring a world: its configuration, strategy, model and trial history.
-pub struct Explorer<W: World> {
+pub struct Explorer<W: World = GraspWorld> {
     config: ExplorerConfig,
     world: W,
     strategy: Box<dyn Acquisition>,
     model: ExplorerModel,
     trials: Vec<TrialRecord>,
+}
+
+impl Explorer<GraspWorld> {
+    /// An explorer of the physics world built from `config.env`, with no trials yet.
+    pub fn new(config: ExplorerConfig) -> Result<Self> {
+        config.check()?;
+        let world = GraspWorld::new(config.env.clone())?;
+        Self::with_world(config, world)
+    }
+
+    /// An explorer of the physics world continued after the logged `records`: replaying them
+    /// gives the model the state it had after those trials (see [`Explorer::replay`]).
+    pub fn resume(
+        config: ExplorerConfig,
+        records: impl IntoIterator<Item = TrialRecord>,
+    ) -> Result<Self> {
+        let world = GraspWorld::new(config.env.clone())?;
+        Self::resume_with_world(config, world, records)
+    }
 }
 
 impl<W: World> Explorer<W> {

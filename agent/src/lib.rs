@@ -18,11 +18,13 @@
 //! scenes (common random numbers).
 //!
 //! # Use
-//! - [`Explorer::with_world`]`(config, world)` builds an explorer (checking the config);
+//! - [`Explorer::new`]`(config)` builds an explorer of the physics world ([`GraspWorld`], from
+//!   `config.env`), [`Explorer::with_world`]`(config, world)` of any world (checking the config);
 //!   [`Explorer::step`] runs one trial and returns its [`TrialRecord`];
 //!   [`Explorer::model`] is the current [`afford_learner::SmoothedBeta`] (raw descriptors in);
 //!   [`Explorer::trials`] the records so far; [`Explorer::finish`] the optional final refit.
-//! - [`Explorer::resume_with_world`]`(config, world, records)` (or [`Explorer::replay`] one
+//! - [`Explorer::resume`]`(config, records)` / [`Explorer::resume_with_world`]`(config, world,
+//!   records)` (or [`Explorer::replay`] one
 //!   record at a time) replays a trial log into the model with the same refits, giving the
 //!   state the run had after those trials.
 //! - [`explorer::decide`] is one decision on the current scene, for callers (benchmarks,
@@ -33,6 +35,8 @@ pub mod candidates;
 pub mod config;
 pub mod error;
 pub mod explorer;
+pub mod fixture;
+pub mod grasp_world;
 pub mod model;
 pub mod noise_aware;
 pub mod record;
@@ -44,6 +48,7 @@ pub use candidates::CandidateParams;
 pub use config::{ExplorerConfig, LearnerParams, RefitSchedule};
 pub use error::AgentError;
 pub use explorer::{Decision, Explorer};
+pub use grasp_world::GraspWorld;
 pub use model::FitSummary;
 pub use record::TrialRecord;
 pub use world::{Outcome, Reason, SyntheticParams, SyntheticWorld, World};

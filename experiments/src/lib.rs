@@ -10,6 +10,7 @@ pub mod bench;
 pub mod cli;
 pub mod cmd;
 pub mod config;
+pub mod explore_run;
 pub mod io;
 pub mod learner_csv;
 pub mod plot;

@@ -1,8 +1,85 @@
-//! The `agent` section of `afford bench` (placeholder until its issue lands).
+//! The `agent` section of `afford bench`: the cost of one decision (describe the candidates on
+//! the model's active features, posterior at each, choose) on one core.
 
-use super::Figure;
+use anyhow::Result;
+
+use afford_agent::StrategySpec;
+use afford_agent::fixture::DecisionFixture;
+
+use super::{Figure, median_seconds};
+
+/// Candidates per decision, trials in the model and active features of the issue's target.
+const CANDIDATES: usize = 200;
+const POINTS: usize = 500;
+const ACTIVE: usize = 12;
+const REPS: usize = 50;
+
+/// One measured decision setting.
+struct Case {
+    key: &'static str,
+    /// Active features; `None` for all 151 (before the first fit).
+    active: Option<usize>,
+    strategy: StrategySpec,
+    noise_aware: bool,
+    target: Option<&'static str>,
+}
 
 /// Measures the agent figures.
-pub fn run() -> anyhow::Result<Vec<Figure>> {
-    anyhow::bail!("the agent benchmarks are not built yet")
+pub fn run() -> Result<Vec<Figure>> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    let case = |key, active, strategy, noise_aware, target| Case {
+        key,
+        active,
+        strategy,
+        noise_aware,
+        target,
+    };
+    let cases = [
+        case(
+            "agent.decision_ms",
+            Some(ACTIVE),
+            StrategySpec::Thompson,
+            false,
+            Some("<= 2"),
+        ),
+        case(
+            "agent.decision_ms_unfitted",
+            None,
+            StrategySpec::Thompson,
+            false,
+            None,
+        ),
+        case(
+            "agent.decision_ms_bayes_ucb",
+            Some(ACTIVE),
+            StrategySpec::BayesUcb,
+            false,
+            None,
+        ),
+        case(
+            "agent.decision_ms_noise_aware",
+            Some(ACTIVE),
+            StrategySpec::Thompson,
+            true,
+            None,
+        ),
+    ];
+    let mut figures = Vec::new();
+    for c in cases {
+        let mut fixture = DecisionFixture::new(POINTS, c.active, CANDIDATES, c.strategy, 1)?;
+        fixture.noise_aware = c.noise_aware;
+        let mut trial = 0;
+        let mut failure = None;
+        let seconds = median_seconds(REPS, || {
+            trial += 1;
+            if let Err(e) = pool.install(|| fixture.decide(trial)) {
+                failure = Some(e);
+            }
+        });
+        if let Some(e) = failure {
+            return Err(e.into());
+        }
+        figures.push(Figure::new(c.key, seconds * 1e3, "ms", c.target));
+    }
+    Ok(figures)
 }

@@ -1,10 +1,150 @@
-//! `afford explore` (placeholder until its issue lands).
+//! `afford explore`: one agent, one strategy, grasping and learning, into a run folder.
+
+use anyhow::{Result, bail};
+use std::path::PathBuf;
+
+use afford_agent::{ExplorerConfig, StrategySpec};
+use afford_env::{TEST_OBJECTS, TRAIN_OBJECTS, catalogue};
+
+use crate::config::load_toml;
+use crate::explore_run;
+use crate::io::print_json;
 
 /// Arguments of `afford explore`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Acquisition strategy: random, greedy, thompson, ucb, bayes-ucb, max-variance,
+    /// epsilon-greedy (required unless the config names one).
+    #[arg(long)]
+    strategy: Option<String>,
+    /// Number of trials (default 100).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Run seed (default 0): the same seed shows every strategy the same scenes.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Objects of the scenes: `train`, `test`, or catalogue names separated by commas.
+    #[arg(long)]
+    objects: Option<String>,
+    /// κ of `ucb` (default 2).
+    #[arg(long)]
+    kappa: Option<f64>,
+    /// ε of `epsilon-greedy` (default 0.1).
+    #[arg(long)]
+    epsilon: Option<f64>,
+    /// Score candidates by the posterior averaged over the control noise.
+    #[arg(long)]
+    noise_aware: bool,
+    /// Control noise σ of the hand, metres (default 0.01).
+    #[arg(long)]
+    noise: Option<f64>,
+    /// Grid stride of the candidate pixels (default 2).
+    #[arg(long)]
+    stride: Option<u32>,
+    /// Use the env's object mask for the candidates instead of the saturation threshold.
+    #[arg(long)]
+    use_mask: bool,
+    /// A TOML config (the format of a run folder's `config.toml`); flags override it.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Run folder (default `runs/explore__<strategy>__<seed>`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Continue the interrupted run in the folder.
+    #[arg(long)]
+    resume: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
 
 /// Runs `afford explore`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`afford explore` is not built yet")
+pub fn run(args: Args) -> Result<()> {
+    let config = resolve(&args)?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("runs").join(format!(
+            "explore__{}__{}",
+            config.strategy.name(),
+            config.seed
+        ))
+    });
+    let bar = if args.quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        explore_run::progress_bar(config.trials)
+    };
+    let result = explore_run::run(&out, &config, args.resume, &bar, &mut |_| Ok(()));
+    bar.finish_and_clear();
+    print_json(&result?)
+}
+
+/// The full configuration: the config file (or the defaults), then every flag given.
+fn resolve(args: &Args) -> Result<ExplorerConfig> {
+    let mut config = match (&args.config, &args.strategy) {
+        (Some(path), _) => load_toml::<ExplorerConfig>(path)?,
+        (None, Some(name)) => ExplorerConfig::new(StrategySpec::from_name(name)?),
+        (None, None) => bail!(
+            "--strategy is required (one of {})",
+            StrategySpec::KNOWN.join(", ")
+        ),
+    };
+    if let Some(name) = &args.strategy
+        && name != config.strategy.name()
+    {
+        config.strategy = StrategySpec::from_name(name)?;
+    }
+    match (&mut config.strategy, args.kappa) {
+        (StrategySpec::Ucb { kappa }, Some(k)) => *kappa = k,
+        (other, Some(_)) => bail!("--kappa applies to ucb only, not {}", other.name()),
+        _ => {}
+    }
+    match (&mut config.strategy, args.epsilon) {
+        (StrategySpec::EpsilonGreedy { epsilon }, Some(e)) => *epsilon = e,
+        (other, Some(_)) => bail!(
+            "--epsilon applies to epsilon-greedy only, not {}",
+            other.name()
+        ),
+        _ => {}
+    }
+    if let Some(trials) = args.trials {
+        config.trials = trials;
+    }
+    if let Some(seed) = args.seed {
+        config.seed = seed;
+    }
+    if let Some(objects) = &args.objects {
+        config.env.objects = parse_objects(objects)?;
+    }
+    if let Some(noise) = args.noise {
+        config.env.noise = noise;
+    }
+    if let Some(stride) = args.stride {
+        config.candidates.stride = stride;
+    }
+    config.noise_aware |= args.noise_aware;
+    config.candidates.use_mask |= args.use_mask;
+    if i64::try_from(config.seed).is_err() {
+        bail!("--seed {} is too large (at most {})", config.seed, i64::MAX);
+    }
+    config.check()?;
+    Ok(config)
+}
+
+/// `train`, `test`, or a comma-separated list of catalogue names.
+pub fn parse_objects(spec: &str) -> Result<Vec<String>> {
+    let names: Vec<String> = match spec {
+        "train" => TRAIN_OBJECTS.iter().map(|s| s.to_string()).collect(),
+        "test" => TEST_OBJECTS.iter().map(|s| s.to_string()).collect(),
+        list => list.split(',').map(|s| s.trim().to_string()).collect(),
+    };
+    for name in &names {
+        if !catalogue().iter().any(|o| &o.name == name) {
+            let known: Vec<&str> = catalogue().iter().map(|o| o.name.as_str()).collect();
+            bail!(
+                "unknown object '{name}'; known objects: train, test, {}",
+                known.join(", ")
+            );
+        }
+    }
+    Ok(names)
 }

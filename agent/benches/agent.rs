@@ -1,0 +1,60 @@
+//! Criterion benchmarks of one decision: describe the candidates on the active features,
+//! posterior at each, choose.
+
+use afford_agent::StrategySpec;
+use afford_agent::fixture::DecisionFixture;
+use criterion::{Criterion, criterion_group, criterion_main};
+
+fn decisions(c: &mut Criterion) {
+    let cases = [
+        (
+            "decision_500_trials_12_active_thompson",
+            Some(12),
+            StrategySpec::Thompson,
+            false,
+        ),
+        (
+            "decision_500_trials_12_active_greedy",
+            Some(12),
+            StrategySpec::Greedy,
+            false,
+        ),
+        (
+            "decision_500_trials_12_active_bayes_ucb",
+            Some(12),
+            StrategySpec::BayesUcb,
+            false,
+        ),
+        (
+            "decision_500_trials_12_active_noise_aware",
+            Some(12),
+            StrategySpec::Thompson,
+            true,
+        ),
+        (
+            "decision_500_trials_unfitted_151",
+            None,
+            StrategySpec::Thompson,
+            false,
+        ),
+    ];
+    // The target is for one core: keep the posterior queries off rayon's other threads.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("thread pool");
+    for (name, active, strategy, noise_aware) in cases {
+        let mut fixture = DecisionFixture::new(500, active, 200, strategy, 1).expect("fixture");
+        fixture.noise_aware = noise_aware;
+        let mut trial = 0;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                trial += 1;
+                pool.install(|| fixture.decide(trial).expect("decision"))
+            })
+        });
+    }
+}
+
+criterion_group!(benches, decisions);
+criterion_main!(benches);

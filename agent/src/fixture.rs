@@ -1,0 +1,95 @@
+//! A fixed decision problem for benchmarks: a real camera image, its candidates, and a model
+//! of a given size, so `cargo bench` and `afford bench` time the same thing.
+
+use afford_env::EnvConfig;
+use afford_learner::features::NUM_FEATURES;
+use afford_learner::{Dataset, Prior, SmoothedBeta, Standardizer};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+use crate::acquisition::{Acquisition, StrategySpec};
+use crate::candidates::CandidateParams;
+use crate::error::Result;
+use crate::explorer::{Decision, decide};
+use crate::grasp_world::GraspWorld;
+use crate::world::World;
+
+/// One scene of the default env, `candidates` candidate pixels on it, and a model of `points`
+/// trials at random pixels of that scene with `active` features of equal weight (all 151 when
+/// `active` is `None`, as before the first fit).
+pub struct DecisionFixture {
+    /// The world, showing the scene.
+    pub world: GraspWorld,
+    /// The candidate pixels.
+    pub candidates: Vec<[u32; 2]>,
+    /// The model.
+    pub model: SmoothedBeta,
+    /// The strategy.
+    pub strategy: Box<dyn Acquisition>,
+    /// Score by the noise-averaged posterior.
+    pub noise_aware: bool,
+}
+
+impl DecisionFixture {
+    /// Builds the fixture from `seed` (scene, training pixels and outcomes).
+    pub fn new(
+        points: usize,
+        active: Option<usize>,
+        candidates: usize,
+        strategy: StrategySpec,
+        seed: u64,
+    ) -> Result<Self> {
+        let mut world = GraspWorld::new(EnvConfig::default())?;
+        world.reset(seed)?;
+        let mut pool = world.candidates(&CandidateParams::default())?;
+        if pool.len() < candidates {
+            pool = world.candidates(&CandidateParams {
+                stride: 1,
+                ..Default::default()
+            })?;
+        }
+        let chosen = (0..candidates)
+            .map(|i| pool[i * pool.len() / candidates.max(1) % pool.len()])
+            .collect();
+        let (w, h) = world.size();
+        let mut rng = StdRng::seed_from_u64(seed);
+        let pixels: Vec<[u32; 2]> = (0..points)
+            .map(|_| [rng.random_range(0..w), rng.random_range(0..h)])
+            .collect();
+        let all: Vec<usize> = (0..NUM_FEATURES).collect();
+        let x = world.describe(&pixels, &all)?;
+        let successes: Vec<f64> = (0..points)
+            .map(|_| f64::from(u8::from(rng.random::<f64>() < 0.3)))
+            .collect();
+        let failures = successes.iter().map(|s| 1.0 - s).collect();
+        let data = Dataset::from_parts(NUM_FEATURES, x, successes, failures)?;
+        let scale = Standardizer::fit(&data);
+        let k = active.unwrap_or(NUM_FEATURES).clamp(1, NUM_FEATURES);
+        let mut weights = vec![0.0; NUM_FEATURES];
+        for i in 0..k {
+            weights[i * NUM_FEATURES / k] = 1.0 / k as f64;
+        }
+        let model = SmoothedBeta::new(data, weights, Prior::default(), Some(scale))?;
+        Ok(Self {
+            world,
+            candidates: chosen,
+            model,
+            strategy: strategy.build()?,
+            noise_aware: false,
+        })
+    }
+
+    /// One decision at trial `trial`, seeded by it.
+    pub fn decide(&self, trial: usize) -> Result<Decision> {
+        let mut rng = StdRng::seed_from_u64(trial as u64);
+        decide(
+            &self.world,
+            &self.model,
+            self.strategy.as_ref(),
+            self.noise_aware,
+            &self.candidates,
+            trial,
+            &mut rng,
+        )
+    }
+}

@@ -1,0 +1,457 @@
+//! The explorer's run folder: `config.toml` first, `meta.json`, the trial log appended and
+//! flushed per trial, and at the end `train.csv`, `metrics.csv` and `model.json`; a killed run
+//! resumes from its log.
+//!
+//! [`run`] (physics) and [`run_with_world`] (any [`World`]) are what `afford explore` calls and
+//! what `afford compare` reuses, one folder per explorer. The `observer` is called once before
+//! the first trial (with `record: None`), after every replayed trial of a resumed run
+//! (`replayed: true`), and after every new trial, each time with the explorer itself, so a
+//! caller can evaluate [`Explorer::model`] at checkpoints. Progress goes to the given
+//! `indicatif` bar (pass `ProgressBar::hidden()` for none).
+//!
+//! Resume: the log is read back, a last line without its newline (a kill mid-write) is dropped
+//! with a warning and cut from the file, every complete line must parse and must be the next
+//! trial of this run (index, scene seed, strategy); the explorer replays them into its model
+//! with the same refits and continues. No logged trial runs again, and the folder ends with the
+//! same `trials.jsonl`, `train.csv`, `metrics.csv` and `model.json` as an uninterrupted run.
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use afford_agent::{Explorer, ExplorerConfig, GraspWorld, Reason, TrialRecord, World};
+
+use crate::io::{AppendLog, write_atomic, write_json_atomic};
+use crate::learner_csv::training_csv;
+use crate::run_folder::RunFolder;
+
+/// The command name written into `meta.json`.
+const COMMAND: &str = "explore";
+/// The trial log's file name.
+pub const TRIALS_FILE: &str = "trials.jsonl";
+
+/// What the observer sees at each checkpoint.
+pub struct Checkpoint<'a, W: World> {
+    /// The explorer, after `explorer.trials().len()` trials.
+    pub explorer: &'a Explorer<W>,
+    /// The trial just made or replayed (`None` before the first).
+    pub record: Option<&'a TrialRecord>,
+    /// Whether the trial was replayed from the log rather than run now.
+    pub replayed: bool,
+}
+
+/// The result of a run, printed by `afford explore` as one JSON object.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExploreSummary {
+    /// The run folder.
+    pub dir: PathBuf,
+    /// The strategy's CLI name.
+    pub strategy: String,
+    /// Trials in the log.
+    pub trials: usize,
+    /// Trials taken from the log of an earlier, interrupted run.
+    pub replayed: usize,
+    /// Successful trials.
+    pub successes: usize,
+    /// Successes over trials.
+    pub success_rate: f64,
+    /// Invalid trials (logged, not fed to the model).
+    pub invalid: usize,
+    /// Bandwidth fits made.
+    pub fits: usize,
+    /// Features active in the final model.
+    pub active_features: usize,
+    /// Warnings raised while resuming.
+    pub warnings: Vec<String>,
+}
+
+/// A progress bar for `trials` trials on standard error: count, success rate, time left.
+pub fn progress_bar(trials: usize) -> ProgressBar {
+    let bar = ProgressBar::new(trials as u64);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{prefix}{bar:30} {pos}/{len} trials  {msg}  {elapsed} elapsed, {eta} left",
+    ) {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// Runs (or resumes) an explorer of the physics world in `dir`.
+pub fn run(
+    dir: &Path,
+    config: &ExplorerConfig,
+    resume: bool,
+    progress: &ProgressBar,
+    observer: &mut dyn FnMut(&Checkpoint<GraspWorld>) -> Result<()>,
+) -> Result<ExploreSummary> {
+    config.check()?;
+    let world = GraspWorld::new(config.env.clone())?;
+    run_with_world(dir, config, world, resume, progress, observer)
+}
+
+/// Runs (or resumes) an explorer of `world` in `dir` (see the module documentation).
+pub fn run_with_world<W: World>(
+    dir: &Path,
+    config: &ExplorerConfig,
+    world: W,
+    resume: bool,
+    progress: &ProgressBar,
+    observer: &mut dyn FnMut(&Checkpoint<W>) -> Result<()>,
+) -> Result<ExploreSummary> {
+    config.check()?;
+    let folder = RunFolder::open(dir, COMMAND, config, resume)?;
+    let log_path = folder.path(TRIALS_FILE);
+    let (logged, warnings) = if folder.resumed() {
+        read_log(&log_path)?
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    for warning in &warnings {
+        #[allow(clippy::print_stderr)]
+        progress.suspend(|| eprintln!("afford: warning: {warning}"));
+    }
+    if logged.len() > config.trials {
+        bail!(
+            "{}: holds {} trials, more than the {} configured",
+            log_path.display(),
+            logged.len(),
+            config.trials
+        );
+    }
+    let replayed = logged.len();
+    let mut explorer = Explorer::with_world(config.clone(), world)?;
+    progress.set_length(config.trials as u64);
+    observer(&Checkpoint {
+        explorer: &explorer,
+        record: None,
+        replayed: false,
+    })?;
+    for record in logged {
+        explorer
+            .replay(record)
+            .with_context(|| format!("{}: cannot resume", log_path.display()))?;
+        observer(&Checkpoint {
+            explorer: &explorer,
+            record: explorer.trials().last(),
+            replayed: true,
+        })?;
+    }
+    progress.set_position(replayed as u64);
+    progress.set_message(rate_message(explorer.trials()));
+    let mut log = AppendLog::open(&log_path)?;
+    while !explorer.is_done() {
+        let record = explorer.step()?;
+        log.append_json(&record)?;
+        observer(&Checkpoint {
+            explorer: &explorer,
+            record: Some(&record),
+            replayed: false,
+        })?;
+        progress.inc(1);
+        progress.set_message(rate_message(explorer.trials()));
+    }
+    explorer.finish()?;
+    write_results(&folder, &explorer)?;
+    folder.write_meta(COMMAND, true)?;
+    Ok(summary(dir, &explorer, replayed, warnings))
+}
+
+fn rate_message(trials: &[TrialRecord]) -> String {
+    let successes = trials.iter().filter(|r| r.success).count();
+    let rate = if trials.is_empty() {
+        0.0
+    } else {
+        successes as f64 / trials.len() as f64
+    };
+    format!("success {rate:.2}")
+}
+
+fn summary<W: World>(
+    dir: &Path,
+    explorer: &Explorer<W>,
+    replayed: usize,
+    warnings: Vec<String>,
+) -> ExploreSummary {
+    let trials = explorer.trials();
+    let successes = trials.iter().filter(|r| r.success).count();
+    ExploreSummary {
+        dir: dir.to_path_buf(),
+        strategy: explorer.strategy().name().to_string(),
+        trials: trials.len(),
+        replayed,
+        successes,
+        success_rate: if trials.is_empty() {
+            0.0
+        } else {
+            successes as f64 / trials.len() as f64
+        },
+        invalid: trials
+            .iter()
+            .filter(|r| r.reason == Reason::Invalid)
+            .count(),
+        fits: explorer.fits().len(),
+        active_features: explorer.model().active_features().len(),
+        warnings,
+    }
+}
+
+/// Reads a trial log: every complete line must be a record (an error names the file and
+/// line); a last line without its newline is dropped, cut from the file and reported in the
+/// returned warnings.
+pub fn read_log(path: &Path) -> Result<(Vec<TrialRecord>, Vec<String>)> {
+    let bytes = match std::fs::read(path) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((Vec::new(), Vec::new())),
+        Err(e) => return Err(e).with_context(|| format!("{}: cannot read", path.display())),
+    };
+    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let mut warnings = Vec::new();
+    if complete < bytes.len() {
+        warnings.push(format!(
+            "{}: dropped a truncated last line ({} bytes) left by an interrupted run",
+            path.display(),
+            bytes.len() - complete
+        ));
+        write_atomic(path, &bytes[..complete])?;
+    }
+    let text = std::str::from_utf8(&bytes[..complete])
+        .with_context(|| format!("{}: not UTF-8", path.display()))?;
+    let records = text
+        .lines()
+        .enumerate()
+        .filter(|(_, line)| !line.trim().is_empty())
+        .map(|(i, line)| {
+            serde_json::from_str(line)
+                .with_context(|| format!("{}:{}: not a trial record", path.display(), i + 1))
+        })
+        .collect::<Result<Vec<TrialRecord>>>()?;
+    Ok((records, warnings))
+}
+
+/// Writes `train.csv` (the model's data in the learner's training format: raw descriptors at
+/// the actual pixels, 1/0 counts), `metrics.csv` and `model.json` from the final state.
+fn write_results<W: World>(folder: &RunFolder, explorer: &Explorer<W>) -> Result<()> {
+    let train = training_csv(explorer.model().data());
+    let metrics = metrics_csv(explorer);
+    write_atomic(&folder.path("train.csv"), train.as_bytes())?;
+    write_atomic(&folder.path("metrics.csv"), metrics.as_bytes())?;
+    write_json_atomic(&folder.path("model.json"), explorer.model())
+}
+
+/// The long metrics table `trials,metric,value`, one group of rows per trial count.
+fn metrics_csv<W: World>(explorer: &Explorer<W>) -> String {
+    let trials = explorer.trials();
+    let fits = explorer.fits();
+    let mut out = String::from("trials,metric,value\n");
+    let (mut successes, mut invalid, mut points) = (0usize, 0usize, 0usize);
+    let unfitted_active = trials.first().map_or(0, |r| r.active_features);
+    for (i, record) in trials.iter().enumerate() {
+        let t = i + 1;
+        successes += usize::from(record.success);
+        invalid += usize::from(record.reason == Reason::Invalid);
+        points += usize::from(record.is_data());
+        let fitted = fits.iter().rev().find(|f| f.points <= points);
+        let active = fitted.map_or(unfitted_active, |f| f.active.len());
+        let rows: [(&str, f64); 6] = [
+            ("explore/success_rate", successes as f64 / t as f64),
+            ("explore/successes", successes as f64),
+            ("explore/invalid", invalid as f64),
+            ("explore/predicted_p", record.mean),
+            ("model/points", points as f64),
+            ("model/active_features", active as f64),
+        ];
+        for (name, value) in rows {
+            let _ = writeln!(out, "{t},{name},{value}");
+        }
+        for fit in fits
+            .iter()
+            .filter(|f| f.points == points && record.is_data())
+        {
+            let _ = writeln!(out, "{t},model/loo_loss,{}", fit.loss);
+            let _ = writeln!(out, "{t},model/fit_iterations,{}", fit.iterations);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use afford_agent::{
+        CandidateParams, Outcome, StrategySpec, SyntheticParams, SyntheticWorld,
+        world::SYNTHETIC_FEATURES,
+    };
+
+    /// A synthetic world that counts its grasps.
+    struct Counting {
+        inner: SyntheticWorld,
+        grasps: usize,
+    }
+
+    impl World for Counting {
+        fn reset(&mut self, scene_seed: u64) -> afford_agent::error::Result<String> {
+            self.inner.reset(scene_seed)
+        }
+        fn size(&self) -> (u32, u32) {
+            self.inner.size()
+        }
+        fn saturation(&self) -> &[f32] {
+            self.inner.saturation()
+        }
+        fn mask(&self) -> Option<&[bool]> {
+            self.inner.mask()
+        }
+        fn num_features(&self) -> usize {
+            self.inner.num_features()
+        }
+        fn describe(&self, p: &[[u32; 2]], f: &[usize]) -> afford_agent::error::Result<Vec<f64>> {
+            self.inner.describe(p, f)
+        }
+        fn control_noise(&self) -> f64 {
+            self.inner.control_noise()
+        }
+        fn offset_pixel(&self, pixel: [u32; 2], offset: [f64; 2]) -> [u32; 2] {
+            self.inner.offset_pixel(pixel, offset)
+        }
+        fn grasp(&mut self, pixel: [u32; 2]) -> afford_agent::error::Result<Outcome> {
+            self.grasps += 1;
+            self.inner.grasp(pixel)
+        }
+        fn candidates(
+            &self,
+            params: &CandidateParams,
+        ) -> afford_agent::error::Result<Vec<[u32; 2]>> {
+            self.inner.candidates(params)
+        }
+    }
+
+    fn world() -> Counting {
+        let params = SyntheticParams {
+            noise: 0.004,
+            invalid_rate: 0.05,
+            ..Default::default()
+        };
+        Counting {
+            inner: SyntheticWorld::new(params).unwrap(),
+            grasps: 0,
+        }
+    }
+
+    fn config() -> ExplorerConfig {
+        let mut config = ExplorerConfig::new(StrategySpec::Thompson);
+        config.trials = 40;
+        config.seed = 3;
+        config.refit.first = 10;
+        config
+    }
+
+    fn run_in(dir: &Path, world: Counting, resume: bool) -> (ExploreSummary, usize) {
+        let mut world = Some(world);
+        let mut checkpoints = 0;
+        let mut grasps = 0;
+        let summary = run_with_world(
+            dir,
+            &config(),
+            world.take().unwrap(),
+            resume,
+            &ProgressBar::hidden(),
+            &mut |c: &Checkpoint<Counting>| {
+                checkpoints += 1;
+                grasps = c.explorer.world().grasps;
+                Ok(())
+            },
+        )
+        .unwrap();
+        assert_eq!(checkpoints, 41, "one before the first trial, one per trial");
+        (summary, grasps)
+    }
+
+    const FILES: [&str; 5] = [
+        "config.toml",
+        "trials.jsonl",
+        "train.csv",
+        "metrics.csv",
+        "model.json",
+    ];
+
+    #[test]
+    fn a_killed_run_resumes_to_the_same_files_without_rerunning_trials() {
+        let whole = tempfile::tempdir().unwrap();
+        let (summary, grasps) = run_in(whole.path(), world(), false);
+        assert_eq!((summary.trials, grasps, summary.replayed), (40, 40, 0));
+
+        // A kill after 17 trials, halfway through writing the 18th line.
+        let cut = tempfile::tempdir().unwrap();
+        std::fs::copy(
+            whole.path().join("config.toml"),
+            cut.path().join("config.toml"),
+        )
+        .unwrap();
+        let log = std::fs::read_to_string(whole.path().join(TRIALS_FILE)).unwrap();
+        let lines: Vec<&str> = log.lines().collect();
+        let mut partial = lines[..17].join("\n");
+        partial.push('\n');
+        partial.push_str(&lines[17][..lines[17].len() / 2]);
+        std::fs::write(cut.path().join(TRIALS_FILE), partial).unwrap();
+
+        let (resumed, grasps) = run_in(cut.path(), world(), true);
+        assert_eq!((resumed.replayed, grasps), (17, 23));
+        assert_eq!(resumed.warnings.len(), 1, "{:?}", resumed.warnings);
+        for name in FILES {
+            let a = std::fs::read(whole.path().join(name)).unwrap();
+            let b = std::fs::read(cut.path().join(name)).unwrap();
+            assert!(a == b, "{name} differs after resume");
+        }
+    }
+
+    #[test]
+    fn results_have_their_formats() {
+        let dir = tempfile::tempdir().unwrap();
+        run_in(dir.path(), world(), false);
+        let train = std::fs::read_to_string(dir.path().join("train.csv")).unwrap();
+        let header = train.lines().next().unwrap();
+        assert_eq!(header, "x0,x1,x2,x3,successes,failures");
+        let log = std::fs::read_to_string(dir.path().join(TRIALS_FILE)).unwrap();
+        let valid = log.lines().filter(|l| !l.contains("\"invalid\"")).count();
+        assert_eq!(train.lines().count(), 1 + valid);
+        for row in train.lines().skip(1) {
+            let cells: Vec<f64> = row.split(',').map(|c| c.parse().unwrap()).collect();
+            assert_eq!(cells.len(), SYNTHETIC_FEATURES + 2);
+            assert_eq!(
+                cells[SYNTHETIC_FEATURES] + cells[SYNTHETIC_FEATURES + 1],
+                1.0
+            );
+        }
+        let metrics = std::fs::read_to_string(dir.path().join("metrics.csv")).unwrap();
+        assert!(metrics.starts_with("trials,metric,value\n"));
+        assert!(metrics.contains("\n40,explore/success_rate,"));
+        assert!(metrics.contains(",model/loo_loss,"));
+        let model: afford_learner::SmoothedBeta =
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join("model.json")).unwrap())
+                .unwrap();
+        assert_eq!(model.n(), valid);
+        assert!(model.standardizer().is_some());
+    }
+
+    #[test]
+    fn a_folder_with_a_run_is_not_overwritten_and_a_bad_log_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        run_in(dir.path(), world(), false);
+        let again = run_with_world(
+            dir.path(),
+            &config(),
+            world(),
+            false,
+            &ProgressBar::hidden(),
+            &mut |_: &Checkpoint<Counting>| Ok(()),
+        );
+        assert!(again.is_err());
+        let log = dir.path().join(TRIALS_FILE);
+        let text = std::fs::read_to_string(&log).unwrap();
+        std::fs::write(&log, format!("{{\"trial\": 0}}\n{text}")).unwrap();
+        let err = read_log(&log).unwrap_err().to_string();
+        assert!(err.contains("trials.jsonl:1:"), "{err}");
+    }
+}

@@ -1,0 +1,171 @@
+//! `afford explore` end to end on the physics world, with tiny budgets: the run folder, its
+//! formats, determinism, kill-and-resume, and bad input.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn afford(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_afford"))
+        .args(args)
+        .output()
+        .expect("run afford")
+}
+
+fn explore(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["explore", "--quiet", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    afford(&args)
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn read(dir: &Path, name: &str) -> Vec<u8> {
+    std::fs::read(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+const RUN: [&str; 6] = ["--strategy", "thompson", "--trials", "4", "--seed", "5"];
+const RESULTS: [&str; 5] = [
+    "config.toml",
+    "trials.jsonl",
+    "train.csv",
+    "metrics.csv",
+    "model.json",
+];
+
+#[test]
+fn a_run_writes_its_folder_deterministically_and_resumes_exactly() {
+    let root = tempfile::tempdir().unwrap();
+    let a = root.path().join("a");
+    let out = explore(&a, &RUN);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["trials"], 4);
+    assert_eq!(summary["strategy"], "thompson");
+
+    // The trial log: one object per line with the documented keys.
+    let log = String::from_utf8(read(&a, "trials.jsonl")).unwrap();
+    assert_eq!(log.lines().count(), 4);
+    for (i, line) in log.lines().enumerate() {
+        let r: serde_json::Value = serde_json::from_str(line).unwrap();
+        for key in [
+            "trial",
+            "object",
+            "scene_seed",
+            "strategy",
+            "pixel",
+            "actual_pixel",
+            "success",
+            "reason",
+            "mean",
+            "var",
+            "descriptor",
+        ] {
+            assert!(r.get(key).is_some(), "line {i} lacks {key}: {line}");
+        }
+        assert_eq!(r["trial"], i);
+        if let Some(x) = r["descriptor"].as_array() {
+            assert_eq!(x.len(), 151);
+        }
+    }
+    let config = String::from_utf8(read(&a, "config.toml")).unwrap();
+    assert!(
+        config.contains("trials = 4") && config.contains("[env]"),
+        "{config}"
+    );
+    let meta: serde_json::Value = serde_json::from_slice(&read(&a, "meta.json")).unwrap();
+    assert!(meta["wall_s"].as_f64().is_some());
+    let train = String::from_utf8(read(&a, "train.csv")).unwrap();
+    assert!(train.starts_with("x0,x1,"));
+    assert!(
+        train
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with(",x150,successes,failures")
+    );
+    let metrics = String::from_utf8(read(&a, "metrics.csv")).unwrap();
+    assert!(metrics.starts_with("trials,metric,value\n"));
+    assert!(metrics.contains("\n4,explore/success_rate,"));
+    let model: serde_json::Value = serde_json::from_slice(&read(&a, "model.json")).unwrap();
+    assert!(model["standardizer"].is_object());
+
+    // Same seed, same bytes.
+    let b = root.path().join("b");
+    assert!(explore(&b, &RUN).status.success());
+    assert_eq!(read(&a, "trials.jsonl"), read(&b, "trials.jsonl"));
+
+    // Killed after two trials, halfway through writing the third line.
+    let c = root.path().join("c");
+    std::fs::create_dir_all(&c).unwrap();
+    std::fs::write(c.join("config.toml"), read(&a, "config.toml")).unwrap();
+    let lines: Vec<&str> = log.lines().collect();
+    let cut = format!(
+        "{}\n{}\n{}",
+        lines[0],
+        lines[1],
+        &lines[2][..lines[2].len() / 2]
+    );
+    std::fs::write(c.join("trials.jsonl"), cut).unwrap();
+    let out = explore(&c, &[&RUN[..], &["--resume"]].concat());
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("truncated"), "{}", stderr(&out));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["replayed"], 2);
+    for name in RESULTS {
+        assert!(
+            read(&a, name) == read(&c, name),
+            "{name} differs after resume"
+        );
+    }
+
+    // Resuming with another config names the key; a finished folder is not overwritten.
+    let out = explore(
+        &a,
+        &[
+            "--strategy",
+            "thompson",
+            "--trials",
+            "4",
+            "--seed",
+            "6",
+            "--resume",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("'seed'"), "{}", stderr(&out));
+    let out = explore(&a, &RUN);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+fn refused(args: &[&str], expect: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = explore(&dir.path().join("x"), args);
+    let text = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {text}");
+    assert_eq!(text.trim_end().lines().count(), 1, "{args:?}: {text}");
+    assert!(text.contains(expect), "{args:?}: {text}");
+    assert!(
+        !dir.path().join("x").exists(),
+        "{args:?} created its folder"
+    );
+}
+
+#[test]
+fn bad_input_gets_one_line_and_exit_code_2() {
+    refused(
+        &["--strategy", "softmax"],
+        "known strategies: random, greedy",
+    );
+    refused(
+        &["--strategy", "greedy", "--objects", "train,teapot"],
+        "known objects",
+    );
+    refused(&["--strategy", "greedy", "--kappa", "3"], "--kappa");
+    refused(
+        &["--strategy", "epsilon-greedy", "--epsilon", "2"],
+        "epsilon",
+    );
+    refused(&[], "--strategy");
+}
