@@ -10,4 +10,5 @@ pub mod bench;
 pub mod cli;
 pub mod cmd;
 pub mod io;
+pub mod npy;
 pub mod plot;

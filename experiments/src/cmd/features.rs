@@ -1,10 +1,272 @@
-//! `afford features` (placeholder until its issue lands).
+//! `afford features`: the 151-filter bank on the command line (list, maps, descriptors, pictures).
+
+use afford_learner::features::{FilterBank, NUM_FEATURES, feature_names, saturation};
+use anyhow::{Context, Result, bail};
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `afford features`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Print the bank as CSV on standard output: index,name,width,height (kernel size in px).
+    #[arg(long)]
+    list: bool,
+    /// Input image (PNG; grey or RGBA is converted to RGB).
+    #[arg(long, value_name = "IN.png")]
+    image: Option<PathBuf>,
+    /// Pixels to describe (CSV with header `u,v`); with --out, writes descriptors as CSV.
+    #[arg(long, value_name = "P.csv")]
+    pixels: Option<PathBuf>,
+    /// Output: the 151 response maps as .npy (float32, shape (151, H, W)), or with --pixels the
+    /// descriptors as CSV (header u,v,<151 names>).
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Draw the bank's kernels as a labelled grid (PNG).
+    #[arg(long, value_name = "OUT.png")]
+    kernels: Option<PathBuf>,
+    /// Draw the image's 151 response maps as a labelled grid (PNG).
+    #[arg(long, value_name = "OUT.png")]
+    maps: Option<PathBuf>,
+    /// Image width the kernels are sized for with --list and --kernels (scales follow width).
+    #[arg(long, default_value_t = 160, value_name = "PX")]
+    width: usize,
+}
 
 /// Runs `afford features`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`afford features` is not built yet")
+pub fn run(args: Args) -> Result<()> {
+    if args.list {
+        return list(args.width);
+    }
+    if let Some(path) = &args.kernels {
+        return draw_kernels(args.width, path);
+    }
+    let Some(image_path) = &args.image else {
+        bail!(
+            "afford features: give --list, --kernels OUT.png, or --image IN.png with --out or --maps"
+        );
+    };
+    if args.out.is_none() && args.maps.is_none() {
+        bail!("afford features: --image needs --out FILE or --maps OUT.png");
+    }
+    if args.pixels.is_some() && args.out.is_none() {
+        bail!("afford features: --pixels needs --out F.csv");
+    }
+    let (rgb, width, height) = load_rgb(image_path)?;
+    let bank =
+        FilterBank::new(width, height).with_context(|| format!("{}", image_path.display()))?;
+    let sat = saturation(&rgb, width, height)?;
+    let pixels = match &args.pixels {
+        Some(path) => Some(read_pixels(path, width, height)?),
+        None => None,
+    };
+    // Everything is validated; compute, then write.
+    let maps = if pixels.is_none() || args.maps.is_some() {
+        Some(bank.response_maps(&sat)?)
+    } else {
+        None
+    };
+    if let (Some(out), Some(pixels)) = (&args.out, &pixels) {
+        let all: Vec<usize> = (0..NUM_FEATURES).collect();
+        let values = bank.descriptors(&sat, pixels, &all)?;
+        crate::io::write_atomic(out, descriptor_csv(pixels, &values).as_bytes())?;
+    } else if let (Some(out), Some(maps)) = (&args.out, &maps) {
+        crate::npy::write(out, &[NUM_FEATURES, height, width], maps)?;
+    }
+    if let (Some(path), Some(maps)) = (&args.maps, &maps) {
+        let names = feature_names();
+        let cells: Vec<Cell> = maps
+            .chunks_exact(width * height)
+            .zip(&names)
+            .map(|(map, name)| Cell {
+                label: name.clone(),
+                width,
+                height,
+                values: map.iter().map(|&v| f64::from(v)).collect(),
+            })
+            .collect();
+        draw_grid(path, &cells, 160)?;
+    }
+    Ok(())
+}
+
+fn list(width: usize) -> Result<()> {
+    let bank = FilterBank::new(width, 1).context("--width")?;
+    let mut text = String::from("index,name,width,height\n");
+    for (index, name) in feature_names().iter().enumerate() {
+        let (kw, kh, _) = bank.kernel_2d(index)?;
+        writeln!(text, "{index},{name},{kw},{kh}")?;
+    }
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()?;
+    Ok(())
+}
+
+/// Decodes a PNG into RGB bytes, width and height.
+fn load_rgb(path: &Path) -> Result<(Vec<u8>, usize, usize)> {
+    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let image = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
+        .map_err(|e| anyhow::anyhow!("{}: not a readable PNG: {e}", path.display()))?
+        .to_rgb8();
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    Ok((image.into_raw(), w, h))
+}
+
+/// Reads a pixels file: header `u,v`, then one integer pixel per line, inside the image.
+fn read_pixels(path: &Path, width: usize, height: usize) -> Result<Vec<[u32; 2]>> {
+    let name = path.display();
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .with_context(|| format!("{name}: cannot read"))?;
+    let header = reader
+        .headers()
+        .with_context(|| format!("{name}:1: cannot read the header"))?;
+    if header.iter().collect::<Vec<_>>() != ["u", "v"] {
+        bail!("{name}:1: the header must be `u,v`");
+    }
+    let mut pixels = Vec::new();
+    for record in reader.records() {
+        let record = record.with_context(|| format!("{name}: malformed CSV"))?;
+        let line = record.position().map_or(0, |p| p.line());
+        let coordinate = |i: usize, axis: &str| -> Result<u32> {
+            let field = record.get(i).unwrap_or("");
+            field.parse().with_context(|| {
+                format!("{name}:{line}: {axis} = '{field}' is not a non-negative integer")
+            })
+        };
+        let (u, v) = (coordinate(0, "u")?, coordinate(1, "v")?);
+        if u as usize >= width || v as usize >= height {
+            bail!("{name}:{line}: pixel [{u}, {v}] is outside the {width}x{height} image");
+        }
+        pixels.push([u, v]);
+    }
+    Ok(pixels)
+}
+
+/// The descriptors as CSV: header `u,v,<names>`, numbers in shortest round-trip form.
+fn descriptor_csv(pixels: &[[u32; 2]], values: &[f64]) -> String {
+    let mut text = format!("u,v,{}\n", feature_names().join(","));
+    for (pixel, row) in pixels.iter().zip(values.chunks_exact(NUM_FEATURES)) {
+        let _ = write!(text, "{},{}", pixel[0], pixel[1]);
+        for v in row {
+            let _ = write!(text, ",{v}");
+        }
+        text.push('\n');
+    }
+    text
+}
+
+fn draw_kernels(width: usize, path: &Path) -> Result<()> {
+    let bank = FilterBank::new(width, 1).context("--width")?;
+    let cells = feature_names()
+        .into_iter()
+        .enumerate()
+        .map(|(index, name)| {
+            let (kw, kh, values) = bank.kernel_2d(index)?;
+            Ok(Cell {
+                label: format!("{name} {kw}x{kh}"),
+                width: kw,
+                height: kh,
+                values,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    draw_grid(path, &cells, 96)
+}
+
+/// One labelled picture of a grid: a `height × width` field of values, row-major.
+struct Cell {
+    label: String,
+    width: usize,
+    height: usize,
+    values: Vec<f64>,
+}
+
+const GRID_COLUMNS: usize = 12;
+const MARGIN: usize = 6;
+const LABEL_HEIGHT: usize = 14;
+
+/// The colour of `v`: blue–white–red around zero for signed fields (scaled by the largest
+/// magnitude), black to white from the minimum to the maximum for non-negative ones.
+fn colour(v: f64, min: f64, max: f64) -> [u8; 3] {
+    if min < 0.0 {
+        let t = v / min.abs().max(max.abs()).max(f64::MIN_POSITIVE);
+        let fade = |t: f64| (255.0 * (1.0 - t.abs().min(1.0))) as u8;
+        if t >= 0.0 {
+            [255, fade(t), fade(t)]
+        } else {
+            [fade(t), fade(t), 255]
+        }
+    } else {
+        let level = if max > min {
+            (v - min) / (max - min)
+        } else {
+            0.5
+        };
+        let g = (255.0 * level) as u8;
+        [g, g, g]
+    }
+}
+
+/// Draws `cells` in a grid of [`GRID_COLUMNS`] columns, each scaled (nearest neighbour) to fit a
+/// `box_size`-pixel square, labelled below, and writes the PNG atomically.
+fn draw_grid(path: &Path, cells: &[Cell], box_size: usize) -> Result<()> {
+    let (cell_w, cell_h) = (box_size + MARGIN, box_size + LABEL_HEIGHT + MARGIN);
+    let rows = cells.len().div_ceil(GRID_COLUMNS);
+    let (img_w, img_h) = (GRID_COLUMNS * cell_w + MARGIN, rows * cell_h + MARGIN);
+    let mut buffer = vec![255u8; img_w * img_h * 3];
+    for (i, cell) in cells.iter().enumerate() {
+        let (x0, y0) = (
+            MARGIN + (i % GRID_COLUMNS) * cell_w,
+            MARGIN + (i / GRID_COLUMNS) * cell_h,
+        );
+        let scale = box_size as f64 / cell.width.max(cell.height) as f64;
+        let (dw, dh) = (
+            ((cell.width as f64 * scale).round() as usize).max(1),
+            ((cell.height as f64 * scale).round() as usize).max(1),
+        );
+        let (ox, oy) = (
+            x0 + (box_size - dw.min(box_size)) / 2,
+            y0 + (box_size - dh.min(box_size)) / 2,
+        );
+        let min = cell.values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = cell
+            .values
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        for py in 0..dh.min(box_size) {
+            let sy = ((py as f64 + 0.5) / scale) as usize;
+            for px in 0..dw.min(box_size) {
+                let sx = ((px as f64 + 0.5) / scale) as usize;
+                let v = cell.values[sy.min(cell.height - 1) * cell.width + sx.min(cell.width - 1)];
+                let at = ((oy + py) * img_w + ox + px) * 3;
+                buffer[at..at + 3].copy_from_slice(&colour(v, min, max));
+            }
+        }
+    }
+    crate::plot::init_fonts();
+    {
+        let root = BitMapBackend::with_buffer(&mut buffer, (img_w as u32, img_h as u32))
+            .into_drawing_area();
+        let style = TextStyle::from((crate::plot::FONT, 10).into_font()).color(&BLACK);
+        for (i, cell) in cells.iter().enumerate() {
+            let x = MARGIN + (i % GRID_COLUMNS) * cell_w;
+            let y = MARGIN + (i / GRID_COLUMNS) * cell_h + box_size + 2;
+            root.draw_text(&cell.label, &style, (x as i32, y as i32))
+                .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
+        }
+        root.present()
+            .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
+    }
+    let picture = image::RgbImage::from_raw(img_w as u32, img_h as u32, buffer)
+        .context("picture buffer has the wrong size")?;
+    let mut png = Vec::new();
+    picture
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .context("encoding PNG")?;
+    crate::io::write_atomic(path, &png)
 }

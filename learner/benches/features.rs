@@ -1,0 +1,38 @@
+//! Criterion benchmarks of the filter bank: whole maps at two sizes, descriptors at 64 pixels.
+
+use afford_learner::features::{FilterBank, NUM_FEATURES};
+use criterion::{Criterion, criterion_group, criterion_main};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use std::hint::black_box;
+
+fn random_saturation(width: usize, height: usize, seed: u64) -> Vec<f32> {
+    let mut rng = StdRng::seed_from_u64(seed);
+    (0..width * height)
+        .map(|_| rng.random_range(0.0f32..1.0))
+        .collect()
+}
+
+fn bench_bank(c: &mut Criterion) {
+    for (w, h) in [(160, 120), (320, 240)] {
+        let bank = FilterBank::new(w, h).expect("valid size");
+        let sat = random_saturation(w, h, 1);
+        c.bench_function(&format!("features/bank_{w}x{h}"), |b| {
+            b.iter(|| black_box(bank.response_maps(black_box(&sat)).expect("valid image")))
+        });
+    }
+    let (w, h) = (160, 120);
+    let bank = FilterBank::new(w, h).expect("valid size");
+    let sat = random_saturation(w, h, 2);
+    let mut rng = StdRng::seed_from_u64(3);
+    let pixels: Vec<[u32; 2]> = (0..64)
+        .map(|_| [rng.random_range(0..w as u32), rng.random_range(0..h as u32)])
+        .collect();
+    let all: Vec<usize> = (0..NUM_FEATURES).collect();
+    c.bench_function("features/pixels64_all", |b| {
+        b.iter(|| black_box(bank.descriptors(&sat, &pixels, &all).expect("valid pixels")))
+    });
+}
+
+criterion_group!(benches, bench_bank);
+criterion_main!(benches);
