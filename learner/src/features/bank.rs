@@ -277,30 +277,30 @@ impl FilterBank {
                 *slot = Some(slot.map_or(r, |old| old.max(r)));
             }
         }
-        let padded_width = w + 2 * self.hpad;
-        let padded: Vec<f64> = sat
-            .chunks_exact(w)
-            .flat_map(|row| {
-                self.col_map[..padded_width]
-                    .iter()
-                    .map(|&c| f64::from(row[c]))
-            })
-            .collect();
+        // The image padded on all sides with its reflection and stored column by column, so
+        // that an x pass at one column and a run of rows reads contiguous memory.
+        let column_len = h + 2 * self.vpad;
+        let padded_columns = w + 2 * self.hpad;
+        let mut transposed = vec![0f64; padded_columns * column_len + PIXEL_CHUNK];
+        for (column, &x) in transposed
+            .chunks_exact_mut(column_len)
+            .zip(&self.col_map[..padded_columns])
+        {
+            for (value, &y) in column.iter_mut().zip(&self.row_map) {
+                *value = f64::from(sat[y * w + x]);
+            }
+        }
         let mut columns: Vec<Vec<f64>> = reach
             .iter()
-            .map(|r| vec![0.0; r.map_or(0, |r| 2 * r + 1)])
+            .map(|r| vec![0.0; r.map_or(0, |r| (2 * r + 1).next_multiple_of(PIXEL_CHUNK))])
             .collect();
         let mut out = Vec::with_capacity(pixels.len() * features.len());
         for &[u, v] in pixels {
             let (u, v) = (u as usize, v as usize);
             for ((kernel, reach), column) in self.horizontals.iter().zip(&reach).zip(&mut columns) {
                 let Some(r) = *reach else { continue };
-                let rows = &self.row_map[self.vpad + v - r..][..2 * r + 1];
-                let start = self.hpad + u - kernel.radius();
-                for (value, &row) in column.iter_mut().zip(rows) {
-                    let line = &padded[row * padded_width + start..][..kernel.taps64.len()];
-                    *value = dot(&kernel.taps64, line);
-                }
+                let first = (self.hpad + u - kernel.radius()) * column_len + self.vpad + v - r;
+                x_pass_down_column(kernel, &transposed[first..], column_len, column);
             }
             for &f in features {
                 let value = self.filters[f]
@@ -317,6 +317,47 @@ impl FilterBank {
             }
         }
         Ok(out)
+    }
+}
+
+/// Rows per register-held chunk of the pixel path's x passes (four AVX-512 registers of `f64`).
+const PIXEL_CHUNK: usize = 32;
+
+/// The x pass of `kernel` at one column for a run of rows: `out[i] = Σ_j taps[j] ·
+/// image[j · column_len + i]`, where `image` is column-major and starts at the kernel's leftmost
+/// column and the run's first row. `out` is a whole number of [`PIXEL_CHUNK`]s; values past the
+/// run are computed from whatever follows and are not used.
+fn x_pass_down_column(kernel: &PassKernel, image: &[f64], column_len: usize, out: &mut [f64]) {
+    let taps = &kernel.taps64;
+    let last = taps.len() - 1;
+    for (c, chunk) in out.chunks_exact_mut(PIXEL_CHUNK).enumerate() {
+        let segment = |j: usize| -> &[f64; PIXEL_CHUNK] {
+            image[j * column_len + c * PIXEL_CHUNK..]
+                .first_chunk()
+                .expect("the transposed image carries a chunk of slack")
+        };
+        let mut acc = [0f64; PIXEL_CHUNK];
+        if kernel.symmetric {
+            let r = last / 2;
+            let centre = segment(r);
+            for i in 0..PIXEL_CHUNK {
+                acc[i] = taps[r] * centre[i];
+            }
+            for (j, &k) in taps[..r].iter().enumerate() {
+                let (a, b) = (segment(j), segment(last - j));
+                for i in 0..PIXEL_CHUNK {
+                    acc[i] = k.mul_add(a[i] + b[i], acc[i]);
+                }
+            }
+        } else {
+            for (j, &k) in taps.iter().enumerate() {
+                let a = segment(j);
+                for i in 0..PIXEL_CHUNK {
+                    acc[i] = k.mul_add(a[i], acc[i]);
+                }
+            }
+        }
+        chunk.copy_from_slice(&acc);
     }
 }
 
