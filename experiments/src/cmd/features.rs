@@ -167,18 +167,19 @@ fn draw_kernels(width: usize, path: &Path) -> Result<()> {
         .map(|(index, name)| {
             let (kw, kh, values) = bank.kernel_2d(index)?;
             Ok(Cell {
-                label: format!("{name} {kw}x{kh}"),
+                label: format!("{name}\n{kw}x{kh}"),
                 width: kw,
                 height: kh,
                 values,
             })
         })
         .collect::<Result<Vec<_>>>()?;
-    draw_grid(path, &cells, 96)
+    draw_grid(path, &cells, 110)
 }
 
 /// One labelled picture of a grid: a `height × width` field of values, row-major.
 struct Cell {
+    /// One or two lines of text drawn under the picture.
     label: String,
     width: usize,
     height: usize,
@@ -187,7 +188,8 @@ struct Cell {
 
 const GRID_COLUMNS: usize = 12;
 const MARGIN: usize = 6;
-const LABEL_HEIGHT: usize = 14;
+const LABEL_HEIGHT: usize = 26;
+const LINE_HEIGHT: usize = 12;
 
 /// The colour of `v`: blue–white–red around zero for signed fields (scaled by the largest
 /// magnitude), black to white from the minimum to the maximum for non-negative ones.
@@ -256,8 +258,11 @@ fn draw_grid(path: &Path, cells: &[Cell], box_size: usize) -> Result<()> {
         for (i, cell) in cells.iter().enumerate() {
             let x = MARGIN + (i % GRID_COLUMNS) * cell_w;
             let y = MARGIN + (i / GRID_COLUMNS) * cell_h + box_size + 2;
-            root.draw_text(&cell.label, &style, (x as i32, y as i32))
-                .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
+            for (l, text) in cell.label.lines().enumerate() {
+                let line_y = y + l * LINE_HEIGHT;
+                root.draw_text(text, &style, (x as i32, line_y as i32))
+                    .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
+            }
         }
         root.present()
             .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;

@@ -268,6 +268,9 @@ impl FilterBank {
         if let Some(&index) = features.iter().find(|&&f| f >= NUM_FEATURES) {
             return Err(FeatureError::UnknownFeature { index });
         }
+        if pixels.is_empty() || features.is_empty() {
+            return Ok(Vec::new());
+        }
         // How far up and down each shared x pass must reach for the asked filters.
         let mut reach: Vec<Option<usize>> = vec![None; self.horizontals.len()];
         for &f in features {
