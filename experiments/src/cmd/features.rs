@@ -192,9 +192,10 @@ const LABEL_HEIGHT: usize = 26;
 const LINE_HEIGHT: usize = 12;
 
 /// The colour of `v`: blue–white–red around zero for signed fields (scaled by the largest
-/// magnitude), black to white from the minimum to the maximum for non-negative ones.
+/// magnitude), black to white from the minimum to the maximum for non-negative ones (a field
+/// whose negative values are only rounding noise, below 1e-4 of its largest, counts as one).
 fn colour(v: f64, min: f64, max: f64) -> [u8; 3] {
-    if min < 0.0 {
+    if min < -1e-4 * max.abs() {
         let t = v / min.abs().max(max.abs()).max(f64::MIN_POSITIVE);
         let fade = |t: f64| (255.0 * (1.0 - t.abs().min(1.0))) as u8;
         if t >= 0.0 {
