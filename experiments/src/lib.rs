@@ -12,5 +12,6 @@ pub mod cmd;
 pub mod config;
 pub mod io;
 pub mod learner_csv;
+pub mod npy;
 pub mod plot;
 pub mod run_folder;
