@@ -315,10 +315,7 @@ impl FitParams {
             // The reduced problem has converged: check the pinned weights with a full
             // gradient, and go on if one of them wants to grow (unless nothing moved since the
             // last check, which would only repeat it).
-            if fresh
-                .iter()
-                .zip(&variance[..])
-                .all(|(&f, &var)| f || var <= 0.0)
+            if fresh.iter().zip(variance).all(|(&f, &var)| f || var <= 0.0)
                 || iterations_at_check == Some(iterations)
             {
                 break inner_stop;

@@ -1,0 +1,385 @@
+//! `afford learner` end to end: the fit → model → predict round trip, the loo output, and each
+//! bad input (exit code 2, one line on stderr naming the file and line, no output file).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn afford(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_afford"))
+        .args(args)
+        .output()
+        .expect("the afford binary runs")
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn s(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// A small training set: two features, the first informative.
+fn training_text() -> String {
+    let mut text = String::from("x0,x1,successes,failures\n");
+    for i in 0..40 {
+        let x0 = -2.0 + 0.1 * i as f64;
+        let x1 = ((i * 7) % 11) as f64 / 3.0;
+        let success = if x0 > 0.3 { i % 5 != 0 } else { i % 4 == 0 };
+        text.push_str(&format!(
+            "{x0},{x1},{},{}\n",
+            u8::from(success),
+            u8::from(!success)
+        ));
+    }
+    text
+}
+
+#[test]
+fn fit_model_predict_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = write(dir.path(), "train.csv", &training_text());
+    let query = write(dir.path(), "query.csv", "x0,x1\n0.5,1\n-1.5,2\n100,100\n");
+    let model = dir.path().join("model.json");
+    let fit = afford(&[
+        "learner",
+        "fit",
+        "--train",
+        s(&train),
+        "--seed",
+        "3",
+        "--out",
+        s(&model),
+    ]);
+    assert!(
+        fit.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fit.stderr)
+    );
+    let fitted: serde_json::Value = serde_json::from_slice(&fit.stdout).unwrap();
+    let weights: Vec<f64> = fitted["weights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_f64().unwrap())
+        .collect();
+    assert_eq!(weights.len(), 2);
+    assert!(fitted["active"].as_array().unwrap().contains(&0.into()));
+
+    // Predicting from the model equals predicting from the data and the printed weights.
+    let from_model = dir.path().join("p_model.csv");
+    let out = afford(&[
+        "learner",
+        "predict",
+        "--model",
+        s(&model),
+        "--query",
+        s(&query),
+        "--out",
+        s(&from_model),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let w_file = write(
+        dir.path(),
+        "w.csv",
+        &format!("{},{}\n", weights[0], weights[1]),
+    );
+    let from_data = dir.path().join("p_data.csv");
+    let out = afford(&[
+        "learner",
+        "predict",
+        "--train",
+        s(&train),
+        "--weights",
+        s(&w_file),
+        "--query",
+        s(&query),
+        "--out",
+        s(&from_data),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let a = std::fs::read_to_string(&from_model).unwrap();
+    assert_eq!(a, std::fs::read_to_string(&from_data).unwrap());
+    let lines: Vec<&str> = a.lines().collect();
+    assert_eq!(lines[0], "alpha,beta,mean,var");
+    assert_eq!(lines.len(), 4);
+    // The far query returns the prior.
+    assert_eq!(lines[3], "1,1,0.5,0.08333333333333333");
+
+    // loo at the fitted weights reproduces the fit's loss, bit for bit.
+    let out = afford(&[
+        "learner",
+        "loo",
+        "--train",
+        s(&train),
+        "--weights",
+        s(&w_file),
+    ]);
+    assert!(out.status.success());
+    let loo: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(loo["loss"].as_f64(), fitted["loss"].as_f64());
+    assert_eq!(loo["grad"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn standardized_fit_and_prior_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = write(dir.path(), "train.csv", &training_text());
+    let model = dir.path().join("m.json");
+    let out = afford(&[
+        "learner",
+        "fit",
+        "--train",
+        s(&train),
+        "--standardize",
+        "--prior",
+        "2,3",
+        "--restarts",
+        "2",
+        "--out",
+        s(&model),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&model).unwrap();
+    assert!(text.contains("\"standardizer\": {"));
+    let query = write(dir.path(), "q.csv", "x0,x1\n1e9,0\n");
+    let pred = dir.path().join("p.csv");
+    let out = afford(&[
+        "learner",
+        "predict",
+        "--model",
+        s(&model),
+        "--query",
+        s(&query),
+        "--out",
+        s(&pred),
+    ]);
+    assert!(out.status.success());
+    assert!(
+        std::fs::read_to_string(&pred)
+            .unwrap()
+            .contains("\n2,3,0.4,")
+    );
+}
+
+/// Runs `args` (with `{dir}` replaced and `--out` appended) and checks the bad-input
+/// contract: exit code 2, one line on stderr holding every `expect` part, no output file.
+fn assert_bad(dir: &Path, args: &[&str], expect: &[&str]) {
+    let out_file = dir.join("out.file");
+    let _ = std::fs::remove_file(&out_file);
+    let mut full: Vec<String> = args.iter().map(|a| a.replace("{dir}", s(dir))).collect();
+    full.push("--out".into());
+    full.push(s(&out_file).into());
+    let refs: Vec<&str> = full.iter().map(String::as_str).collect();
+    let out = afford(&refs);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line: {stderr}"
+    );
+    for part in expect {
+        assert!(stderr.contains(part), "{args:?}: '{part}' not in {stderr}");
+    }
+    assert!(!out_file.exists(), "{args:?}: an output file was written");
+}
+
+#[test]
+fn bad_training_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let w = write(d, "w.csv", "1,1\n");
+    write(d, "q.csv", "x0,x1\n0,0\n");
+    let header = "x0,x1,successes,failures\n";
+    let cases: &[(&str, String, &[&str])] = &[
+        (
+            "ragged.csv",
+            format!("{header}1,2,1,0\n1,2,1\n"),
+            &["ragged.csv:3:", "fields"],
+        ),
+        (
+            "noheader.csv",
+            "1,2,1,0\n".into(),
+            &["noheader.csv:1:", "header"],
+        ),
+        (
+            "badheader.csv",
+            "x0,y1,successes,failures\n1,2,1,0\n".into(),
+            &["badheader.csv:1:", "'y1'"],
+        ),
+        ("empty.csv", String::new(), &["empty.csv:1:", "header"]),
+        (
+            "nan.csv",
+            format!("{header}1,2,1,0\nNaN,2,1,0\n"),
+            &["nan.csv:3:", "x0", "not finite"],
+        ),
+        (
+            "inf.csv",
+            format!("{header}1,inf,1,0\n"),
+            &["inf.csv:2:", "x1", "not finite"],
+        ),
+        (
+            "text.csv",
+            format!("{header}1,abc,1,0\n"),
+            &["text.csv:2:", "not a number"],
+        ),
+        (
+            "neg.csv",
+            format!("{header}1,2,1,0\n1,2,-1,0\n"),
+            &["neg.csv:3:", "successes", "negative"],
+        ),
+        (
+            "negu.csv",
+            format!("{header}1,2,1,-0.5\n"),
+            &["negu.csv:2:", "failures", "negative"],
+        ),
+    ];
+    for (name, text, expect) in cases {
+        let path = write(d, name, text);
+        assert_bad(
+            d,
+            &[
+                "learner",
+                "predict",
+                "--train",
+                s(&path),
+                "--weights",
+                s(&w),
+                "--query",
+                "{dir}/q.csv",
+            ],
+            expect,
+        );
+        assert_bad(d, &["learner", "fit", "--train", s(&path)], expect);
+    }
+    assert_bad(
+        d,
+        &["learner", "fit", "--train", "{dir}/missing.csv"],
+        &["missing.csv", "cannot read"],
+    );
+}
+
+#[test]
+fn bad_weights_queries_priors_and_models() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let train = write(d, "t.csv", &training_text());
+    let q = write(d, "q.csv", "x0,x1\n0,0\n");
+    let predict = |w: &Path, q: &Path| -> Vec<String> {
+        [
+            "learner",
+            "predict",
+            "--train",
+            s(&train),
+            "--weights",
+            s(w),
+            "--query",
+            s(q),
+        ]
+        .iter()
+        .map(|a| a.to_string())
+        .collect()
+    };
+    let run = |args: Vec<String>, expect: &[&str]| {
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        assert_bad(d, &refs, expect);
+    };
+    let short = write(d, "short.csv", "x0\n1\n");
+    run(predict(&short, &q), &["short.csv:2:", "expected 2 weights"]);
+    let negative = write(d, "neg.csv", "1,-2\n");
+    run(predict(&negative, &q), &["neg.csv:1:", "weight 1", ">= 0"]);
+    let nan_w = write(d, "nanw.csv", "w0,w1\nnan,1\n");
+    run(predict(&nan_w, &q), &["nanw.csv:2:", "not finite"]);
+    let good_w = write(d, "w.csv", "w0,w1\n1,0\n");
+    let wide_q = write(d, "wide.csv", "x0,x1,x2\n0,0,0\n");
+    run(predict(&good_w, &wide_q), &["wide.csv:1:", "3 features"]);
+    let ragged_q = write(d, "raggedq.csv", "x0,x1\n0,0\n0\n");
+    run(predict(&good_w, &ragged_q), &["raggedq.csv:3:", "fields"]);
+    let mut with_prior = predict(&good_w, &q);
+    with_prior.extend(["--prior".to_string(), "0,1".to_string()]);
+    run(with_prior, &["--prior 0,1", "positive"]);
+    let fit_args = |prior: &str| -> Vec<String> {
+        ["learner", "fit", "--train", s(&train), "--prior", prior]
+            .iter()
+            .map(|a| a.to_string())
+            .collect()
+    };
+    run(fit_args("1,-1"), &["--prior 1,-1", "positive"]);
+    let bad_model = write(d, "m.json", "{\"format\": 1}");
+    let model_args: Vec<String> = [
+        "learner",
+        "predict",
+        "--model",
+        s(&bad_model),
+        "--query",
+        s(&q),
+    ]
+    .iter()
+    .map(|a| a.to_string())
+    .collect();
+    run(model_args, &["m.json:1:", "not a valid model"]);
+    // loo prints to stdout rather than writing a file; it still fails with one line.
+    let out = afford(&[
+        "learner",
+        "loo",
+        "--train",
+        s(&train),
+        "--weights",
+        s(&negative),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("neg.csv:1:"));
+}
+
+#[test]
+fn sinus_writes_its_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = afford(&["sinus", "--n", "120", "--seed", "2", "--out", s(dir.path())]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for name in [
+        "sinus.png",
+        "sinus.svg",
+        "posterior.png",
+        "posterior.svg",
+        "sinus.csv",
+    ] {
+        assert!(
+            dir.path().join(name).metadata().unwrap().len() > 100,
+            "{name}"
+        );
+    }
+    let csv = std::fs::read_to_string(dir.path().join("sinus.csv")).unwrap();
+    let first: Vec<f64> = csv
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    // At x = -2, far from the data on [-1, 3], the posterior is close to the uniform prior.
+    assert!(
+        (first[2] - 0.5).abs() < 0.05,
+        "mean at x = -2: {}",
+        first[2]
+    );
+}
