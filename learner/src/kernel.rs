@@ -13,7 +13,9 @@ const EXP_MIN_ARG: f64 = -708.0;
 /// not, and the fit evaluates millions of kernel values per step). Range reduction
 /// `x = k ln 2 + r`, `|r| ≤ ln2/2`, then the Taylor series of `exp(r)` to degree 13 (truncation
 /// below 1e-17 relative), then the scaling by 2^k through the exponent bits. Arguments below
-/// -708 give exactly 0. Relative error is a few ulps against libm.
+/// -708 give exactly 0. Relative error is a few ulps against libm. The fused multiply-adds
+/// compile to single instructions with the FMA extension (`.cargo/config.toml` builds for the
+/// native CPU).
 #[inline(always)]
 pub(crate) fn exp_nonpositive(x: f64) -> f64 {
     let xc = x.max(EXP_MIN_ARG);
@@ -21,49 +23,65 @@ pub(crate) fn exp_nonpositive(x: f64) -> f64 {
     let k = shifted - ROUND_MAGIC;
     let r = (xc - k * LN2_HI) - k * LN2_LO;
     // Horner form of Σ_{m=0}^{13} r^m / m!.
-    let mut p = 1.0 / 6_227_020_800.0;
-    p = p * r + 1.0 / 479_001_600.0;
-    p = p * r + 1.0 / 39_916_800.0;
-    p = p * r + 1.0 / 3_628_800.0;
-    p = p * r + 1.0 / 362_880.0;
-    p = p * r + 1.0 / 40_320.0;
-    p = p * r + 1.0 / 5_040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
+    let mut p: f64 = 1.0 / 6_227_020_800.0;
+    p = p.mul_add(r, 1.0 / 479_001_600.0);
+    p = p.mul_add(r, 1.0 / 39_916_800.0);
+    p = p.mul_add(r, 1.0 / 3_628_800.0);
+    p = p.mul_add(r, 1.0 / 362_880.0);
+    p = p.mul_add(r, 1.0 / 40_320.0);
+    p = p.mul_add(r, 1.0 / 5_040.0);
+    p = p.mul_add(r, 1.0 / 720.0);
+    p = p.mul_add(r, 1.0 / 120.0);
+    p = p.mul_add(r, 1.0 / 24.0);
+    p = p.mul_add(r, 1.0 / 6.0);
+    p = p.mul_add(r, 0.5);
+    p = p.mul_add(r, 1.0);
+    p = p.mul_add(r, 1.0);
     // The low bits of `shifted` hold 2^51 + k; adding the bias and shifting keeps the exponent.
     let scale = f64::from_bits(shifted.to_bits().wrapping_add(1023) << 52);
     let value = p * scale;
     if x < EXP_MIN_ARG { 0.0 } else { value }
 }
 
-/// Replaces every squared distance `d` of `row` by the kernel value `exp(-d/2)`.
-#[inline(never)]
-pub(crate) fn kernel_from_sq_dist(row: &mut [f64]) {
-    for v in row.iter_mut() {
-        *v = exp_nonpositive(-0.5 * *v);
-    }
-}
+/// Points per register block of [`kernel_row`]: eight 512-bit accumulators, enough
+/// independent additions to hide their latency.
+const CHUNK: usize = 64;
 
-/// `out[j] = Σ_k w_k (q_k - columns[k][j])²` over the given feature columns: the weighted
-/// squared distances of one query to every stored point, summed in feature order.
-#[inline(never)]
-pub(crate) fn weighted_sq_dist<C: AsRef<[f64]>>(
+/// `out[j] = exp(−½ Σ_k w_k (q_k − columns[k][j])²)`: the kernel between one query and every
+/// stored point, over the given feature columns (the active ones), summed in feature order
+/// with one fused multiply-add per term.
+/// The distances of a block of points stay in registers across all features and go straight
+/// through the exponential, so memory traffic is one read per column value.
+pub(crate) fn kernel_row<C: AsRef<[f64]>>(
     columns: &[C],
     weights: &[f64],
     query: &[f64],
     out: &mut [f64],
 ) {
-    out.fill(0.0);
-    for ((column, &w), &q) in columns.iter().zip(weights).zip(query) {
-        for (o, &c) in out.iter_mut().zip(column.as_ref()) {
-            let t = q - c;
-            *o += w * t * t;
+    let n = out.len();
+    let full = n - n % CHUNK;
+    for (block, start) in out[..full]
+        .chunks_exact_mut(CHUNK)
+        .zip((0..).step_by(CHUNK))
+    {
+        let mut acc = [0.0_f64; CHUNK];
+        for ((column, &w), &q) in columns.iter().zip(weights).zip(query) {
+            for (a, &c) in acc.iter_mut().zip(&column.as_ref()[start..start + CHUNK]) {
+                let t = q - c;
+                *a = (w * t).mul_add(t, *a);
+            }
         }
+        for (o, &a) in block.iter_mut().zip(&acc) {
+            *o = exp_nonpositive(-0.5 * a);
+        }
+    }
+    for (j, o) in out.iter_mut().enumerate().skip(full) {
+        let mut a = 0.0;
+        for ((column, &w), &q) in columns.iter().zip(weights).zip(query) {
+            let t = q - column.as_ref()[j];
+            a = (w * t).mul_add(t, a);
+        }
+        *o = exp_nonpositive(-0.5 * a);
     }
 }
 
@@ -130,10 +148,22 @@ mod tests {
     }
 
     #[test]
-    fn distances_skip_nothing_but_weight_zero_features() {
-        let columns = vec![vec![0.0, 1.0], vec![5.0, -5.0]];
-        let mut out = [0.0; 2];
-        weighted_sq_dist(&columns, &[2.0, 0.5], &[1.0, 1.0], &mut out);
-        assert_eq!(out, [2.0 + 0.5 * 16.0, 0.5 * 36.0]);
+    fn kernel_row_blocks_and_tail_agree_with_the_formula() {
+        let n = 2 * CHUNK + 5;
+        let columns: Vec<Vec<f64>> = (0..3)
+            .map(|k| (0..n).map(|j| ((j * (k + 3)) % 17) as f64 * 0.1).collect())
+            .collect();
+        let (w, q) = ([0.7, 2.0, 0.1], [0.3, -0.2, 1.1]);
+        let mut out = vec![0.0; n];
+        kernel_row(&columns, &w, &q, &mut out);
+        for (j, &o) in out.iter().enumerate() {
+            let mut d = 0.0;
+            for k in 0..3 {
+                let t = q[k] - columns[k][j];
+                d += w[k] * t * t;
+            }
+            assert_eq!(o, exp_nonpositive(-0.5 * d), "point {j}");
+            assert!((o - (-0.5 * d).exp()).abs() < 1e-15);
+        }
     }
 }

@@ -14,10 +14,17 @@ use rayon::prelude::*;
 
 use crate::dataset::{Dataset, Prior};
 use crate::error::{LearnerError, Result, check_len};
-use crate::kernel::{kernel_from_sq_dist, matmul, weighted_sq_dist};
+use crate::kernel::{exp_nonpositive, kernel_row, matmul};
 
 /// Rows per work block: fixed, so the reduction order never depends on the thread count.
 const BLOCK_ROWS: usize = 32;
+
+/// From this many active features on, squared distances come from a matrix product,
+/// `‖z_i‖² + ‖z_j‖² − 2 z_i·z_j` with `z = √w x` (centred), which is several times faster than
+/// the direct sum at that width; below it the direct sum is both fast and exact (an exact
+/// duplicate gets K = 1 to the bit). The fit passes through the wide regime only in its
+/// first steps, before the projection pins the useless weights.
+const PRODUCT_DISTANCE_MIN_ACTIVE: usize = 24;
 
 /// The leave-one-out loss `L(w)` and its gradient (length d) on `data` with `prior`, with the
 /// conventions of the crate documentation: only index i is left out of its own prediction
@@ -117,11 +124,25 @@ impl LooProblem {
         } else {
             Vec::new()
         };
+        let scaled = (active.len() >= PRODUCT_DISTANCE_MIN_ACTIVE).then(|| {
+            let roots: Vec<f64> = active_weights.iter().map(|w| w.sqrt()).collect();
+            let rows: Vec<f64> = (0..self.n)
+                .flat_map(|i| {
+                    let roots = &roots;
+                    active
+                        .iter()
+                        .zip(roots)
+                        .map(move |(&k, r)| r * self.centered[i * self.d + k])
+                })
+                .collect();
+            ScaledFeatures::new(rows, active.len(), self.n)
+        });
         let context = BlockContext {
             problem: self,
             active: &active,
             columns: &columns,
             active_weights: &active_weights,
+            scaled: scaled.as_ref(),
             gradient: gradient_features.map(|_| (&gathered[..], q)),
         };
         let blocks: Vec<BlockResult> = self
@@ -164,6 +185,55 @@ impl LooProblem {
     }
 }
 
+/// The active features scaled by `√w`, for distances through a matrix product.
+struct ScaledFeatures {
+    /// Row-major n×a.
+    rows: Vec<f64>,
+    /// Row-major a×n (the transpose).
+    columns: Vec<f64>,
+    /// `‖z_i‖²` per point.
+    norms: Vec<f64>,
+    a: usize,
+}
+
+impl ScaledFeatures {
+    fn new(rows: Vec<f64>, a: usize, n: usize) -> Self {
+        let mut columns = vec![0.0; a * n];
+        for (i, row) in rows.chunks_exact(a).enumerate() {
+            for (k, &z) in row.iter().enumerate() {
+                columns[k * n + i] = z;
+            }
+        }
+        let norms = rows
+            .chunks_exact(a)
+            .map(|row| row.iter().map(|z| z * z).sum())
+            .collect();
+        Self {
+            rows,
+            columns,
+            norms,
+            a,
+        }
+    }
+
+    /// Fills the rows of `kernel` (one per index in `rows`, n wide) with kernel values.
+    fn kernel_block(&self, rows: &[usize], kernel: &mut [f64]) {
+        let (a, n) = (self.a, self.norms.len());
+        let block: Vec<f64> = rows
+            .iter()
+            .flat_map(|&i| self.rows[i * a..(i + 1) * a].iter().copied())
+            .collect();
+        matmul(rows.len(), a, n, &block, &self.columns, kernel);
+        for (&i, krow) in rows.iter().zip(kernel.chunks_exact_mut(n)) {
+            let qi = self.norms[i];
+            for (k, &qj) in krow.iter_mut().zip(&self.norms) {
+                let d2 = (qi + qj - 2.0 * *k).max(0.0);
+                *k = exp_nonpositive(-0.5 * d2);
+            }
+        }
+    }
+}
+
 /// What one block of rows contributes.
 struct BlockResult {
     loss: f64,
@@ -177,6 +247,8 @@ struct BlockContext<'a> {
     active: &'a [usize],
     columns: &'a [&'a [f64]],
     active_weights: &'a [f64],
+    /// The scaled features when distances come from a matrix product.
+    scaled: Option<&'a ScaledFeatures>,
     /// The selected features' centred values (row-major n×q) and q, when a gradient is wanted.
     gradient: Option<(&'a [f64], usize)>,
 }
@@ -189,12 +261,16 @@ impl BlockContext<'_> {
         let mut rowsum = vec![0.0; rows.len()];
         let mut query = vec![0.0; self.active.len()];
         let mut loss = 0.0;
+        if let Some(scaled) = self.scaled {
+            scaled.kernel_block(rows, &mut m);
+        }
         for ((&i, mrow), rsum) in rows.iter().zip(m.chunks_exact_mut(n)).zip(&mut rowsum) {
-            for (qk, &k) in query.iter_mut().zip(self.active) {
-                *qk = p.centered[i * p.d + k];
+            if self.scaled.is_none() {
+                for (qk, &k) in query.iter_mut().zip(self.active) {
+                    *qk = p.centered[i * p.d + k];
+                }
+                kernel_row(self.columns, self.active_weights, &query, mrow);
             }
-            weighted_sq_dist(self.columns, self.active_weights, &query, mrow);
-            kernel_from_sq_dist(mrow);
             mrow[i] = 0.0;
             let (mut ks, mut ku) = (0.0, 0.0);
             for ((&k, &s), &u) in mrow.iter().zip(&p.successes).zip(&p.failures) {

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Dataset, Prior, Standardizer};
 use crate::error::{LearnerError, Result};
-use crate::kernel::{kernel_from_sq_dist, weighted_sq_dist};
+use crate::kernel::kernel_row;
 use crate::loo::check_weights;
 use crate::posterior::Posterior;
 
@@ -191,8 +191,7 @@ impl SmoothedBeta {
 
     /// The posterior at one active-feature query, using `row` (length n) as scratch.
     fn posterior_into(&self, query: &[f64], row: &mut [f64]) -> Posterior {
-        weighted_sq_dist(&self.columns, &self.raw_weights, query, row);
-        kernel_from_sq_dist(row);
+        kernel_row(&self.columns, &self.raw_weights, query, row);
         let (mut ks, mut ku) = (0.0, 0.0);
         for ((&k, &s), &u) in row
             .iter()

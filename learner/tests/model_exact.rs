@@ -129,6 +129,29 @@ fn loo_equals_brute_force_remove_one() {
 }
 
 #[test]
+fn many_active_features_take_the_product_path_and_agree() {
+    // 30 active features: distances come from a matrix product inside the crate.
+    let data = random_data(70, 30, 21);
+    let w: Vec<f64> = (0..30).map(|k| 0.02 + 0.01 * k as f64).collect();
+    let prior = Prior::default();
+    let (loss, grad) = loo_loss_grad(&data, &w, prior).unwrap();
+    assert!(close(loss, brute_force_loo(&data, &w, prior), 1e-11));
+    let h = 1e-6;
+    for k in [0, 17, 29] {
+        let mut up = w.clone();
+        let mut down = w.clone();
+        up[k] += h;
+        down[k] -= h;
+        let fd = (loo_loss(&data, &up, prior).unwrap() - loo_loss(&data, &down, prior).unwrap())
+            / (2.0 * h);
+        assert!(
+            (grad[k] - fd).abs() <= 1e-5 * grad[k].abs().max(1e-2),
+            "{k}"
+        );
+    }
+}
+
+#[test]
 fn gradient_equals_finite_differences() {
     for seed in 0..4 {
         let data = random_data(60, 5, 10 + seed);
