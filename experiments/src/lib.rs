@@ -13,5 +13,6 @@ pub mod config;
 pub mod explore_run;
 pub mod io;
 pub mod learner_csv;
+pub mod npy;
 pub mod plot;
 pub mod run_folder;
