@@ -91,10 +91,22 @@ fn a_run_writes_its_folder_deterministically_and_resumes_exactly() {
     let model: serde_json::Value = serde_json::from_slice(&read(&a, "model.json")).unwrap();
     assert!(model["standardizer"].is_object());
 
-    // Same seed, same bytes.
+    // Same seed, same bytes, whatever the thread count.
     let b = root.path().join("b");
-    assert!(explore(&b, &RUN).status.success());
-    assert_eq!(read(&a, "trials.jsonl"), read(&b, "trials.jsonl"));
+    let mut args = vec!["explore", "--quiet", "--out", b.to_str().unwrap()];
+    args.extend_from_slice(&RUN);
+    let single = Command::new(env!("CARGO_BIN_EXE_afford"))
+        .args(&args)
+        .env("RAYON_NUM_THREADS", "1")
+        .output()
+        .unwrap();
+    assert!(single.status.success(), "{}", stderr(&single));
+    for name in RESULTS {
+        assert!(
+            read(&a, name) == read(&b, name),
+            "{name} differs on one thread"
+        );
+    }
 
     // Killed after two trials, halfway through writing the third line.
     let c = root.path().join("c");
