@@ -24,11 +24,13 @@
 //!   [`Explorer::model`] is the current [`afford_learner::SmoothedBeta`] (raw descriptors in);
 //!   [`Explorer::trials`] the records so far; [`Explorer::finish`] the optional final refit.
 //! - [`Explorer::resume`]`(config, records)` / [`Explorer::resume_with_world`]`(config, world,
-//!   records)` (or [`Explorer::replay`] one
-//!   record at a time) replays a trial log into the model with the same refits, giving the
-//!   state the run had after those trials.
+//!   records)` (or [`Explorer::replay`] one record at a time) replays a trial log into the
+//!   model with the same refits, giving the state the run had after those trials.
 //! - [`explorer::decide`] is one decision on the current scene, for callers (benchmarks,
-//!   evaluations) that hold a model of their own.
+//!   evaluations) that hold a model of their own; [`fixture`] is the benchmarks' decision.
+//! - The model before the first fit, and how fits are warm-started: [`model`]. Noise-aware
+//!   scoring (the paper's Fig. 8): [`noise_aware`]. File I/O (run folders, the trial log) is
+//!   the `experiments` crate's job.
 
 pub mod acquisition;
 pub mod candidates;

@@ -36,3 +36,14 @@ fn physics_trials_record_full_descriptors_and_resume_exactly() {
     assert_eq!(resumed.trials(), whole.trials());
     assert_eq!(resumed.model().weights(), whole.model().weights());
 }
+
+#[test]
+fn explorers_can_run_on_worker_threads() {
+    fn assert_send<T: Send>() {}
+    assert_send::<Explorer>();
+    let handle = std::thread::spawn(|| {
+        let mut explorer = Explorer::new(config()).unwrap();
+        explorer.step().unwrap().trial
+    });
+    assert_eq!(handle.join().unwrap(), 0);
+}
