@@ -61,17 +61,25 @@ pub fn posteriors_at<W: World + ?Sized>(
 
 /// The noise-averaged posteriors of `candidates` whose plain posteriors are `plain` (see
 /// [`crate::noise_aware`]); `plain` itself when the world has no control noise.
+///
+/// Landing pixels are snapped to the nearest pixel of the candidates' grid of spacing `grid`
+/// (see [`crate::CandidateParams::grid`]; 1 keeps them exact), so that most of them are
+/// candidates already described: with the default spacing 2 this adds at most one pixel of
+/// rounding (σ of about 0.6 px) to a noise of several pixels, and cuts the extra descriptors
+/// several-fold.
 pub fn noisy_posteriors<W: World + ?Sized>(
     world: &W,
     model: &SmoothedBeta,
     candidates: &[[u32; 2]],
     plain: &[Posterior],
+    grid: u32,
 ) -> Result<Vec<Posterior>> {
     let sigma = world.control_noise();
     if sigma == 0.0 {
         return Ok(plain.to_vec());
     }
     let nodes = offsets();
+    let size = world.size();
     let mut index: HashMap<[u32; 2], usize> = candidates
         .iter()
         .enumerate()
@@ -84,7 +92,7 @@ pub fn noisy_posteriors<W: World + ?Sized>(
             nodes
                 .iter()
                 .map(|&[x, y]| {
-                    let p = world.offset_pixel(c, [sigma * x, sigma * y]);
+                    let p = snap(world.offset_pixel(c, [sigma * x, sigma * y]), grid, size);
                     *index.entry(p).or_insert_with(|| {
                         extra.push(p);
                         candidates.len() + extra.len() - 1
@@ -109,22 +117,36 @@ pub fn noisy_posteriors<W: World + ?Sized>(
         .collect())
 }
 
-/// One decision: the posteriors of `candidates` on the world's current image (noise-averaged
-/// with `noise_aware`), and the strategy's choice among them after `trial` trials.
+/// The pixel of the grid of spacing `grid` (offset `⌊(grid − 1)/2⌋`, as the candidates') nearest
+/// to `pixel` in a `width × height` image.
+fn snap(pixel: [u32; 2], grid: u32, (width, height): (u32, u32)) -> [u32; 2] {
+    let s = grid.max(1);
+    let o = (s - 1) / 2;
+    let axis = |p: u32, len: u32| {
+        let last = len.saturating_sub(1).saturating_sub(o) / s;
+        let k = (p + s / 2).saturating_sub(o) / s;
+        o + k.min(last) * s
+    };
+    [axis(pixel[0], width), axis(pixel[1], height)]
+}
+
+/// One decision: the posteriors of `candidates` on the world's current image, and the
+/// strategy's choice among them after `trial` trials. With `noise_aware = Some(grid)` the
+/// strategy scores the noise-averaged posteriors instead (landing pixels snapped to the grid
+/// of that spacing; see [`noisy_posteriors`]).
 pub fn decide<W: World + ?Sized>(
     world: &W,
     model: &SmoothedBeta,
     strategy: &dyn Acquisition,
-    noise_aware: bool,
+    noise_aware: Option<u32>,
     candidates: &[[u32; 2]],
     trial: usize,
     rng: &mut dyn Rng,
 ) -> Result<Decision> {
     let plain = posteriors_at(world, model, candidates)?;
-    let noisy = if noise_aware {
-        Some(noisy_posteriors(world, model, candidates, &plain)?)
-    } else {
-        None
+    let noisy = match noise_aware {
+        Some(grid) => Some(noisy_posteriors(world, model, candidates, &plain, grid)?),
+        None => None,
     };
     let index = strategy.choose(noisy.as_deref().unwrap_or(&plain), trial, rng)?;
     Ok(Decision {
@@ -209,7 +231,9 @@ impl<W: World> Explorer<W> {
             &self.world,
             self.model.model(),
             self.strategy.as_ref(),
-            self.config.noise_aware,
+            self.config
+                .noise_aware
+                .then_some(self.config.candidates.stride),
             &candidates,
             trial,
             &mut rng,
@@ -336,5 +360,20 @@ impl<W: World> Explorer<W> {
     /// the next [`Explorer::step`] resets it anyway).
     pub fn world_mut(&mut self) -> &mut W {
         &mut self.world
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::snap;
+
+    #[test]
+    fn snapping_lands_on_the_candidate_grid() {
+        // Grid of spacing 2 starts at 0; of spacing 3 at 1.
+        assert_eq!(snap([5, 4], 2, (10, 6)), [6, 4]);
+        assert_eq!(snap([9, 5], 2, (10, 6)), [8, 4]);
+        assert_eq!(snap([0, 0], 3, (10, 6)), [1, 1]);
+        assert_eq!(snap([9, 5], 3, (10, 6)), [7, 4]);
+        assert_eq!(snap([3, 2], 1, (10, 6)), [3, 2]);
     }
 }

@@ -86,7 +86,8 @@ impl DecisionFixture {
             &self.world,
             &self.model,
             self.strategy.as_ref(),
-            self.noise_aware,
+            self.noise_aware
+                .then_some(CandidateParams::default().stride),
             &self.candidates,
             trial,
             &mut rng,

@@ -10,8 +10,9 @@
 //! a rule with a heavy centre node (a 3-point Gauss–Hermite product gives the aimed pixel 44 %)
 //! would keep a peak much narrower than σ looking good — and no random draw is involved, so
 //! the score adds no noise to the choice. The world maps each offset in metres to a pixel
-//! through its camera and the depth under the candidate; offsets that land on the same pixel
-//! share one posterior.
+//! through its camera and the depth under the candidate; the explorer snaps landing pixels to
+//! the candidates' grid and offsets that land on the same pixel share one posterior
+//! ([`crate::explorer::noisy_posteriors`]).
 //!
 //! The offsets' posteriors form a mixture of Betas; it is summarised by the Beta with the
 //! mixture's mean and variance (moment matching), so every strategy — including Thompson's

@@ -161,7 +161,8 @@ fn choices_without_noise(strategy: StrategySpec) -> (Vec<[u32; 2]>, Vec<[u32; 2]
     for scene in 100..120 {
         e.world_mut().reset(scene).unwrap();
         let candidates = e.world().candidates(&e.config().candidates).unwrap();
-        for (noise_aware, out) in [(false, &mut plain), (true, &mut aware)] {
+        let grid = Some(e.config().candidates.stride);
+        for (noise_aware, out) in [(None, &mut plain), (grid, &mut aware)] {
             let mut rng = StdRng::seed_from_u64(scene);
             let d = decide(
                 e.world(),
@@ -229,7 +230,7 @@ fn noise_aware_choice_leaves_a_peak_narrower_than_the_noise() {
             world.reset(scene).unwrap();
             let candidates = world.candidates(&candidates_params).unwrap();
             let mut rng = StdRng::seed_from_u64(scene);
-            let d = decide(&world, &model, &Greedy, true, &candidates, 0, &mut rng).unwrap();
+            let d = decide(&world, &model, &Greedy, Some(1), &candidates, 0, &mut rng).unwrap();
             let dx = world.describe(&[d.pixel], &[1]).unwrap()[0];
             if expect_peak {
                 assert!(

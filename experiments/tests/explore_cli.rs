@@ -181,3 +181,27 @@ fn bad_input_gets_one_line_and_exit_code_2() {
     );
     refused(&[], "--strategy");
 }
+
+#[test]
+fn noise_aware_runs_record_the_noise_averaged_posterior() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = explore(
+        dir.path(),
+        &[
+            "--strategy",
+            "greedy",
+            "--trials",
+            "2",
+            "--noise-aware",
+            "--objects",
+            "mug,can",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let log = String::from_utf8(read(dir.path(), "trials.jsonl")).unwrap();
+    for line in log.lines() {
+        let r: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert!(r["noisy_mean"].as_f64().is_some(), "{line}");
+        assert!(["mug", "can"].contains(&r["object"].as_str().unwrap()));
+    }
+}
