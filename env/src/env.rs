@@ -44,6 +44,24 @@ pub struct Observation {
     pub camera: Camera,
 }
 
+impl Observation {
+    /// The pixel at the centroid of the object's mask (rounded down), if the object is in view.
+    /// The centroid of a non-convex silhouette may fall off the mask.
+    pub fn mask_centre(&self) -> Option<[u32; 2]> {
+        let (mut su, mut sv, mut n) = (0u64, 0u64, 0u64);
+        for (i, m) in self.mask.iter().enumerate() {
+            if *m != 0 {
+                su += i as u64 % self.width as u64;
+                sv += i as u64 / self.width as u64;
+                n += 1;
+            }
+        }
+        let u = su.checked_div(n)?;
+        let v = sv.checked_div(n)?;
+        Some([u as u32, v as u32])
+    }
+}
+
 /// One RGB frame of a trial, with the hand drawn (`step_with_frames`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {

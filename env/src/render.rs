@@ -39,6 +39,17 @@ pub(crate) enum LocalShape {
         half_height: f32,
         radius: f32,
     },
+    /// A truncated cone along y: radius `a + b y` for |y| <= half_height.
+    Cone {
+        half_height: f32,
+        a: f32,
+        b: f32,
+    },
+    /// A sphere cut by the plane y = -cut.
+    CutSphere {
+        radius: f32,
+        cut: f32,
+    },
     /// Face planes `n · x <= d` of a convex hull.
     Convex {
         planes: Arc<[(Vec3, f32)]>,
@@ -61,7 +72,20 @@ impl LocalShape {
                 half_height: f(*half_height),
                 radius: f(*radius),
             },
-            Geometry::Frustum { .. } | Geometry::CutSphere { .. } | Geometry::Hull { .. } => {
+            Geometry::Frustum {
+                half_height,
+                bottom_radius,
+                top_radius,
+            } => Self::Cone {
+                half_height: f(*half_height),
+                a: f(0.5 * (bottom_radius + top_radius)),
+                b: f(0.5 * (top_radius - bottom_radius) / half_height),
+            },
+            Geometry::CutSphere { radius, cut } => Self::CutSphere {
+                radius: f(*radius),
+                cut: f(*cut),
+            },
+            Geometry::Hull { .. } => {
                 let planes: Vec<(Vec3, f32)> = match shape.as_convex_polyhedron() {
                     Some(poly) => poly
                         .faces()
@@ -189,6 +213,73 @@ impl LocalShape {
                 }
                 finish(t0, n0, t1, n1, t_min, t_max)
             }
+            Self::Cone { half_height, a, b } => {
+                let h = *half_height;
+                let mut best: Option<(f32, Vec3)> = None;
+                let mut consider = |t: f32, n: Vec3| {
+                    if t > t_min && t < t_max && best.is_none_or(|(bt, _)| t < bt) {
+                        best = Some((t, n));
+                    }
+                };
+                // Side: x² + z² = (a + b y)² with a + b y >= 0.
+                let ry = a + b * o.y;
+                let qa = d.x * d.x + d.z * d.z - b * b * d.y * d.y;
+                let qb = o.x * d.x + o.z * d.z - b * d.y * ry;
+                let qc = o.x * o.x + o.z * o.z - ry * ry;
+                let disc = qb * qb - qa * qc;
+                if disc >= 0.0 && qa.abs() > 1e-12 {
+                    let s = disc.sqrt();
+                    for t in [(-qb - s) / qa, (-qb + s) / qa] {
+                        let p = o + d * t;
+                        let r = a + b * p.y;
+                        if p.y.abs() <= h && r >= 0.0 {
+                            consider(t, Vec3::new(p.x, -r * b, p.z).normalize_or_zero());
+                        }
+                    }
+                }
+                // Caps.
+                if d.y.abs() > 1e-12 {
+                    for (y, ny) in [(-h, -1.0), (h, 1.0)] {
+                        let t = (y - o.y) / d.y;
+                        let p = o + d * t;
+                        let r = a + b * y;
+                        if p.x * p.x + p.z * p.z <= r * r {
+                            consider(t, Vec3::new(0.0, ny, 0.0));
+                        }
+                    }
+                }
+                best
+            }
+            Self::CutSphere { radius, cut } => {
+                let mut best: Option<(f32, Vec3)> = None;
+                let mut consider = |t: f32, n: Vec3| {
+                    if t > t_min && t < t_max && best.is_none_or(|(bt, _)| t < bt) {
+                        best = Some((t, n));
+                    }
+                };
+                let qa = d.dot(d);
+                let qb = o.dot(d);
+                let qc = o.dot(o) - radius * radius;
+                let disc = qb * qb - qa * qc;
+                if disc < 0.0 {
+                    return None;
+                }
+                let s = disc.sqrt();
+                for t in [(-qb - s) / qa, (-qb + s) / qa] {
+                    let p = o + d * t;
+                    if p.y >= -cut {
+                        consider(t, p / *radius);
+                    }
+                }
+                if d.y.abs() > 1e-12 {
+                    let t = (-cut - o.y) / d.y;
+                    let p = o + d * t;
+                    if p.x * p.x + p.z * p.z <= radius * radius - cut * cut {
+                        consider(t, Vec3::new(0.0, -1.0, 0.0));
+                    }
+                }
+                best
+            }
             Self::Convex { planes } => {
                 let mut t0 = f32::NEG_INFINITY;
                 let mut t1 = f32::INFINITY;
@@ -251,6 +342,9 @@ pub(crate) struct Solid {
     /// Mask id (0 is table and background).
     pub(crate) id: u8,
     pub(crate) aabb: (Vec3, Vec3),
+    /// Bounding sphere of the AABB, for cheap rejection of shadow rays.
+    centre: Vec3,
+    radius: f32,
 }
 
 impl Solid {
@@ -274,7 +368,17 @@ impl Solid {
             pattern,
             id,
             aabb: (aabb.mins, aabb.maxs),
+            centre: (aabb.mins + aabb.maxs) * 0.5,
+            radius: 0.5 * (aabb.maxs - aabb.mins).length(),
         }
+    }
+
+    /// Whether the half-line from `p` along the unit vector `l` misses the bounding sphere.
+    #[inline]
+    fn misses(&self, p: Vec3, l: Vec3) -> bool {
+        let v = self.centre - p;
+        let along = v.dot(l);
+        along < -self.radius || v.length_squared() - along * along > self.radius * self.radius
     }
 
     /// The world ray `o + t d` in the part's frame.
@@ -291,9 +395,24 @@ pub(crate) fn cast(
     d: Vec3,
     t_max: f32,
 ) -> Option<(f32, usize, Vec3, Vec3)> {
+    cast_some(solids, o, d, t_max, |_| true)
+}
+
+/// [`cast`] restricted to the solids `keep` accepts.
+#[inline]
+fn cast_some(
+    solids: &[Solid],
+    o: Vec3,
+    d: Vec3,
+    t_max: f32,
+    keep: impl Fn(usize) -> bool,
+) -> Option<(f32, usize, Vec3, Vec3)> {
     let mut best: Option<(f32, usize, Vec3, Vec3)> = None;
     let mut limit = t_max;
     for (i, s) in solids.iter().enumerate() {
+        if !keep(i) {
+            continue;
+        }
         let (lo, ld) = s.local_ray(o, d);
         if let Some((t, n)) = s.shape.intersect(lo, ld, 0.0, limit) {
             limit = t;
@@ -303,9 +422,10 @@ pub(crate) fn cast(
     best.map(|(t, i, lp, n)| (t, i, lp, solids[i].rot * n))
 }
 
-fn occluded(solids: &[Solid], skip: Option<usize>, o: Vec3, d: Vec3) -> bool {
+/// Whether the half-line from `o` along the unit `d` meets a solid that `keep` accepts.
+fn occluded(solids: &[Solid], keep: impl Fn(usize) -> bool, o: Vec3, d: Vec3) -> bool {
     solids.iter().enumerate().any(|(i, s)| {
-        if Some(i) == skip {
+        if !keep(i) || s.misses(o, d) {
             return false;
         }
         let (lo, ld) = s.local_ray(o, d);
@@ -409,37 +529,43 @@ pub(crate) fn render(camera: &Camera, light: &Light, solids: &[Solid], out: &mut
     let step_v = down / f(camera.fy);
     let origin_dir = forward - step_u * f(camera.cx - 0.5) - step_v * f(camera.cy - 0.5);
 
-    let (object_rect, shadow_rect) = if solids.is_empty() {
-        let empty = Rect {
-            u0: 1,
-            u1: 0,
-            v0: 1,
-            v1: 0,
-        };
-        (empty, empty)
-    } else {
-        let mut lo = Vec3::splat(f32::INFINITY);
-        let mut hi = Vec3::splat(f32::NEG_INFINITY);
-        for s in solids {
-            lo = lo.min(s.aabb.0);
-            hi = hi.max(s.aabb.1);
-        }
-        let box_corners = corners(lo, hi);
-        // The shadow of the box on the table: its corners pushed along the light onto y = 0.
-        let mut s_lo = Vec3::splat(f32::INFINITY);
-        let mut s_hi = Vec3::splat(f32::NEG_INFINITY);
-        for c in box_corners {
-            let p = c - light.dir * (c.y.max(0.0) / light.dir.y.max(1e-3));
-            s_lo = s_lo.min(p.min(c));
-            s_hi = s_hi.max(p.max(c));
-        }
-        let s_lo = s_lo.with_y(0.0);
-        let s_hi = s_hi.with_y(0.0);
-        (
-            projected_rect(camera, &box_corners),
-            projected_rect(camera, &corners(s_lo, s_hi)),
+    // Per solid: the pixels its bounding box covers, and those of its box's shadow on y = 0
+    // (the box corners pushed along the light onto the table).
+    let rects: Vec<(Rect, Rect)> = solids
+        .iter()
+        .map(|s| {
+            let box_corners = corners(s.aabb.0, s.aabb.1);
+            let mut s_lo = Vec3::splat(f32::INFINITY);
+            let mut s_hi = Vec3::splat(f32::NEG_INFINITY);
+            for c in box_corners {
+                let p = c - light.dir * (c.y.max(0.0) / light.dir.y.max(1e-3));
+                s_lo = s_lo.min(p.min(c));
+                s_hi = s_hi.max(p.max(c));
+            }
+            (
+                projected_rect(camera, &box_corners),
+                projected_rect(camera, &corners(s_lo.with_y(0.0), s_hi.with_y(0.0))),
+            )
+        })
+        .collect();
+    let union = |pick: fn(&(Rect, Rect)) -> Rect| {
+        rects.iter().map(pick).fold(
+            Rect {
+                u0: i64::MAX,
+                u1: i64::MIN,
+                v0: i64::MAX,
+                v1: i64::MIN,
+            },
+            |a, b| Rect {
+                u0: a.u0.min(b.u0),
+                u1: a.u1.max(b.u1),
+                v0: a.v0.min(b.v0),
+                v1: a.v1.max(b.v1),
+            },
         )
     };
+    let object_rect = union(|r| r.0);
+    let shadow_rect = union(|r| r.1);
 
     let table_lit = light.ambient + (1.0 - light.ambient) * light.dir.y.max(0.0);
     let table_colour = shade([TABLE_GREY; 3], table_lit);
@@ -450,8 +576,9 @@ pub(crate) fn render(camera: &Camera, light: &Light, solids: &[Solid], out: &mut
             let d = row_dir + step_u * u as f32;
             let i = v * w + u;
             let t_table = if d.y < 0.0 { -o.y / d.y } else { f32::INFINITY };
-            let hit = if object_rect.contains(u as i64, v as i64) {
-                cast(solids, o, d, t_table)
+            let (ui, vi) = (u as i64, v as i64);
+            let hit = if object_rect.contains(ui, vi) {
+                cast_some(solids, o, d, t_table, |k| rects[k].0.contains(ui, vi))
             } else {
                 None
             };
@@ -460,7 +587,7 @@ pub(crate) fn render(camera: &Camera, light: &Light, solids: &[Solid], out: &mut
                     let s = &solids[k];
                     let n = if normal.dot(d) > 0.0 { -normal } else { normal };
                     let lambert = n.dot(light.dir).max(0.0);
-                    let lit = lambert > 0.0 && !occluded(solids, Some(k), o + d * t, light.dir);
+                    let lit = lambert > 0.0 && !occluded(solids, |j| j != k, o + d * t, light.dir);
                     let intensity = light.ambient
                         + if lit {
                             (1.0 - light.ambient) * lambert
@@ -473,8 +600,8 @@ pub(crate) fn render(camera: &Camera, light: &Light, solids: &[Solid], out: &mut
                 None if t_table.is_finite() => {
                     let p = o + d * t_table;
                     if p.x.abs() <= TABLE_HALF[0] && p.z.abs() <= TABLE_HALF[1] {
-                        let shadowed = shadow_rect.contains(u as i64, v as i64)
-                            && occluded(solids, None, p, light.dir);
+                        let shadowed = shadow_rect.contains(ui, vi)
+                            && occluded(solids, |k| rects[k].1.contains(ui, vi), p, light.dir);
                         let c = if shadowed { table_shadow } else { table_colour };
                         (c, t_table, 0)
                     } else {

@@ -3,7 +3,7 @@
 mod common;
 
 use afford_env::{Action, EnvConfig, EnvError, GraspEnv, HandConfig, VecEnv, catalogue, check_env};
-use common::{env_of, mask_centre};
+use common::env_of;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -150,7 +150,7 @@ fn vec_env_matches_single_envs() {
     let actions: Vec<Action> = resets
         .iter()
         .map(|(obs, _)| Action {
-            pixel: mask_centre(obs).unwrap(),
+            pixel: obs.mask_centre().unwrap(),
         })
         .collect();
     let steps = vec_env.step(&actions).unwrap();
@@ -166,7 +166,7 @@ fn vec_env_matches_single_envs() {
 fn ground_truth_is_deterministic_across_thread_counts() {
     let mut env = env_of("mug");
     let (obs, _) = env.reset(Some(4));
-    let pixel = mask_centre(&obs).unwrap();
+    let pixel = obs.mask_centre().unwrap();
     let on = |threads| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -189,7 +189,7 @@ fn ground_truth_agrees_with_long_runs() {
     ] {
         let mut env = env_of(name);
         let (obs, _) = env.reset(Some(seed));
-        let centre = mask_centre(&obs).unwrap();
+        let centre = obs.mask_centre().unwrap();
         for pixel in [centre, [centre[0] + 6, centre[1]]] {
             let short = env.success_probability(pixel, 48, 1).unwrap();
             let long = env.success_probability(pixel, 240, 2).unwrap();

@@ -3,7 +3,7 @@
 mod common;
 
 use afford_env::{Action, EnvConfig, GraspEnv, HandConfig, Reason, find_object};
-use common::{centre_successes, env_of, env_with, mask_centre};
+use common::{centre_successes, env_of, env_with};
 
 #[test]
 fn ball_at_mask_centre_succeeds_in_most_seeds() {
@@ -68,21 +68,21 @@ fn outcomes_are_seeded() {
     let mut env = env_of("rubber_duck");
     let run = |env: &mut GraspEnv, seed| {
         let (obs, _) = env.reset(Some(seed));
-        let pixel = mask_centre(&obs).unwrap();
+        let pixel = obs.mask_centre().unwrap();
         env.step(&Action { pixel }).unwrap()
     };
     let a = run(&mut env, 5);
     let b = run(&mut env, 5);
     assert_eq!(a, b);
     assert!(a.info.steps > 0);
-    assert_eq!(a.info.pixel, Some(mask_centre(&a.observation).unwrap()));
+    assert_eq!(a.info.pixel, Some(a.observation.mask_centre().unwrap()));
 }
 
 #[test]
 fn frames_show_the_hand() {
     let mut env = env_of("ball");
     let (obs, _) = env.reset(Some(1));
-    let pixel = mask_centre(&obs).unwrap();
+    let pixel = obs.mask_centre().unwrap();
     let (step, frames) = env.step_with_frames(&Action { pixel }, 10).unwrap();
     assert_eq!(frames.len() as u64, step.info.steps / 10);
     assert!(frames.iter().all(|f| f.rgb.len() == obs.rgb.len()));

@@ -10,6 +10,7 @@ pub mod bench;
 pub mod cli;
 pub mod cmd;
 pub mod config;
+pub mod env_config;
 pub mod io;
 pub mod plot;
 pub mod run_folder;

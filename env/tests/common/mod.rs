@@ -3,19 +3,6 @@
 
 use afford_env::{EnvConfig, GraspEnv, Observation};
 
-/// The pixel nearest the centroid of the mask.
-pub fn mask_centre(obs: &Observation) -> Option<[u32; 2]> {
-    let (mut su, mut sv, mut n) = (0u64, 0u64, 0u64);
-    for (i, m) in obs.mask.iter().enumerate() {
-        if *m != 0 {
-            su += i as u64 % obs.width as u64;
-            sv += i as u64 / obs.width as u64;
-            n += 1;
-        }
-    }
-    (n > 0).then(|| [(su / n) as u32, (sv / n) as u32])
-}
-
 /// An env showing only `name`.
 pub fn env_of(name: &str) -> GraspEnv {
     env_with(name, EnvConfig::default())
@@ -55,7 +42,7 @@ pub fn centre_successes(env: &mut GraspEnv, n: u64) -> usize {
     (0..n)
         .filter(|seed| {
             let (obs, _) = env.reset(Some(*seed));
-            let pixel = mask_centre(&obs).expect("object visible");
+            let pixel = obs.mask_centre().expect("object visible");
             env.step(&afford_env::Action { pixel })
                 .expect("valid action")
                 .info

@@ -1,8 +1,53 @@
-//! The `env` section of `afford bench` (placeholder until its issue lands).
+//! The `env` section of `afford bench`: whole grasp trials and observations per second on one
+//! core, default scene and 160x120 camera, a new scene for every trial and observation.
 
-use super::Figure;
+use afford_env::{Action, EnvConfig, GraspEnv};
+use anyhow::{Result, anyhow};
 
-/// Measures the env figures.
-pub fn run() -> anyhow::Result<Vec<Figure>> {
-    anyhow::bail!("the env benchmarks are not built yet")
+use super::{Figure, median_seconds};
+
+/// Trials or observations per timed batch.
+const BATCH: usize = 200;
+/// Timed batches (the median is reported).
+const REPS: usize = 5;
+
+/// Measures the env figures on one thread.
+pub fn run() -> Result<Vec<Figure>> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    pool.install(|| {
+        let mut env = GraspEnv::new(EnvConfig::default()).map_err(|e| anyhow!("{e}"))?;
+        env.reset(Some(0));
+        let mut failure = None;
+        let trial_s = median_seconds(REPS, || {
+            for _ in 0..BATCH {
+                let (obs, _) = env.reset(None);
+                let pixel = obs.mask_centre().unwrap_or([obs.width / 2, obs.height / 2]);
+                if let Err(e) = env.step(&Action { pixel }) {
+                    failure = Some(e);
+                }
+            }
+        });
+        if let Some(e) = failure {
+            return Err(anyhow!("{e}"));
+        }
+        let obs_s = median_seconds(REPS, || {
+            for _ in 0..BATCH {
+                env.reset(None);
+            }
+        });
+        Ok(vec![
+            Figure::new(
+                "env.trials_per_s",
+                BATCH as f64 / trial_s,
+                "1/s",
+                Some(">= 400"),
+            ),
+            Figure::new(
+                "env.observations_per_s_160x120",
+                BATCH as f64 / obs_s,
+                "1/s",
+                Some(">= 1500"),
+            ),
+        ])
+    })
 }

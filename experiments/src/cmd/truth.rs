@@ -1,10 +1,111 @@
-//! `afford truth` (placeholder until its issue lands).
+//! `afford truth`: Monte-Carlo ground-truth success probability at a pixel, or a map of it over
+//! the image on a pixel stride (PNG picture and `.npy` beside it).
+
+use std::path::PathBuf;
+
+use afford_env::Truth;
+use anyhow::{Result, anyhow, bail};
+use rayon::prelude::*;
+
+use crate::cmd::render::{png_rgb, require_extension};
+use crate::env_config::{SceneArgs, check_noise, parse_pixel};
 
 /// Arguments of `afford truth`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// The pixel, U,V (column, row from the top left).
+    #[arg(
+        long,
+        value_name = "U,V",
+        conflicts_with = "map",
+        required_unless_present = "map"
+    )]
+    pixel: Option<String>,
+    /// Write a map of the success probability over the image (PNG, and OUT.npy beside it).
+    #[arg(long, value_name = "OUT.png")]
+    map: Option<PathBuf>,
+    /// Pixel stride of the map.
+    #[arg(long, default_value_t = 4)]
+    stride: u32,
+    /// Standard deviation of the control noise, metres (overrides the config).
+    #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
+    noise: Option<f64>,
+    /// Monte-Carlo samples per pixel.
+    #[arg(long, default_value_t = 64)]
+    samples: usize,
+}
+
+/// The Monte-Carlo seed of the scene seed `seed` (distinct from the grasp's own noise).
+fn mc_seed(seed: u64) -> u64 {
+    seed ^ 0x7275_7468_5f6d_6373
+}
 
 /// Runs `afford truth`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`afford truth` is not built yet")
+pub fn run(args: Args) -> Result<()> {
+    if args.samples == 0 {
+        bail!("--samples 0: at least one sample is needed");
+    }
+    if args.stride == 0 {
+        bail!("--stride 0: the stride must be at least 1");
+    }
+    if let Some(map) = &args.map {
+        require_extension(map, "png", "--map")?;
+    }
+    let noise = check_noise(args.noise)?;
+    let env = args.scene.env(noise)?;
+    let (w, h) = (env.observation().width, env.observation().height);
+    let seed = mc_seed(args.scene.seed);
+    let truth = |pixel| {
+        env.success_probability(pixel, args.samples, seed)
+            .map_err(|e| anyhow!("{e}"))
+    };
+    if let Some(text) = &args.pixel {
+        let pixel = parse_pixel(text, w, h)?;
+        return crate::io::print_json(&truth(pixel)?);
+    }
+    let Some(map_path) = &args.map else {
+        bail!("give --pixel U,V or --map OUT.png");
+    };
+    let stride = args.stride;
+    let (cols, rows) = (w.div_ceil(stride), h.div_ceil(stride));
+    let cells: Vec<[u32; 2]> = (0..rows)
+        .flat_map(|r| (0..cols).map(move |c| [c * stride + stride / 2, r * stride + stride / 2]))
+        .map(|[u, v]| [u.min(w - 1), v.min(h - 1)])
+        .collect();
+    let truths: Vec<Truth> = cells.par_iter().map(|p| truth(*p)).collect::<Result<_>>()?;
+    let p: Vec<f32> = truths.iter().map(|t| t.p as f32).collect();
+    let npy = crate::env_config::npy_f32(&[rows as usize, cols as usize], &p)?;
+    let picture = map_picture(env.observation(), stride, cols, &p);
+    let png = png_rgb(w, h, &picture)?;
+    crate::io::write_atomic(map_path, &png)?;
+    crate::io::write_atomic(&map_path.with_extension("npy"), &npy)?;
+    Ok(())
+}
+
+/// The observation darkened to grey, with each stride cell tinted by its probability (blue
+/// for 0 through red for 1; NaN cells left grey).
+fn map_picture(obs: &afford_env::Observation, stride: u32, cols: u32, p: &[f32]) -> Vec<u8> {
+    let mut out = vec![0u8; obs.rgb.len()];
+    for v in 0..obs.height {
+        for u in 0..obs.width {
+            let i = (v * obs.width + u) as usize;
+            let grey = obs.rgb[3 * i..3 * i + 3]
+                .iter()
+                .map(|c| *c as f32)
+                .sum::<f32>()
+                / 3.0;
+            let cell = p[((v / stride) * cols + u / stride) as usize];
+            let tint = if cell.is_nan() {
+                [grey; 3]
+            } else {
+                [255.0 * cell, 60.0, 255.0 * (1.0 - cell)]
+            };
+            for k in 0..3 {
+                out[3 * i + k] = (0.45 * grey + 0.55 * tint[k]).round().clamp(0.0, 255.0) as u8;
+            }
+        }
+    }
+    out
 }

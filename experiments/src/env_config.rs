@@ -1,0 +1,157 @@
+//! The world's configuration for the CLI: `ENV.toml` (unknown keys refused with file, line and
+//! key) plus the command-line overrides shared by `render`, `grasp` and `truth`.
+
+use std::path::{Path, PathBuf};
+
+use afford_env::{EnvConfig, GraspEnv};
+use anyhow::{Context, Result, anyhow, bail};
+
+use crate::config::load_toml;
+
+/// Reads `ENV.toml` at `path` into an [`EnvConfig`] (missing keys take their defaults) and
+/// checks its values; errors name the file.
+pub fn load_env_config(path: &Path) -> Result<EnvConfig> {
+    let config: EnvConfig = load_toml(path)?;
+    config
+        .check()
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    Ok(config)
+}
+
+/// The scene options shared by `render`, `grasp` and `truth`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SceneArgs {
+    /// Catalogue name of the object (see `afford objects`).
+    #[arg(long)]
+    pub object: String,
+    /// Scene seed: fixes the pose, the light and camera jitter, and the grasp's control noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Image size, WxH (default from the config: 160x120).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
+    /// The world's configuration file.
+    #[arg(long, value_name = "ENV.toml")]
+    pub config: Option<PathBuf>,
+}
+
+impl SceneArgs {
+    /// The configuration these options describe, with `noise` (metres) overriding the file's.
+    pub fn env_config(&self, noise: Option<f64>) -> Result<EnvConfig> {
+        let mut config = match &self.config {
+            Some(path) => load_env_config(path)?,
+            None => EnvConfig::default(),
+        };
+        config.objects = vec![self.object.clone()];
+        if let Some(size) = &self.size {
+            let (w, h) = parse_size(size)?;
+            config.camera.width = w;
+            config.camera.height = h;
+        }
+        if let Some(noise) = noise {
+            config.noise = noise;
+        }
+        config.check().map_err(|e| anyhow!("{e}"))?;
+        Ok(config)
+    }
+
+    /// The world reset to this scene.
+    pub fn env(&self, noise: Option<f64>) -> Result<GraspEnv> {
+        let mut env = GraspEnv::new(self.env_config(noise)?).map_err(|e| anyhow!("{e}"))?;
+        env.reset(Some(self.seed));
+        Ok(env)
+    }
+}
+
+/// Parses `WxH` into positive width and height.
+pub fn parse_size(text: &str) -> Result<(u32, u32)> {
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .with_context(|| format!("--size {text}: expected WxH, for example 160x120"))?;
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<u32>()
+            .map_err(|_| anyhow!("--size {text}: expected WxH with whole numbers"))
+    };
+    let (w, h) = (parse(w)?, parse(h)?);
+    if w == 0 || h == 0 {
+        bail!("--size {text}: image size must be at least 1x1");
+    }
+    Ok((w, h))
+}
+
+/// Parses `U,V` into a pixel and checks it against the image bounds.
+pub fn parse_pixel(text: &str, width: u32, height: u32) -> Result<[u32; 2]> {
+    let (u, v) = text
+        .split_once(',')
+        .with_context(|| format!("--pixel {text}: expected U,V, for example 80,60"))?;
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<u32>()
+            .map_err(|_| anyhow!("--pixel {text}: expected U,V with whole numbers"))
+    };
+    let (u, v) = (parse(u)?, parse(v)?);
+    if u >= width || v >= height {
+        bail!(
+            "--pixel {text}: outside the {width}x{height} image (u must be in 0..{}, v in 0..{})",
+            width - 1,
+            height - 1
+        );
+    }
+    Ok([u, v])
+}
+
+/// Checks a `--noise` value: finite and non-negative.
+pub fn check_noise(noise: Option<f64>) -> Result<Option<f64>> {
+    match noise {
+        Some(n) if !(n.is_finite() && n >= 0.0) => {
+            bail!("--noise {n}: the control noise must be >= 0 metres")
+        }
+        other => Ok(other),
+    }
+}
+
+/// `.npy` bytes of a float32 array: waits for the shared writer (`crate::npy`).
+pub(crate) fn npy_f32(_shape: &[usize], _data: &[f32]) -> Result<Vec<u8>> {
+    bail!(".npy output is not available in this build yet")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_and_pixels_parse_and_are_checked() {
+        assert_eq!(parse_size("320x240").unwrap(), (320, 240));
+        assert!(
+            parse_size("0x10")
+                .unwrap_err()
+                .to_string()
+                .contains("at least 1x1")
+        );
+        assert!(parse_size("big").is_err());
+        assert_eq!(parse_pixel("3,4", 160, 120).unwrap(), [3, 4]);
+        let err = parse_pixel("160,4", 160, 120).unwrap_err().to_string();
+        assert!(err.contains("160x120") && err.contains("0..159"), "{err}");
+        assert!(check_noise(Some(-0.1)).is_err());
+    }
+
+    #[test]
+    fn env_toml_refuses_unknown_keys_with_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ENV.toml");
+        std::fs::write(&path, "noise = 0.02\n[hand]\nopening = 0.1\nfingers = 3\n").unwrap();
+        let err = load_env_config(&path).unwrap_err().to_string();
+        assert!(
+            err.contains("ENV.toml:4:") && err.contains("fingers"),
+            "{err}"
+        );
+        std::fs::write(&path, "noise = 0.02\n[hand]\nopening = 0.1\n").unwrap();
+        let config = load_env_config(&path).unwrap();
+        assert_eq!(config.noise, 0.02);
+        assert_eq!(config.hand.opening, 0.1);
+        std::fs::write(&path, "[hand]\nclosing_force = -1.0\n").unwrap();
+        let err = load_env_config(&path).unwrap_err().to_string();
+        assert!(err.contains("hand.closing_force"), "{err}");
+    }
+}

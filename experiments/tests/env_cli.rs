@@ -1,0 +1,168 @@
+//! The world's subcommands end to end: objects, render, grasp, truth, and their bad input.
+
+use std::process::{Command, Output};
+
+fn afford(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_afford"))
+        .args(args)
+        .output()
+        .expect("afford runs")
+}
+
+fn stdout_json(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let out = afford(args);
+    assert_eq!(out.status.code(), Some(2), "{args:?}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(needle), "{args:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn objects_lists_the_catalogue() {
+    let list = stdout_json(&afford(&["objects", "--json"]));
+    let list = list.as_array().unwrap();
+    assert_eq!(list.len(), 15);
+    assert_eq!(list[0]["name"], "blue_ball");
+    assert_eq!(list[0]["set"], "train");
+    assert_eq!(list[14]["set"], "test");
+    assert!(list.iter().all(|o| o["mass"].as_f64().unwrap() > 0.0));
+}
+
+#[test]
+fn render_grasp_and_truth_show_the_same_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let rgb = dir.path().join("ball.png");
+    let mask = dir.path().join("mask.png");
+    let camera = dir.path().join("camera.json");
+    let out = afford(&[
+        "render",
+        "--object",
+        "ball",
+        "--seed",
+        "3",
+        "--out",
+        rgb.to_str().unwrap(),
+        "--mask",
+        mask.to_str().unwrap(),
+        "--camera",
+        camera.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mask_img = image::open(&mask).unwrap().to_luma8();
+    assert_eq!(mask_img.dimensions(), (160, 120));
+    let (mut su, mut sv, mut n) = (0u64, 0u64, 0u64);
+    for (u, v, p) in mask_img.enumerate_pixels() {
+        if p.0[0] == 255 {
+            su += u as u64;
+            sv += v as u64;
+            n += 1;
+        }
+    }
+    assert!(n > 100);
+    let pixel = format!("{},{}", su / n, sv / n);
+    let cam: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&camera).unwrap()).unwrap();
+    assert_eq!(cam["width"], 160);
+    let grasp = |extra: &[&str]| {
+        let mut args = vec![
+            "grasp", "--object", "ball", "--seed", "3", "--pixel", &pixel,
+        ];
+        args.extend_from_slice(extra);
+        stdout_json(&afford(&args))
+    };
+    let a = grasp(&[]);
+    assert_eq!(a, grasp(&[]), "the seed fixes the control noise");
+    assert_eq!(a["success"], true, "{a}");
+    assert_eq!(a["reason"], "success");
+    assert!(a["lift"].as_f64().unwrap() > 0.1);
+    assert!(a["steps"].as_u64().unwrap() > 0);
+    let frames = dir.path().join("frames");
+    let b = grasp(&["--frames", frames.to_str().unwrap()]);
+    assert_eq!(b["success"], a["success"]);
+    let written = std::fs::read_dir(&frames).unwrap().count();
+    assert_eq!(written as u64, b["frames"].as_u64().unwrap());
+    assert!(written > 10);
+    let t = stdout_json(&afford(&[
+        "truth",
+        "--object",
+        "ball",
+        "--seed",
+        "3",
+        "--pixel",
+        &pixel,
+        "--samples",
+        "16",
+    ]));
+    assert_eq!(t["samples"], 16);
+    assert!(t["p"].as_f64().unwrap() > 0.5, "{t}");
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let out = out.to_str().unwrap();
+    fails_with(
+        &["render", "--object", "teapot", "--out", out],
+        "salt_shaker",
+    );
+    fails_with(
+        &["grasp", "--object", "ball", "--pixel", "160,3"],
+        "160x120",
+    );
+    fails_with(
+        &[
+            "grasp", "--object", "ball", "--pixel", "3,3", "--noise", "-0.1",
+        ],
+        "--noise",
+    );
+    fails_with(
+        &["render", "--object", "ball", "--size", "0x10", "--out", out],
+        "1x1",
+    );
+    let config = dir.path().join("ENV.toml");
+    std::fs::write(&config, "[hand]\nclosing_force = 0.0\n").unwrap();
+    fails_with(
+        &[
+            "render",
+            "--object",
+            "ball",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out,
+        ],
+        "hand.closing_force",
+    );
+    std::fs::write(&config, "noise = 0.01\nfingers = 5\n").unwrap();
+    fails_with(
+        &[
+            "render",
+            "--object",
+            "ball",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out,
+        ],
+        "ENV.toml:2:",
+    );
+    assert!(
+        !std::path::Path::new(out).exists(),
+        "no output file on error"
+    );
+}
