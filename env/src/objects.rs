@@ -70,7 +70,7 @@ pub enum Geometry {
         /// Radius.
         radius: f64,
     },
-    /// A truncated cone along y (a convex hull of two 24-gons).
+    /// A truncated cone along y (a convex hull of two 16-gons; drawn as the exact cone).
     Frustum {
         /// Half of the height.
         half_height: f64,
@@ -250,7 +250,7 @@ impl Part {
 }
 
 /// Number of sides of the polygons that approximate circles in hulls.
-const RING_SIDES: usize = 24;
+const RING_SIDES: usize = 16;
 
 fn ring(radius: f64, y: f64) -> Vec<Vec3> {
     (0..RING_SIDES)
@@ -270,7 +270,7 @@ fn cut_sphere_points(radius: f64, cut: f64) -> Vec<Vec3> {
     let bottom = (radius * radius - cut * cut).max(0.0).sqrt();
     points.extend(ring(bottom, -cut));
     let low = (-cut / radius).asin();
-    let rows = 8;
+    let rows = 4;
     for k in 1..=rows {
         let lat = low + (std::f64::consts::FRAC_PI_2 - low) * k as f64 / rows as f64;
         if k == rows {
@@ -535,12 +535,13 @@ fn build_catalogue() -> Vec<ObjectSpec> {
             ],
             vec![UPRIGHT],
         ),
-        // A steam iron, 25 x 12 cm: the body is too wide for the hand, the handle is not.
+        // A travel steam iron, 25 x 12 cm, 0.9 kg: the body is too wide for the hand, the
+        // handle is not.
         object(
             "steam_iron",
             Train,
             "plastic handle, steel sole",
-            1.2,
+            0.9,
             0.5,
             0.05,
             vec![
