@@ -47,17 +47,13 @@ pub(crate) fn exp_nonpositive(x: f64) -> f64 {
 /// independent additions to hide their latency.
 const CHUNK: usize = 64;
 
-/// `out[j] = exp(−½ Σ_k w_k (q_k − columns[k][j])²)`: the kernel between one query and every
-/// stored point, over the given feature columns (the active ones), summed in feature order
-/// with one fused multiply-add per term.
+/// `out[j] = exp(−½ Σ_k (q_k − columns[k][j])²)`: the kernel between one query and every
+/// stored point, over feature columns already scaled by `√w_k` (the active ones; the query
+/// scaled alike), summed in feature order with one fused multiply-add per term. The scaling
+/// saves a multiplication per term and changes the distance only by rounding.
 /// The distances of a block of points stay in registers across all features and go straight
 /// through the exponential, so memory traffic is one read per column value.
-pub(crate) fn kernel_row<C: AsRef<[f64]>>(
-    columns: &[C],
-    weights: &[f64],
-    query: &[f64],
-    out: &mut [f64],
-) {
+pub(crate) fn kernel_row<C: AsRef<[f64]>>(columns: &[C], query: &[f64], out: &mut [f64]) {
     let n = out.len();
     let full = n - n % CHUNK;
     for (block, start) in out[..full]
@@ -65,10 +61,10 @@ pub(crate) fn kernel_row<C: AsRef<[f64]>>(
         .zip((0..).step_by(CHUNK))
     {
         let mut acc = [0.0_f64; CHUNK];
-        for ((column, &w), &q) in columns.iter().zip(weights).zip(query) {
+        for (column, &q) in columns.iter().zip(query) {
             for (a, &c) in acc.iter_mut().zip(&column.as_ref()[start..start + CHUNK]) {
                 let t = q - c;
-                *a = (w * t).mul_add(t, *a);
+                *a = t.mul_add(t, *a);
             }
         }
         for (o, &a) in block.iter_mut().zip(&acc) {
@@ -76,10 +72,10 @@ pub(crate) fn kernel_row<C: AsRef<[f64]>>(
         }
     }
     for (j, o) in out.iter_mut().enumerate().skip(full) {
-        let mut a = 0.0;
-        for ((column, &w), &q) in columns.iter().zip(weights).zip(query) {
+        let mut a = 0.0_f64;
+        for (column, &q) in columns.iter().zip(query) {
             let t = q - column.as_ref()[j];
-            a = (w * t).mul_add(t, a);
+            a = t.mul_add(t, a);
         }
         *o = exp_nonpositive(-0.5 * a);
     }
@@ -153,14 +149,14 @@ mod tests {
         let columns: Vec<Vec<f64>> = (0..3)
             .map(|k| (0..n).map(|j| ((j * (k + 3)) % 17) as f64 * 0.1).collect())
             .collect();
-        let (w, q) = ([0.7, 2.0, 0.1], [0.3, -0.2, 1.1]);
+        let q = [0.3, -0.2, 1.1];
         let mut out = vec![0.0; n];
-        kernel_row(&columns, &w, &q, &mut out);
+        kernel_row(&columns, &q, &mut out);
         for (j, &o) in out.iter().enumerate() {
-            let mut d = 0.0;
+            let mut d = 0.0_f64;
             for k in 0..3 {
                 let t = q[k] - columns[k][j];
-                d += w[k] * t * t;
+                d = t.mul_add(t, d);
             }
             assert_eq!(o, exp_nonpositive(-0.5 * d), "point {j}");
             assert!((o - (-0.5 * d).exp()).abs() < 1e-15);

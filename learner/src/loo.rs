@@ -113,8 +113,7 @@ impl LooProblem {
         gradient_features: Option<&[usize]>,
     ) -> (f64, Vec<f64>) {
         let active: Vec<usize> = (0..self.d).filter(|&k| weights[k] > 0.0).collect();
-        let columns: Vec<&[f64]> = active.iter().map(|&k| &self.columns[k][..]).collect();
-        let active_weights: Vec<f64> = active.iter().map(|&k| weights[k]).collect();
+        let roots: Vec<f64> = active.iter().map(|&k| weights[k].sqrt()).collect();
         let selected = gradient_features.unwrap_or(&[]);
         let q = selected.len();
         let gathered: Vec<f64> = if gradient_features.is_some() {
@@ -124,8 +123,18 @@ impl LooProblem {
         } else {
             Vec::new()
         };
-        let scaled = (active.len() >= PRODUCT_DISTANCE_MIN_ACTIVE).then(|| {
-            let roots: Vec<f64> = active_weights.iter().map(|w| w.sqrt()).collect();
+        let wide = active.len() >= PRODUCT_DISTANCE_MIN_ACTIVE;
+        // Direct distances read the active columns scaled by √w.
+        let columns: Vec<Vec<f64>> = if wide {
+            Vec::new()
+        } else {
+            active
+                .iter()
+                .zip(&roots)
+                .map(|(&k, &r)| self.columns[k].iter().map(|x| r * x).collect())
+                .collect()
+        };
+        let scaled = wide.then(|| {
             let rows: Vec<f64> = (0..self.n)
                 .flat_map(|i| {
                     let roots = &roots;
@@ -139,9 +148,7 @@ impl LooProblem {
         });
         let context = BlockContext {
             problem: self,
-            active: &active,
             columns: &columns,
-            active_weights: &active_weights,
             scaled: scaled.as_ref(),
             gradient: gradient_features.map(|_| (&gathered[..], q)),
         };
@@ -244,9 +251,8 @@ struct BlockResult {
 /// The read-only state shared by the blocks of one evaluation.
 struct BlockContext<'a> {
     problem: &'a LooProblem,
-    active: &'a [usize],
-    columns: &'a [&'a [f64]],
-    active_weights: &'a [f64],
+    /// The active features' centred columns scaled by √w (direct distances only).
+    columns: &'a [Vec<f64>],
     /// The scaled features when distances come from a matrix product.
     scaled: Option<&'a ScaledFeatures>,
     /// The selected features' centred values (row-major n×q) and q, when a gradient is wanted.
@@ -259,17 +265,17 @@ impl BlockContext<'_> {
         let n = p.n;
         let mut m = vec![0.0; rows.len() * n];
         let mut rowsum = vec![0.0; rows.len()];
-        let mut query = vec![0.0; self.active.len()];
+        let mut query = vec![0.0; self.columns.len()];
         let mut loss = 0.0;
         if let Some(scaled) = self.scaled {
             scaled.kernel_block(rows, &mut m);
         }
         for ((&i, mrow), rsum) in rows.iter().zip(m.chunks_exact_mut(n)).zip(&mut rowsum) {
             if self.scaled.is_none() {
-                for (qk, &k) in query.iter_mut().zip(self.active) {
-                    *qk = p.centered[i * p.d + k];
+                for (qk, column) in query.iter_mut().zip(self.columns) {
+                    *qk = column[i];
                 }
-                kernel_row(self.columns, self.active_weights, &query, mrow);
+                kernel_row(self.columns, &query, mrow);
             }
             mrow[i] = 0.0;
             let (mut ks, mut ku) = (0.0, 0.0);

@@ -31,9 +31,9 @@ pub struct SmoothedBeta {
     standardizer: Option<Standardizer>,
     /// Features with `w_j > 0` (and nonzero spread when standardised), increasing.
     active: Vec<usize>,
-    /// The raw-unit kernel weight of each active feature.
-    raw_weights: Vec<f64>,
-    /// The raw training values of each active feature, one column per active feature.
+    /// `√w` in raw units of each active feature (`w_j / std_j²` when standardised).
+    roots: Vec<f64>,
+    /// The raw training values of each active feature times its root, one column each.
     columns: Vec<Vec<f64>>,
 }
 
@@ -89,7 +89,7 @@ impl SmoothedBeta {
         if let Some(z) = &standardizer {
             z.check(data.d)?;
         }
-        let (active, raw_weights): (Vec<usize>, Vec<f64>) = weights
+        let (active, roots): (Vec<usize>, Vec<f64>) = weights
             .iter()
             .enumerate()
             .filter_map(|(j, &w)| {
@@ -98,12 +98,18 @@ impl SmoothedBeta {
                     Some(_) => 0.0,
                     None => w,
                 };
-                (raw > 0.0).then_some((j, raw))
+                (raw > 0.0).then_some((j, raw.sqrt()))
             })
             .unzip();
         let columns = active
             .iter()
-            .map(|&j| data.x.chunks_exact(data.d).map(|row| row[j]).collect())
+            .zip(&roots)
+            .map(|(&j, &root)| {
+                data.x
+                    .chunks_exact(data.d)
+                    .map(|row| root * row[j])
+                    .collect()
+            })
             .collect();
         Ok(Self {
             data,
@@ -111,7 +117,7 @@ impl SmoothedBeta {
             prior,
             standardizer,
             active,
-            raw_weights,
+            roots,
             columns,
         })
     }
@@ -157,7 +163,8 @@ impl SmoothedBeta {
             "query length must equal the number of active features"
         );
         let mut row = vec![0.0; self.n()];
-        self.posterior_into(x_active_raw, &mut row)
+        let mut scaled = vec![0.0; self.active.len()];
+        self.posterior_into(x_active_raw, &mut scaled, &mut row)
     }
 
     /// The posteriors of m queries given as active-feature values (row-major m×|active|).
@@ -181,17 +188,22 @@ impl SmoothedBeta {
             .into_par_iter()
             .flat_map_iter(|b| {
                 let mut row = vec![0.0; self.n()];
+                let mut scaled = vec![0.0; a];
                 let end = ((b + 1) * QUERY_BLOCK).min(m);
                 (b * QUERY_BLOCK..end)
-                    .map(|q| self.posterior_into(&xs[q * a..(q + 1) * a], &mut row))
+                    .map(|q| self.posterior_into(&xs[q * a..(q + 1) * a], &mut scaled, &mut row))
                     .collect::<Vec<_>>()
             })
             .collect()
     }
 
-    /// The posterior at one active-feature query, using `row` (length n) as scratch.
-    fn posterior_into(&self, query: &[f64], row: &mut [f64]) -> Posterior {
-        kernel_row(&self.columns, &self.raw_weights, query, row);
+    /// The posterior at one active-feature query, using `scaled` (length |active|) and `row`
+    /// (length n) as scratch.
+    fn posterior_into(&self, query: &[f64], scaled: &mut [f64], row: &mut [f64]) -> Posterior {
+        for ((s, &q), &root) in scaled.iter_mut().zip(query).zip(&self.roots) {
+            *s = root * q;
+        }
+        kernel_row(&self.columns, scaled, row);
         let (mut ks, mut ku) = (0.0, 0.0);
         for ((&k, &s), &u) in row
             .iter()
@@ -207,8 +219,8 @@ impl SmoothedBeta {
     /// Adds one trial outcome at raw features `x_raw` (O(d) amortised; the weights stay).
     pub fn add(&mut self, x_raw: &[f64], successes: f64, failures: f64) -> Result<()> {
         self.data.push(x_raw, successes, failures)?;
-        for (column, &j) in self.columns.iter_mut().zip(&self.active) {
-            column.push(x_raw[j]);
+        for ((column, &j), &root) in self.columns.iter_mut().zip(&self.active).zip(&self.roots) {
+            column.push(root * x_raw[j]);
         }
         Ok(())
     }
