@@ -17,7 +17,7 @@ use crate::error::{LearnerError, Result, check_len};
 use crate::kernel::{exp_nonpositive, kernel_row, matmul};
 
 /// Rows per work block: fixed, so the reduction order never depends on the thread count.
-const BLOCK_ROWS: usize = 32;
+const BLOCK_ROWS: usize = 128;
 
 /// From this many active features on, squared distances come from a matrix product,
 /// `‖z_i‖² + ‖z_j‖² − 2 z_i·z_j` with `z = √w x` (centred), which is several times faster than
