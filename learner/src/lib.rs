@@ -13,13 +13,15 @@
 //! The weights are chosen by minimising the leave-one-out squared error of the posterior mean
 //! ([`loo_loss_grad`]) over `w ≥ 0` ([`FitParams`]). The gradient of all d weights is one
 //! n×n by n×d matrix product (a tuned GEMM), while the kernel itself is computed only over
-//! the non-zero weights; the optimiser is a projected L-BFGS whose projection pins useless
-//! features at exactly zero, so the cost of every later step falls with them.
+//! the non-zero weights; the optimiser is a projected L-BFGS with an active set: its
+//! projection pins useless features at exactly zero, their gradients are only recomputed to
+//! check that they want to stay there, and so the cost of every later step falls with them.
 //!
 //! Determinism: all parallel work is split into fixed blocks reduced in a fixed order, and
 //! every random start comes from a given seed, so results do not depend on the thread count.
-//! Exponentials use a branch-free polynomial ([`kernel`]-private) that vectorises, accurate
-//! to a few ulps.
+//! Exponentials use a branch-free polynomial that vectorises (libm's does not), accurate to a
+//! few ulps; the kernel runs on `√w`-scaled columns, which differs from the textbook sum only
+//! by rounding.
 
 #![warn(missing_docs)]
 
