@@ -11,6 +11,7 @@ pub mod cli;
 pub mod cmd;
 pub mod config;
 pub mod env_config;
+pub mod explore_run;
 pub mod io;
 pub mod learner_csv;
 pub mod npy;
