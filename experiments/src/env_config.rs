@@ -111,11 +111,6 @@ pub fn check_noise(noise: Option<f64>) -> Result<Option<f64>> {
     }
 }
 
-/// `.npy` bytes of a float32 array: waits for the shared writer (`crate::npy`).
-pub(crate) fn npy_f32(_shape: &[usize], _data: &[f32]) -> Result<Vec<u8>> {
-    bail!(".npy output is not available in this build yet")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

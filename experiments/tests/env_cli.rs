@@ -109,6 +109,32 @@ fn render_grasp_and_truth_show_the_same_scene() {
     ]));
     assert_eq!(t["samples"], 16);
     assert!(t["p"].as_f64().unwrap() > 0.5, "{t}");
+    let map = dir.path().join("map.png");
+    let out = afford(&[
+        "truth",
+        "--object",
+        "ball",
+        "--seed",
+        "3",
+        "--map",
+        map.to_str().unwrap(),
+        "--stride",
+        "20",
+        "--samples",
+        "4",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        image::open(&map).unwrap().to_rgb8().dimensions(),
+        (160, 120)
+    );
+    let (shape, p) = afford_experiments::npy::read(&map.with_extension("npy")).unwrap();
+    assert_eq!(shape, vec![6, 8]);
+    assert!(p.iter().all(|x| (0.0..=1.0).contains(x)));
 }
 
 #[test]

@@ -85,7 +85,7 @@ pub fn run(args: Args) -> Result<()> {
         None => None,
     };
     let depth = match &args.depth {
-        Some(_) => Some(crate::env_config::npy_f32(
+        Some(_) => Some(crate::npy::to_bytes(
             &[obs.height as usize, obs.width as usize],
             &obs.depth,
         )?),

@@ -76,7 +76,7 @@ pub fn run(args: Args) -> Result<()> {
         .collect();
     let truths: Vec<Truth> = cells.par_iter().map(|p| truth(*p)).collect::<Result<_>>()?;
     let p: Vec<f32> = truths.iter().map(|t| t.p as f32).collect();
-    let npy = crate::env_config::npy_f32(&[rows as usize, cols as usize], &p)?;
+    let npy = crate::npy::to_bytes(&[rows as usize, cols as usize], &p)?;
     let picture = map_picture(env.observation(), stride, cols, &p);
     let png = png_rgb(w, h, &picture)?;
     crate::io::write_atomic(map_path, &png)?;
