@@ -65,7 +65,7 @@ impl Observation {
 /// One RGB frame of a trial, with the hand drawn (`step_with_frames`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame {
-    /// Simulated time since the hand closed began, seconds.
+    /// Simulated time since the fingers started closing, seconds.
     pub time: f64,
     /// Image width, pixels.
     pub width: u32,
