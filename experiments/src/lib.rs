@@ -6,10 +6,16 @@
 //! in its own module under [`cmd`]; shared file handling (atomic writes, CSV, run folders) lives
 //! in [`io`], charts in [`plot`], and the `afford bench` sections in [`bench`].
 
+pub mod aggregate;
+pub mod battery;
 pub mod bench;
 pub mod cli;
 pub mod cmd;
+pub mod compare_config;
 pub mod config;
+pub mod curves;
 pub mod io;
 pub mod plot;
 pub mod run_folder;
+pub mod stats;
+pub mod summary;

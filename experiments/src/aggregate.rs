@@ -1,0 +1,333 @@
+//! The long metrics table of a comparison (`metrics.csv`) and its aggregation across seeds (`aggregate.csv`).
+//!
+//! `metrics.csv` has one row per strategy, seed, checkpoint and metric, sorted by the
+//! strategy's position in the configuration, then seed, trials and metric name, so that the
+//! file does not depend on the order in which runs finished. `aggregate.csv` has one row per
+//! strategy, checkpoint, metric and statistic: `mean` and `iqm` across seeds with their
+//! bootstrap intervals, and at the last checkpoint `p_beats_<baseline>` of `eval/greedy_p`.
+
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::compare_config::AnalysisConfig;
+use crate::io::write_atomic;
+use crate::stats::{Bootstrap, Estimate, iqm, mean, stable_hash};
+
+/// The metric whose paired comparison with the baseline is reported.
+pub const HEADLINE_METRIC: &str = "eval/greedy_p";
+
+/// One row of `metrics.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MetricRow {
+    /// The strategy entry's name.
+    pub strategy: String,
+    /// The seed of the run.
+    pub seed: u64,
+    /// Trials done when the value was measured.
+    pub trials: u64,
+    /// Namespaced metric name (`eval/greedy_p`).
+    pub metric: String,
+    /// The value.
+    pub value: f64,
+}
+
+/// One row of `aggregate.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AggregateRow {
+    /// The strategy entry's name.
+    pub strategy: String,
+    /// Trials done at the checkpoint.
+    pub trials: u64,
+    /// Namespaced metric name.
+    pub metric: String,
+    /// `mean`, `iqm` or `p_beats_<baseline>`.
+    pub statistic: String,
+    /// Number of seeds (pairs, for a probability of improvement).
+    pub n: usize,
+    /// The statistic on the data.
+    pub value: f64,
+    /// Lower end of the bootstrap interval.
+    pub ci_low: f64,
+    /// Upper end of the bootstrap interval.
+    pub ci_high: f64,
+}
+
+/// The strategies of `rows` in order of first appearance (the configuration's order in a
+/// sorted table).
+pub fn strategy_order(rows: &[MetricRow]) -> Vec<String> {
+    let mut order: Vec<String> = Vec::new();
+    for row in rows {
+        if !order.contains(&row.strategy) {
+            order.push(row.strategy.clone());
+        }
+    }
+    order
+}
+
+/// Sorts rows by the position of their strategy in `strategies`, then seed, trials and metric.
+pub fn sort_rows(rows: &mut [MetricRow], strategies: &[String]) {
+    let position = |s: &str| strategies.iter().position(|x| x == s).unwrap_or(usize::MAX);
+    rows.sort_by(|a, b| {
+        (
+            position(&a.strategy),
+            &a.strategy,
+            a.seed,
+            a.trials,
+            &a.metric,
+        )
+            .cmp(&(
+                position(&b.strategy),
+                &b.strategy,
+                b.seed,
+                b.trials,
+                &b.metric,
+            ))
+    });
+}
+
+/// Renders rows as CSV with a header; floats in their shortest round-trip form.
+fn to_csv<T: Serialize>(rows: &[T]) -> Result<Vec<u8>> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    for row in rows {
+        writer.serialize(row)?;
+    }
+    writer.into_inner().context("cannot render CSV")
+}
+
+/// Parses CSV with a header into rows, naming `path` and the line of a bad record.
+fn from_csv<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<T>> {
+    let mut reader =
+        csv::Reader::from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    reader
+        .deserialize()
+        .map(|r| {
+            r.map_err(|e| {
+                let line = e.position().map_or(0, |p| p.line());
+                anyhow::anyhow!("{}:{line}: {e}", path.display())
+            })
+        })
+        .collect()
+}
+
+/// Writes `metrics.csv` atomically (rows as given: sort them first).
+pub fn write_metrics(path: &Path, rows: &[MetricRow]) -> Result<()> {
+    write_atomic(path, &to_csv(rows)?)
+}
+
+/// Reads a `metrics.csv`.
+pub fn read_metrics(path: &Path) -> Result<Vec<MetricRow>> {
+    from_csv(path)
+}
+
+/// Writes `aggregate.csv` atomically.
+pub fn write_aggregate(path: &Path, rows: &[AggregateRow]) -> Result<()> {
+    write_atomic(path, &to_csv(rows)?)
+}
+
+/// Reads an `aggregate.csv`.
+pub fn read_aggregate(path: &Path) -> Result<Vec<AggregateRow>> {
+    from_csv(path)
+}
+
+/// The statistic name of the probability of improvement over `baseline`.
+pub fn improvement_statistic(baseline: &str) -> String {
+    format!("p_beats_{baseline}")
+}
+
+/// The bootstrap of one cell, seeded from the analysis seed and the cell's names, so a cell's
+/// interval does not depend on which other strategies or metrics are present.
+fn bootstrap_for(analysis: &AnalysisConfig, cell: &[&str]) -> Bootstrap {
+    let key = format!("{}\u{1f}{}", analysis.bootstrap_seed, cell.join("\u{1f}"));
+    Bootstrap {
+        resamples: analysis.bootstrap_resamples as usize,
+        confidence: analysis.confidence,
+        seed: stable_hash(key.as_bytes()),
+    }
+}
+
+fn row(
+    (strategy, trials, metric): (&str, u64, &str),
+    statistic: String,
+    n: usize,
+    e: Estimate,
+) -> AggregateRow {
+    AggregateRow {
+        strategy: strategy.to_string(),
+        trials,
+        metric: metric.to_string(),
+        statistic,
+        n,
+        value: e.value,
+        ci_low: e.low,
+        ci_high: e.high,
+    }
+}
+
+/// Aggregates `rows` across seeds: per strategy (in order of first appearance), checkpoint and
+/// metric, the mean and IQM with bootstrap intervals; at each strategy's last checkpoint, the
+/// probability that its [`HEADLINE_METRIC`] beats the baseline's on the same seed (strategies
+/// other than the baseline, when the baseline is present).
+pub fn aggregate(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<AggregateRow> {
+    // strategy -> (trials, metric) -> seed -> value
+    type Cells<'a> = BTreeMap<(u64, &'a str), BTreeMap<u64, f64>>;
+    let order = strategy_order(rows);
+    let mut by_strategy: BTreeMap<&str, Cells> = BTreeMap::new();
+    for r in rows {
+        by_strategy
+            .entry(&r.strategy)
+            .or_default()
+            .entry((r.trials, &r.metric))
+            .or_default()
+            .insert(r.seed, r.value);
+    }
+    let last_trials = rows.iter().map(|r| r.trials).max();
+    let baseline_cell = last_trials.and_then(|t| {
+        by_strategy
+            .get(analysis.baseline.as_str())
+            .and_then(|cells| cells.get(&(t, HEADLINE_METRIC)))
+    });
+    let mut out = Vec::new();
+    for strategy in &order {
+        let cells = &by_strategy[strategy.as_str()];
+        for (&(trials, metric), by_seed) in cells {
+            let values: Vec<f64> = by_seed.values().copied().collect();
+            let cell = (strategy.as_str(), trials, metric);
+            let trials_text = trials.to_string();
+            for (name, statistic) in [("mean", mean as fn(&[f64]) -> f64), ("iqm", iqm)] {
+                let boot = bootstrap_for(analysis, &[strategy, &trials_text, metric, name]);
+                let e = boot.estimate(&values, statistic);
+                out.push(row(cell, name.to_string(), values.len(), e));
+            }
+            let is_headline = metric == HEADLINE_METRIC && Some(trials) == last_trials;
+            if let (true, Some(base)) = (is_headline, baseline_cell) {
+                if *strategy == analysis.baseline {
+                    continue;
+                }
+                let (xs, ys): (Vec<f64>, Vec<f64>) = by_seed
+                    .iter()
+                    .filter_map(|(seed, &x)| base.get(seed).map(|&y| (x, y)))
+                    .unzip();
+                let name = improvement_statistic(&analysis.baseline);
+                let boot = bootstrap_for(analysis, &[strategy, &trials_text, metric, &name]);
+                out.push(row(cell, name, xs.len(), boot.improvement(&xs, &ys)));
+            }
+        }
+    }
+    out
+}
+
+/// Checks that `rows` hold at most one value per strategy, seed, checkpoint and metric,
+/// naming the first repeated cell.
+pub fn check_unique(rows: &[MetricRow]) -> Result<()> {
+    let mut seen = std::collections::BTreeSet::new();
+    for r in rows {
+        if !seen.insert((&r.strategy, r.seed, r.trials, &r.metric)) {
+            bail!(
+                "two values for strategy {} seed {} trials {} metric {}",
+                r.strategy,
+                r.seed,
+                r.trials,
+                r.metric
+            );
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A synthetic comparison: `strategies` × `seeds` × checkpoints 0, 10, 20 of three metrics,
+    /// with strategy index i learning faster for larger i.
+    pub(crate) fn synthetic(strategies: &[&str], seeds: u64) -> Vec<MetricRow> {
+        let mut rows = Vec::new();
+        for (i, s) in strategies.iter().enumerate() {
+            for seed in 0..seeds {
+                for trials in [0u64, 10, 20] {
+                    let noise = ((seed * 7 + trials) % 5) as f64 * 0.01;
+                    let gain = (i as f64 + 1.0) * trials as f64 / 100.0;
+                    for (metric, value) in [
+                        ("eval/greedy_p", 0.3 + gain + noise),
+                        ("eval/mse", 0.1 / (1.0 + gain) + noise),
+                        ("model/active_features", 151.0 - trials as f64),
+                    ] {
+                        rows.push(MetricRow {
+                            strategy: s.to_string(),
+                            seed,
+                            trials,
+                            metric: metric.to_string(),
+                            value,
+                        });
+                    }
+                }
+            }
+        }
+        rows
+    }
+
+    #[test]
+    fn aggregates_hold_means_iqms_and_improvements() {
+        let rows = synthetic(&["random", "greedy"], 4);
+        let agg = aggregate(&rows, &AnalysisConfig::default());
+        // 2 strategies × 3 checkpoints × 3 metrics × 2 statistics + 1 improvement.
+        assert_eq!(agg.len(), 37);
+        let find = |s: &str, t: u64, m: &str, st: &str| {
+            agg.iter()
+                .find(|r| r.strategy == s && r.trials == t && r.metric == m && r.statistic == st)
+                .unwrap()
+        };
+        let values: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.strategy == "greedy" && r.trials == 10 && r.metric == "eval/greedy_p")
+            .map(|r| r.value)
+            .collect();
+        let m = find("greedy", 10, "eval/greedy_p", "mean");
+        assert_eq!(m.value, mean(&values));
+        assert!(m.ci_low <= m.value && m.value <= m.ci_high);
+        assert_eq!(
+            find("greedy", 10, "eval/greedy_p", "iqm").value,
+            iqm(&values)
+        );
+        let p = find("greedy", 20, "eval/greedy_p", "p_beats_random");
+        assert_eq!((p.value, p.n), (1.0, 4));
+        assert_eq!(agg[0].strategy, "random");
+    }
+
+    #[test]
+    fn aggregation_does_not_depend_on_row_order() {
+        let mut rows = synthetic(&["random", "greedy"], 3);
+        let a = aggregate(&rows, &AnalysisConfig::default());
+        rows.reverse();
+        let order = ["random".to_string(), "greedy".to_string()];
+        sort_rows(&mut rows, &order);
+        assert_eq!(a, aggregate(&rows, &AnalysisConfig::default()));
+    }
+
+    #[test]
+    fn csv_round_trips_exactly() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows = synthetic(&["random", "ucb-k1"], 2);
+        let path = dir.path().join("metrics.csv");
+        write_metrics(&path, &rows).unwrap();
+        assert_eq!(read_metrics(&path).unwrap(), rows);
+        let agg = aggregate(&rows, &AnalysisConfig::default());
+        let path = dir.path().join("aggregate.csv");
+        write_aggregate(&path, &agg).unwrap();
+        assert_eq!(read_aggregate(&path).unwrap(), agg);
+    }
+
+    #[test]
+    fn repeated_cells_are_named() {
+        let mut rows = synthetic(&["random"], 1);
+        rows.push(rows[0].clone());
+        assert!(
+            check_unique(&rows)
+                .unwrap_err()
+                .to_string()
+                .contains("seed 0")
+        );
+    }
+}

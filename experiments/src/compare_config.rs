@@ -1,0 +1,391 @@
+//! The configuration of `afford compare`: strategies, seeds, trials, checkpoints, battery, analysis, and the explorer's own settings.
+//!
+//! The embedded default ([`DEFAULT_TOML`], printed by `afford compare --print-config`) documents
+//! every key and runs without any file. A file given with `--config` overrides the default key
+//! by key (a missing key keeps its default); command-line flags override both.
+
+use serde::{Deserialize, Serialize};
+
+/// The embedded, commented default configuration.
+pub const DEFAULT_TOML: &str = include_str!("compare_default.toml");
+
+/// Everything that determines the results of a comparison. Keys that do not change results
+/// (thread count, cache folder, output folder) are command-line options only, so a comparison
+/// can be resumed with different ones.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CompareConfig {
+    /// Number of seeds per strategy (at least 1).
+    pub seeds: u64,
+    /// The first seed; seeds are `base_seed .. base_seed + seeds`.
+    pub base_seed: u64,
+    /// Grasp trials per run (at least 1).
+    pub trials: u64,
+    /// Trial counts at which the current model is evaluated on the battery; counts above
+    /// `trials` are skipped and `trials` itself is always evaluated.
+    pub checkpoints: Vec<u64>,
+    /// The strategies compared, each a named entry.
+    pub strategies: Vec<StrategyEntry>,
+    /// The evaluation battery.
+    pub battery: BatteryConfig,
+    /// Aggregation across seeds.
+    pub analysis: AnalysisConfig,
+}
+
+/// One strategy of a comparison: a name (its folder and legend label) and a kind with its
+/// parameters, so the same kind can appear twice with different parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StrategyEntry {
+    /// The label of the entry: letters, digits, `-` and `_` (for example `ucb-k3`).
+    pub name: String,
+    /// The acquisition strategy (one of the agent's names); defaults to `name`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<String>,
+    /// κ of `ucb` (mean + κ·std); the agent's default when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kappa: Option<f64>,
+    /// ε of `epsilon-greedy`; the agent's default when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub epsilon: Option<f64>,
+}
+
+impl StrategyEntry {
+    /// An entry of kind `name` with the agent's default parameters.
+    pub fn named(name: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            kind: None,
+            kappa: None,
+            epsilon: None,
+        }
+    }
+
+    /// The acquisition strategy's name.
+    pub fn kind(&self) -> &str {
+        self.kind.as_deref().unwrap_or(&self.name)
+    }
+}
+
+/// The fixed set of scenes of novel objects on which every model is evaluated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BatteryConfig {
+    /// Catalogue names of the battery's objects (default: the 9 test objects).
+    pub objects: Vec<String>,
+    /// Scenes (random stable poses) per object (at least 1).
+    pub poses: u64,
+    /// Candidate pixels kept per scene, drawn by a seeded shuffle from the agent's candidates
+    /// (at least 1).
+    pub candidates_per_scene: u64,
+    /// Monte-Carlo grasps per candidate for its ground-truth success probability (at least 2).
+    pub truth_samples: u64,
+    /// Seed of the battery's scenes, candidate draws and ground truth.
+    pub seed: u64,
+}
+
+/// How results are aggregated across seeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalysisConfig {
+    /// Bootstrap resamples per interval (at least 1).
+    pub bootstrap_resamples: u64,
+    /// Coverage of the intervals, strictly between 0 and 1.
+    pub confidence: f64,
+    /// Seed of the bootstrap.
+    pub bootstrap_seed: u64,
+    /// The entry every strategy is compared with on paired seeds (probability of improvement);
+    /// none is computed when no entry has this name.
+    pub baseline: String,
+    /// The statistic drawn as the learning curve and used for the ranking.
+    pub curve_statistic: CurveStatistic,
+}
+
+/// The statistic across seeds that the learning curves and the ranking use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CurveStatistic {
+    /// The arithmetic mean.
+    Mean,
+    /// The interquartile mean (robust to a stray seed).
+    Iqm,
+}
+
+impl CurveStatistic {
+    /// The name used in `aggregate.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Mean => "mean",
+            Self::Iqm => "iqm",
+        }
+    }
+}
+
+impl Default for CompareConfig {
+    fn default() -> Self {
+        Self {
+            seeds: 8,
+            base_seed: 0,
+            trials: 200,
+            checkpoints: vec![0, 10, 25, 50, 100, 150, 200],
+            strategies: [
+                "random",
+                "greedy",
+                "thompson",
+                "ucb",
+                "bayes-ucb",
+                "max-variance",
+                "epsilon-greedy",
+            ]
+            .into_iter()
+            .map(StrategyEntry::named)
+            .collect(),
+            battery: BatteryConfig::default(),
+            analysis: AnalysisConfig::default(),
+        }
+    }
+}
+
+impl Default for BatteryConfig {
+    fn default() -> Self {
+        Self {
+            objects: [
+                "ball",
+                "pencil_box",
+                "plastic_cup",
+                "tea_box_1",
+                "tea_box_2",
+                "bat",
+                "salt_shaker",
+                "can",
+                "basket",
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            poses: 3,
+            candidates_per_scene: 24,
+            truth_samples: 24,
+            seed: 1_000_000,
+        }
+    }
+}
+
+impl Default for AnalysisConfig {
+    fn default() -> Self {
+        Self {
+            bootstrap_resamples: 2000,
+            confidence: 0.95,
+            bootstrap_seed: 0,
+            baseline: "random".to_string(),
+            curve_statistic: CurveStatistic::Iqm,
+        }
+    }
+}
+
+/// A value out of range: the dotted key and what is wrong with it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Invalid {
+    /// The dotted key (`battery.poses`, `strategies`).
+    pub key: String,
+    /// What is wrong, in a few words.
+    pub problem: String,
+}
+
+fn invalid(key: &str, problem: impl Into<String>) -> Invalid {
+    Invalid {
+        key: key.to_string(),
+        problem: problem.into(),
+    }
+}
+
+fn at_least(key: &str, value: u64, min: u64) -> Result<(), Invalid> {
+    if value < min {
+        return Err(invalid(key, format!("is {value}, must be at least {min}")));
+    }
+    Ok(())
+}
+
+impl CompareConfig {
+    /// Checks every value that serde cannot: ranges, names, duplicates. Strategy kinds and
+    /// object names are checked against the agent and the catalogue elsewhere.
+    pub fn check(&self) -> Result<(), Invalid> {
+        at_least("seeds", self.seeds, 1)?;
+        at_least("trials", self.trials, 1)?;
+        if self.base_seed.checked_add(self.seeds).is_none() {
+            return Err(invalid("base_seed", "base_seed + seeds overflows"));
+        }
+        if self.strategies.is_empty() {
+            return Err(invalid("strategies", "the list is empty"));
+        }
+        for (i, entry) in self.strategies.iter().enumerate() {
+            let ok = !entry.name.is_empty()
+                && entry
+                    .name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+            if !ok {
+                return Err(invalid(
+                    "strategies.name",
+                    format!(
+                        "'{}' must be non-empty letters, digits, '-' or '_'",
+                        entry.name
+                    ),
+                ));
+            }
+            if self.strategies[..i].iter().any(|e| e.name == entry.name) {
+                return Err(invalid(
+                    "strategies.name",
+                    format!("'{}' appears twice", entry.name),
+                ));
+            }
+        }
+        let b = &self.battery;
+        if b.objects.is_empty() {
+            return Err(invalid("battery.objects", "the list is empty"));
+        }
+        at_least("battery.poses", b.poses, 1)?;
+        at_least("battery.candidates_per_scene", b.candidates_per_scene, 1)?;
+        at_least("battery.truth_samples", b.truth_samples, 2)?;
+        let a = &self.analysis;
+        at_least("analysis.bootstrap_resamples", a.bootstrap_resamples, 1)?;
+        if !(a.confidence > 0.0 && a.confidence < 1.0) {
+            return Err(invalid(
+                "analysis.confidence",
+                format!("is {}, must be strictly between 0 and 1", a.confidence),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The seeds of the comparison, in order.
+    pub fn seed_list(&self) -> Vec<u64> {
+        (self.base_seed..self.base_seed + self.seeds).collect()
+    }
+
+    /// The trial counts evaluated: the checkpoints up to `trials`, and `trials`, ascending and
+    /// without repeats.
+    pub fn effective_checkpoints(&self) -> Vec<u64> {
+        let mut list: Vec<u64> = self
+            .checkpoints
+            .iter()
+            .copied()
+            .filter(|&c| c <= self.trials)
+            .chain([self.trials])
+            .collect();
+        list.sort_unstable();
+        list.dedup();
+        list
+    }
+}
+
+/// The 1-based line of dotted `key` (`battery.poses`; a `strategies.*` key points to the first
+/// `[[strategies]]` table) in TOML `text`, when it can be found.
+pub fn line_of_key(text: &str, key: &str) -> Option<usize> {
+    let (table, leaf) = match key.rsplit_once('.') {
+        Some((t, l)) => (Some(t), l),
+        None => (None, key),
+    };
+    let mut current: Option<String> = None;
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.starts_with('[') {
+            current = Some(
+                line.trim_matches(|c| c == '[' || c == ']')
+                    .trim()
+                    .to_string(),
+            );
+            if table.is_none() && line.trim_matches(|c| c == '[' || c == ']').trim() == leaf {
+                return Some(i + 1);
+            }
+            continue;
+        }
+        let Some((k, _)) = line.split_once('=') else {
+            continue;
+        };
+        if k.trim() == leaf && current.as_deref() == table {
+            return Some(i + 1);
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::parse_toml;
+
+    #[test]
+    fn embedded_default_parses_to_the_default() {
+        let parsed: CompareConfig = parse_toml(DEFAULT_TOML, "default").unwrap();
+        assert_eq!(parsed, CompareConfig::default());
+        parsed.check().unwrap();
+    }
+
+    #[test]
+    fn a_partial_file_keeps_the_other_defaults() {
+        let parsed: CompareConfig =
+            parse_toml("seeds = 2\n[battery]\nposes = 1\n", "x.toml").unwrap();
+        assert_eq!(parsed.seeds, 2);
+        assert_eq!(parsed.battery.poses, 1);
+        assert_eq!(parsed.battery.truth_samples, 24);
+        assert_eq!(parsed.strategies.len(), 7);
+    }
+
+    #[test]
+    fn unknown_keys_are_refused_with_their_line() {
+        let err = parse_toml::<CompareConfig>("seeds = 2\n[battery]\nbogus = 1\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("x.toml:3:"), "{err}");
+        assert!(err.contains("bogus"), "{err}");
+        let err = parse_toml::<CompareConfig>(
+            "[[strategies]]\nname = \"ucb-k1\"\nkapa = 1.0\n",
+            "y.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.starts_with("y.toml:3:"), "{err}");
+    }
+
+    #[test]
+    fn negative_trials_are_refused_by_the_parser() {
+        let err = parse_toml::<CompareConfig>("trials = -3\n", "x.toml").unwrap_err();
+        assert!(err.to_string().starts_with("x.toml:1:"), "{err}");
+    }
+
+    #[test]
+    fn out_of_range_values_name_their_key() {
+        let mut c = CompareConfig {
+            seeds: 0,
+            ..CompareConfig::default()
+        };
+        assert_eq!(c.check().unwrap_err().key, "seeds");
+        c.seeds = 1;
+        c.strategies.push(StrategyEntry::named("random"));
+        assert!(c.check().unwrap_err().problem.contains("twice"));
+        c.strategies.pop();
+        c.analysis.confidence = 1.0;
+        assert_eq!(c.check().unwrap_err().key, "analysis.confidence");
+    }
+
+    #[test]
+    fn checkpoints_are_clipped_and_end_at_trials() {
+        let c = CompareConfig {
+            trials: 30,
+            checkpoints: vec![25, 0, 10, 50],
+            ..CompareConfig::default()
+        };
+        assert_eq!(c.effective_checkpoints(), vec![0, 10, 25, 30]);
+        assert_eq!(CompareConfig::default().effective_checkpoints().len(), 7);
+    }
+
+    #[test]
+    fn keys_are_found_in_their_table() {
+        let text = "seeds = 0\n[battery]\nseed = 3\nposes = 0\n[analysis]\nconfidence = 2\n";
+        assert_eq!(line_of_key(text, "seeds"), Some(1));
+        assert_eq!(line_of_key(text, "battery.poses"), Some(4));
+        assert_eq!(line_of_key(text, "analysis.confidence"), Some(6));
+        assert_eq!(line_of_key(text, "trials"), None);
+    }
+}

@@ -1,0 +1,432 @@
+//! `summary.md`: the ranking table at the last checkpoint, with intervals, and two sentences that quote the computed numbers.
+
+use std::fmt::Write as _;
+
+use crate::aggregate::{AggregateRow, HEADLINE_METRIC, improvement_statistic};
+use crate::battery::BatterySummary;
+use crate::curves::file_stem;
+
+/// Metrics in the order of the table's columns; others follow alphabetically.
+const COLUMN_ORDER: [&str; 6] = [
+    "eval/greedy_p",
+    "eval/regret",
+    "eval/mse",
+    "eval/ece",
+    "explore/success_rate",
+    "model/active_features",
+];
+
+/// Whether lower is better for a metric, for the arrow in the table header.
+fn lower_is_better(metric: &str) -> Option<bool> {
+    match metric {
+        "eval/greedy_p" | "explore/success_rate" => Some(false),
+        "eval/regret" | "eval/mse" | "eval/ece" => Some(true),
+        _ => None,
+    }
+}
+
+/// What the summary is about.
+pub struct SummaryInput<'a> {
+    /// Strategies in configuration order.
+    pub strategies: &'a [String],
+    /// The seeds that contributed.
+    pub seeds: &'a [u64],
+    /// The aggregate rows.
+    pub rows: &'a [AggregateRow],
+    /// The statistic of the ranking (`iqm` or `mean`).
+    pub statistic: &'a str,
+    /// Coverage of the intervals.
+    pub confidence: f64,
+    /// The baseline of the probability of improvement.
+    pub baseline: &'a str,
+    /// The battery, when known.
+    pub battery: Option<&'a BatterySummary>,
+    /// The comparison folders the metrics came from (shown when more than one).
+    pub sources: &'a [String],
+}
+
+fn number(x: f64) -> String {
+    if x.is_nan() {
+        "–".to_string()
+    } else if x.abs() >= 100.0 {
+        format!("{x:.1}")
+    } else if x != 0.0 && x.abs() < 0.1 {
+        // Three significant digits for small values such as a noise floor of 0.00712.
+        let decimals = (2 - x.abs().log10().floor() as i64).clamp(3, 8) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3}")
+    }
+}
+
+fn with_interval(r: &AggregateRow) -> String {
+    format!(
+        "{} [{}, {}]",
+        number(r.value),
+        number(r.ci_low),
+        number(r.ci_high)
+    )
+}
+
+/// Seeds as a short text: `0–7` when consecutive, a list otherwise.
+fn seed_text(seeds: &[u64]) -> String {
+    match (seeds.first(), seeds.last()) {
+        (Some(first), Some(last)) if last - first + 1 == seeds.len() as u64 => {
+            if first == last {
+                format!("{first}")
+            } else {
+                format!("{first}–{last}")
+            }
+        }
+        _ => seeds
+            .iter()
+            .map(u64::to_string)
+            .collect::<Vec<_>>()
+            .join(", "),
+    }
+}
+
+impl SummaryInput<'_> {
+    fn find(
+        &self,
+        strategy: &str,
+        trials: u64,
+        metric: &str,
+        statistic: &str,
+    ) -> Option<&AggregateRow> {
+        self.rows.iter().find(|r| {
+            r.strategy == strategy
+                && r.trials == trials
+                && r.metric == metric
+                && r.statistic == statistic
+        })
+    }
+
+    fn metrics(&self) -> Vec<&str> {
+        let mut metrics: Vec<&str> = self.rows.iter().map(|r| r.metric.as_str()).collect();
+        metrics.sort_by_key(|m| {
+            (
+                COLUMN_ORDER
+                    .iter()
+                    .position(|c| c == m)
+                    .unwrap_or(usize::MAX),
+                *m,
+            )
+        });
+        metrics.dedup();
+        metrics
+    }
+
+    /// Strategies sorted by the ranking statistic of [`HEADLINE_METRIC`] at `last`, best first;
+    /// strategies without it keep their order at the end.
+    fn ranking(&self, last: u64) -> Vec<&String> {
+        let score = |s: &str| {
+            self.find(s, last, HEADLINE_METRIC, self.statistic)
+                .map_or(f64::NEG_INFINITY, |r| r.value)
+        };
+        let mut order: Vec<&String> = self.strategies.iter().collect();
+        order.sort_by(|a, b| score(b).total_cmp(&score(a)));
+        order
+    }
+
+    /// The two sentences: exploitation quality against the baseline, and model error against
+    /// the battery's noise floor.
+    fn sentences(&self, last: u64, first: u64, best: &str) -> String {
+        let stat = self.statistic.to_uppercase();
+        let mut text = String::new();
+        let improvement = improvement_statistic(self.baseline);
+        match (
+            self.find(best, last, HEADLINE_METRIC, self.statistic),
+            self.find(self.baseline, last, HEADLINE_METRIC, self.statistic),
+        ) {
+            (Some(b), Some(base)) if best != self.baseline => {
+                let _ = write!(
+                    text,
+                    "After {last} trials, `{best}` exploits its model best on the novel objects: \
+                     the candidate its model ranks first succeeds with probability {} ({stat}, \
+                     {:.0}% CI {}–{}), against {} ({}–{}) for `{}`",
+                    number(b.value),
+                    self.confidence * 100.0,
+                    number(b.ci_low),
+                    number(b.ci_high),
+                    number(base.value),
+                    number(base.ci_low),
+                    number(base.ci_high),
+                    self.baseline
+                );
+                if let Some(p) = self.find(best, last, HEADLINE_METRIC, &improvement) {
+                    let _ = write!(
+                        text,
+                        ", and it beats `{}` on the same seed with probability {} ({}–{})",
+                        self.baseline,
+                        number(p.value),
+                        number(p.ci_low),
+                        number(p.ci_high)
+                    );
+                }
+                text.push_str(". ");
+            }
+            (Some(b), _) => {
+                let _ = write!(
+                    text,
+                    "After {last} trials, `{best}` exploits its model best on the novel objects: \
+                     the candidate its model ranks first succeeds with probability {} ({stat}, \
+                     {:.0}% CI {}–{}). ",
+                    number(b.value),
+                    self.confidence * 100.0,
+                    number(b.ci_low),
+                    number(b.ci_high)
+                );
+            }
+            _ => text.push_str("No strategy has an `eval/greedy_p` value at the last checkpoint. "),
+        }
+        let mse_best = self
+            .strategies
+            .iter()
+            .filter_map(|s| {
+                self.find(s, last, "eval/mse", self.statistic)
+                    .map(|r| (s, r))
+            })
+            .min_by(|a, b| a.1.value.total_cmp(&b.1.value));
+        if let Some((s, end)) = mse_best {
+            let start = self
+                .find(s, first, "eval/mse", self.statistic)
+                .map_or("–".to_string(), |r| number(r.value));
+            let _ = write!(
+                text,
+                "The lowest final model error is `{s}`'s: its eval/mse falls from {start} at \
+                 {first} trials to {} ({}–{}) after {last}",
+                number(end.value),
+                number(end.ci_low),
+                number(end.ci_high)
+            );
+            if let Some(b) = self.battery {
+                let _ = write!(
+                    text,
+                    ", against a noise floor of {} from the battery's own truth estimates",
+                    number(b.noise_floor)
+                );
+            }
+            text.push('.');
+        }
+        text
+    }
+
+    /// The one-screen form printed at the end of a command: the ranking with the headline
+    /// metric, the probability of improvement and the model error, and the folder `dir`.
+    pub fn screen(&self, dir: &std::path::Path) -> String {
+        let last = self.rows.iter().map(|r| r.trials).max().unwrap_or(0);
+        let improvement = improvement_statistic(self.baseline);
+        let cell = |s: &str, metric: &str, statistic: &str| {
+            self.find(s, last, metric, statistic)
+                .map_or("–".to_string(), with_interval)
+        };
+        let mut text = String::new();
+        let _ = writeln!(
+            text,
+            "{} strategies × {} seeds × {last} trials, ranked by {HEADLINE_METRIC} ({}, {:.0}% CI):",
+            self.strategies.len(),
+            self.seeds.len(),
+            self.statistic.to_uppercase(),
+            self.confidence * 100.0
+        );
+        let width = self
+            .strategies
+            .iter()
+            .map(|s| s.len())
+            .max()
+            .unwrap_or(8)
+            .max(8);
+        let _ = writeln!(
+            text,
+            "  {:>4}  {:<width$}  {:<24}  {:<24}  {:<24}",
+            "rank",
+            "strategy",
+            HEADLINE_METRIC,
+            format!("P(beats {})", self.baseline),
+            "eval/mse"
+        );
+        for (rank, s) in self.ranking(last).iter().enumerate() {
+            let _ = writeln!(
+                text,
+                "  {:>4}  {:<width$}  {:<24}  {:<24}  {:<24}",
+                rank + 1,
+                s,
+                cell(s, HEADLINE_METRIC, self.statistic),
+                cell(s, HEADLINE_METRIC, &improvement),
+                cell(s, "eval/mse", self.statistic)
+            );
+        }
+        if let Some(b) = self.battery {
+            let _ = writeln!(
+                text,
+                "Battery: {} scenes, {} candidates; eval/mse noise floor {}.",
+                b.scenes,
+                b.candidates,
+                number(b.noise_floor)
+            );
+        }
+        let _ = writeln!(
+            text,
+            "Folder: {} (summary.md, aggregate.csv, metrics.csv, figures/)",
+            dir.display()
+        );
+        text
+    }
+
+    /// The Markdown text of `summary.md`.
+    pub fn render(&self) -> String {
+        let mut md = String::new();
+        let last = self.rows.iter().map(|r| r.trials).max().unwrap_or(0);
+        let first = self.rows.iter().map(|r| r.trials).min().unwrap_or(0);
+        let _ = writeln!(
+            md,
+            "# afford compare: {} strategies × {} seeds × {last} trials\n",
+            self.strategies.len(),
+            self.seeds.len()
+        );
+        let _ = writeln!(md, "Seeds: {}.", seed_text(self.seeds));
+        if self.sources.len() > 1 {
+            let _ = writeln!(md, "Merged from: {}.", self.sources.join(", "));
+        }
+        if let Some(b) = self.battery {
+            let _ = writeln!(
+                md,
+                "Battery: {} scenes of {} novel objects, {} candidates with {} Monte-Carlo grasps \
+                 each (mean true p {}, mean best p per scene {}); noise floor of eval/mse (mean \
+                 variance of the truth estimates): {}.",
+                b.scenes,
+                b.objects,
+                b.candidates,
+                b.truth_samples,
+                number(b.mean_p),
+                number(b.mean_best_p),
+                number(b.noise_floor)
+            );
+        }
+        let stat = self.statistic.to_uppercase();
+        let _ = writeln!(
+            md,
+            "\n## Ranking after {last} trials\n\n{stat} across seeds with {:.0}% percentile-bootstrap \
+             intervals; ranked by {HEADLINE_METRIC}. P(beats {}) is the probability that the \
+             strategy's {HEADLINE_METRIC} exceeds `{}`'s on the same seed.\n",
+            self.confidence * 100.0,
+            self.baseline,
+            self.baseline
+        );
+        let metrics = self.metrics();
+        let improvement = improvement_statistic(self.baseline);
+        let mut header = vec!["rank".to_string(), "strategy".to_string()];
+        for m in &metrics {
+            let arrow = match lower_is_better(m) {
+                Some(true) => " ↓",
+                Some(false) => " ↑",
+                None => "",
+            };
+            header.push(format!("{m}{arrow}"));
+            if *m == HEADLINE_METRIC {
+                header.push(format!("P(beats {})", self.baseline));
+            }
+        }
+        let _ = writeln!(md, "| {} |", header.join(" | "));
+        let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
+        let ranking = self.ranking(last);
+        for (rank, s) in ranking.iter().enumerate() {
+            let mut cells = vec![(rank + 1).to_string(), format!("`{s}`")];
+            for m in &metrics {
+                cells.push(
+                    self.find(s, last, m, self.statistic)
+                        .map_or("–".to_string(), with_interval),
+                );
+                if *m == HEADLINE_METRIC {
+                    cells.push(
+                        self.find(s, last, m, &improvement)
+                            .map_or("–".to_string(), with_interval),
+                    );
+                }
+            }
+            let _ = writeln!(md, "| {} |", cells.join(" | "));
+        }
+        if let Some(best) = ranking.first() {
+            let _ = writeln!(md, "\n{}", self.sentences(last, first, best));
+        }
+        let _ = writeln!(md, "\n## Learning curves\n");
+        for m in &metrics {
+            let stem = file_stem(m);
+            let _ = writeln!(
+                md,
+                "- {m}: [{stem}.png](figures/{stem}.png), [svg](figures/{stem}.svg)"
+            );
+        }
+        md
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aggregate::{aggregate, strategy_order, tests::synthetic};
+    use crate::compare_config::AnalysisConfig;
+
+    #[test]
+    fn summary_ranks_and_quotes_numbers() {
+        let rows = synthetic(&["random", "greedy", "thompson"], 4);
+        let agg = aggregate(&rows, &AnalysisConfig::default());
+        let strategies = strategy_order(&rows);
+        let battery = BatterySummary {
+            key: "k".into(),
+            objects: 9,
+            scenes: 27,
+            candidates: 600,
+            truth_samples: 24,
+            mean_p: 0.3,
+            mean_best_p: 0.7,
+            noise_floor: 0.0071,
+        };
+        let md = SummaryInput {
+            strategies: &strategies,
+            seeds: &[0, 1, 2, 3],
+            rows: &agg,
+            statistic: "iqm",
+            confidence: 0.95,
+            baseline: "random",
+            battery: Some(&battery),
+            sources: &[],
+        }
+        .render();
+        let table_start = md.find("| 1 | `thompson`").expect(&md);
+        assert!(md[table_start..].contains("| 3 | `random`"), "{md}");
+        let best = agg
+            .iter()
+            .find(|r| {
+                r.strategy == "thompson"
+                    && r.trials == 20
+                    && r.metric == "eval/greedy_p"
+                    && r.statistic == "iqm"
+            })
+            .unwrap();
+        assert!(
+            md.contains(&format!("`thompson` exploits its model best")),
+            "{md}"
+        );
+        assert!(md.contains(&number(best.value)), "{md}");
+        assert!(md.contains("0.00710"), "{md}");
+        assert!(md.contains("Seeds: 0–3."));
+    }
+
+    #[test]
+    fn numbers_keep_three_significant_digits_when_small() {
+        assert_eq!(number(0.00712), "0.00712");
+        assert_eq!(number(0.0712), "0.0712");
+        assert_eq!(number(0.712), "0.712");
+        assert_eq!(number(0.0), "0.000");
+        assert_eq!(number(151.0), "151.0");
+    }
+
+    #[test]
+    fn seeds_are_shown_as_a_range_or_a_list() {
+        assert_eq!(seed_text(&[3, 4, 5]), "3–5");
+        assert_eq!(seed_text(&[0, 2]), "0, 2");
+        assert_eq!(seed_text(&[4]), "4");
+    }
+}
