@@ -15,6 +15,7 @@ pub mod compare_config;
 pub mod config;
 pub mod curves;
 pub mod io;
+pub mod learner_csv;
 pub mod plot;
 pub mod run_folder;
 pub mod stats;
