@@ -1,10 +1,20 @@
 //! The evaluation battery: fixed scenes of novel objects with Monte-Carlo ground truth and raw descriptors at candidate pixels, cached on disk, and the evaluation of a model on it.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
+use indicatif::ProgressBar;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+use afford_agent::CandidateParams;
+use afford_env::{EnvConfig, GraspEnv};
+use afford_learner::features::{FilterBank, NUM_FEATURES, saturation};
+
+use crate::compare_config::BatteryConfig;
 use crate::io::write_atomic;
+use crate::stats::stable_hash;
 
 /// Bins of the expected calibration error.
 pub const ECE_BINS: usize = 10;
@@ -18,7 +28,7 @@ pub struct Candidate {
     pub p: f64,
     /// Its standard error.
     pub stderr: f64,
-    /// Valid grasps behind the estimate.
+    /// Grasps drawn for the estimate.
     pub samples: u64,
     /// Grasps left out as invalid.
     pub invalid: u64,
@@ -100,7 +110,140 @@ impl Evaluation {
     }
 }
 
+/// Everything that determines a battery: its own settings, the world's settings (with the
+/// battery's objects) and the agent's candidate rule.
+#[derive(Debug, Clone, Serialize)]
+pub struct BatterySpec {
+    /// The afford version: a new version may simulate differently.
+    pub afford_version: String,
+    /// Objects, poses, candidates, truth samples, seed.
+    pub battery: BatteryConfig,
+    /// The candidate rule of the agent.
+    pub candidates: CandidateParams,
+    /// The world, with `objects` replaced by the battery's.
+    pub env: EnvConfig,
+}
+
+impl BatterySpec {
+    /// The cache key (16 hex digits of a stable hash) and the text it hashes.
+    pub fn key(&self) -> Result<(String, String)> {
+        let material = toml::to_string(self).context("battery settings do not serialise")?;
+        Ok((
+            format!("{:016x}", stable_hash(material.as_bytes())),
+            material,
+        ))
+    }
+
+    /// The number of candidates asked for (an upper bound: a scene may offer fewer).
+    pub fn total_candidates(&self) -> u64 {
+        self.battery.objects.len() as u64 * self.battery.poses * self.battery.candidates_per_scene
+    }
+
+    /// The scene seed of `pose` of `object`: from the battery seed and the object's name, so
+    /// adding an object leaves the others' scenes as they were.
+    fn scene_seed(&self, object: &str, pose: u64) -> u64 {
+        stable_hash(format!("battery/{}/{object}/{pose}", self.battery.seed).as_bytes())
+    }
+
+    /// Computes the battery: scenes in parallel, ground truth at their candidates in parallel
+    /// (each with its own seed, so the result does not depend on the thread count).
+    pub fn build(&self, key: &str, material: &str, progress: &ProgressBar) -> Result<Battery> {
+        let scenes: Vec<(&String, u64)> = self
+            .battery
+            .objects
+            .iter()
+            .flat_map(|o| (0..self.battery.poses).map(move |k| (o, k)))
+            .collect();
+        let scenes = scenes
+            .par_iter()
+            .map(|&(object, pose)| self.build_scene(object, pose, progress))
+            .collect::<Result<Vec<Scene>>>()?;
+        let scenes: Vec<Scene> = scenes
+            .into_iter()
+            .filter(|s| !s.candidates.is_empty())
+            .collect();
+        if scenes.is_empty() {
+            bail!("the battery has no candidate with a valid ground truth");
+        }
+        Ok(Battery {
+            key: key.to_string(),
+            key_material: material.to_string(),
+            truth_samples: self.battery.truth_samples,
+            scenes,
+        })
+    }
+
+    /// One scene: the object at its seeded pose, the agent's candidates on its image (a
+    /// seeded draw of `candidates_per_scene`), their raw descriptors and ground truth.
+    fn build_scene(&self, object: &str, pose: u64, progress: &ProgressBar) -> Result<Scene> {
+        let scene_error = |e: &dyn std::fmt::Display| anyhow!("battery scene of {object}: {e}");
+        let env = EnvConfig {
+            objects: vec![object.to_string()],
+            ..self.env.clone()
+        };
+        let mut env = GraspEnv::new(env).map_err(|e| scene_error(&e))?;
+        let seed = self.scene_seed(object, pose);
+        let (obs, _) = env.reset(Some(seed));
+        let (w, h) = (obs.width, obs.height);
+        let sat = saturation(&obs.rgb, w as usize, h as usize).map_err(|e| scene_error(&e))?;
+        let mask: Vec<bool> = obs.mask.iter().map(|&id| id != 0).collect();
+        let mut pixels = self
+            .candidates
+            .select(&sat, Some(&mask), w, h)
+            .map_err(|e| scene_error(&e))?;
+        // A seeded partial shuffle keeps `candidates_per_scene` of them, then image order.
+        let keep = (self.battery.candidates_per_scene as usize).min(pixels.len());
+        let mut rng = StdRng::seed_from_u64(stable_hash(format!("candidates/{seed}").as_bytes()));
+        for i in 0..keep {
+            let j = rng.random_range(i..pixels.len());
+            pixels.swap(i, j);
+        }
+        pixels.truncate(keep);
+        pixels.sort_by_key(|p| (p[1], p[0]));
+        let bank = FilterBank::new(w as usize, h as usize).map_err(|e| scene_error(&e))?;
+        let features: Vec<usize> = (0..NUM_FEATURES).collect();
+        let descriptors = bank
+            .descriptors(&sat, &pixels, &features)
+            .map_err(|e| scene_error(&e))?;
+        let samples = self.battery.truth_samples as usize;
+        let candidates = pixels
+            .par_iter()
+            .zip(descriptors.par_chunks(NUM_FEATURES))
+            .map(|(&pixel, descriptor)| {
+                let truth_seed =
+                    stable_hash(format!("truth/{seed}/{},{}", pixel[0], pixel[1]).as_bytes());
+                let truth = env
+                    .success_probability(pixel, samples, truth_seed)
+                    .map_err(|e| scene_error(&e))?;
+                progress.inc(1);
+                Ok(Candidate {
+                    pixel,
+                    p: truth.p,
+                    stderr: truth.stderr,
+                    samples: truth.samples as u64,
+                    invalid: truth.invalid as u64,
+                    descriptor: descriptor.to_vec(),
+                })
+            })
+            .collect::<Result<Vec<Candidate>>>()?;
+        Ok(Scene {
+            object: object.to_string(),
+            seed,
+            // A candidate whose every grasp was invalid has no truth to compare with.
+            candidates: candidates.into_iter().filter(|c| c.p.is_finite()).collect(),
+        })
+    }
+}
+
 impl Battery {
+    /// Length of every descriptor (0 for an empty battery).
+    pub fn descriptor_len(&self) -> usize {
+        self.scenes
+            .iter()
+            .find_map(|s| s.candidates.first())
+            .map_or(0, |c| c.descriptor.len())
+    }
+
     /// All candidates' raw descriptors, row by row in scene order: the query matrix of a
     /// model's `posteriors`.
     pub fn descriptors(&self) -> Vec<f64> {
@@ -311,6 +454,48 @@ mod tests {
         assert_eq!((s.objects, s.scenes, s.candidates), (2, 2, 4));
         assert!((s.noise_floor - (0.01 + 0.01 + 0.0 + 0.04) / 4.0).abs() < 1e-12);
         assert!((s.mean_best_p - 0.75).abs() < 1e-12);
+    }
+
+    fn tiny_spec() -> BatterySpec {
+        let config = crate::compare_config::CompareConfig {
+            battery: BatteryConfig {
+                objects: vec!["ball".into(), "can".into()],
+                poses: 1,
+                candidates_per_scene: 3,
+                truth_samples: 3,
+                seed: 5,
+            },
+            ..Default::default()
+        };
+        config.battery_spec()
+    }
+
+    #[test]
+    fn a_built_battery_is_seeded_and_keyed_by_its_settings() {
+        let spec = tiny_spec();
+        let (key, material) = spec.key().unwrap();
+        let bar = ProgressBar::hidden();
+        let a = spec.build(&key, &material, &bar).unwrap();
+        assert_eq!(a.scenes.len(), 2);
+        for scene in &a.scenes {
+            assert_eq!(scene.candidates.len(), 3);
+            for c in &scene.candidates {
+                assert_eq!(c.descriptor.len(), NUM_FEATURES);
+                assert!((0.0..=1.0).contains(&c.p));
+            }
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let b = pool.install(|| spec.build(&key, &material, &bar)).unwrap();
+        assert_eq!(a, b, "the thread count changed the battery");
+        let mut other = tiny_spec();
+        other.env.noise = 0.02;
+        assert_ne!(other.key().unwrap().0, key);
+        let mut other = tiny_spec();
+        other.battery.truth_samples = 4;
+        assert_ne!(other.key().unwrap().0, key);
     }
 
     #[test]

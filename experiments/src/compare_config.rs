@@ -4,7 +4,14 @@
 //! every key and runs without any file. A file given with `--config` overrides the default key
 //! by key (a missing key keeps its default); command-line flags override both.
 
+use afford_agent::{
+    CandidateParams, ExplorerConfig, LearnerParams, RefitSchedule, StrategySpec,
+    acquisition::{DEFAULT_EPSILON, DEFAULT_KAPPA},
+};
+use afford_env::EnvConfig;
 use serde::{Deserialize, Serialize};
+
+use crate::battery::BatterySpec;
 
 /// The embedded, commented default configuration.
 pub const DEFAULT_TOML: &str = include_str!("compare_default.toml");
@@ -30,6 +37,25 @@ pub struct CompareConfig {
     pub battery: BatteryConfig,
     /// Aggregation across seeds.
     pub analysis: AnalysisConfig,
+    /// The explorer's settings shared by every run (world, candidates, refits, learner).
+    pub explore: ExploreSettings,
+}
+
+/// The explorer's settings shared by every run of a comparison; the strategy, seed and trial
+/// count of each run come from the comparison.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExploreSettings {
+    /// Score candidates by the posterior averaged over the control noise.
+    pub noise_aware: bool,
+    /// The agent's candidate rule (also used for the battery's candidates).
+    pub candidates: CandidateParams,
+    /// When the bandwidths are refitted.
+    pub refit: RefitSchedule,
+    /// The learner's prior and fit effort.
+    pub learner: LearnerParams,
+    /// The world of the training runs (the battery uses it with its own objects).
+    pub env: EnvConfig,
 }
 
 /// One strategy of a comparison: a name (its folder and legend label) and a kind with its
@@ -142,6 +168,7 @@ impl Default for CompareConfig {
             .collect(),
             battery: BatteryConfig::default(),
             analysis: AnalysisConfig::default(),
+            explore: ExploreSettings::default(),
         }
     }
 }
@@ -183,25 +210,28 @@ impl Default for AnalysisConfig {
     }
 }
 
-/// A value out of range: the dotted key and what is wrong with it.
+/// A value out of range: the dotted key, the value and what is wrong with it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Invalid {
-    /// The dotted key (`battery.poses`, `strategies`).
+    /// The dotted key (`battery.poses`, `strategies.name`).
     pub key: String,
+    /// The value as written.
+    pub value: String,
     /// What is wrong, in a few words.
     pub problem: String,
 }
 
-fn invalid(key: &str, problem: impl Into<String>) -> Invalid {
+fn invalid(key: &str, value: impl ToString, problem: impl Into<String>) -> Invalid {
     Invalid {
         key: key.to_string(),
+        value: value.to_string(),
         problem: problem.into(),
     }
 }
 
 fn at_least(key: &str, value: u64, min: u64) -> Result<(), Invalid> {
     if value < min {
-        return Err(invalid(key, format!("is {value}, must be at least {min}")));
+        return Err(invalid(key, value, format!("must be at least {min}")));
     }
     Ok(())
 }
@@ -213,10 +243,14 @@ impl CompareConfig {
         at_least("seeds", self.seeds, 1)?;
         at_least("trials", self.trials, 1)?;
         if self.base_seed.checked_add(self.seeds).is_none() {
-            return Err(invalid("base_seed", "base_seed + seeds overflows"));
+            return Err(invalid(
+                "base_seed",
+                self.base_seed,
+                "base_seed + seeds overflows",
+            ));
         }
         if self.strategies.is_empty() {
-            return Err(invalid("strategies", "the list is empty"));
+            return Err(invalid("strategies", "[]", "the list is empty"));
         }
         for (i, entry) in self.strategies.iter().enumerate() {
             let ok = !entry.name.is_empty()
@@ -227,22 +261,17 @@ impl CompareConfig {
             if !ok {
                 return Err(invalid(
                     "strategies.name",
-                    format!(
-                        "'{}' must be non-empty letters, digits, '-' or '_'",
-                        entry.name
-                    ),
+                    &entry.name,
+                    "must be non-empty letters, digits, '-' or '_'",
                 ));
             }
             if self.strategies[..i].iter().any(|e| e.name == entry.name) {
-                return Err(invalid(
-                    "strategies.name",
-                    format!("'{}' appears twice", entry.name),
-                ));
+                return Err(invalid("strategies.name", &entry.name, "appears twice"));
             }
         }
         let b = &self.battery;
         if b.objects.is_empty() {
-            return Err(invalid("battery.objects", "the list is empty"));
+            return Err(invalid("battery.objects", "[]", "the list is empty"));
         }
         at_least("battery.poses", b.poses, 1)?;
         at_least("battery.candidates_per_scene", b.candidates_per_scene, 1)?;
@@ -252,10 +281,86 @@ impl CompareConfig {
         if !(a.confidence > 0.0 && a.confidence < 1.0) {
             return Err(invalid(
                 "analysis.confidence",
-                format!("is {}, must be strictly between 0 and 1", a.confidence),
+                a.confidence,
+                "must be strictly between 0 and 1",
             ));
         }
         Ok(())
+    }
+
+    /// The agent's strategy of `entry`: its kind with its parameters (the agent's defaults
+    /// where absent); a parameter that the kind does not take is refused.
+    pub fn strategy_spec(&self, entry: &StrategyEntry) -> Result<StrategySpec, String> {
+        let kind = entry.kind();
+        let mut spec = StrategySpec::from_name(kind).map_err(|e| e.to_string())?;
+        match &mut spec {
+            StrategySpec::Ucb { kappa } => *kappa = entry.kappa.unwrap_or(DEFAULT_KAPPA),
+            StrategySpec::EpsilonGreedy { epsilon } => {
+                *epsilon = entry.epsilon.unwrap_or(DEFAULT_EPSILON);
+            }
+            _ => {}
+        }
+        if entry.kappa.is_some() && kind != "ucb" {
+            return Err(format!("kappa applies to ucb, not to {kind}"));
+        }
+        if entry.epsilon.is_some() && kind != "epsilon-greedy" {
+            return Err(format!("epsilon applies to epsilon-greedy, not to {kind}"));
+        }
+        spec.check().map_err(|e| e.to_string())?;
+        Ok(spec)
+    }
+
+    /// The configuration of the explorer of `entry` and `seed`.
+    pub fn explorer_config(
+        &self,
+        entry: &StrategyEntry,
+        seed: u64,
+    ) -> anyhow::Result<ExplorerConfig> {
+        let strategy = self
+            .strategy_spec(entry)
+            .map_err(|e| anyhow::anyhow!("strategy '{}': {e}", entry.name))?;
+        let e = &self.explore;
+        Ok(ExplorerConfig {
+            trials: self.trials as usize,
+            seed,
+            noise_aware: e.noise_aware,
+            strategy,
+            candidates: e.candidates,
+            refit: e.refit,
+            learner: e.learner,
+        })
+    }
+
+    /// Checks the explorer's settings and the battery's world with the agent and the env.
+    pub fn check_explore(&self) -> Result<(), Invalid> {
+        let entry = StrategyEntry::named("random");
+        let config = self
+            .explorer_config(&entry, self.base_seed)
+            .map_err(|e| invalid("explore", "", e.to_string()))?;
+        config
+            .check()
+            .map_err(|e| invalid("explore", "", e.to_string()))?;
+        self.explore
+            .env
+            .check()
+            .map_err(|e| invalid("explore.env", "", e.to_string()))?;
+        self.battery_spec()
+            .env
+            .check()
+            .map_err(|e| invalid("battery.objects", "", e.to_string()))
+    }
+
+    /// Everything that determines the battery.
+    pub fn battery_spec(&self) -> BatterySpec {
+        BatterySpec {
+            afford_version: env!("CARGO_PKG_VERSION").to_string(),
+            battery: self.battery.clone(),
+            candidates: self.explore.candidates,
+            env: EnvConfig {
+                objects: self.battery.objects.clone(),
+                ..self.explore.env.clone()
+            },
+        }
     }
 
     /// The seeds of the comparison, in order.
@@ -279,35 +384,37 @@ impl CompareConfig {
     }
 }
 
-/// The 1-based line of dotted `key` (`battery.poses`; a `strategies.*` key points to the first
-/// `[[strategies]]` table) in TOML `text`, when it can be found.
-pub fn line_of_key(text: &str, key: &str) -> Option<usize> {
+/// The 1-based line of dotted `key` in TOML `text` (a `strategies.*` key looks in the
+/// `[[strategies]]` tables), preferring the line where it is set to `value`; `None` when the
+/// key is not in the text.
+pub fn line_of_key(text: &str, key: &str, value: &str) -> Option<usize> {
     let (table, leaf) = match key.rsplit_once('.') {
         Some((t, l)) => (Some(t), l),
         None => (None, key),
     };
-    let mut current: Option<String> = None;
+    let mut current: Option<&str> = None;
+    let mut first = None;
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.starts_with('[') {
-            current = Some(
-                line.trim_matches(|c| c == '[' || c == ']')
-                    .trim()
-                    .to_string(),
-            );
-            if table.is_none() && line.trim_matches(|c| c == '[' || c == ']').trim() == leaf {
+            let header = line.trim_matches(|c| c == '[' || c == ']').trim();
+            current = Some(header);
+            if table.is_none() && header == leaf {
                 return Some(i + 1);
             }
             continue;
         }
-        let Some((k, _)) = line.split_once('=') else {
+        let Some((k, v)) = line.split_once('=') else {
             continue;
         };
-        if k.trim() == leaf && current.as_deref() == table {
-            return Some(i + 1);
+        if k.trim() == leaf && current == table {
+            if v.trim().trim_matches('"') == value {
+                return Some(i + 1);
+            }
+            first = first.or(Some(i + 1));
         }
     }
-    None
+    first
 }
 
 #[cfg(test)]
@@ -363,7 +470,11 @@ mod tests {
         assert_eq!(c.check().unwrap_err().key, "seeds");
         c.seeds = 1;
         c.strategies.push(StrategyEntry::named("random"));
-        assert!(c.check().unwrap_err().problem.contains("twice"));
+        let err = c.check().unwrap_err();
+        assert_eq!(
+            (err.value.as_str(), err.problem.as_str()),
+            ("random", "appears twice")
+        );
         c.strategies.pop();
         c.analysis.confidence = 1.0;
         assert_eq!(c.check().unwrap_err().key, "analysis.confidence");
@@ -383,9 +494,12 @@ mod tests {
     #[test]
     fn keys_are_found_in_their_table() {
         let text = "seeds = 0\n[battery]\nseed = 3\nposes = 0\n[analysis]\nconfidence = 2\n";
-        assert_eq!(line_of_key(text, "seeds"), Some(1));
-        assert_eq!(line_of_key(text, "battery.poses"), Some(4));
-        assert_eq!(line_of_key(text, "analysis.confidence"), Some(6));
-        assert_eq!(line_of_key(text, "trials"), None);
+        assert_eq!(line_of_key(text, "seeds", "0"), Some(1));
+        assert_eq!(line_of_key(text, "battery.poses", "0"), Some(4));
+        assert_eq!(line_of_key(text, "analysis.confidence", "2"), Some(6));
+        assert_eq!(line_of_key(text, "trials", "1"), None);
+        let text = "[[strategies]]\nname = \"a\"\n[[strategies]]\nname = \"b\"\n";
+        assert_eq!(line_of_key(text, "strategies.name", "b"), Some(4));
+        assert_eq!(line_of_key(text, "strategies.name", "c"), Some(2));
     }
 }

@@ -405,10 +405,7 @@ mod tests {
                     && r.statistic == "iqm"
             })
             .unwrap();
-        assert!(
-            md.contains(&format!("`thompson` exploits its model best")),
-            "{md}"
-        );
+        assert!(md.contains("`thompson` exploits its model best"), "{md}");
         assert!(md.contains(&number(best.value)), "{md}");
         assert!(md.contains("0.00710"), "{md}");
         assert!(md.contains("Seeds: 0–3."));
