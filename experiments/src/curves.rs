@@ -157,7 +157,7 @@ impl Curves<'_> {
             chart
                 .draw_series(std::iter::once(Polygon::new(
                     band,
-                    colour(*i).mix(0.15).filled(),
+                    colour(*i).mix(0.1).filled(),
                 )))
                 .map_err(|e| fail(&e))?;
         }
