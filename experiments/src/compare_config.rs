@@ -328,6 +328,7 @@ impl CompareConfig {
             candidates: e.candidates,
             refit: e.refit,
             learner: e.learner,
+            env: e.env.clone(),
         })
     }
 

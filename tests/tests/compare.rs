@@ -1,0 +1,465 @@
+//! End to end: a tiny `afford compare` and `afford report`, their outputs, determinism across thread counts, kill-and-resume, merging, and bad input.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use afford_tests::afford;
+
+/// 2 strategies × 2 seeds × 6 trials, a battery of 2 scenes × 4 candidates.
+const TINY: &str = r#"
+seeds = 2
+trials = 6
+checkpoints = [0, 3, 6]
+
+[[strategies]]
+name = "random"
+
+[[strategies]]
+name = "ucb-k1"
+kind = "ucb"
+kappa = 1.0
+
+[battery]
+objects = ["ball", "tea_box_1"]
+poses = 1
+candidates_per_scene = 4
+truth_samples = 4
+
+[analysis]
+bootstrap_resamples = 200
+
+[explore.refit]
+first = 4
+
+[explore.learner]
+restarts = 0
+max_iter = 30
+"#;
+
+/// A scratch folder holding the tiny config, a shared battery cache and the first comparison
+/// (run once for all tests, with two threads).
+struct Fixture {
+    root: tempfile::TempDir,
+}
+
+impl Fixture {
+    fn config(&self) -> PathBuf {
+        self.root.path().join("tiny.toml")
+    }
+    fn cache(&self) -> PathBuf {
+        self.root.path().join("cache")
+    }
+    fn base(&self) -> PathBuf {
+        self.root.path().join("base")
+    }
+    /// Runs `afford compare` on the tiny config with `extra` arguments into `out`, asserting
+    /// success, and returns its standard output.
+    fn compare(&self, out: &Path, extra: &[&str]) -> String {
+        let config = self.config();
+        let cache = self.cache();
+        let mut args = vec![
+            "compare",
+            "--config",
+            config.to_str().unwrap(),
+            "--cache",
+            cache.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let output = afford(&args);
+        assert!(
+            output.status.success(),
+            "afford {args:?} failed: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        String::from_utf8(output.stdout).unwrap()
+    }
+}
+
+fn fixture() -> &'static Fixture {
+    static FIXTURE: OnceLock<Fixture> = OnceLock::new();
+    FIXTURE.get_or_init(|| {
+        let fixture = Fixture {
+            root: tempfile::tempdir().unwrap(),
+        };
+        std::fs::write(fixture.config(), TINY).unwrap();
+        let screen = fixture.compare(&fixture.base(), &["--jobs", "2"]);
+        assert!(screen.contains("Folder:"), "{screen}");
+        fixture
+    })
+}
+
+fn read(path: &Path) -> Vec<u8> {
+    std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn csv_rows(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    reader.deserialize().map(|r| r.unwrap()).collect()
+}
+
+/// Every file of a comparison folder that must come out the same on any machine and thread
+/// count (meta.json holds times and is left out).
+fn deterministic_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files = vec![
+        dir.join("config.toml"),
+        dir.join("battery.json"),
+        dir.join("metrics.csv"),
+        dir.join("aggregate.csv"),
+        dir.join("summary.md"),
+    ];
+    let mut figures: Vec<PathBuf> = std::fs::read_dir(dir.join("figures"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    figures.sort();
+    files.extend(figures);
+    for run in ["random__0", "random__1", "ucb-k1__0", "ucb-k1__1"] {
+        for name in [
+            "trials.jsonl",
+            "train.csv",
+            "metrics.csv",
+            "model.json",
+            "checkpoints.csv",
+        ] {
+            files.push(dir.join("runs").join(run).join(name));
+        }
+    }
+    files
+}
+
+fn assert_same_files(a: &Path, b: &Path) {
+    for file in deterministic_files(a) {
+        let other = b.join(file.strip_prefix(a).unwrap());
+        assert!(read(&file) == read(&other), "{} differs", other.display());
+    }
+}
+
+#[test]
+fn every_output_exists_and_parses() {
+    let f = fixture();
+    let dir = f.base();
+    for file in deterministic_files(&dir) {
+        assert!(file.exists(), "{} missing", file.display());
+    }
+    let config = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(config.contains("ucb-k1"), "{config}");
+    let meta: serde_json::Value = serde_json::from_slice(&read(&dir.join("meta.json"))).unwrap();
+    assert!(meta["wall_s"].as_f64().unwrap() > 0.0, "{meta}");
+    let battery: serde_json::Value =
+        serde_json::from_slice(&read(&dir.join("battery.json"))).unwrap();
+    assert_eq!(battery["scenes"], 2);
+    assert!(battery["noise_floor"].as_f64().unwrap() >= 0.0);
+
+    let metrics = csv_rows(&dir.join("metrics.csv"));
+    let metric_names: std::collections::BTreeSet<&str> =
+        metrics.iter().map(|r| r["metric"].as_str()).collect();
+    for name in [
+        "eval/greedy_p",
+        "eval/regret",
+        "eval/mse",
+        "eval/ece",
+        "explore/success_rate",
+        "model/active_features",
+    ] {
+        assert!(metric_names.contains(name), "{name} missing");
+    }
+    // 2 strategies × 2 seeds × (3 checkpoints × 5 metrics + 2 success rates).
+    assert_eq!(metrics.len(), 2 * 2 * (3 * 5 + 2));
+    for r in &metrics {
+        let v: f64 = r["value"].parse().unwrap();
+        assert!(v.is_finite(), "{r:?}");
+        if r["metric"].starts_with("eval/") && r["metric"] != "eval/mse" {
+            assert!((0.0..=1.0).contains(&v), "{r:?}");
+        }
+    }
+
+    let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("| 1 |") && summary.contains("`ucb-k1`"),
+        "{summary}"
+    );
+    assert!(summary.contains("P(beats random)"), "{summary}");
+
+    let figures = dir.join("figures");
+    for metric in metric_names {
+        let stem = format!("curve_{}", metric.replace('/', "_"));
+        let png = image::open(figures.join(format!("{stem}.png"))).unwrap();
+        assert!(png.width() > 100 && png.height() > 100);
+        let svg = std::fs::read_to_string(figures.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert!(svg.contains("random") && svg.contains("ucb-k1"));
+    }
+}
+
+#[test]
+fn aggregates_equal_a_recomputation_from_metrics() {
+    let dir = fixture().base();
+    let metrics = csv_rows(&dir.join("metrics.csv"));
+    let mut cells: BTreeMap<(String, u64, String), Vec<(u64, f64)>> = BTreeMap::new();
+    for r in &metrics {
+        cells
+            .entry((
+                r["strategy"].clone(),
+                r["trials"].parse().unwrap(),
+                r["metric"].clone(),
+            ))
+            .or_default()
+            .push((r["seed"].parse().unwrap(), r["value"].parse().unwrap()));
+    }
+    let aggregate = csv_rows(&dir.join("aggregate.csv"));
+    let mut checked = 0;
+    for a in &aggregate {
+        let key = (
+            a["strategy"].clone(),
+            a["trials"].parse().unwrap(),
+            a["metric"].clone(),
+        );
+        let value: f64 = a["value"].parse().unwrap();
+        let (low, high): (f64, f64) = (a["ci_low"].parse().unwrap(), a["ci_high"].parse().unwrap());
+        assert!(low <= value + 1e-12 && value <= high + 1e-12, "{a:?}");
+        match a["statistic"].as_str() {
+            "mean" | "iqm" => {
+                // With two seeds the IQM trims nothing: both are the mean.
+                let values = &cells[&key];
+                let mean = values.iter().map(|v| v.1).sum::<f64>() / values.len() as f64;
+                assert!((value - mean).abs() < 1e-12, "{a:?} vs {mean}");
+                assert_eq!(a["n"], values.len().to_string());
+                checked += 1;
+            }
+            "p_beats_random" => {
+                assert_eq!(key.2, "eval/greedy_p");
+                let base = (String::from("random"), key.1, key.2.clone());
+                let ours = &cells[&key];
+                let theirs = &cells[&base];
+                let p = ours
+                    .iter()
+                    .zip(theirs)
+                    .map(|(x, y)| match x.1.total_cmp(&y.1) {
+                        std::cmp::Ordering::Greater => 1.0,
+                        std::cmp::Ordering::Equal => 0.5,
+                        std::cmp::Ordering::Less => 0.0,
+                    })
+                    .sum::<f64>()
+                    / ours.len() as f64;
+                assert_eq!(value, p, "{a:?}");
+                checked += 1;
+            }
+            other => panic!("unexpected statistic {other}"),
+        }
+    }
+    assert_eq!(checked, cells.len() * 2 + 1);
+
+    // `afford report` rebuilds the same aggregate from metrics.csv alone.
+    let out = fixture().root.path().join("report_of_base");
+    let output = afford(&[
+        "report",
+        dir.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for name in ["metrics.csv", "aggregate.csv", "summary.md"] {
+        assert!(
+            read(&dir.join(name)) == read(&out.join(name)),
+            "{name} differs"
+        );
+    }
+}
+
+#[test]
+fn one_thread_and_two_threads_give_the_same_bytes() {
+    let f = fixture();
+    let single = f.root.path().join("single");
+    f.compare(&single, &["--jobs", "1"]);
+    assert_same_files(&f.base(), &single);
+}
+
+#[test]
+fn a_killed_compare_resumes_to_the_same_files() {
+    let f = fixture();
+    let killed = f.root.path().join("killed");
+    copy_dir(&f.base(), &killed);
+    // One run killed after 2 trials, halfway through writing the third; another finished
+    // but not yet recorded as finished; the comparison's own outputs not yet written.
+    let run = killed.join("runs").join("ucb-k1__1");
+    let log = std::fs::read_to_string(run.join("trials.jsonl")).unwrap();
+    let lines: Vec<&str> = log.lines().collect();
+    let partial = format!(
+        "{}\n{}\n{}",
+        lines[0],
+        lines[1],
+        &lines[2][..lines[2].len() / 2]
+    );
+    std::fs::write(run.join("trials.jsonl"), partial).unwrap();
+    for name in ["checkpoints.csv", "train.csv", "metrics.csv", "model.json"] {
+        std::fs::remove_file(run.join(name)).unwrap();
+    }
+    std::fs::remove_file(
+        killed
+            .join("runs")
+            .join("random__0")
+            .join("checkpoints.csv"),
+    )
+    .unwrap();
+    for name in ["metrics.csv", "aggregate.csv", "summary.md"] {
+        std::fs::remove_file(killed.join(name)).unwrap();
+    }
+    std::fs::remove_dir_all(killed.join("figures")).unwrap();
+    f.compare(&killed, &["--resume"]);
+    assert_same_files(&f.base(), &killed);
+}
+
+#[test]
+fn reports_merge_folders_that_differ_only_in_seeds() {
+    let f = fixture();
+    let more = f.root.path().join("seed2");
+    f.compare(&more, &["--base-seed", "2", "--seeds", "1"]);
+    let merged = f.root.path().join("merged");
+    let output = afford(&[
+        "report",
+        f.base().to_str().unwrap(),
+        more.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let seeds: std::collections::BTreeSet<String> = csv_rows(&merged.join("metrics.csv"))
+        .into_iter()
+        .map(|r| r["seed"].clone())
+        .collect();
+    assert_eq!(seeds.into_iter().collect::<Vec<_>>(), ["0", "1", "2"]);
+    let aggregate = csv_rows(&merged.join("aggregate.csv"));
+    assert!(
+        aggregate.iter().all(|r| r["n"] == "3"),
+        "three seeds in every cell"
+    );
+    assert!(
+        std::fs::read_to_string(merged.join("summary.md"))
+            .unwrap()
+            .contains("Seeds: 0–2.")
+    );
+
+    let longer = f.root.path().join("longer");
+    f.compare(&longer, &["--trials", "4", "--seeds", "1"]);
+    let output = afford(&[
+        "report",
+        f.base().to_str().unwrap(),
+        longer.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("'trials'"), "{err}");
+}
+
+/// Runs afford expecting exit code 2 with one line on standard error containing `needle`.
+fn refused(args: &[&str], needle: &str) {
+    let output = afford(args);
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+    assert!(err.contains(needle), "{args:?}: {err}");
+    assert!(output.stdout.is_empty());
+}
+
+#[test]
+fn bad_input_is_refused_in_one_line_and_overwrites_nothing() {
+    let f = fixture();
+    let scratch = f.root.path().join("bad");
+    let out = scratch.join("out");
+    let out = out.to_str().unwrap();
+    refused(&["compare", "--seeds", "0", "--out", out], "--seeds 0");
+    refused(&["compare", "--trials", "-3", "--out", out], "--trials -3");
+    refused(
+        &["compare", "--strategies", "random,bogus", "--out", out],
+        "unknown strategy 'bogus'; known: random, greedy, thompson",
+    );
+    std::fs::create_dir_all(&scratch).unwrap();
+    let bad = scratch.join("bad.toml");
+    std::fs::write(&bad, "seeds = 2\n[battery]\nposes = 1\ncolour = 3\n").unwrap();
+    refused(
+        &["compare", "--config", bad.to_str().unwrap(), "--out", out],
+        "bad.toml:4:",
+    );
+    std::fs::write(&bad, "seeds = 2\n\n[battery]\nposes = 0\n").unwrap();
+    refused(
+        &["compare", "--config", bad.to_str().unwrap(), "--out", out],
+        "bad.toml:4: battery.poses",
+    );
+    std::fs::write(&bad, "[[strategies]]\nname = \"x\"\nkind = \"ucbb\"\n").unwrap();
+    refused(
+        &["compare", "--config", bad.to_str().unwrap(), "--out", out],
+        "ucbb",
+    );
+    assert!(!Path::new(out).exists(), "nothing written for bad input");
+
+    // A folder holding a comparison is neither overwritten nor resumed with another config.
+    let base = f.base();
+    let before: Vec<Vec<u8>> = deterministic_files(&base).iter().map(|p| read(p)).collect();
+    let config = f.config();
+    let cache = f.cache();
+    let common = [
+        "compare",
+        "--config",
+        config.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
+        "--out",
+        base.to_str().unwrap(),
+    ];
+    refused(&common, "--resume");
+    let mut other = common.to_vec();
+    other.extend(["--resume", "--trials", "5"]);
+    refused(&other, "'trials'");
+    let after: Vec<Vec<u8>> = deterministic_files(&base).iter().map(|p| read(p)).collect();
+    assert!(before == after, "a refused command changed the folder");
+}
+
+#[test]
+fn the_embedded_default_is_printed_and_loads_back() {
+    let output = afford(&["compare", "--print-config"]);
+    assert!(output.status.success());
+    let text = String::from_utf8(output.stdout).unwrap();
+    assert!(text.contains("seeds = 8") && text.contains("name = \"epsilon-greedy\""));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("default.toml");
+    std::fs::write(&path, &text).unwrap();
+    let output = afford(&[
+        "compare",
+        "--config",
+        path.to_str().unwrap(),
+        "--seeds",
+        "3",
+        "--print-config",
+    ]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let resolved = String::from_utf8(output.stdout).unwrap();
+    assert!(resolved.contains("seeds = 3"), "{resolved}");
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        let target = to.join(entry.file_name());
+        if entry.file_type().unwrap().is_dir() {
+            copy_dir(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), target).unwrap();
+        }
+    }
+}
