@@ -81,6 +81,92 @@ pub(crate) fn kernel_row<C: AsRef<[f64]>>(columns: &[C], query: &[f64], out: &mu
     }
 }
 
+/// Independent partial sums of [`weighted_sums`] and [`weight_row`]: four 512-bit
+/// accumulators per sum, enough to hide the latency of the additions (a single running sum
+/// is one dependent addition per point, several times slower than the kernel itself).
+const SUM_LANES: usize = 32;
+
+/// Adds the lanes in a fixed order (so the result never depends on anything but the data).
+#[inline(always)]
+fn lane_total(lanes: &[f64; SUM_LANES]) -> f64 {
+    lanes.iter().sum()
+}
+
+/// `(Σ_j k_j s_j, Σ_j k_j u_j)`, accumulated lane-wise over blocks of [`SUM_LANES`] points,
+/// then the lanes in order, then the tail.
+pub(crate) fn weighted_sums(k: &[f64], s: &[f64], u: &[f64]) -> (f64, f64) {
+    let n = k.len().min(s.len()).min(u.len());
+    let full = n - n % SUM_LANES;
+    let (mut ls, mut lu) = ([0.0_f64; SUM_LANES], [0.0_f64; SUM_LANES]);
+    for ((kc, sc), uc) in k[..full]
+        .chunks_exact(SUM_LANES)
+        .zip(s[..full].chunks_exact(SUM_LANES))
+        .zip(u[..full].chunks_exact(SUM_LANES))
+    {
+        for l in 0..SUM_LANES {
+            ls[l] = kc[l].mul_add(sc[l], ls[l]);
+            lu[l] = kc[l].mul_add(uc[l], lu[l]);
+        }
+    }
+    let (mut ks, mut ku) = (lane_total(&ls), lane_total(&lu));
+    for j in full..n {
+        ks = k[j].mul_add(s[j], ks);
+        ku = k[j].mul_add(u[j], ku);
+    }
+    (ks, ku)
+}
+
+/// `Σ_j a_j b_j`, accumulated like [`weighted_sums`].
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let full = n - n % SUM_LANES;
+    let mut lanes = [0.0_f64; SUM_LANES];
+    for (ac, bc) in a[..full]
+        .chunks_exact(SUM_LANES)
+        .zip(b[..full].chunks_exact(SUM_LANES))
+    {
+        for l in 0..SUM_LANES {
+            lanes[l] = ac[l].mul_add(bc[l], lanes[l]);
+        }
+    }
+    let mut sum = lane_total(&lanes);
+    for j in full..n {
+        sum = a[j].mul_add(b[j], sum);
+    }
+    sum
+}
+
+/// `m_j ← m_j · c (β s_j − α u_j)` for every point j, returning `Σ_j m_j` (new values) summed
+/// like [`weighted_sums`].
+pub(crate) fn weight_row(
+    m: &mut [f64],
+    s: &[f64],
+    u: &[f64],
+    c: f64,
+    alpha: f64,
+    beta: f64,
+) -> f64 {
+    let n = m.len().min(s.len()).min(u.len());
+    let full = n - n % SUM_LANES;
+    let mut lanes = [0.0_f64; SUM_LANES];
+    for ((mc, sc), uc) in m[..full]
+        .chunks_exact_mut(SUM_LANES)
+        .zip(s[..full].chunks_exact(SUM_LANES))
+        .zip(u[..full].chunks_exact(SUM_LANES))
+    {
+        for l in 0..SUM_LANES {
+            mc[l] *= c * (beta * sc[l] - alpha * uc[l]);
+            lanes[l] += mc[l];
+        }
+    }
+    let mut sum = lane_total(&lanes);
+    for j in full..n {
+        m[j] *= c * (beta * s[j] - alpha * u[j]);
+        sum += m[j];
+    }
+    sum
+}
+
 /// `c = a · b` for row-major `a` (m×k), `b` (k×n), `c` (m×n), through matrixmultiply's tuned
 /// kernels (runtime-detected AVX2/FMA).
 pub(crate) fn matmul(m: usize, k: usize, n: usize, a: &[f64], b: &[f64], c: &mut [f64]) {

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use crate::dataset::{Dataset, Prior};
 use crate::error::{LearnerError, Result, check_len};
-use crate::kernel::{exp_nonpositive, kernel_row, matmul};
+use crate::kernel::{dot, exp_nonpositive, kernel_row, matmul, weight_row, weighted_sums};
 
 /// Rows per work block: fixed, so the reduction order never depends on the thread count.
 const BLOCK_ROWS: usize = 128;
@@ -25,6 +25,10 @@ const BLOCK_ROWS: usize = 128;
 /// duplicate gets K = 1 to the bit). The fit passes through the wide regime only in its
 /// first steps, before the projection pins the useless weights.
 const PRODUCT_DISTANCE_MIN_ACTIVE: usize = 24;
+
+/// Up to this many gradient features, `(M X)` comes from dot products of each kernel row
+/// (in cache) with the feature columns; beyond it from one matrix product per block.
+const DIRECT_PRODUCT_MAX_FEATURES: usize = 16;
 
 /// The leave-one-out loss `L(w)` and its gradient (length d) on `data` with `prior`, with the
 /// conventions of the crate documentation: only index i is left out of its own prediction
@@ -150,7 +154,10 @@ impl LooProblem {
             problem: self,
             columns: &columns,
             scaled: scaled.as_ref(),
-            gradient: gradient_features.map(|_| (&gathered[..], q)),
+            gradient: gradient_features.map(|selected| GradientFeatures {
+                selected,
+                gathered: &gathered,
+            }),
         };
         let blocks: Vec<BlockResult> = self
             .rows_with_trials
@@ -255,22 +262,49 @@ struct BlockContext<'a> {
     columns: &'a [Vec<f64>],
     /// The scaled features when distances come from a matrix product.
     scaled: Option<&'a ScaledFeatures>,
-    /// The selected features' centred values (row-major n×q) and q, when a gradient is wanted.
-    gradient: Option<(&'a [f64], usize)>,
+    /// The gradient's features, when a gradient is wanted.
+    gradient: Option<GradientFeatures<'a>>,
+}
+
+/// The features whose gradient components one evaluation computes.
+#[derive(Clone, Copy)]
+struct GradientFeatures<'a> {
+    /// Their indices.
+    selected: &'a [usize],
+    /// Their centred values, row-major n×q.
+    gathered: &'a [f64],
+}
+
+impl GradientFeatures<'_> {
+    /// Few enough features that `(M X)` is cheaper as dot products of each kernel row, while
+    /// it is in cache, than as a matrix product over the whole block.
+    fn direct(&self) -> bool {
+        self.selected.len() <= DIRECT_PRODUCT_MAX_FEATURES
+    }
 }
 
 impl BlockContext<'_> {
     fn block(&self, rows: &[usize]) -> BlockResult {
         let p = self.problem;
         let n = p.n;
-        let mut m = vec![0.0; rows.len() * n];
+        let q = self.gradient.map_or(0, |g| g.selected.len());
+        // The rows of the block are all kept only when a matrix product reads them.
+        let keep_rows = self.scaled.is_some() || self.gradient.is_some_and(|g| !g.direct());
+        let mut m = vec![0.0; if keep_rows { rows.len() * n } else { n }];
         let mut rowsum = vec![0.0; rows.len()];
+        let mut colsum = vec![0.0; if self.gradient.is_some() { n } else { 0 }];
+        let mut product = vec![0.0; rows.len() * q];
         let mut query = vec![0.0; self.columns.len()];
         let mut loss = 0.0;
         if let Some(scaled) = self.scaled {
             scaled.kernel_block(rows, &mut m);
         }
-        for ((&i, mrow), rsum) in rows.iter().zip(m.chunks_exact_mut(n)).zip(&mut rowsum) {
+        for (r, &i) in rows.iter().enumerate() {
+            let mrow = if keep_rows {
+                &mut m[r * n..(r + 1) * n]
+            } else {
+                &mut m[..]
+            };
             if self.scaled.is_none() {
                 for (qk, column) in query.iter_mut().zip(self.columns) {
                     *qk = column[i];
@@ -278,47 +312,45 @@ impl BlockContext<'_> {
                 kernel_row(self.columns, &query, mrow);
             }
             mrow[i] = 0.0;
-            let (mut ks, mut ku) = (0.0, 0.0);
-            for ((&k, &s), &u) in mrow.iter().zip(&p.successes).zip(&p.failures) {
-                ks += k * s;
-                ku += k * u;
-            }
+            let (ks, ku) = weighted_sums(mrow, &p.successes, &p.failures);
             let alpha = p.prior.alpha + ks;
             let beta = p.prior.beta + ku;
             let t = alpha + beta;
             let (s_i, u_i) = (p.successes[i], p.failures[i]);
-            let r = alpha / t - s_i / (s_i + u_i);
-            loss += r * r;
-            if self.gradient.is_some() {
-                let c = 2.0 * r / (t * t);
-                let mut sum = 0.0;
-                for ((v, &s), &u) in mrow.iter_mut().zip(&p.successes).zip(&p.failures) {
-                    *v *= c * (beta * s - alpha * u);
-                    sum += *v;
+            let res = alpha / t - s_i / (s_i + u_i);
+            loss += res * res;
+            if let Some(features) = self.gradient {
+                let c = 2.0 * res / (t * t);
+                rowsum[r] = weight_row(mrow, &p.successes, &p.failures, c, alpha, beta);
+                for (c, &v) in colsum.iter_mut().zip(mrow.iter()) {
+                    *c += v;
                 }
-                *rsum = sum;
+                if features.direct() {
+                    for (pk, &k) in product[r * q..(r + 1) * q]
+                        .iter_mut()
+                        .zip(features.selected)
+                    {
+                        *pk = dot(mrow, &p.columns[k]);
+                    }
+                }
             }
         }
-        let Some((gathered, q)) = self.gradient else {
+        let Some(features) = self.gradient else {
             return BlockResult {
                 loss,
                 grad: Vec::new(),
-                colsum: Vec::new(),
+                colsum,
             };
         };
-        let mut product = vec![0.0; rows.len() * q];
-        matmul(rows.len(), n, q, &m, gathered, &mut product);
+        let gathered = features.gathered;
+        if !features.direct() {
+            matmul(rows.len(), n, q, &m, gathered, &mut product);
+        }
         let mut grad = vec![0.0; q];
         for ((&i, prow), &r) in rows.iter().zip(product.chunks_exact(q.max(1))).zip(&rowsum) {
             let xrow = &gathered[i * q..(i + 1) * q];
             for ((g, &x), &pk) in grad.iter_mut().zip(xrow).zip(prow) {
                 *g += r * x * x - 2.0 * x * pk;
-            }
-        }
-        let mut colsum = vec![0.0; n];
-        for mrow in m.chunks_exact(n) {
-            for (c, &v) in colsum.iter_mut().zip(mrow) {
-                *c += v;
             }
         }
         BlockResult { loss, grad, colsum }

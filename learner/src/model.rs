@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Dataset, Prior, Standardizer};
 use crate::error::{LearnerError, Result};
-use crate::kernel::kernel_row;
+use crate::kernel::{kernel_row, weighted_sums};
 use crate::loo::check_weights;
 use crate::posterior::Posterior;
 
@@ -204,15 +204,7 @@ impl SmoothedBeta {
             *s = root * q;
         }
         kernel_row(&self.columns, scaled, row);
-        let (mut ks, mut ku) = (0.0, 0.0);
-        for ((&k, &s), &u) in row
-            .iter()
-            .zip(&self.data.successes)
-            .zip(&self.data.failures)
-        {
-            ks += k * s;
-            ku += k * u;
-        }
+        let (ks, ku) = weighted_sums(row, &self.data.successes, &self.data.failures);
         Posterior::new(self.prior.alpha + ks, self.prior.beta + ku)
     }
 
