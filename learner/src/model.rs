@@ -5,12 +5,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Dataset, Prior, Standardizer};
 use crate::error::{LearnerError, Result};
-use crate::kernel::{kernel_row, weighted_sums};
+use crate::kernel::{ScaledColumns, kernel_sums};
 use crate::loo::check_weights;
 use crate::posterior::Posterior;
 
-/// Queries per parallel work item of [`SmoothedBeta::posteriors`].
-const QUERY_BLOCK: usize = 64;
+/// Queries per parallel work item of [`SmoothedBeta::posteriors`], all served by each block of
+/// training points while it is in cache.
+const QUERY_BLOCK: usize = 16;
 
 /// The name and version written into every model file.
 const MODEL_FORMAT: &str = "afford-smoothed-beta/1";
@@ -33,8 +34,13 @@ pub struct SmoothedBeta {
     active: Vec<usize>,
     /// `√w` in raw units of each active feature (`w_j / std_j²` when standardised).
     roots: Vec<f64>,
-    /// The raw training values of each active feature times its root, one column each.
-    columns: Vec<Vec<f64>>,
+    /// The raw values of the active features of the first training point (zeros without
+    /// points): distances do not depend on the centre, and the one point always present
+    /// keeps [`SmoothedBeta::add`] equal to a rebuild while centring the data for the
+    /// expanded distances.
+    centre: Vec<f64>,
+    /// The training points centred and scaled by the roots, over the active features.
+    points: ScaledColumns,
 }
 
 /// The serialised form of [`SmoothedBeta`].
@@ -101,25 +107,29 @@ impl SmoothedBeta {
                 (raw > 0.0).then_some((j, raw.sqrt()))
             })
             .unzip();
-        let columns = active
-            .iter()
-            .zip(&roots)
-            .map(|(&j, &root)| {
-                data.x
-                    .chunks_exact(data.d)
-                    .map(|row| root * row[j])
-                    .collect()
-            })
-            .collect();
-        Ok(Self {
+        let centre = match data.x.chunks_exact(data.d).next() {
+            Some(first) => active.iter().map(|&j| first[j]).collect(),
+            None => vec![0.0; active.len()],
+        };
+        let mut model = Self {
             data,
             weights,
             prior,
             standardizer,
+            points: ScaledColumns {
+                columns: vec![Vec::new(); active.len()],
+                norms: Vec::new(),
+            },
             active,
             roots,
-            columns,
-        })
+            centre,
+        };
+        let mut z = vec![0.0; model.active.len()];
+        for i in 0..model.n() {
+            model.scale_raw(model.data.row(i), &mut z);
+            model.points.push(&z);
+        }
+        Ok(model)
     }
 
     /// The posterior at one raw query of d features.
@@ -162,9 +172,7 @@ impl SmoothedBeta {
             self.active.len(),
             "query length must equal the number of active features"
         );
-        let mut row = vec![0.0; self.n()];
-        let mut scaled = vec![0.0; self.active.len()];
-        self.posterior_into(x_active_raw, &mut scaled, &mut row)
+        self.block_posteriors(x_active_raw, 1)[0]
     }
 
     /// The posteriors of m queries given as active-feature values (row-major m×|active|).
@@ -187,33 +195,67 @@ impl SmoothedBeta {
         (0..m.div_ceil(QUERY_BLOCK))
             .into_par_iter()
             .flat_map_iter(|b| {
-                let mut row = vec![0.0; self.n()];
-                let mut scaled = vec![0.0; a];
-                let end = ((b + 1) * QUERY_BLOCK).min(m);
-                (b * QUERY_BLOCK..end)
-                    .map(|q| self.posterior_into(&xs[q * a..(q + 1) * a], &mut scaled, &mut row))
-                    .collect::<Vec<_>>()
+                let (start, end) = (b * QUERY_BLOCK, ((b + 1) * QUERY_BLOCK).min(m));
+                self.block_posteriors(&xs[start * a..end * a], end - start)
             })
             .collect()
     }
 
-    /// The posterior at one active-feature query, using `scaled` (length |active|) and `row`
-    /// (length n) as scratch.
-    fn posterior_into(&self, query: &[f64], scaled: &mut [f64], row: &mut [f64]) -> Posterior {
-        for ((s, &q), &root) in scaled.iter_mut().zip(query).zip(&self.roots) {
-            *s = root * q;
+    /// The posteriors of `count` active-feature queries (row-major count×|active|).
+    fn block_posteriors(&self, xs: &[f64], count: usize) -> Vec<Posterior> {
+        let a = self.active.len();
+        let mut scaled = vec![0.0; xs.len()];
+        if a > 0 {
+            for (z, x) in scaled.chunks_exact_mut(a).zip(xs.chunks_exact(a)) {
+                self.scale_active(x, z);
+            }
         }
-        kernel_row(&self.columns, scaled, row);
-        let (ks, ku) = weighted_sums(row, &self.data.successes, &self.data.failures);
-        Posterior::new(self.prior.alpha + ks, self.prior.beta + ku)
+        let mut sums = vec![(0.0, 0.0); count];
+        kernel_sums(
+            &self.points,
+            &scaled,
+            &self.data.successes,
+            &self.data.failures,
+            &mut sums,
+        );
+        sums.iter()
+            .map(|&(ks, ku)| Posterior::new(self.prior.alpha + ks, self.prior.beta + ku))
+            .collect()
+    }
+
+    /// `out_k = root_k (x_k − centre_k)` for the active-feature values `x_active_raw`.
+    fn scale_active(&self, x_active_raw: &[f64], out: &mut [f64]) {
+        for (((o, &x), &c), &root) in out
+            .iter_mut()
+            .zip(x_active_raw)
+            .zip(&self.centre)
+            .zip(&self.roots)
+        {
+            *o = root * (x - c);
+        }
+    }
+
+    /// [`SmoothedBeta::scale_active`] of the active features of a raw row of d values.
+    fn scale_raw(&self, x_raw: &[f64], out: &mut [f64]) {
+        for (((o, &j), &c), &root) in out
+            .iter_mut()
+            .zip(&self.active)
+            .zip(&self.centre)
+            .zip(&self.roots)
+        {
+            *o = root * (x_raw[j] - c);
+        }
     }
 
     /// Adds one trial outcome at raw features `x_raw` (O(d) amortised; the weights stay).
     pub fn add(&mut self, x_raw: &[f64], successes: f64, failures: f64) -> Result<()> {
         self.data.push(x_raw, successes, failures)?;
-        for ((column, &j), &root) in self.columns.iter_mut().zip(&self.active).zip(&self.roots) {
-            column.push(root * x_raw[j]);
+        if self.points.norms.is_empty() {
+            self.centre = self.active.iter().map(|&j| x_raw[j]).collect();
         }
+        let mut z = vec![0.0; self.active.len()];
+        self.scale_raw(x_raw, &mut z);
+        self.points.push(&z);
         Ok(())
     }
 
