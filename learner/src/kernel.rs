@@ -11,8 +11,8 @@ const EXP_MIN_ARG: f64 = -708.0;
 
 /// `exp(x)` for `x ≤ 0`, branch-free so that loops over slices vectorise (libm's `exp` does
 /// not, and the fit evaluates millions of kernel values per step). Range reduction
-/// `x = k ln 2 + r`, `|r| ≤ ln2/2`, then the Taylor series of `exp(r)` to degree 13 (truncation
-/// below 1e-17 relative), then the scaling by 2^k through the exponent bits. Arguments below
+/// `x = k ln 2 + r`, `|r| ≤ ln2/2`, then a degree-11 polynomial of `exp(r)` (the Chebyshev
+/// fit: two multiply-adds fewer than the Taylor series of the same accuracy), then the scaling by 2^k through the exponent bits. Arguments below
 /// -708 give exactly 0. Relative error is a few ulps against libm. The fused multiply-adds
 /// compile to single instructions with the FMA extension (`.cargo/config.toml` builds for the
 /// native CPU).
@@ -22,19 +22,18 @@ pub(crate) fn exp_nonpositive(x: f64) -> f64 {
     let shifted = xc * std::f64::consts::LOG2_E + ROUND_MAGIC;
     let k = shifted - ROUND_MAGIC;
     let r = (xc - k * LN2_HI) - k * LN2_LO;
-    // Horner form of Σ_{m=0}^{13} r^m / m!.
-    let mut p: f64 = 1.0 / 6_227_020_800.0;
-    p = p.mul_add(r, 1.0 / 479_001_600.0);
-    p = p.mul_add(r, 1.0 / 39_916_800.0);
-    p = p.mul_add(r, 1.0 / 3_628_800.0);
-    p = p.mul_add(r, 1.0 / 362_880.0);
-    p = p.mul_add(r, 1.0 / 40_320.0);
-    p = p.mul_add(r, 1.0 / 5_040.0);
-    p = p.mul_add(r, 1.0 / 720.0);
-    p = p.mul_add(r, 1.0 / 120.0);
-    p = p.mul_add(r, 1.0 / 24.0);
-    p = p.mul_add(r, 1.0 / 6.0);
-    p = p.mul_add(r, 0.5);
+    // Horner form of the degree-11 Chebyshev fit of exp on |r| ≤ ln2/2 (coefficients near
+    // 1/m!; approximation error 3e-18 relative, below the rounding of the evaluation).
+    let mut p: f64 = 2.511_003_760_596_377_7e-8;
+    p = p.mul_add(r, 2.763_263_963_904_103e-7);
+    p = p.mul_add(r, 2.755_724_091_857_897e-6);
+    p = p.mul_add(r, 2.480_148_548_232_849_4e-5);
+    p = p.mul_add(r, 1.984_126_989_004_711_3e-4);
+    p = p.mul_add(r, 1.388_888_895_231_477_5e-3);
+    p = p.mul_add(r, 8.333_333_333_319_601e-3);
+    p = p.mul_add(r, 4.166_666_666_648_81e-2);
+    p = p.mul_add(r, 0.166_666_666_666_666_8);
+    p = p.mul_add(r, 0.500_000_000_000_001_9);
     p = p.mul_add(r, 1.0);
     p = p.mul_add(r, 1.0);
     // The low bits of `shifted` hold 2^51 + k; adding the bias and shifting keeps the exponent.
