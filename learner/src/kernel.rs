@@ -198,24 +198,62 @@ pub(crate) fn weighted_sums(k: &[f64], s: &[f64], u: &[f64]) -> (f64, f64) {
     (ks, ku)
 }
 
-/// `Σ_j a_j b_j`, accumulated like [`weighted_sums`].
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let full = n - n % SUM_LANES;
-    let mut lanes = [0.0_f64; SUM_LANES];
-    for (ac, bc) in a[..full]
-        .chunks_exact(SUM_LANES)
-        .zip(b[..full].chunks_exact(SUM_LANES))
-    {
-        for l in 0..SUM_LANES {
-            lanes[l] = ac[l].mul_add(bc[l], lanes[l]);
+/// Rows per call of [`rows_dot_columns`]: each loaded column value serves this many rows.
+pub(crate) const DOT_ROWS: usize = 4;
+/// Lanes per row of [`rows_dot_columns`]: two 512-bit accumulators, so that the rows give
+/// eight independent chains of additions.
+const DOT_LANES: usize = 16;
+/// Points per tile of [`rows_dot_columns`]: the rows' and the columns' tiles stay in L1 cache
+/// while every column is multiplied.
+const DOT_TILE: usize = 256;
+
+/// `out[r·q + k] = Σ_j rows[r·n + j] · columns[k][j]` for the [`DOT_ROWS`] rows of length n
+/// in `rows` and the q = `columns.len()` columns (`out` has [`DOT_ROWS`]·q values). Each
+/// product accumulates over the points in order in [`DOT_LANES`] lanes, then the lanes in
+/// order, then the tail, so it depends only on its row and column.
+pub(crate) fn rows_dot_columns(rows: &[f64], n: usize, columns: &[&[f64]], out: &mut [f64]) {
+    let q = columns.len();
+    assert!(
+        rows.len() == DOT_ROWS * n
+            && out.len() == DOT_ROWS * q
+            && columns.iter().all(|c| c.len() >= n),
+        "rows_dot_columns shapes disagree with the buffers"
+    );
+    let full = n - n % DOT_LANES;
+    let row = |r: usize| &rows[r * n..(r + 1) * n];
+    let mut lanes = vec![[[0.0_f64; DOT_LANES]; DOT_ROWS]; q];
+    for tile in (0..full).step_by(DOT_TILE) {
+        let end = (tile + DOT_TILE).min(full);
+        let tiles: [&[[f64; DOT_LANES]]; DOT_ROWS] =
+            std::array::from_fn(|r| row(r)[tile..end].as_chunks::<DOT_LANES>().0);
+        for (stored, column) in lanes.iter_mut().zip(columns) {
+            // A local copy stays in registers through the tile.
+            let mut acc = *stored;
+            for (c, x) in column[tile..end]
+                .as_chunks::<DOT_LANES>()
+                .0
+                .iter()
+                .enumerate()
+            {
+                for (a, m) in acc.iter_mut().zip(&tiles) {
+                    let m = &m[c];
+                    for l in 0..DOT_LANES {
+                        a[l] = m[l].mul_add(x[l], a[l]);
+                    }
+                }
+            }
+            *stored = acc;
         }
     }
-    let mut sum = lane_total(&lanes);
-    for j in full..n {
-        sum = a[j].mul_add(b[j], sum);
+    for (k, (acc, column)) in lanes.iter().zip(columns).enumerate() {
+        for (r, a) in acc.iter().enumerate() {
+            let mut sum: f64 = a.iter().sum();
+            for j in full..n {
+                sum = row(r)[j].mul_add(column[j], sum);
+            }
+            out[r * q + k] = sum;
+        }
     }
-    sum
 }
 
 /// `m_j ← m_j · c (β s_j − α u_j)` for every point j, returning `Σ_j m_j` (new values) summed

@@ -14,7 +14,9 @@ use rayon::prelude::*;
 
 use crate::dataset::{Dataset, Prior};
 use crate::error::{LearnerError, Result, check_len};
-use crate::kernel::{dot, exp_nonpositive, kernel_row, matmul, weight_row, weighted_sums};
+use crate::kernel::{
+    DOT_ROWS, exp_nonpositive, kernel_row, matmul, rows_dot_columns, weight_row, weighted_sums,
+};
 
 /// Rows per work block: fixed, so the reduction order never depends on the thread count.
 const BLOCK_ROWS: usize = 128;
@@ -289,8 +291,24 @@ impl BlockContext<'_> {
         let n = p.n;
         let q = self.gradient.map_or(0, |g| g.selected.len());
         // The rows of the block are all kept only when a matrix product reads them.
-        let keep_rows = self.scaled.is_some() || self.gradient.is_some_and(|g| !g.direct());
-        let mut m = vec![0.0; if keep_rows { rows.len() * n } else { n }];
+        // All the rows of the block are kept when a matrix product reads them, groups of
+        // `DOT_ROWS` for the direct products (a short last group padded with zero rows).
+        let direct = self
+            .gradient
+            .filter(|g| g.direct() && self.scaled.is_none());
+        let keep_rows = self.scaled.is_some() || (self.gradient.is_some() && direct.is_none());
+        let direct_columns: Vec<&[f64]> = direct.map_or(Vec::new(), |g| {
+            g.selected.iter().map(|&k| &p.columns[k][..]).collect()
+        });
+        let mut m = vec![
+            0.0;
+            if keep_rows {
+                rows.len() * n
+            } else {
+                DOT_ROWS * n
+            }
+        ];
+        let mut group_product = vec![0.0; DOT_ROWS * q];
         let mut rowsum = vec![0.0; rows.len()];
         let mut colsum = vec![0.0; if self.gradient.is_some() { n } else { 0 }];
         let mut product = vec![0.0; rows.len() * q];
@@ -300,11 +318,8 @@ impl BlockContext<'_> {
             scaled.kernel_block(rows, &mut m);
         }
         for (r, &i) in rows.iter().enumerate() {
-            let mrow = if keep_rows {
-                &mut m[r * n..(r + 1) * n]
-            } else {
-                &mut m[..]
-            };
+            let slot = if keep_rows { r } else { r % DOT_ROWS };
+            let mrow = &mut m[slot * n..(slot + 1) * n];
             if self.scaled.is_none() {
                 for (qk, column) in query.iter_mut().zip(self.columns) {
                     *qk = column[i];
@@ -319,19 +334,19 @@ impl BlockContext<'_> {
             let (s_i, u_i) = (p.successes[i], p.failures[i]);
             let res = alpha / t - s_i / (s_i + u_i);
             loss += res * res;
-            if let Some(features) = self.gradient {
+            if self.gradient.is_some() {
                 let c = 2.0 * res / (t * t);
                 rowsum[r] = weight_row(mrow, &p.successes, &p.failures, c, alpha, beta);
                 for (c, &v) in colsum.iter_mut().zip(mrow.iter()) {
                     *c += v;
                 }
-                if features.direct() {
-                    for (pk, &k) in product[r * q..(r + 1) * q]
-                        .iter_mut()
-                        .zip(features.selected)
-                    {
-                        *pk = dot(mrow, &p.columns[k]);
-                    }
+                let group_end = slot + 1 == DOT_ROWS || r + 1 == rows.len();
+                if direct.is_some() && group_end {
+                    m[(slot + 1) * n..].fill(0.0);
+                    rows_dot_columns(&m, n, &direct_columns, &mut group_product);
+                    let first = r - slot;
+                    product[first * q..(r + 1) * q]
+                        .copy_from_slice(&group_product[..(slot + 1) * q]);
                 }
             }
         }
@@ -343,7 +358,7 @@ impl BlockContext<'_> {
             };
         };
         let gathered = features.gathered;
-        if !features.direct() {
+        if direct.is_none() {
             matmul(rows.len(), n, q, &m, gathered, &mut product);
         }
         let mut grad = vec![0.0; q];
