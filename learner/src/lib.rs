@@ -21,7 +21,10 @@
 //! every random start comes from a given seed, so results do not depend on the thread count.
 //! Exponentials use a branch-free polynomial that vectorises (libm's does not), accurate to a
 //! few ulps; the kernel runs on `√w`-scaled columns, which differs from the textbook sum only
-//! by rounding.
+//! by rounding. Queries expand the squared distance as `‖q‖² + ‖z‖² − 2 q·z` over training
+//! points centred at the first one (one multiply-add per feature), serve blocks of 16 queries
+//! from each cached block of training points, and never store kernel values. Sums over points
+//! run in fixed lanes (a single running sum would cost one dependent addition per point).
 
 #![warn(missing_docs)]
 
