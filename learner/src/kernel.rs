@@ -11,8 +11,8 @@ const EXP_MIN_ARG: f64 = -708.0;
 
 /// `exp(x)` for `x ≤ 0`, branch-free so that loops over slices vectorise (libm's `exp` does
 /// not, and the fit evaluates millions of kernel values per step). Range reduction
-/// `x = k ln 2 + r`, `|r| ≤ ln2/2`, then the Taylor series of `exp(r)` to degree 13 (truncation
-/// below 1e-17 relative), then the scaling by 2^k through the exponent bits. Arguments below
+/// `x = k ln 2 + r`, `|r| ≤ ln2/2`, then a degree-11 polynomial of `exp(r)` (the Chebyshev
+/// fit: two multiply-adds fewer than the Taylor series of the same accuracy), then the scaling by 2^k through the exponent bits. Arguments below
 /// -708 give exactly 0. Relative error is a few ulps against libm. The fused multiply-adds
 /// compile to single instructions with the FMA extension (`.cargo/config.toml` builds for the
 /// native CPU).
@@ -22,19 +22,18 @@ pub(crate) fn exp_nonpositive(x: f64) -> f64 {
     let shifted = xc * std::f64::consts::LOG2_E + ROUND_MAGIC;
     let k = shifted - ROUND_MAGIC;
     let r = (xc - k * LN2_HI) - k * LN2_LO;
-    // Horner form of Σ_{m=0}^{13} r^m / m!.
-    let mut p: f64 = 1.0 / 6_227_020_800.0;
-    p = p.mul_add(r, 1.0 / 479_001_600.0);
-    p = p.mul_add(r, 1.0 / 39_916_800.0);
-    p = p.mul_add(r, 1.0 / 3_628_800.0);
-    p = p.mul_add(r, 1.0 / 362_880.0);
-    p = p.mul_add(r, 1.0 / 40_320.0);
-    p = p.mul_add(r, 1.0 / 5_040.0);
-    p = p.mul_add(r, 1.0 / 720.0);
-    p = p.mul_add(r, 1.0 / 120.0);
-    p = p.mul_add(r, 1.0 / 24.0);
-    p = p.mul_add(r, 1.0 / 6.0);
-    p = p.mul_add(r, 0.5);
+    // Horner form of the degree-11 Chebyshev fit of exp on |r| ≤ ln2/2 (coefficients near
+    // 1/m!; approximation error 3e-18 relative, below the rounding of the evaluation).
+    let mut p: f64 = 2.511_003_760_596_377_7e-8;
+    p = p.mul_add(r, 2.763_263_963_904_103e-7);
+    p = p.mul_add(r, 2.755_724_091_857_897e-6);
+    p = p.mul_add(r, 2.480_148_548_232_849_4e-5);
+    p = p.mul_add(r, 1.984_126_989_004_711_3e-4);
+    p = p.mul_add(r, 1.388_888_895_231_477_5e-3);
+    p = p.mul_add(r, 8.333_333_333_319_601e-3);
+    p = p.mul_add(r, 4.166_666_666_648_81e-2);
+    p = p.mul_add(r, 0.166_666_666_666_666_8);
+    p = p.mul_add(r, 0.500_000_000_000_001_9);
     p = p.mul_add(r, 1.0);
     p = p.mul_add(r, 1.0);
     // The low bits of `shifted` hold 2^51 + k; adding the bias and shifting keeps the exponent.
@@ -79,6 +78,213 @@ pub(crate) fn kernel_row<C: AsRef<[f64]>>(columns: &[C], query: &[f64], out: &mu
         }
         *o = exp_nonpositive(-0.5 * a);
     }
+}
+
+/// Points per block of [`kernel_sums`]: eight 512-bit registers of distances.
+const SUM_CHUNK: usize = 64;
+
+/// Training points scaled by `√w` for fast posterior queries: feature columns and squared norms.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ScaledColumns {
+    /// One column per feature, `z_jk` for every point j.
+    pub(crate) columns: Vec<Vec<f64>>,
+    /// `‖z_j‖²` per point.
+    pub(crate) norms: Vec<f64>,
+}
+
+impl ScaledColumns {
+    /// Appends the point `z` (one value per column).
+    pub(crate) fn push(&mut self, z: &[f64]) {
+        for (column, &v) in self.columns.iter_mut().zip(z) {
+            column.push(v);
+        }
+        self.norms.push(z.iter().map(|v| v * v).sum());
+    }
+}
+
+/// For every scaled query (rows of `queries`, one value per column of `points`), the sums
+/// `(Σ_j K_j s_j, Σ_j K_j u_j)` with `K_j = exp(−½ max(0, ‖q‖² + ‖z_j‖² − 2 q·z_j))`, the kernel
+/// against every scaled point, written to `sums`, without storing kernel values. The expanded
+/// distance costs one fused multiply-add per feature (against two for the direct difference);
+/// its rounding is that of the norms, small when the points are centred. Each block of points
+/// serves all the queries while it is in the L1 cache (the columns of all points are not).
+/// Per query the sums run lane-wise over the blocks in order, then over the lanes, then the tail,
+/// so a query's result does not depend on the others.
+pub(crate) fn kernel_sums(
+    points: &ScaledColumns,
+    queries: &[f64],
+    s: &[f64],
+    u: &[f64],
+    sums: &mut [(f64, f64)],
+) {
+    let a = points.columns.len();
+    let norms = &points.norms;
+    let n = norms.len().min(s.len()).min(u.len());
+    let full = n - n % SUM_CHUNK;
+    let rows = |q: usize| &queries[q * a..(q + 1) * a];
+    let query_norms: Vec<f64> = (0..sums.len())
+        .map(|q| rows(q).iter().map(|v| v * v).sum())
+        .collect();
+    let minus_two: Vec<f64> = queries.iter().map(|v| -2.0 * v).collect();
+    let mut lanes = vec![([0.0_f64; SUM_CHUNK], [0.0_f64; SUM_CHUNK]); sums.len()];
+    for start in (0..full).step_by(SUM_CHUNK) {
+        let (sc, uc) = (&s[start..start + SUM_CHUNK], &u[start..start + SUM_CHUNK]);
+        for (q, (ls, lu)) in lanes.iter_mut().enumerate() {
+            let mut acc = [0.0_f64; SUM_CHUNK];
+            for (v, &norm) in acc.iter_mut().zip(&norms[start..start + SUM_CHUNK]) {
+                *v = query_norms[q] + norm;
+            }
+            for (column, &m) in points.columns.iter().zip(&minus_two[q * a..(q + 1) * a]) {
+                for (v, &c) in acc.iter_mut().zip(&column[start..start + SUM_CHUNK]) {
+                    *v = c.mul_add(m, *v);
+                }
+            }
+            for v in &mut acc {
+                *v = exp_nonpositive(-0.5 * v.max(0.0));
+            }
+            for l in 0..SUM_CHUNK {
+                ls[l] = acc[l].mul_add(sc[l], ls[l]);
+                lu[l] = acc[l].mul_add(uc[l], lu[l]);
+            }
+        }
+    }
+    for (q, ((ls, lu), out)) in lanes.iter().zip(sums.iter_mut()).enumerate() {
+        let (mut ks, mut ku) = (ls.iter().sum::<f64>(), lu.iter().sum::<f64>());
+        for j in full..n {
+            let mut v = query_norms[q] + norms[j];
+            for (column, &m) in points.columns.iter().zip(&minus_two[q * a..(q + 1) * a]) {
+                v = column[j].mul_add(m, v);
+            }
+            let k = exp_nonpositive(-0.5 * v.max(0.0));
+            ks = k.mul_add(s[j], ks);
+            ku = k.mul_add(u[j], ku);
+        }
+        *out = (ks, ku);
+    }
+}
+
+/// Independent partial sums of [`weighted_sums`] and [`weight_row`]: four 512-bit
+/// accumulators per sum, enough to hide the latency of the additions (a single running sum
+/// is one dependent addition per point, several times slower than the kernel itself).
+const SUM_LANES: usize = 32;
+
+/// Adds the lanes in a fixed order (so the result never depends on anything but the data).
+#[inline(always)]
+fn lane_total(lanes: &[f64; SUM_LANES]) -> f64 {
+    lanes.iter().sum()
+}
+
+/// `(Σ_j k_j s_j, Σ_j k_j u_j)`, accumulated lane-wise over blocks of [`SUM_LANES`] points,
+/// then the lanes in order, then the tail.
+pub(crate) fn weighted_sums(k: &[f64], s: &[f64], u: &[f64]) -> (f64, f64) {
+    let n = k.len().min(s.len()).min(u.len());
+    let full = n - n % SUM_LANES;
+    let (mut ls, mut lu) = ([0.0_f64; SUM_LANES], [0.0_f64; SUM_LANES]);
+    for ((kc, sc), uc) in k[..full]
+        .chunks_exact(SUM_LANES)
+        .zip(s[..full].chunks_exact(SUM_LANES))
+        .zip(u[..full].chunks_exact(SUM_LANES))
+    {
+        for l in 0..SUM_LANES {
+            ls[l] = kc[l].mul_add(sc[l], ls[l]);
+            lu[l] = kc[l].mul_add(uc[l], lu[l]);
+        }
+    }
+    let (mut ks, mut ku) = (lane_total(&ls), lane_total(&lu));
+    for j in full..n {
+        ks = k[j].mul_add(s[j], ks);
+        ku = k[j].mul_add(u[j], ku);
+    }
+    (ks, ku)
+}
+
+/// Rows per call of [`rows_dot_columns`]: each loaded column value serves this many rows.
+pub(crate) const DOT_ROWS: usize = 4;
+/// Lanes per row of [`rows_dot_columns`]: two 512-bit accumulators, so that the rows give
+/// eight independent chains of additions.
+const DOT_LANES: usize = 16;
+/// Points per tile of [`rows_dot_columns`]: the rows' and the columns' tiles stay in L1 cache
+/// while every column is multiplied.
+const DOT_TILE: usize = 256;
+
+/// `out[r·q + k] = Σ_j rows[r·n + j] · columns[k][j]` for the [`DOT_ROWS`] rows of length n
+/// in `rows` and the q = `columns.len()` columns (`out` has [`DOT_ROWS`]·q values). Each
+/// product accumulates over the points in order in [`DOT_LANES`] lanes, then the lanes in
+/// order, then the tail, so it depends only on its row and column.
+pub(crate) fn rows_dot_columns(rows: &[f64], n: usize, columns: &[&[f64]], out: &mut [f64]) {
+    let q = columns.len();
+    assert!(
+        rows.len() == DOT_ROWS * n
+            && out.len() == DOT_ROWS * q
+            && columns.iter().all(|c| c.len() >= n),
+        "rows_dot_columns shapes disagree with the buffers"
+    );
+    let full = n - n % DOT_LANES;
+    let row = |r: usize| &rows[r * n..(r + 1) * n];
+    let mut lanes = vec![[[0.0_f64; DOT_LANES]; DOT_ROWS]; q];
+    for tile in (0..full).step_by(DOT_TILE) {
+        let end = (tile + DOT_TILE).min(full);
+        let tiles: [&[[f64; DOT_LANES]]; DOT_ROWS] =
+            std::array::from_fn(|r| row(r)[tile..end].as_chunks::<DOT_LANES>().0);
+        for (stored, column) in lanes.iter_mut().zip(columns) {
+            // A local copy stays in registers through the tile.
+            let mut acc = *stored;
+            for (c, x) in column[tile..end]
+                .as_chunks::<DOT_LANES>()
+                .0
+                .iter()
+                .enumerate()
+            {
+                for (a, m) in acc.iter_mut().zip(&tiles) {
+                    let m = &m[c];
+                    for l in 0..DOT_LANES {
+                        a[l] = m[l].mul_add(x[l], a[l]);
+                    }
+                }
+            }
+            *stored = acc;
+        }
+    }
+    for (k, (acc, column)) in lanes.iter().zip(columns).enumerate() {
+        for (r, a) in acc.iter().enumerate() {
+            let mut sum: f64 = a.iter().sum();
+            for j in full..n {
+                sum = row(r)[j].mul_add(column[j], sum);
+            }
+            out[r * q + k] = sum;
+        }
+    }
+}
+
+/// `m_j ← m_j · c (β s_j − α u_j)` for every point j, returning `Σ_j m_j` (new values) summed
+/// like [`weighted_sums`].
+pub(crate) fn weight_row(
+    m: &mut [f64],
+    s: &[f64],
+    u: &[f64],
+    c: f64,
+    alpha: f64,
+    beta: f64,
+) -> f64 {
+    let n = m.len().min(s.len()).min(u.len());
+    let full = n - n % SUM_LANES;
+    let mut lanes = [0.0_f64; SUM_LANES];
+    for ((mc, sc), uc) in m[..full]
+        .chunks_exact_mut(SUM_LANES)
+        .zip(s[..full].chunks_exact(SUM_LANES))
+        .zip(u[..full].chunks_exact(SUM_LANES))
+    {
+        for l in 0..SUM_LANES {
+            mc[l] *= c * (beta * sc[l] - alpha * uc[l]);
+            lanes[l] += mc[l];
+        }
+    }
+    let mut sum = lane_total(&lanes);
+    for j in full..n {
+        m[j] *= c * (beta * s[j] - alpha * u[j]);
+        sum += m[j];
+    }
+    sum
 }
 
 /// `c = a · b` for row-major `a` (m×k), `b` (k×n), `c` (m×n), through matrixmultiply's tuned
@@ -161,5 +367,39 @@ mod tests {
             assert_eq!(o, exp_nonpositive(-0.5 * d), "point {j}");
             assert!((o - (-0.5 * d).exp()).abs() < 1e-15);
         }
+    }
+
+    #[test]
+    fn kernel_sums_of_several_queries_agree_with_the_direct_kernel() {
+        let (n, a) = (2 * SUM_CHUNK + 7, 3);
+        let mut points = ScaledColumns {
+            columns: vec![Vec::new(); a],
+            norms: Vec::new(),
+        };
+        for j in 0..n {
+            let z: Vec<f64> = (0..a)
+                .map(|k| ((j * (k + 3)) % 17) as f64 * 0.1 - 0.8)
+                .collect();
+            points.push(&z);
+        }
+        let s: Vec<f64> = (0..n).map(|j| (j % 3) as f64).collect();
+        let u: Vec<f64> = (0..n).map(|j| (j % 2) as f64).collect();
+        let queries = [0.3, -0.2, 1.1, -0.5, 0.0, 0.4];
+        let mut sums = [(0.0, 0.0); 2];
+        kernel_sums(&points, &queries, &s, &u, &mut sums);
+        for (q, &(ks, ku)) in queries.chunks_exact(a).zip(&sums) {
+            let (mut es, mut eu) = (0.0, 0.0);
+            for j in 0..n {
+                let d2: f64 = (0..a).map(|k| (q[k] - points.columns[k][j]).powi(2)).sum();
+                let k = (-0.5 * d2).exp();
+                es += k * s[j];
+                eu += k * u[j];
+            }
+            assert!((ks - es).abs() < 1e-12 * es && (ku - eu).abs() < 1e-12 * eu);
+        }
+        // One query alone gets the same bits as within a block.
+        let mut alone = [(0.0, 0.0)];
+        kernel_sums(&points, &queries[a..], &s, &u, &mut alone);
+        assert_eq!(alone[0], sums[1]);
     }
 }
