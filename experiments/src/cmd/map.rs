@@ -1,10 +1,111 @@
-//! `afford map` (placeholder until its issue lands).
+//! `afford map`: the predicted grasp probability and its posterior variance over every pixel of an image.
+
+use afford_learner::SmoothedBeta;
+use anyhow::{Context, Result, anyhow};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+use crate::heatmap::{Layer, Panel, render_png};
+use crate::io::{print_json, write_atomic};
+use crate::pixel_maps::PixelMaps;
 
 /// Arguments of `afford map`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// A fitted model (`model.json`, as written by `afford learner fit` or `afford reproduce`).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// The image (PNG or any format the image crate reads; it is converted to 8-bit RGB).
+    #[arg(long)]
+    pub image: PathBuf,
+    /// The folder to write `probability.png` and `variance.png` into.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// What `afford map` prints.
+#[derive(Serialize)]
+struct Summary {
+    width: u32,
+    height: u32,
+    active_features: usize,
+    mean_min: f64,
+    mean_max: f64,
+    best_pixel: Option<[u32; 2]>,
+    variance_max: f64,
+    files: Vec<String>,
+}
+
+/// Reads a model file.
+pub fn load_model(path: &Path) -> Result<SmoothedBeta> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| anyhow!("{}: cannot read: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| {
+        anyhow!(
+            "{}:{}:{}: not a model file: {e}",
+            path.display(),
+            e.line(),
+            e.column()
+        )
+    })
+}
+
+/// The two pictures of a map: probability over [0, 1] and variance over [0, its maximum].
+pub fn map_panels(maps: &PixelMaps, title: &str) -> (Panel, Panel) {
+    let var_max = maps.variance.iter().copied().fold(0.0, f64::max);
+    let panel = |name: &str, values: &[f64], range, label: &str| Panel {
+        title: format!("{title}{name}"),
+        width: maps.width,
+        height: maps.height,
+        layer: Layer::Scalar {
+            values: values.to_vec(),
+            range,
+            label: label.to_string(),
+            underlay: None,
+        },
+        marks: Vec::new(),
+    };
+    (
+        panel("predicted p", &maps.mean, (0.0, 1.0), "p"),
+        panel(
+            "posterior variance",
+            &maps.variance,
+            (0.0, if var_max > 0.0 { var_max } else { 1.0 }),
+            "var",
+        ),
+    )
+}
 
 /// Runs `afford map`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`afford map` is not built yet")
+pub fn run(args: Args) -> Result<()> {
+    let model = load_model(&args.model)?;
+    let image = image::open(&args.image)
+        .map_err(|e| anyhow!("{}: cannot read image: {e}", args.image.display()))?
+        .to_rgb8();
+    let (width, height) = image.dimensions();
+    let maps = PixelMaps::predict(&model, image.as_raw(), width, height)
+        .with_context(|| args.image.display().to_string())?;
+    let (p_panel, var_panel) = map_panels(&maps, "");
+    let files = [
+        ("probability.png", render_png(&[p_panel], 1)?),
+        ("variance.png", render_png(&[var_panel], 1)?),
+    ];
+    for (name, bytes) in &files {
+        write_atomic(&args.out.join(name), bytes)?;
+    }
+    let fold =
+        |values: &[f64], f: fn(f64, f64) -> f64, init: f64| values.iter().copied().fold(init, f);
+    print_json(&Summary {
+        width,
+        height,
+        active_features: model.active_features().len(),
+        mean_min: fold(&maps.mean, f64::min, f64::INFINITY),
+        mean_max: fold(&maps.mean, f64::max, f64::NEG_INFINITY),
+        best_pixel: maps.argmax(|_| true),
+        variance_max: fold(&maps.variance, f64::max, 0.0),
+        files: files
+            .iter()
+            .map(|(name, _)| args.out.join(name).display().to_string())
+            .collect(),
+    })
 }
