@@ -12,6 +12,7 @@ pub mod cmd;
 pub mod config;
 pub mod heatmap;
 pub mod io;
+pub mod learner_csv;
 pub mod pixel_maps;
 pub mod plot;
 pub mod run_folder;
