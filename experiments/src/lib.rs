@@ -15,5 +15,6 @@ pub mod io;
 pub mod learner_csv;
 pub mod pixel_maps;
 pub mod plot;
+pub mod reproduce;
 pub mod run_folder;
 pub mod table2;

@@ -4,6 +4,8 @@ use afford_learner::SmoothedBeta;
 use afford_learner::features::{FilterBank, NUM_FEATURES, saturation};
 use anyhow::{Result, bail};
 
+use crate::heatmap::{Layer, Mark, Panel};
+
 /// The posterior mean and variance of grasp success at every pixel of one image.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PixelMaps {
@@ -75,6 +77,59 @@ impl PixelMaps {
                 _ => Some((px, p)),
             })
             .map(|(px, _)| px)
+    }
+}
+
+impl PixelMaps {
+    /// A panel of the posterior mean over [0, 1] with `marks`.
+    pub fn probability_panel(&self, title: &str, marks: Vec<Mark>) -> Panel {
+        self.scalar_panel(title, self.mean.clone(), (0.0, 1.0), "p", marks)
+    }
+
+    /// A panel of the posterior variance over [0, its maximum] with `marks`.
+    pub fn variance_panel(&self, title: &str, marks: Vec<Mark>) -> Panel {
+        let max = self.variance.iter().copied().fold(0.0, f64::max);
+        let top = if max > 0.0 { max } else { 1.0 };
+        self.scalar_panel(title, self.variance.clone(), (0.0, top), "var", marks)
+    }
+
+    /// A panel of `values` of this image (missing ones as NaN, shown over the saturation)
+    /// over `range` with `marks`.
+    pub fn scalar_panel(
+        &self,
+        title: &str,
+        values: Vec<f64>,
+        range: (f64, f64),
+        label: &str,
+        marks: Vec<Mark>,
+    ) -> Panel {
+        Panel {
+            title: title.to_string(),
+            width: self.width,
+            height: self.height,
+            layer: Layer::Scalar {
+                values,
+                range,
+                label: label.to_string(),
+                underlay: Some(self.saturation.clone()),
+            },
+            marks,
+        }
+    }
+
+    /// The saturation channel with the pixels of p > 0.5 tinted, a legend and `marks`.
+    pub fn overlay_panel(&self, title: &str, legend: Vec<String>, marks: Vec<Mark>) -> Panel {
+        Panel {
+            title: title.to_string(),
+            width: self.width,
+            height: self.height,
+            layer: Layer::Overlay {
+                saturation: self.saturation.clone(),
+                highlight: self.mean.iter().map(|&p| p > 0.5).collect(),
+                legend,
+            },
+            marks,
+        }
     }
 }
 

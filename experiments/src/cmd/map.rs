@@ -5,7 +5,7 @@ use anyhow::{Context, Result, anyhow};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-use crate::heatmap::{Layer, Panel, render_png};
+use crate::heatmap::render_png;
 use crate::io::{print_json, write_atomic};
 use crate::pixel_maps::PixelMaps;
 
@@ -50,32 +50,6 @@ pub fn load_model(path: &Path) -> Result<SmoothedBeta> {
     })
 }
 
-/// The two pictures of a map: probability over [0, 1] and variance over [0, its maximum].
-pub fn map_panels(maps: &PixelMaps, title: &str) -> (Panel, Panel) {
-    let var_max = maps.variance.iter().copied().fold(0.0, f64::max);
-    let panel = |name: &str, values: &[f64], range, label: &str| Panel {
-        title: format!("{title}{name}"),
-        width: maps.width,
-        height: maps.height,
-        layer: Layer::Scalar {
-            values: values.to_vec(),
-            range,
-            label: label.to_string(),
-            underlay: None,
-        },
-        marks: Vec::new(),
-    };
-    (
-        panel("predicted p", &maps.mean, (0.0, 1.0), "p"),
-        panel(
-            "posterior variance",
-            &maps.variance,
-            (0.0, if var_max > 0.0 { var_max } else { 1.0 }),
-            "var",
-        ),
-    )
-}
-
 /// Runs `afford map`.
 pub fn run(args: Args) -> Result<()> {
     let model = load_model(&args.model)?;
@@ -85,10 +59,15 @@ pub fn run(args: Args) -> Result<()> {
     let (width, height) = image.dimensions();
     let maps = PixelMaps::predict(&model, image.as_raw(), width, height)
         .with_context(|| args.image.display().to_string())?;
-    let (p_panel, var_panel) = map_panels(&maps, "");
     let files = [
-        ("probability.png", render_png(&[p_panel], 1)?),
-        ("variance.png", render_png(&[var_panel], 1)?),
+        (
+            "probability.png",
+            render_png(&[maps.probability_panel("predicted p", Vec::new())], 1)?,
+        ),
+        (
+            "variance.png",
+            render_png(&[maps.variance_panel("posterior variance", Vec::new())], 1)?,
+        ),
     ];
     for (name, bytes) in &files {
         write_atomic(&args.out.join(name), bytes)?;

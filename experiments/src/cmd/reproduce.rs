@@ -1,10 +1,55 @@
-//! `afford reproduce` (placeholder until its issue lands).
+//! `afford reproduce`: the paper's experiment end to end (see [`crate::reproduce`]).
+
+use anyhow::Result;
+use std::path::PathBuf;
+
+use crate::config::{load_toml, parse_toml};
+use crate::io::print_json;
+use crate::reproduce::config::{DEFAULT_TOML, ReproduceConfig};
+use crate::run_folder::timestamp;
 
 /// Arguments of `afford reproduce`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// A TOML file overriding the embedded default configuration key by key (see
+    /// `--print-config`); unknown keys are refused.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// The run folder (default `runs/reproduce__<timestamp>`); it must not hold a run yet.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The run seed, overriding the configuration's `seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Print the embedded default configuration, with every key documented, and exit.
+    #[arg(long)]
+    pub print_config: bool,
+}
 
 /// Runs `afford reproduce`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`afford reproduce` is not built yet")
+pub fn run(args: Args) -> Result<()> {
+    if args.print_config {
+        use std::io::Write as _;
+        std::io::stdout().write_all(DEFAULT_TOML.as_bytes())?;
+        return Ok(());
+    }
+    let mut config: ReproduceConfig = match &args.config {
+        Some(path) => load_toml(path)?,
+        None => parse_toml(DEFAULT_TOML, "default config")?,
+    };
+    if let Some(seed) = args.seed {
+        config.seed = seed;
+    }
+    if let Err(e) = config.check() {
+        let origin = args
+            .config
+            .as_ref()
+            .map_or("default config".to_string(), |p| p.display().to_string());
+        anyhow::bail!("{origin}: {e}");
+    }
+    let dir = args
+        .out
+        .unwrap_or_else(|| PathBuf::from(format!("runs/reproduce__{}", timestamp())));
+    let summary = crate::reproduce::run(&config, &dir, true)?;
+    print_json(&summary)
 }

@@ -1,0 +1,249 @@
+//! The configuration of `afford reproduce`: one table per step of the protocol, defaulting to the paper's.
+//!
+//! The embedded default ([`DEFAULT_TOML`], printed by `afford reproduce --print-config`)
+//! documents every key and equals [`ReproduceConfig::default`]. A file given with `--config`
+//! overrides it key by key; unknown keys are refused.
+
+use afford_agent::CandidateParams;
+use afford_env::{EnvConfig, TEST_OBJECTS, find_object};
+use anyhow::{Result, bail};
+use serde::{Deserialize, Serialize};
+
+/// The embedded, commented default configuration.
+pub const DEFAULT_TOML: &str = include_str!("default.toml");
+
+/// Everything that determines the results of a reproduction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReproduceConfig {
+    /// The run seed (default 0).
+    pub seed: u64,
+    /// The world; `env.objects` are the training objects of step 1.
+    pub env: EnvConfig,
+    /// How candidate pixels are picked.
+    pub candidates: CandidateParams,
+    /// Step 1: the training trials.
+    pub collect: CollectConfig,
+    /// Step 2: the bandwidth fit.
+    pub fit: FitConfig,
+    /// Step 3: the Fig. 7 maps.
+    pub maps: MapsConfig,
+    /// Step 4: Table II and Fig. 8.
+    pub table2: Table2Config,
+}
+
+impl Default for ReproduceConfig {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            env: EnvConfig::default(),
+            candidates: CandidateParams::default(),
+            collect: CollectConfig::default(),
+            fit: FitConfig::default(),
+            maps: MapsConfig::default(),
+            table2: Table2Config::default(),
+        }
+    }
+}
+
+/// Step 1: grasps at random candidate points of the training objects.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CollectConfig {
+    /// Trials, one scene each (default 550, at least 2).
+    pub trials: usize,
+}
+
+impl Default for CollectConfig {
+    fn default() -> Self {
+        Self { trials: 550 }
+    }
+}
+
+/// Step 2: the leave-one-out bandwidth fit on standardised descriptors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FitConfig {
+    /// Seeded random starts (default 5, at least 1).
+    pub restarts: usize,
+    /// Iteration limit per start (default 500, at least 1).
+    pub max_iter: usize,
+    /// Prior pseudo-successes α0 (default 1).
+    pub prior_alpha: f64,
+    /// Prior pseudo-failures β0 (default 1).
+    pub prior_beta: f64,
+}
+
+impl Default for FitConfig {
+    fn default() -> Self {
+        Self {
+            restarts: 5,
+            max_iter: 500,
+            prior_alpha: 1.0,
+            prior_beta: 1.0,
+        }
+    }
+}
+
+/// Step 3: the maps of Fig. 7.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MapsConfig {
+    /// Training objects drawn (default blue_ball, pink_box, plastic_bottle).
+    pub objects: Vec<String>,
+    /// Scenes drawn per object, taken from its training trials (default 2).
+    pub images: usize,
+    /// Pixel stride of the ground-truth map (default 4, at least 1).
+    pub truth_stride: u32,
+    /// Monte-Carlo grasps per ground-truth pixel (default 16, at least 16).
+    pub truth_samples: usize,
+}
+
+impl Default for MapsConfig {
+    fn default() -> Self {
+        Self {
+            objects: ["blue_ball", "pink_box", "plastic_bottle"]
+                .map(String::from)
+                .to_vec(),
+            images: 2,
+            truth_stride: 4,
+            truth_samples: 16,
+        }
+    }
+}
+
+/// Step 4: Table II on the novel objects, and the Fig. 8 pictures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Table2Config {
+    /// Test objects (default the paper's 9).
+    pub objects: Vec<String>,
+    /// Scenes per object grasped at the noise-aware best point (default 5, at least 1).
+    pub grasps: usize,
+    /// Scenes per object of the longer run of the same protocol (default 100, at least
+    /// `grasps`).
+    pub repeats: usize,
+    /// Monte-Carlo grasps for the ground truth at each chosen point (default 100, at least 1).
+    pub truth_samples: usize,
+    /// Objects drawn as in Fig. 8 (default ball, bat, salt_shaker, basket; each must be among
+    /// `objects`).
+    pub figures: Vec<String>,
+}
+
+impl Default for Table2Config {
+    fn default() -> Self {
+        Self {
+            objects: TEST_OBJECTS.map(String::from).to_vec(),
+            grasps: 5,
+            repeats: 100,
+            truth_samples: 100,
+            figures: ["ball", "bat", "salt_shaker", "basket"]
+                .map(String::from)
+                .to_vec(),
+        }
+    }
+}
+
+/// The minimum ground-truth samples per map pixel.
+const MIN_MAP_SAMPLES: usize = 16;
+
+impl ReproduceConfig {
+    /// Checks every value, naming the key of the first bad one.
+    pub fn check(&self) -> Result<()> {
+        self.env
+            .check()
+            .map_err(|e| anyhow::anyhow!("env: {e}"))?;
+        self.candidates
+            .check()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let at_least = |key: &str, value: usize, min: usize| -> Result<()> {
+            if value < min {
+                bail!("{key} = {value}: must be at least {min}");
+            }
+            Ok(())
+        };
+        at_least("collect.trials", self.collect.trials, 2)?;
+        at_least("fit.restarts", self.fit.restarts, 1)?;
+        at_least("fit.max_iter", self.fit.max_iter, 1)?;
+        afford_learner::Prior::new(self.fit.prior_alpha, self.fit.prior_beta)
+            .map_err(|e| anyhow::anyhow!("fit.prior_alpha, fit.prior_beta: {e}"))?;
+        at_least("maps.images", self.maps.images, 1)?;
+        at_least("maps.truth_stride", self.maps.truth_stride as usize, 1)?;
+        at_least("maps.truth_samples", self.maps.truth_samples, MIN_MAP_SAMPLES)?;
+        at_least("table2.grasps", self.table2.grasps, 1)?;
+        at_least("table2.repeats", self.table2.repeats, self.table2.grasps)?;
+        at_least("table2.truth_samples", self.table2.truth_samples, 1)?;
+        check_objects("env.objects", &self.env.objects)?;
+        check_objects("maps.objects", &self.maps.objects)?;
+        check_objects("table2.objects", &self.table2.objects)?;
+        if let Some(o) = self.maps.objects.iter().find(|o| !self.env.objects.contains(o)) {
+            bail!("maps.objects: '{o}' is not among the training objects env.objects");
+        }
+        if let Some(o) = self
+            .table2
+            .figures
+            .iter()
+            .find(|o| !self.table2.objects.contains(o))
+        {
+            bail!("table2.figures: '{o}' is not among table2.objects");
+        }
+        Ok(())
+    }
+}
+
+/// Every name must be a catalogue object, with no repeats.
+fn check_objects(key: &str, names: &[String]) -> Result<()> {
+    if names.is_empty() {
+        bail!("{key}: needs at least one object");
+    }
+    for (i, name) in names.iter().enumerate() {
+        find_object(name).map_err(|e| anyhow::anyhow!("{key}: {e}"))?;
+        if names[..i].contains(name) {
+            bail!("{key}: '{name}' is listed twice");
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::parse_toml;
+
+    #[test]
+    fn the_embedded_default_is_the_default_and_valid() {
+        let parsed: ReproduceConfig = parse_toml(DEFAULT_TOML, "default.toml").unwrap();
+        assert_eq!(parsed, ReproduceConfig::default());
+        parsed.check().unwrap();
+    }
+
+    #[test]
+    fn a_partial_file_overrides_key_by_key_and_unknown_keys_are_refused() {
+        let c: ReproduceConfig =
+            parse_toml("[collect]\ntrials = 40\n[env]\nnoise = 0.0\n", "small.toml").unwrap();
+        assert_eq!(c.collect.trials, 40);
+        assert_eq!(c.env.noise, 0.0);
+        assert_eq!(c.fit, FitConfig::default());
+        let err = parse_toml::<ReproduceConfig>("[maps]\nimages = 1\nbogus = 2\n", "bad.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("bad.toml:3:"), "{err}");
+        assert!(err.contains("bogus"), "{err}");
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let mut c = ReproduceConfig::default();
+        c.maps.truth_samples = 8;
+        assert!(c.check().unwrap_err().to_string().contains("maps.truth_samples"));
+        let mut c = ReproduceConfig::default();
+        c.table2.figures = vec!["mug".into()];
+        assert!(c.check().unwrap_err().to_string().contains("table2.figures"));
+        let mut c = ReproduceConfig::default();
+        c.table2.objects.push("teapot".into());
+        assert!(c.check().unwrap_err().to_string().contains("table2.objects"));
+        let mut c = ReproduceConfig::default();
+        c.table2.repeats = 3;
+        assert!(c.check().unwrap_err().to_string().contains("table2.repeats"));
+    }
+}
