@@ -23,7 +23,7 @@ const BAR_W: u32 = 16;
 /// Gap between a raster and its colour bar, pixels.
 const BAR_GAP: u32 = 12;
 /// Room right of the colour bar for its tick labels, pixels.
-const LABELS_W: u32 = 64;
+const LABELS_W: u32 = 120;
 /// Font size of titles and labels.
 const FONT_SIZE: f64 = 15.0;
 

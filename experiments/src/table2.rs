@@ -73,14 +73,14 @@ pub struct Table2Row {
 /// The rows as CSV with the header
 /// `object,trials,predicted,observed,truth,observed_100,paper_predicted,paper_observed`.
 pub fn to_csv(rows: &[Table2Row]) -> Result<Vec<u8>> {
+    if rows.is_empty() {
+        bail!("Table II has no rows");
+    }
     let mut writer = csv::Writer::from_writer(Vec::new());
     for row in rows {
         writer.serialize(row)?;
     }
-    if rows.is_empty() {
-        bail!("Table II has no rows");
-    }
-    Ok(writer.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)
+    writer.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// Parses `table2.csv` text back into rows (the inverse of [`to_csv`]).

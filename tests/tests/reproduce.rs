@@ -113,3 +113,168 @@ fn map_refuses_bad_input_in_one_line_writing_nothing() {
     assert!(stderr.contains("model.json"), "{stderr}");
     assert!(!out.exists());
 }
+
+/// A reduced protocol: few trials, one map scene per object, two grasps per test object.
+const SMALL: &str = "\
+seed = 3
+[collect]
+trials = 30
+[fit]
+restarts = 2
+max_iter = 40
+[maps]
+images = 1
+truth_stride = 8
+truth_samples = 16
+[table2]
+grasps = 2
+repeats = 3
+truth_samples = 4
+figures = [\"ball\", \"can\"]
+";
+
+fn run_reproduce(config: &Path, out: &Path) -> serde_json::Value {
+    let run = afford(&[
+        "reproduce",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_slice(&run.stdout).unwrap()
+}
+
+#[test]
+fn reduced_reproduce_writes_every_output_and_is_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("small.toml");
+    std::fs::write(&config, SMALL).unwrap();
+    let out = dir.path().join("run");
+    let summary = run_reproduce(&config, &out);
+    assert_eq!(summary["trials"], 30);
+
+    let read = |name: &str| {
+        std::fs::read_to_string(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let trials: Vec<serde_json::Value> = read("trials.jsonl")
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(trials.len(), 30);
+    assert!(trials.iter().all(|t| t["strategy"] == "random"));
+    let model: afford_learner::SmoothedBeta = serde_json::from_str(&read("model.json")).unwrap();
+    assert_eq!(model.d(), NUM_FEATURES);
+    let features_text = read("features.csv");
+    let mut features = csv::Reader::from_reader(features_text.as_bytes());
+    assert_eq!(features.headers().unwrap(), vec!["index", "name", "weight"]);
+    let active: Vec<usize> = features
+        .records()
+        .map(|r| r.unwrap()[0].parse().unwrap())
+        .collect();
+    assert_eq!(active, model.active_features());
+    let meta: serde_json::Value = serde_json::from_str(&read("meta.json")).unwrap();
+    assert!(meta["wall_s"].as_f64().unwrap() > 0.0);
+
+    let table_text = read("table2.csv");
+    let mut table = csv::Reader::from_reader(table_text.as_bytes());
+    assert_eq!(
+        table.headers().unwrap(),
+        vec![
+            "object",
+            "trials",
+            "predicted",
+            "observed",
+            "truth",
+            "observed_100",
+            "paper_predicted",
+            "paper_observed"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = table.records().map(Result::unwrap).collect();
+    let objects: Vec<&str> = rows.iter().map(|r| &r[0]).collect();
+    assert_eq!(objects, afford_env::TEST_OBJECTS);
+    for row in &rows {
+        for k in 2..8 {
+            let v: f64 = row[k].parse().unwrap();
+            assert!((0.0..=1.0).contains(&v), "{row:?}");
+        }
+    }
+    assert_eq!(&rows[0][6], "0.91");
+    let md = read("table2.md");
+    assert_eq!(
+        md.lines().filter(|l| l.starts_with("| ")).count(),
+        10,
+        "{md}"
+    );
+
+    let report = read("report.md");
+    let mut pictures = 0;
+    for entry in std::fs::read_dir(out.join("maps")).unwrap() {
+        let path = entry.unwrap().path();
+        let png = decode_png(&path);
+        assert!(png.width() > 400, "{}", path.display());
+        let name = format!("maps/{}", path.file_name().unwrap().to_str().unwrap());
+        assert!(report.contains(&name), "report.md does not link {name}");
+        pictures += 1;
+    }
+    assert_eq!(
+        pictures,
+        3 + 2,
+        "three Fig. 7 objects and two Fig. 8 objects"
+    );
+    for name in [
+        "table2.csv",
+        "features.csv",
+        "trials.jsonl",
+        "model.json",
+        "config.toml",
+    ] {
+        assert!(
+            report.contains(&format!("({name})")),
+            "report.md does not link {name}"
+        );
+    }
+
+    // The resolved config.toml loads back and gives the same table.
+    let again = dir.path().join("again");
+    run_reproduce(&out.join("config.toml"), &again);
+    assert_eq!(
+        std::fs::read(out.join("table2.csv")).unwrap(),
+        std::fs::read(again.join("table2.csv")).unwrap()
+    );
+    assert_eq!(
+        read("trials.jsonl"),
+        std::fs::read_to_string(again.join("trials.jsonl")).unwrap()
+    );
+}
+
+#[test]
+fn reproduce_refuses_a_bad_config_in_one_line_writing_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    for (text, expected) in [
+        ("[maps]\nimages = 1\ncolour = 2\n", "bad.toml:3:"),
+        ("[table2]\ngrasps = 0\n", "table2.grasps"),
+        ("[maps]\nobjects = [\"teapot\"]\n", "teapot"),
+    ] {
+        let config = dir.path().join("bad.toml");
+        std::fs::write(&config, text).unwrap();
+        let run = afford(&[
+            "reproduce",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(run.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(expected), "{stderr}");
+        assert!(!out.exists());
+    }
+}

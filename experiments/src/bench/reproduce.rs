@@ -13,5 +13,10 @@ pub fn run() -> anyhow::Result<Vec<Figure>> {
     let wall = start.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&dir);
     result?;
-    Ok(vec![Figure::new("reproduce.wall_s", wall, "s", Some("<= 120"))])
+    Ok(vec![Figure::new(
+        "reproduce.wall_s",
+        wall,
+        "s",
+        Some("<= 120"),
+    )])
 }

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
 
 /// Everything that determines the results of a reproduction.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReproduceConfig {
     /// The run seed (default 0).
@@ -30,20 +30,6 @@ pub struct ReproduceConfig {
     pub maps: MapsConfig,
     /// Step 4: Table II and Fig. 8.
     pub table2: Table2Config,
-}
-
-impl Default for ReproduceConfig {
-    fn default() -> Self {
-        Self {
-            seed: 0,
-            env: EnvConfig::default(),
-            candidates: CandidateParams::default(),
-            collect: CollectConfig::default(),
-            fit: FitConfig::default(),
-            maps: MapsConfig::default(),
-            table2: Table2Config::default(),
-        }
-    }
 }
 
 /// Step 1: grasps at random candidate points of the training objects.
@@ -150,9 +136,7 @@ const MIN_MAP_SAMPLES: usize = 16;
 impl ReproduceConfig {
     /// Checks every value, naming the key of the first bad one.
     pub fn check(&self) -> Result<()> {
-        self.env
-            .check()
-            .map_err(|e| anyhow::anyhow!("env: {e}"))?;
+        self.env.check().map_err(|e| anyhow::anyhow!("env: {e}"))?;
         self.candidates
             .check()
             .map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -169,14 +153,23 @@ impl ReproduceConfig {
             .map_err(|e| anyhow::anyhow!("fit.prior_alpha, fit.prior_beta: {e}"))?;
         at_least("maps.images", self.maps.images, 1)?;
         at_least("maps.truth_stride", self.maps.truth_stride as usize, 1)?;
-        at_least("maps.truth_samples", self.maps.truth_samples, MIN_MAP_SAMPLES)?;
+        at_least(
+            "maps.truth_samples",
+            self.maps.truth_samples,
+            MIN_MAP_SAMPLES,
+        )?;
         at_least("table2.grasps", self.table2.grasps, 1)?;
         at_least("table2.repeats", self.table2.repeats, self.table2.grasps)?;
         at_least("table2.truth_samples", self.table2.truth_samples, 1)?;
         check_objects("env.objects", &self.env.objects)?;
         check_objects("maps.objects", &self.maps.objects)?;
         check_objects("table2.objects", &self.table2.objects)?;
-        if let Some(o) = self.maps.objects.iter().find(|o| !self.env.objects.contains(o)) {
+        if let Some(o) = self
+            .maps
+            .objects
+            .iter()
+            .find(|o| !self.env.objects.contains(o))
+        {
             bail!("maps.objects: '{o}' is not among the training objects env.objects");
         }
         if let Some(o) = self
@@ -235,15 +228,35 @@ mod tests {
     fn bad_values_are_named() {
         let mut c = ReproduceConfig::default();
         c.maps.truth_samples = 8;
-        assert!(c.check().unwrap_err().to_string().contains("maps.truth_samples"));
+        assert!(
+            c.check()
+                .unwrap_err()
+                .to_string()
+                .contains("maps.truth_samples")
+        );
         let mut c = ReproduceConfig::default();
         c.table2.figures = vec!["mug".into()];
-        assert!(c.check().unwrap_err().to_string().contains("table2.figures"));
+        assert!(
+            c.check()
+                .unwrap_err()
+                .to_string()
+                .contains("table2.figures")
+        );
         let mut c = ReproduceConfig::default();
         c.table2.objects.push("teapot".into());
-        assert!(c.check().unwrap_err().to_string().contains("table2.objects"));
+        assert!(
+            c.check()
+                .unwrap_err()
+                .to_string()
+                .contains("table2.objects")
+        );
         let mut c = ReproduceConfig::default();
         c.table2.repeats = 3;
-        assert!(c.check().unwrap_err().to_string().contains("table2.repeats"));
+        assert!(
+            c.check()
+                .unwrap_err()
+                .to_string()
+                .contains("table2.repeats")
+        );
     }
 }

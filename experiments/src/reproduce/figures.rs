@@ -147,8 +147,11 @@ pub fn fig7(
         let (w, h) = scene.world.size();
         let rgb = &scene.world.observation().rgb;
         let maps = PixelMaps::predict(model, rgb, w, h)?;
-        let truth_at: HashMap<[u32; 2], f64> =
-            pixels[i].iter().copied().zip(truth.iter().copied()).collect();
+        let truth_at: HashMap<[u32; 2], f64> = pixels[i]
+            .iter()
+            .copied()
+            .zip(truth.iter().copied())
+            .collect();
         let predicted: Vec<f64> = pixels[i]
             .iter()
             .map(|&[u, v]| maps.mean[(v * w + u) as usize])
@@ -186,7 +189,10 @@ pub fn fig7(
         let truth_raster: Vec<f64> = (0..w * h)
             .map(|q| {
                 let (u, v) = (q % w, q / w);
-                truth_at.get(&[cell(u), cell(v)]).copied().unwrap_or(f64::NAN)
+                truth_at
+                    .get(&[cell(u), cell(v)])
+                    .copied()
+                    .unwrap_or(f64::NAN)
             })
             .collect();
         let row = vec![
@@ -204,7 +210,10 @@ pub fn fig7(
                 Vec::new(),
             ),
         ];
-        match panels_by_object.iter_mut().find(|(o, _)| o == &scene.object) {
+        match panels_by_object
+            .iter_mut()
+            .find(|(o, _)| o == &scene.object)
+        {
             Some((_, panels)) => panels.extend(row),
             None => panels_by_object.push((scene.object.clone(), row)),
         }

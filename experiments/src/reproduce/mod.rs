@@ -25,7 +25,9 @@ pub mod report;
 pub mod table;
 
 use afford_agent::seeds::{self, Stream};
-use afford_agent::{Explorer, ExplorerConfig, GraspWorld, RefitSchedule, StrategySpec, TrialRecord};
+use afford_agent::{
+    Explorer, ExplorerConfig, GraspWorld, RefitSchedule, StrategySpec, TrialRecord,
+};
 use afford_learner::features::feature_names;
 use afford_learner::{Dataset, Fit, FitParams, Prior, SmoothedBeta, Stop};
 use anyhow::{Context, Result};
@@ -62,7 +64,11 @@ pub enum Purpose {
 /// seeded with `seed`.
 pub fn derived_seed(seed: u64, purpose: Purpose, group: usize, index: usize) -> u64 {
     let base = seeds::derive(seed, purpose as usize, Stream::Scene);
-    seeds::derive(seeds::derive(base, group, Stream::Choice), index, Stream::Fit)
+    seeds::derive(
+        seeds::derive(base, group, Stream::Choice),
+        index,
+        Stream::Fit,
+    )
 }
 
 /// A progress bar of `len` steps on standard error (hidden when `show` is false).
@@ -153,15 +159,23 @@ pub fn run(config: &ReproduceConfig, dir: &Path, progress: bool) -> Result<Summa
     let start = Instant::now();
     config.check()?;
     let folder = RunFolder::open(dir, COMMAND, config, false)?;
-    let mut world = GraspWorld::new(config.env.clone())?;
+    let world = GraspWorld::new(config.env.clone())?;
 
-    let records = collect(config, &mut world, &folder.path("trials.jsonl"), progress)?;
+    let records = collect(
+        config,
+        world.clone(),
+        &folder.path("trials.jsonl"),
+        progress,
+    )?;
     let (model, fit) = fit_weights(config, &records)?;
     write_json_atomic(&folder.path("model.json"), &model)?;
-    write_atomic(&folder.path("features.csv"), &report::features_csv(&fit.active)?)?;
+    write_atomic(
+        &folder.path("features.csv"),
+        &report::features_csv(&fit.active)?,
+    )?;
     write_json_atomic(&folder.path("fit.json"), &fit)?;
 
-    let maps = figures::fig7(config, &mut world, &model, &records, dir, progress)?;
+    let maps = figures::fig7(config, &world, &model, &records, dir, progress)?;
     let table = table::table2(config, &model, dir, progress)?;
 
     let train_successes = records.iter().filter(|r| r.success).count();
@@ -195,7 +209,7 @@ pub fn mean(values: impl Iterator<Item = f64>) -> f64 {
 /// fires, so no model steers the collection (as in the paper, where the data came first).
 pub fn collect(
     config: &ReproduceConfig,
-    world: &mut GraspWorld,
+    world: GraspWorld,
     log_path: &Path,
     progress: bool,
 ) -> Result<Vec<TrialRecord>> {
@@ -208,7 +222,7 @@ pub fn collect(
         factor: 2,
         final_fit: false,
     };
-    let mut explorer = Explorer::with_world(explorer_config, world.clone())?;
+    let mut explorer = Explorer::with_world(explorer_config, world)?;
     let mut log = AppendLog::open(log_path)?;
     let bar = bar(progress, config.collect.trials, "trials");
     bar.set_prefix("1 collect");
@@ -224,7 +238,6 @@ pub fn collect(
         ));
     }
     bar.finish();
-    *world = explorer.world().clone();
     Ok(explorer.trials().to_vec())
 }
 
@@ -318,7 +331,11 @@ pub fn mean_pairwise_jaccard(sets: &[&[usize]]) -> f64 {
             pairs += 1;
         }
     }
-    if pairs == 0 { 1.0 } else { total / pairs as f64 }
+    if pairs == 0 {
+        1.0
+    } else {
+        total / pairs as f64
+    }
 }
 
 #[cfg(test)]

@@ -57,7 +57,10 @@ fn write_body(
     table: &Table2,
     summary: &Summary,
 ) -> std::fmt::Result {
-    writeln!(md, "# afford reproduce: Montesano & Lopes (2009), section IV, in simulation\n")?;
+    writeln!(
+        md,
+        "# afford reproduce: Montesano & Lopes (2009), section IV, in simulation\n"
+    )?;
     writeln!(
         md,
         "Seed {}, {} training trials, wall time {:.1} s. The resolved configuration is \
@@ -75,7 +78,10 @@ fn write_body(
          per trial, control noise σ = {} m.\n",
         config.candidates.threshold, config.candidates.stride, config.env.noise
     )?;
-    writeln!(md, "| Object | Trials | Successes | Rate | Invalid |\n|---|---:|---:|---:|---:|")?;
+    writeln!(
+        md,
+        "| Object | Trials | Successes | Rate | Invalid |\n|---|---:|---:|---:|---:|"
+    )?;
     for object in &config.env.objects {
         let of: Vec<&TrialRecord> = records.iter().filter(|r| &r.object == object).collect();
         let s = of.iter().filter(|r| r.success).count();
@@ -111,7 +117,10 @@ fn write_body(
         fit.active_set_jaccard,
         fit.wall_s
     )?;
-    writeln!(md, "| Start | Loss | Iterations | Stop | Active |\n|---:|---:|---:|---|---:|")?;
+    writeln!(
+        md,
+        "| Start | Loss | Iterations | Stop | Active |\n|---:|---:|---:|---|---:|"
+    )?;
     for (i, s) in fit.starts.iter().enumerate() {
         writeln!(
             md,
@@ -332,12 +341,7 @@ fn write_reading(
         "\nThe paper's Table II for reference: {}.",
         PAPER_TABLE2
             .iter()
-            .map(|p| format!(
-                "{} {}/{}",
-                p.label,
-                pct(p.predicted),
-                pct(p.observed)
-            ))
+            .map(|p| format!("{} {}/{}", p.label, pct(p.predicted), pct(p.observed)))
             .collect::<Vec<_>>()
             .join(", ")
     )

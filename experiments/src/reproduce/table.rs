@@ -96,9 +96,8 @@ pub fn table2(
             .collect::<Result<_>>()?;
         let first = &runs[..t.grasps];
         let valid = |eps: &[Episode]| eps.iter().filter(|e| e.reason != Reason::Invalid).count();
-        let rate = |eps: &[Episode]| {
-            eps.iter().filter(|e| e.success).count() as f64 / valid(eps) as f64
-        };
+        let rate =
+            |eps: &[Episode]| eps.iter().filter(|e| e.success).count() as f64 / valid(eps) as f64;
         let paper = paper_row(object);
         rows.push(Table2Row {
             object: object.clone(),
@@ -124,7 +123,10 @@ pub fn table2(
         &dir.join("table2.md"),
         to_markdown(&rows, &grasps_label).as_bytes(),
     )?;
-    write_atomic(&dir.join("table2_grasps.csv"), grasps_csv(&episodes).as_bytes())?;
+    write_atomic(
+        &dir.join("table2_grasps.csv"),
+        grasps_csv(&episodes).as_bytes(),
+    )?;
     Ok(Table2 {
         rows,
         episodes,
@@ -193,21 +195,35 @@ fn fig8(
     episode: &Episode,
 ) -> Result<Vec<u8>> {
     let mut w = world.clone();
-    w.reset(derived_seed(config.seed, Purpose::TestScene, g, episode.episode))?;
+    w.reset(derived_seed(
+        config.seed,
+        Purpose::TestScene,
+        g,
+        episode.episode,
+    ))?;
     let (width, height) = w.size();
     let maps = PixelMaps::predict(model, &w.observation().rgb, width, height)?;
     let marks = vec![
         Mark::at_pixel(episode.max_pixel, MarkKind::MaxPredicted),
         Mark::at_pixel(episode.pixel, MarkKind::NoiseAware),
     ];
-    let outcome = if episode.success { "success" } else { "failure" };
+    let outcome = if episode.success {
+        "success"
+    } else {
+        "failure"
+    };
     let title = format!(
         "{}: noise-aware p = {:.2}, {outcome}",
         episode.object, episode.predicted
     );
-    let legend = ["orange: p > 0.5", "triangle: max p", "asterisk: best", "under noise"]
-        .map(String::from)
-        .to_vec();
+    let legend = [
+        "orange: p > 0.5",
+        "triangle: max p",
+        "asterisk: best",
+        "under noise",
+    ]
+    .map(String::from)
+    .to_vec();
     let panels = [
         maps.probability_panel(&title, marks.clone()),
         maps.variance_panel(&format!("{}: variance", episode.object), marks.clone()),
