@@ -13,6 +13,7 @@ pub mod config;
 pub mod heatmap;
 pub mod io;
 pub mod learner_csv;
+pub mod npy;
 pub mod pixel_maps;
 pub mod plot;
 pub mod reproduce;
