@@ -88,6 +88,19 @@ fn map_round_trip_on_a_synthetic_image() {
         let png = decode_png(&out.join(name));
         assert!(png.width() >= 480 && png.height() >= 360, "{name}");
     }
+    for name in ["probability.npy", "variance.npy"] {
+        let bytes = std::fs::read(out.join(name)).unwrap();
+        assert!(bytes.starts_with(b"\x93NUMPY"), "{name}");
+        let start = 10 + usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
+        let header = String::from_utf8_lossy(&bytes[10..start]);
+        assert!(header.contains("'shape': (120, 160)"), "{name}: {header}");
+        assert_eq!(bytes.len(), start + 4 * 160 * 120, "{name}");
+        let values: Vec<f32> = bytes[start..]
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        assert!(values.iter().all(|v| (0.0..=1.0).contains(v)), "{name}");
+    }
 }
 
 #[test]

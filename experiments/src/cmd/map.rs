@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::heatmap::render_png;
 use crate::io::{print_json, write_atomic};
+use crate::npy;
 use crate::pixel_maps::PixelMaps;
 
 /// Arguments of `afford map`.
@@ -18,7 +19,8 @@ pub struct Args {
     /// The image (PNG or any format the image crate reads; it is converted to 8-bit RGB).
     #[arg(long)]
     pub image: PathBuf,
-    /// The folder to write `probability.png` and `variance.png` into.
+    /// The folder to write into: `probability.png` and `variance.png` (with colour bars), and
+    /// `probability.npy` and `variance.npy` (float32, height × width).
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -59,6 +61,8 @@ pub fn run(args: Args) -> Result<()> {
     let (width, height) = image.dimensions();
     let maps = PixelMaps::predict(&model, image.as_raw(), width, height)
         .with_context(|| args.image.display().to_string())?;
+    let shape = [height as usize, width as usize];
+    let as_f32 = |values: &[f64]| values.iter().map(|&v| v as f32).collect::<Vec<f32>>();
     let files = [
         (
             "probability.png",
@@ -68,6 +72,8 @@ pub fn run(args: Args) -> Result<()> {
             "variance.png",
             render_png(&[maps.variance_panel("posterior variance", Vec::new())], 1)?,
         ),
+        ("probability.npy", npy::to_bytes(&shape, &as_f32(&maps.mean))?),
+        ("variance.npy", npy::to_bytes(&shape, &as_f32(&maps.variance))?),
     ];
     for (name, bytes) in &files {
         write_atomic(&args.out.join(name), bytes)?;
