@@ -72,8 +72,14 @@ pub fn run(args: Args) -> Result<()> {
             "variance.png",
             render_png(&[maps.variance_panel("posterior variance", Vec::new())], 1)?,
         ),
-        ("probability.npy", npy::to_bytes(&shape, &as_f32(&maps.mean))?),
-        ("variance.npy", npy::to_bytes(&shape, &as_f32(&maps.variance))?),
+        (
+            "probability.npy",
+            npy::to_bytes(&shape, &as_f32(&maps.mean))?,
+        ),
+        (
+            "variance.npy",
+            npy::to_bytes(&shape, &as_f32(&maps.variance))?,
+        ),
     ];
     for (name, bytes) in &files {
         write_atomic(&args.out.join(name), bytes)?;

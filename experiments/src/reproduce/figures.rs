@@ -10,8 +10,9 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use super::config::ReproduceConfig;
+use super::transfer::{marks_in_scene, object_points};
 use super::{Purpose, bar, derived_seed};
-use crate::heatmap::{Mark, MarkKind, render_png};
+use crate::heatmap::render_png;
 use crate::io::write_atomic;
 use crate::pixel_maps::PixelMaps;
 
@@ -33,6 +34,8 @@ pub struct MapImage {
     pub trial: Option<usize>,
     /// Whether that trial succeeded.
     pub trial_success: Option<bool>,
+    /// Training trials of the object whose grasped point is visible in this scene (marked).
+    pub marked_trials: usize,
     /// Pixels of the ground-truth grid (object pixels on the stride).
     pub truth_pixels: usize,
     /// Mean predicted p over those pixels.
@@ -61,6 +64,8 @@ struct Scene {
     object: String,
     scene_seed: u64,
     trial: Option<TrialRecord>,
+    /// Index of the object in `maps.objects`.
+    group: usize,
 }
 
 /// Draws Fig. 7 into `dir/maps/fig7_<object>.png` (one row per scene: p, variance, overlay,
@@ -75,13 +80,12 @@ pub fn fig7(
     progress: bool,
 ) -> Result<MapsReport> {
     let mut scenes = Vec::new();
+    let mut carried = Vec::new();
     for (g, object) in config.maps.objects.iter().enumerate() {
-        let trials: Vec<&TrialRecord> = records
-            .iter()
-            .filter(|r| &r.object == object)
-            .take(config.maps.images)
-            .collect();
-        for record in &trials {
+        let all: Vec<&TrialRecord> = records.iter().filter(|r| &r.object == object).collect();
+        carried.push(object_points(world, &all)?);
+        let trials = &all[..all.len().min(config.maps.images)];
+        for record in trials {
             let mut w = world.clone();
             w.reset(record.scene_seed)?;
             scenes.push(Scene {
@@ -89,6 +93,7 @@ pub fn fig7(
                 object: object.clone(),
                 scene_seed: record.scene_seed,
                 trial: Some((*record).clone()),
+                group: g,
             });
         }
         if trials.len() < config.maps.images {
@@ -104,6 +109,7 @@ pub fn fig7(
                     object: object.clone(),
                     scene_seed: seed,
                     trial: None,
+                    group: g,
                 });
             }
         }
@@ -156,29 +162,19 @@ pub fn fig7(
             .iter()
             .map(|&[u, v]| maps.mean[(v * w + u) as usize])
             .collect();
+        let marks = marks_in_scene(&scene.world, &carried[scene.group]);
         images.push(MapImage {
             object: scene.object.clone(),
             scene_seed: scene.scene_seed,
             trial: scene.trial.as_ref().map(|r| r.trial),
             trial_success: scene.trial.as_ref().map(|r| r.success),
+            marked_trials: marks.len(),
             truth_pixels: truth.len(),
             predicted_mean: super::mean(predicted.iter().copied()),
             truth_mean: super::mean(truth.iter().copied()),
             mean_abs_error: super::mean(predicted.iter().zip(truth).map(|(p, t)| (p - t).abs())),
             correlation: pearson(&predicted, truth),
         });
-        let marks: Vec<Mark> = scene
-            .trial
-            .iter()
-            .map(|r| {
-                let kind = if r.success {
-                    MarkKind::Success
-                } else {
-                    MarkKind::Failure
-                };
-                Mark::at_pixel(r.actual_pixel.unwrap_or(r.pixel), kind)
-            })
-            .collect();
         let label = match &scene.trial {
             Some(r) => format!("{}, trial {}: ", scene.object, r.trial),
             None => format!("{}, scene {}: ", scene.object, scene.scene_seed),

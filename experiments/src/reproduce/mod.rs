@@ -23,6 +23,7 @@ pub mod config;
 pub mod figures;
 pub mod report;
 pub mod table;
+pub mod transfer;
 
 use afford_agent::seeds::{self, Stream};
 use afford_agent::{
@@ -149,8 +150,23 @@ pub struct Summary {
     pub table2_observed: f64,
     /// The same over the longer run.
     pub table2_observed_long: f64,
+    /// Wall time of each step, seconds: collect, fit, maps, table2.
+    pub step_s: StepTimes,
     /// Wall time, seconds.
     pub wall_s: f64,
+}
+
+/// Wall time of each step, seconds.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct StepTimes {
+    /// Step 1, the training trials.
+    pub collect: f64,
+    /// Step 2, the bandwidth fit.
+    pub fit: f64,
+    /// Step 3, the Fig. 7 maps with their ground truth.
+    pub maps: f64,
+    /// Step 4, Table II and Fig. 8.
+    pub table2: f64,
 }
 
 /// Runs the whole protocol into `dir` (which must not hold a run), with progress bars on
@@ -161,22 +177,26 @@ pub fn run(config: &ReproduceConfig, dir: &Path, progress: bool) -> Result<Summa
     let folder = RunFolder::open(dir, COMMAND, config, false)?;
     let world = GraspWorld::new(config.env.clone())?;
 
-    let records = collect(
-        config,
-        world.clone(),
-        &folder.path("trials.jsonl"),
-        progress,
-    )?;
+    let mut clock = Instant::now();
+    let mut lap = || {
+        let seconds = clock.elapsed().as_secs_f64();
+        clock = Instant::now();
+        seconds
+    };
+    let mut step_s = StepTimes::default();
+    let log = folder.path("trials.jsonl");
+    let records = collect(config, world.clone(), &log, progress)?;
+    step_s.collect = lap();
     let (model, fit) = fit_weights(config, &records)?;
     write_json_atomic(&folder.path("model.json"), &model)?;
-    write_atomic(
-        &folder.path("features.csv"),
-        &report::features_csv(&fit.active)?,
-    )?;
+    let features = report::features_csv(&fit.active)?;
+    write_atomic(&folder.path("features.csv"), &features)?;
     write_json_atomic(&folder.path("fit.json"), &fit)?;
-
+    step_s.fit = lap();
     let maps = figures::fig7(config, &world, &model, &records, dir, progress)?;
+    step_s.maps = lap();
     let table = table::table2(config, &model, dir, progress)?;
+    step_s.table2 = lap();
 
     let train_successes = records.iter().filter(|r| r.success).count();
     let summary = Summary {
@@ -188,6 +208,7 @@ pub fn run(config: &ReproduceConfig, dir: &Path, progress: bool) -> Result<Summa
         active_set_jaccard: fit.active_set_jaccard,
         table2_observed: mean(table.rows.iter().map(|r| r.observed)),
         table2_observed_long: mean(table.rows.iter().map(|r| r.observed_100)),
+        step_s,
         wall_s: start.elapsed().as_secs_f64(),
     };
     let text = report::write_report(config, &records, &fit, &maps, &table, &summary);

@@ -63,12 +63,17 @@ fn write_body(
     )?;
     writeln!(
         md,
-        "Seed {}, {} training trials, wall time {:.1} s. The resolved configuration is \
+        "Seed {}, {} training trials, wall time {:.1} s (collect {:.1}, fit {:.1}, maps {:.1}, \
+         Table II {:.1}). The resolved configuration is \
          [config.toml](config.toml); every trial is in [trials.jsonl](trials.jsonl), the fitted \
          model in [model.json](model.json), the fit's starts in [fit.json](fit.json).\n",
         config.seed,
         records.len(),
-        summary.wall_s
+        summary.wall_s,
+        summary.step_s.collect,
+        summary.step_s.fit,
+        summary.step_s.maps,
+        summary.step_s.table2
     )?;
 
     writeln!(md, "## 1. Training trials\n")?;
@@ -141,10 +146,12 @@ fn write_body(
     writeln!(
         md,
         "Each row: predicted p (colour bar), posterior variance, pixels with p > 0.5 over the \
-         saturation channel with the trial made in that scene (+ success, x failure; every \
-         trial is its own scene here, so a picture carries one mark), and the Monte-Carlo \
-         ground truth on object pixels of a stride-{} grid ({} grasps a pixel), which the paper \
-         could not have.\n",
+         saturation channel with the object's training trials (+ success, x failure), and the \
+         Monte-Carlo ground truth on object pixels of a stride-{} grid ({} grasps a pixel), \
+         which the paper could not have. Every training trial is its own scene here, so each \
+         trial's grasped surface point is carried into the pictured scene through the object's \
+         pose and marked where that scene's depth shows it (points on faces hidden by another \
+         resting pose drop out).\n",
         config.maps.truth_stride, config.maps.truth_samples
     )?;
     for (object, file) in &maps.files {
@@ -152,17 +159,18 @@ fn write_body(
     }
     writeln!(
         md,
-        "| Object | Trial | Outcome | Truth pixels | Mean predicted p | Mean true p | Mean abs. error | Correlation |\n\
-         |---|---:|---|---:|---:|---:|---:|---:|"
+        "| Object | Trial | Outcome | Marked trials | Truth pixels | Mean predicted p | Mean true p | Mean abs. error | Correlation |\n\
+         |---|---:|---|---:|---:|---:|---:|---:|---:|"
     )?;
     for m in &maps.images {
         writeln!(
             md,
-            "| {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} |",
+            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} |",
             m.object,
             m.trial.map_or("–".to_string(), |t| t.to_string()),
             m.trial_success
                 .map_or("–", |s| if s { "success" } else { "failure" }),
+            m.marked_trials,
             m.truth_pixels,
             m.predicted_mean,
             m.truth_mean,
