@@ -10,6 +10,8 @@ pub mod bench;
 pub mod cli;
 pub mod cmd;
 pub mod config;
+pub mod env_config;
+pub mod explore_run;
 pub mod heatmap;
 pub mod io;
 pub mod learner_csv;
