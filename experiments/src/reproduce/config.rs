@@ -38,11 +38,20 @@ pub struct ReproduceConfig {
 pub struct CollectConfig {
     /// Trials, one scene each (default 550, at least 2).
     pub trials: usize,
+    /// Grid stride of the candidates the random points are drawn from (default 4, at least 1;
+    /// the other candidate settings are `[candidates]`'). The hand lands with control noise
+    /// around the chosen point and the descriptor is taken where it lands, so a coarser grid
+    /// changes little in the data; it saves the posterior the explorer records at every
+    /// candidate, which the random strategy does not use.
+    pub candidate_stride: u32,
 }
 
 impl Default for CollectConfig {
     fn default() -> Self {
-        Self { trials: 550 }
+        Self {
+            trials: 550,
+            candidate_stride: 4,
+        }
     }
 }
 
@@ -147,6 +156,11 @@ impl ReproduceConfig {
             Ok(())
         };
         at_least("collect.trials", self.collect.trials, 2)?;
+        at_least(
+            "collect.candidate_stride",
+            self.collect.candidate_stride as usize,
+            1,
+        )?;
         at_least("fit.restarts", self.fit.restarts, 1)?;
         at_least("fit.max_iter", self.fit.max_iter, 1)?;
         afford_learner::Prior::new(self.fit.prior_alpha, self.fit.prior_beta)

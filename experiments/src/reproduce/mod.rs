@@ -27,7 +27,7 @@ pub mod transfer;
 
 use afford_agent::seeds::{self, Stream};
 use afford_agent::{
-    Explorer, ExplorerConfig, GraspWorld, RefitSchedule, StrategySpec, TrialRecord,
+    CandidateParams, Explorer, ExplorerConfig, GraspWorld, RefitSchedule, StrategySpec, TrialRecord,
 };
 use afford_learner::features::feature_names;
 use afford_learner::{Dataset, Fit, FitParams, Prior, SmoothedBeta, Stop};
@@ -237,7 +237,10 @@ pub fn collect(
     let mut explorer_config = ExplorerConfig::new(StrategySpec::Random);
     explorer_config.trials = config.collect.trials;
     explorer_config.seed = config.seed;
-    explorer_config.candidates = config.candidates;
+    explorer_config.candidates = CandidateParams {
+        stride: config.collect.candidate_stride,
+        ..config.candidates
+    };
     explorer_config.refit = RefitSchedule {
         first: usize::MAX,
         factor: 2,

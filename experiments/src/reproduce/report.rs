@@ -80,8 +80,9 @@ fn write_body(
     writeln!(
         md,
         "Grasps at uniformly random candidate pixels (saturation above {}, stride {}), one scene \
-         per trial, control noise σ = {} m.\n",
-        config.candidates.threshold, config.candidates.stride, config.env.noise
+         per trial, control noise σ = {} m; the descriptor is taken at the pixel the hand \
+         actually reached.\n",
+        config.candidates.threshold, config.collect.candidate_stride, config.env.noise
     )?;
     writeln!(
         md,
