@@ -16,7 +16,7 @@ pub struct Args {
     /// A fitted model (`model.json`, as written by `afford learner fit` or `afford reproduce`).
     #[arg(long)]
     pub model: PathBuf,
-    /// The image (PNG or any format the image crate reads; it is converted to 8-bit RGB).
+    /// The image (PNG, converted to 8-bit RGB; at least 80 pixels wide).
     #[arg(long)]
     pub image: PathBuf,
     /// The folder to write into: `probability.png` and `variance.png` (with colour bars), and

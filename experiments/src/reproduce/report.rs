@@ -12,8 +12,8 @@ use crate::table2::{PAPER_TABLE2, paper_row, to_markdown};
 
 /// The paper's number of active features ("in average 12").
 const PAPER_ACTIVE: usize = 12;
-/// The paper's iterations to convergence ("around one hundred").
-const PAPER_ITERATIONS: usize = 100;
+/// How far (in probability) a prediction may miss the truth and still count as calibrated.
+const CALIBRATED: f64 = 0.15;
 
 /// `features.csv`: `index,name,weight` of the active features (weights on z-scores).
 pub fn features_csv(active: &[ActiveFeature]) -> Result<Vec<u8>> {
@@ -222,20 +222,23 @@ fn write_reading(
 ) -> std::fmt::Result {
     writeln!(md, "## 5. Reading\n")?;
     let active = fit.active.len();
-    let sparsity = if active.abs_diff(PAPER_ACTIVE) <= 4 {
-        "close to"
+    let (sparsity, reason) = if active.abs_diff(PAPER_ACTIVE) <= 4 {
+        ("close to", "")
     } else if active < PAPER_ACTIVE {
-        "fewer than"
+        (
+            "fewer than",
+            ", plausibly because the simulated objects are flat-coloured, so the saturation \
+             channel offers less texture to choose from",
+        )
     } else {
-        "more than"
+        ("more than", "")
     };
     writeln!(
         md,
         "- **Feature selection.** The fit kept {active} of 151 features, {sparsity} the paper's \
-         \"in average 12\"; the best start took {} iterations (the paper: \"around one \
-         hundred\", {PAPER_ITERATIONS}). The starts' active sets overlap with a mean Jaccard index \
-         of {:.2} ({}), against the paper's \"the set of filters was stable with small \
-         variations\".",
+         \"in average 12\"{reason}; the best start took {} iterations (the paper: \"around one \
+         hundred\"). The starts' active sets overlap with a mean Jaccard index of {:.2} ({}), \
+         against the paper's \"the set of filters was stable with small variations\".",
         fit.iterations,
         fit.active_set_jaccard,
         if fit.active_set_jaccard >= 0.7 {
@@ -251,9 +254,9 @@ fn write_reading(
     let map_error = mean(maps.images.iter().map(|m| m.mean_abs_error));
     writeln!(
         md,
-        "- **Maps.** Over the drawn training scenes the predicted p follows the ground truth with \
-         a mean correlation of {correlation:.2} across object pixels and a mean absolute error of \
-         {map_error:.2}. The paper could only judge its maps by their consistency across images \
+        "- **Maps.** Over the drawn training scenes, predicted and true p correlate at \
+         {correlation:.2} on average across object pixels (mean absolute error {map_error:.2}; \
+         per scene in the table of section 3). The paper could only judge its maps by their consistency across images \
          of the same object; here they can be checked against the truth directly."
     )?;
 
@@ -277,24 +280,56 @@ fn write_reading(
         pct(ours_long),
         config.table2.repeats,
         pct(ours_truth),
-        if (ours_pred - ours_truth).abs() <= 0.1 {
-            "The predictions are roughly calibrated against the truth."
+        if (ours_pred - ours_truth).abs() <= CALIBRATED {
+            "On average the predictions match the truth at the chosen points."
         } else if ours_pred > ours_truth {
-            "The model is over-confident on novel objects: its predictions exceed the true \
-             success probability, as the paper's were for the salt shaker and the can."
+            "On average the predictions exceed the truth at the chosen points."
         } else {
-            "The model is cautious on novel objects: the true success probability exceeds its \
-             predictions (the prior pulls unfamiliar points towards 0.5)."
+            "On average the truth at the chosen points exceeds the predictions."
         }
+    )?;
+    let calibration = |keep: fn(f64) -> bool| {
+        let names: Vec<String> = rows
+            .iter()
+            .filter(|r| keep(r.predicted - r.truth))
+            .map(|r| {
+                format!(
+                    "{} ({} predicted, {} true)",
+                    paper_row(&r.object).map_or(r.object.as_str(), |p| p.label),
+                    pct(r.predicted),
+                    pct(r.truth)
+                )
+            })
+            .collect();
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        }
+    };
+    writeln!(
+        md,
+        "- **Calibration per object.** Over-confident (prediction above the truth by more than \
+         {}): {}. Cautious (below it by more than {}): {}. A prediction near 50% \
+         with a high posterior variance (see `plain_var` in table2_grasps.csv) is the prior \
+         showing through: the chosen point lies far from the training descriptors, which the \
+         paper reads as \"an indicator of an object whose features are \
+         far from any point in the database\" (its basket, 50%).",
+        pct(CALIBRATED),
+        calibration(|gap| gap > CALIBRATED),
+        pct(CALIBRATED),
+        calibration(|gap| gap < -CALIBRATED)
     )?;
     let noisy5 = mean(rows.iter().map(|r| (r.observed - r.observed_100).abs()));
     writeln!(
         md,
-        "- **Five grasps are few.** The 5-grasp rate differs from the {}-scene rate by {} on \
-         average (one grasp of five moves it by 20 points), which is the paper's own caution that \
-         comparing predicted and observed on 5 trials \"is not a good indicator\".",
+        "- **Few grasps are noisy.** The {g}-grasp rate differs from the {}-scene rate by {} on \
+         average (one grasp of {g} moves it by {:.0} points), which is the paper's own caution \
+         that comparing predicted and observed on 5 trials \"is not a good indicator\".",
         config.table2.repeats,
-        pct(noisy5)
+        pct(noisy5),
+        100.0 / config.table2.grasps as f64,
+        g = config.table2.grasps
     )?;
     let fails = |obs: f64| obs < 0.5;
     let mut agree = Vec::new();
