@@ -146,14 +146,17 @@ truth_samples = 4
 figures = [\"ball\", \"can\"]
 ";
 
-fn run_reproduce(config: &Path, out: &Path) -> serde_json::Value {
-    let run = afford(&[
-        "reproduce",
-        "--config",
-        config.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+/// Runs `afford reproduce` on `config` into `out` with `threads` rayon threads (0: rayon's
+/// default) and returns its printed summary.
+fn run_reproduce(config: &Path, out: &Path, threads: usize) -> serde_json::Value {
+    let run = std::process::Command::new(afford_tests::afford_bin())
+        .args(["reproduce", "--config"])
+        .arg(config)
+        .arg("--out")
+        .arg(out)
+        .env("RAYON_NUM_THREADS", threads.to_string())
+        .output()
+        .expect("run afford");
     assert!(
         run.status.success(),
         "{}",
@@ -168,7 +171,7 @@ fn reduced_reproduce_writes_every_output_and_is_deterministic() {
     let config = dir.path().join("small.toml");
     std::fs::write(&config, SMALL).unwrap();
     let out = dir.path().join("run");
-    let summary = run_reproduce(&config, &out);
+    let summary = run_reproduce(&config, &out, 0);
     assert_eq!(summary["trials"], 30);
 
     let read = |name: &str| {
@@ -253,9 +256,9 @@ fn reduced_reproduce_writes_every_output_and_is_deterministic() {
         );
     }
 
-    // The resolved config.toml loads back and gives the same table.
+    // The resolved config.toml loads back and gives the same table, on one thread too.
     let again = dir.path().join("again");
-    run_reproduce(&out.join("config.toml"), &again);
+    run_reproduce(&out.join("config.toml"), &again, 1);
     assert_eq!(
         std::fs::read(out.join("table2.csv")).unwrap(),
         std::fs::read(again.join("table2.csv")).unwrap()
