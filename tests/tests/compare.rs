@@ -350,6 +350,16 @@ fn reports_merge_folders_that_differ_only_in_seeds() {
             .contains("Seeds: 0–2.")
     );
 
+    let output = afford(&[
+        "report",
+        f.base().to_str().unwrap(),
+        more.to_str().unwrap(),
+        "--out",
+        more.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("one of the merged folders"));
+
     let longer = f.root.path().join("longer");
     f.compare(&longer, &["--trials", "4", "--seeds", "1"]);
     let output = afford(&[

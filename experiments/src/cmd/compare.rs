@@ -241,16 +241,35 @@ fn obtain_battery(config: &CompareConfig, cache: &Path) -> Result<Battery> {
     let spec = config.battery_spec();
     let (key, material) = spec.key()?;
     if let Some(b) = battery::load_cached(cache, &key, &material)? {
+        note(&format!(
+            "battery {key}: reused from {}",
+            battery::cache_path(cache, &key).display()
+        ));
         return Ok(b);
     }
+    let started = std::time::Instant::now();
     let progress = bar(
         spec.total_candidates(),
         "battery: ground truth at candidates",
     );
     let built = spec.build(&key, &material, &progress)?;
     progress.finish_and_clear();
-    battery::store(cache, &built)?;
+    let path = battery::store(cache, &built)?;
+    note(&format!(
+        "battery {key}: {} candidates computed in {:.1} s, cached in {}",
+        built.len(),
+        started.elapsed().as_secs_f64(),
+        path.display()
+    ));
     Ok(built)
+}
+
+/// A line of progress information on standard error.
+fn note(text: &str) {
+    #[allow(clippy::print_stderr)]
+    {
+        eprintln!("afford: {text}");
+    }
 }
 
 /// The folder of one explorer inside the comparison folder.

@@ -210,6 +210,12 @@ pub fn run(args: Args) -> Result<()> {
         (None, _) => PathBuf::from("runs").join(format!("report__{}", timestamp())),
     };
     let is_source = sources.iter().any(|s| same_folder(&s.dir, &out));
+    if is_source && sources.len() > 1 {
+        bail!(
+            "--out {}: is one of the merged folders; its metrics.csv would no longer match its aggregate, choose another --out",
+            out.display()
+        );
+    }
     if !is_source && out.join("config.toml").exists() {
         bail!(
             "{}: holds a comparison of its own; choose another --out",
