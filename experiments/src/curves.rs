@@ -112,6 +112,8 @@ impl Curves<'_> {
         }
         let pad = ((y_max - y_min) * 0.06).max(1e-3 * y_max.abs().max(1.0));
         let (y_lo, y_hi) = (y_min - pad, y_max + pad);
+        // Enough decimals to tell the ticks (about ten over the range) apart.
+        let decimals = (1.0 - (y_hi - y_lo).log10().floor()).clamp(0.0, 6.0) as usize;
         let seeds = self
             .rows
             .iter()
@@ -139,6 +141,7 @@ impl Curves<'_> {
             .configure_mesh()
             .x_desc("grasp trials")
             .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| format!("{y:.decimals$}"))
             .y_desc(format!(
                 "{statistic} over {seeds} seeds, {:.0}% bootstrap CI",
                 self.confidence * 100.0
