@@ -317,6 +317,44 @@ fn a_killed_compare_resumes_to_the_same_files() {
 }
 
 #[test]
+fn a_compare_killed_by_a_signal_resumes_to_the_same_files() {
+    let f = fixture();
+    let dir = f.root.path().join("signalled");
+    let config = f.config();
+    let cache = f.cache();
+    let args = [
+        "compare",
+        "--config",
+        config.to_str().unwrap(),
+        "--cache",
+        cache.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--jobs",
+        "1",
+    ];
+    let mut child = std::process::Command::new(afford_tests::afford_bin())
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill as soon as the first trial of the first run is logged (or when it has finished).
+    let log = dir.join("runs").join("random__0").join("trials.jsonl");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while std::fs::metadata(&log).map_or(true, |m| m.len() == 0)
+        && child.try_wait().unwrap().is_none()
+        && std::time::Instant::now() < deadline
+    {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let _ = child.kill();
+    child.wait().unwrap();
+    f.compare(&dir, &["--resume"]);
+    assert_same_files(&f.base(), &dir);
+}
+
+#[test]
 fn reports_merge_folders_that_differ_only_in_seeds() {
     let f = fixture();
     let more = f.root.path().join("seed2");
