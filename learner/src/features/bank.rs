@@ -1,7 +1,7 @@
 //! The filter bank for one image size: shared separable passes for whole maps, and direct
 //! descriptors at a few pixels.
 
-use super::kernels::{Kernel1d, filter_specs};
+use super::kernels::{Kernel1d, NUM_SCALES, SKEWS, filter_specs};
 use super::{FeatureError, MIN_WIDTH, NUM_FEATURES};
 
 /// Columns per register-held chunk of a pass (four AVX-512 registers of `f32`).
@@ -57,12 +57,46 @@ pub struct FilterBank {
     hpad: usize,
     /// The largest y radius.
     vpad: usize,
-    /// Row length of the intermediate images: `width` rounded up to [`NARROW`].
+    /// Row length of the intermediate images: `width` rounded up to [`FOLD`].
     stride: usize,
     /// Source column of padded column `i`, i.e. the reflection of column `i − hpad`.
     col_map: Vec<usize>,
     /// Source row of padded row `i`, i.e. the reflection of row `i − vpad`.
     row_map: Vec<usize>,
+    /// Per scale, the filters computed by folded vertical passes over its two shared x passes.
+    scale_groups: Vec<ScaleGroups>,
+    /// The filters left to the one-pass-per-term path (left/right shifts, Sobel, Laplace).
+    per_term: Vec<usize>,
+}
+
+/// The filters of one scale `σ_k` whose y kernels are symmetric or mirrored: they all read the
+/// x passes `g(σ_k)` and `h(σ_k)`, so one pass over the row pairs `y ± t` serves them all.
+#[derive(Debug, Clone)]
+struct ScaleGroups {
+    /// The shared x pass `g(σ_k)`.
+    smooth_source: usize,
+    /// The shared x pass `h(σ_k)`.
+    second_source: usize,
+    /// The long y kernels (skews 1, 2, 3, 4) and the top/bottom shifts.
+    long: FoldGroup<4, true>,
+    /// The short y kernels (skews 1/4, 1/3, 1/2).
+    short: FoldGroup<3, false>,
+}
+
+/// `NC` classes of one y scale `σ_y`, each giving a smoothed map `g(σ_y) ∗ G` and a
+/// Laplacian-like map `g'(σ_y) ∗ H + h'(σ_y) ∗ G` (the primes carry the squared factors), and,
+/// if `SHIFTED`, the top and bottom shifted Gaussians of the scale.
+#[derive(Debug, Clone)]
+struct FoldGroup<const NC: usize, const SHIFTED: bool> {
+    /// The largest y radius in the group; shorter kernels are padded with zero taps.
+    radius: usize,
+    /// Map index of each class's smoothed and Laplacian-like output.
+    outputs: [[usize; 2]; NC],
+    /// Map indices of the top and bottom shifts (unused unless `SHIFTED`).
+    shifted_outputs: [usize; 2],
+    /// Taps for `t = 0..=radius`, [`Self::TAPS_PER_ROW`] per `t`: per class `g`, `g'`, `h'` at
+    /// `t` (`= −t`), then the even and odd halves of the bottom shift.
+    taps: Vec<f32>,
 }
 
 /// The index that `p` reflects to in `0..n` under BORDER_REFLECT_101 applied repeatedly
@@ -124,13 +158,18 @@ impl FilterBank {
             .flat_map(|f| f.terms.iter().map(|t| t.vertical.radius()))
             .max()
             .unwrap_or(0);
-        let stride = width.div_ceil(NARROW) * NARROW;
+        let stride = width.div_ceil(FOLD) * FOLD;
         let col_map = (0..stride + 2 * hpad)
             .map(|i| reflect101(i as isize - hpad as isize, width))
             .collect();
         let row_map = (0..height + 2 * vpad)
             .map(|i| reflect101(i as isize - vpad as isize, height))
             .collect();
+        let scale_groups: Vec<ScaleGroups> = (0..NUM_SCALES)
+            .map(|k| ScaleGroups::new(&filters, k))
+            .collect();
+        let grouped: Vec<usize> = scale_groups.iter().flat_map(ScaleGroups::maps).collect();
+        let per_term = (0..NUM_FEATURES).filter(|f| !grouped.contains(f)).collect();
         Ok(Self {
             width,
             height,
@@ -141,6 +180,8 @@ impl FilterBank {
             stride,
             col_map,
             row_map,
+            scale_groups,
+            per_term,
         })
     }
 
@@ -226,15 +267,31 @@ impl FilterBank {
         }
 
         let mut maps = vec![0f32; NUM_FEATURES * h * w];
-        for (filter, map) in self.filters.iter().zip(maps.chunks_exact_mut(h * w)) {
-            for (i, term) in filter.terms.iter().enumerate() {
-                let src = &intermediate[term.horizontal * h * s..][..h * s];
+        let image = |k: usize| &intermediate[k * h * s..][..h * s];
+        for groups in &self.scale_groups {
+            let sources = [image(groups.smooth_source), image(groups.second_source)];
+            let frame = Frame {
+                width: w,
+                height: h,
+                stride: s,
+                rows: &self.row_map,
+                vpad: self.vpad,
+            };
+            groups.long.run(&frame, sources, &mut maps);
+            groups.short.run(&frame, sources, &mut maps);
+        }
+        for &f in &self.per_term {
+            let map = &mut maps[f * h * w..][..h * w];
+            for (i, term) in self.filters[f].terms.iter().enumerate() {
+                let src = image(term.horizontal);
                 let r = term.vertical.radius();
                 for (y, out) in map.chunks_exact_mut(w).enumerate() {
                     let rows = &self.row_map[self.vpad + y - r..][..2 * r + 1];
                     correlate_line(&term.vertical, out, i > 0, |t, c0| &src[rows[t] * s + c0..]);
                 }
             }
+        }
+        for (filter, map) in self.filters.iter().zip(maps.chunks_exact_mut(h * w)) {
             let restore = (filter.dc_gain * f64::from(offset)) as f32;
             if restore != 0.0 {
                 map.iter_mut().for_each(|v| *v += restore);
@@ -320,6 +377,197 @@ impl FilterBank {
             }
         }
         Ok(out)
+    }
+}
+
+/// Where the y passes read and write: row length of the maps and the intermediate images, and
+/// the reflected row of each padded row.
+struct Frame<'a> {
+    width: usize,
+    height: usize,
+    stride: usize,
+    rows: &'a [usize],
+    vpad: usize,
+}
+
+/// Columns per register-held chunk of a folded y pass (two AVX-512 registers of `f32`).
+const FOLD: usize = 2 * NARROW;
+
+/// Descriptor indices of the filter families of scale `k` (DESIGN.md order).
+const fn gauss(k: usize) -> usize {
+    k
+}
+const fn top(k: usize) -> usize {
+    8 + k
+}
+const fn bottom(k: usize) -> usize {
+    16 + k
+}
+const fn log(k: usize) -> usize {
+    40 + k
+}
+const fn agauss(k: usize, j: usize) -> usize {
+    48 + SKEWS.len() * k + j
+}
+const fn alog(k: usize, j: usize) -> usize {
+    96 + SKEWS.len() * k + j
+}
+
+impl ScaleGroups {
+    fn new(filters: &[Filter], k: usize) -> Self {
+        // Skews 1/4, 1/3, 1/2 are short; skew 1 is the plain Gaussian and LoG of the scale.
+        let long = [(gauss(k), log(k)), (agauss(k, 3), alog(k, 3))]
+            .into_iter()
+            .chain((4..6).map(|j| (agauss(k, j), alog(k, j))));
+        let short = (0..3).map(|j| (agauss(k, j), alog(k, j)));
+        Self {
+            smooth_source: filters[gauss(k)].terms[0].horizontal,
+            second_source: filters[log(k)].terms[0].horizontal,
+            long: FoldGroup::new(
+                filters,
+                long,
+                Some((&filters[bottom(k)].terms[0].vertical, [top(k), bottom(k)])),
+            ),
+            short: FoldGroup::new(filters, short, None),
+        }
+    }
+
+    /// The map indices this scale's groups write.
+    fn maps(&self) -> impl Iterator<Item = usize> + '_ {
+        self.long
+            .outputs
+            .iter()
+            .chain(&self.short.outputs)
+            .flatten()
+            .copied()
+            .chain(self.long.shifted_outputs)
+    }
+}
+
+impl<const NC: usize, const SHIFTED: bool> FoldGroup<NC, SHIFTED> {
+    const TAPS_PER_ROW: usize = 3 * NC + 2;
+
+    /// The group for the given `(smoothed, Laplacian-like)` filter pairs and, if `SHIFTED`,
+    /// the bottom shift's y kernel with the `[top, bottom]` map indices (the top shift's kernel
+    /// is the mirror image of the bottom one).
+    fn new(
+        filters: &[Filter],
+        classes: impl Iterator<Item = (usize, usize)>,
+        bottom_shift: Option<(&PassKernel, [usize; 2])>,
+    ) -> Self {
+        let mut outputs = [[0; 2]; NC];
+        let mut kernels: Vec<[&PassKernel; 3]> = Vec::with_capacity(NC);
+        for (slot, (smooth, laplacian)) in outputs.iter_mut().zip(classes) {
+            *slot = [smooth, laplacian];
+            let terms = &filters[laplacian].terms;
+            kernels.push([
+                &filters[smooth].terms[0].vertical,
+                &terms[0].vertical,
+                &terms[1].vertical,
+            ]);
+        }
+        let shifted_outputs = bottom_shift.map_or([0, 0], |(_, maps)| maps);
+        let shift = bottom_shift.filter(|_| SHIFTED).map(|(kernel, _)| kernel);
+        let radius = kernels
+            .iter()
+            .flatten()
+            .copied()
+            .chain(shift)
+            .map(PassKernel::radius)
+            .max()
+            .unwrap_or(0);
+        // Tap `t` of a symmetric kernel (zero beyond its radius).
+        let folded = |kernel: &PassKernel, t: usize| {
+            let r = kernel.radius();
+            if t <= r { kernel.taps64[r + t] } else { 0.0 }
+        };
+        let mut taps = Vec::with_capacity((radius + 1) * Self::TAPS_PER_ROW);
+        for t in 0..=radius {
+            for class in &kernels {
+                taps.extend(class.iter().map(|kernel| folded(kernel, t) as f32));
+            }
+            // bottom[y] = Σ_t b[t]·X[y+t] = E + O and top[y] = E − O, with E the even part of
+            // `b` on X[y+t] + X[y−t] and O the odd part on X[y+t] − X[y−t].
+            let (even, odd) = match shift {
+                Some(b) if t <= b.radius() => {
+                    let r = b.radius();
+                    let (plus, minus) = (b.taps64[r + t], b.taps64[r - t]);
+                    if t == 0 {
+                        (plus, 0.0)
+                    } else {
+                        (0.5 * (plus + minus), 0.5 * (plus - minus))
+                    }
+                }
+                _ => (0.0, 0.0),
+            };
+            taps.extend([even as f32, odd as f32]);
+        }
+        Self {
+            radius,
+            outputs,
+            shifted_outputs,
+            taps,
+        }
+    }
+
+    /// Computes the group's maps from the x passes `[G, H]` (`height × stride` each).
+    fn run(&self, frame: &Frame, sources: [&[f32]; 2], maps: &mut [f32]) {
+        let (w, s, r) = (frame.width, frame.stride, self.radius);
+        let plane = w * frame.height;
+        for y in 0..frame.height {
+            let rows = &frame.rows[frame.vpad + y - r..][..2 * r + 1];
+            let chunk = |source: usize, row: usize, c0: usize| -> &[f32; FOLD] {
+                sources[source][rows[row] * s + c0..]
+                    .first_chunk()
+                    .expect("intermediate rows are a whole number of chunks")
+            };
+            for c0 in (0..w).step_by(FOLD) {
+                let mut smooth = [[0f32; FOLD]; NC];
+                let mut laplacian = [[0f32; FOLD]; NC];
+                let mut even = [0f32; FOLD];
+                let mut odd = [0f32; FOLD];
+                for (t, taps) in self.taps.chunks_exact(Self::TAPS_PER_ROW).enumerate() {
+                    let (g, hh, dg) = if t == 0 {
+                        (*chunk(0, r, c0), *chunk(1, r, c0), [0f32; FOLD])
+                    } else {
+                        let (gu, gd) = (chunk(0, r - t, c0), chunk(0, r + t, c0));
+                        let (hu, hd) = (chunk(1, r - t, c0), chunk(1, r + t, c0));
+                        (
+                            std::array::from_fn(|i| gu[i] + gd[i]),
+                            std::array::from_fn(|i| hu[i] + hd[i]),
+                            std::array::from_fn(|i| gd[i] - gu[i]),
+                        )
+                    };
+                    for c in 0..NC {
+                        let (a, b, d) = (taps[3 * c], taps[3 * c + 1], taps[3 * c + 2]);
+                        for i in 0..FOLD {
+                            smooth[c][i] = a.mul_add(g[i], smooth[c][i]);
+                            laplacian[c][i] = d.mul_add(g[i], b.mul_add(hh[i], laplacian[c][i]));
+                        }
+                    }
+                    if SHIFTED {
+                        let (e, o) = (taps[3 * NC], taps[3 * NC + 1]);
+                        for i in 0..FOLD {
+                            even[i] = e.mul_add(g[i], even[i]);
+                            odd[i] = o.mul_add(dg[i], odd[i]);
+                        }
+                    }
+                }
+                let n = FOLD.min(w - c0);
+                let mut put = |map: usize, values: &[f32; FOLD]| {
+                    maps[map * plane + y * w + c0..][..n].copy_from_slice(&values[..n]);
+                };
+                for (c, [sm, la]) in self.outputs.iter().enumerate() {
+                    put(*sm, &smooth[c]);
+                    put(*la, &laplacian[c]);
+                }
+                if SHIFTED {
+                    let [tp, bt] = self.shifted_outputs;
+                    put(tp, &std::array::from_fn(|i| even[i] - odd[i]));
+                    put(bt, &std::array::from_fn(|i| even[i] + odd[i]));
+                }
+            }
+        }
     }
 }
 
