@@ -437,27 +437,19 @@ impl FilterBank {
                 *slot = Some(slot.map_or(r, |old| old.max(r)));
             }
         }
-        // A pair runs as one pass only if both are asked for, over the longer reach.
-        let mut jobs: Vec<ColumnJob> = Vec::with_capacity(self.column_jobs.len());
+        // A pair runs as one pass over the longer reach if either kernel is needed, so that a
+        // value never depends on which other features were asked for.
+        let mut jobs: Vec<&ColumnJob> = Vec::with_capacity(self.column_jobs.len());
         for job in &self.column_jobs {
-            match job {
-                ColumnJob::Pair(pair) => match pair.kernels.map(|k| reach[k]) {
-                    [Some(a), Some(b)] => {
-                        for k in pair.kernels {
-                            reach[k] = Some(a.max(b));
-                        }
-                        jobs.push(job.clone());
-                    }
-                    [a, b] => jobs.extend(
-                        pair.kernels
-                            .iter()
-                            .zip([a, b])
-                            .filter(|(_, r)| r.is_some())
-                            .map(|(&k, _)| ColumnJob::Single(k)),
-                    ),
-                },
-                ColumnJob::Single(k) if reach[*k].is_some() => jobs.push(job.clone()),
-                ColumnJob::Single(_) => {}
+            let kernels = match job {
+                ColumnJob::Single(k) => std::slice::from_ref(k),
+                ColumnJob::Pair(pair) => &pair.kernels[..],
+            };
+            if let Some(longest) = kernels.iter().filter_map(|&k| reach[k]).max() {
+                for &k in kernels {
+                    reach[k] = Some(longest);
+                }
+                jobs.push(job);
             }
         }
         // The image padded on all sides with its reflection and stored column by column, so
