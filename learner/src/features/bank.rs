@@ -746,6 +746,20 @@ fn pair_pass_down_column(
 /// `N` rows of [`pair_pass_down_column`], accumulated in registers.
 #[inline(always)]
 fn pair_chunk<const N: usize>(pair: &ColumnPair, image: &[f64], column_len: usize) -> [[f64; N]; 2] {
+    if pair.mirrored {
+        pair_chunk_of::<N, true>(pair, image, column_len)
+    } else {
+        pair_chunk_of::<N, false>(pair, image, column_len)
+    }
+}
+
+/// [`pair_chunk`] for a pair of symmetric kernels or (`MIRRORED`) a kernel and its mirror.
+#[inline(always)]
+fn pair_chunk_of<const N: usize, const MIRRORED: bool>(
+    pair: &ColumnPair,
+    image: &[f64],
+    column_len: usize,
+) -> [[f64; N]; 2] {
     let r = pair.radius();
     let segment = |j: usize| -> &[f64; N] {
         image[j * column_len..]
@@ -760,12 +774,12 @@ fn pair_chunk<const N: usize>(pair: &ColumnPair, image: &[f64], column_len: usiz
         let (lo, hi) = (segment(r - t), segment(r + t));
         for i in 0..N {
             let sum = hi[i] + lo[i];
-            let other = if pair.mirrored { hi[i] - lo[i] } else { sum };
+            let other = if MIRRORED { hi[i] - lo[i] } else { sum };
             a[i] = k1.mul_add(sum, a[i]);
             b[i] = k2.mul_add(other, b[i]);
         }
     }
-    if pair.mirrored {
+    if MIRRORED {
         [
             std::array::from_fn(|i| a[i] + b[i]),
             std::array::from_fn(|i| a[i] - b[i]),
