@@ -65,10 +65,73 @@ pub struct FilterBank {
     row_map: Vec<usize>,
     /// Per scale, the filters computed by folded vertical passes over its two shared x passes.
     scale_groups: Vec<ScaleGroups>,
-    /// The filters left to the one-pass-per-term path (left/right shifts, Sobel, Laplace).
-    per_term: Vec<usize>,
+    /// The order of the map path: which x passes to hold at once and what to compute from them.
+    stages: Vec<Stage>,
     /// The pixel path's x passes, two at a time where two kernels can share their loads.
     column_jobs: Vec<ColumnJob>,
+}
+
+/// The most x passes a stage holds at once.
+const STAGE_SLOTS: usize = 4;
+
+/// A few x passes of the map path and the y passes that read only them.
+#[derive(Debug, Clone)]
+struct Stage {
+    /// The x passes (indices into the bank's horizontals).
+    horizontals: Vec<usize>,
+    /// The scale whose [`ScaleGroups`] read them, if any.
+    scale: Option<usize>,
+    /// Filters computed one y pass per term from them.
+    per_term: Vec<usize>,
+}
+
+/// One stage per scale for its folded groups, then the other filters in order, a new stage
+/// whenever a filter would need more than [`STAGE_SLOTS`] x passes held at once.
+fn stages(filters: &[Filter], scale_groups: &[ScaleGroups]) -> Vec<Stage> {
+    let mut stages: Vec<Stage> = scale_groups
+        .iter()
+        .enumerate()
+        .map(|(i, groups)| Stage {
+            horizontals: vec![groups.smooth_source, groups.second_source],
+            scale: Some(i),
+            per_term: Vec::new(),
+        })
+        .collect();
+    let grouped: Vec<usize> = scale_groups.iter().flat_map(ScaleGroups::maps).collect();
+    let mut current = Stage {
+        horizontals: Vec::new(),
+        scale: None,
+        per_term: Vec::new(),
+    };
+    for (f, filter) in filters.iter().enumerate() {
+        if grouped.contains(&f) {
+            continue;
+        }
+        let mut needed = current.horizontals.clone();
+        for term in &filter.terms {
+            if !needed.contains(&term.horizontal) {
+                needed.push(term.horizontal);
+            }
+        }
+        if needed.len() > STAGE_SLOTS && !current.per_term.is_empty() {
+            stages.push(std::mem::replace(
+                &mut current,
+                Stage {
+                    horizontals: Vec::new(),
+                    scale: None,
+                    per_term: Vec::new(),
+                },
+            ));
+            needed = filter.terms.iter().map(|t| t.horizontal).collect();
+            needed.dedup();
+        }
+        current.horizontals = needed;
+        current.per_term.push(f);
+    }
+    if !current.per_term.is_empty() {
+        stages.push(current);
+    }
+    stages
 }
 
 /// One or two x passes of the pixel path that run down a column together.
@@ -266,8 +329,7 @@ impl FilterBank {
         let scale_groups: Vec<ScaleGroups> = (0..NUM_SCALES)
             .map(|k| ScaleGroups::new(&filters, k))
             .collect();
-        let grouped: Vec<usize> = scale_groups.iter().flat_map(ScaleGroups::maps).collect();
-        let per_term = (0..NUM_FEATURES).filter(|f| !grouped.contains(f)).collect();
+        let stages = stages(&filters, &scale_groups);
         let column_jobs = column_jobs(&horizontals);
         Ok(Self {
             width,
@@ -280,7 +342,7 @@ impl FilterBank {
             col_map,
             row_map,
             scale_groups,
-            per_term,
+            stages,
             column_jobs,
         })
     }
@@ -353,48 +415,62 @@ impl FilterBank {
         // own (small) responses; the smoothing filters get `dc_gain · mean` back at the end.
         let offset = (sat.iter().map(|&v| f64::from(v)).sum::<f64>() / sat.len() as f64) as f32;
 
-        let mut padded = vec![0f32; s + 2 * self.hpad];
-        let mut intermediate = vec![0f32; self.horizontals.len() * h * s];
-        for (y, row) in sat.chunks_exact(w).enumerate() {
-            for (p, &c) in padded.iter_mut().zip(&self.col_map) {
+        let restore: Vec<f32> = self
+            .filters
+            .iter()
+            .map(|filter| (filter.dc_gain * f64::from(offset)) as f32)
+            .collect();
+        // The image minus its mean, each row padded with its reflection for the x passes.
+        let padded_len = s + 2 * self.hpad;
+        let mut padded = vec![0f32; h * padded_len];
+        for (out, row) in padded.chunks_exact_mut(padded_len).zip(sat.chunks_exact(w)) {
+            for (p, &c) in out.iter_mut().zip(&self.col_map) {
                 *p = row[c] - offset;
             }
-            for (k, kernel) in self.horizontals.iter().enumerate() {
-                let base = self.hpad - kernel.radius();
-                let out = &mut intermediate[(k * h + y) * s..][..s];
-                correlate_line(kernel, out, false, |t, c0| &padded[base + t + c0..]);
-            }
         }
-
+        let frame = Frame {
+            width: w,
+            height: h,
+            stride: s,
+            rows: &self.row_map,
+            vpad: self.vpad,
+        };
         let mut maps = vec![0f32; NUM_FEATURES * h * w];
-        let image = |k: usize| &intermediate[k * h * s..][..h * s];
-        for groups in &self.scale_groups {
-            let sources = [image(groups.smooth_source), image(groups.second_source)];
-            let frame = Frame {
-                width: w,
-                height: h,
-                stride: s,
-                rows: &self.row_map,
-                vpad: self.vpad,
-            };
-            groups.long.run(&frame, sources, &mut maps);
-            groups.short.run(&frame, sources, &mut maps);
-        }
-        for &f in &self.per_term {
-            let map = &mut maps[f * h * w..][..h * w];
-            for (i, term) in self.filters[f].terms.iter().enumerate() {
-                let src = image(term.horizontal);
-                let r = term.vertical.radius();
-                for (y, out) in map.chunks_exact_mut(w).enumerate() {
-                    let rows = &self.row_map[self.vpad + y - r..][..2 * r + 1];
-                    correlate_line(&term.vertical, out, i > 0, |t, c0| &src[rows[t] * s + c0..]);
+        // One stage's x passes at a time, so that they stay in cache for their y passes.
+        let slots = self.stages.iter().map(|st| st.horizontals.len()).max();
+        let mut intermediate = vec![0f32; slots.unwrap_or(0) * h * s];
+        for stage in &self.stages {
+            for (&k, image) in stage.horizontals.iter().zip(intermediate.chunks_exact_mut(h * s)) {
+                let kernel = &self.horizontals[k];
+                let base = self.hpad - kernel.radius();
+                for (row, out) in padded.chunks_exact(padded_len).zip(image.chunks_exact_mut(s)) {
+                    correlate_line(kernel, out, false, |t, c0| &row[base + t + c0..]);
                 }
             }
-        }
-        for (filter, map) in self.filters.iter().zip(maps.chunks_exact_mut(h * w)) {
-            let restore = (filter.dc_gain * f64::from(offset)) as f32;
-            if restore != 0.0 {
-                map.iter_mut().for_each(|v| *v += restore);
+            let image = |k: usize| {
+                let slot = stage.horizontals.iter().position(|&x| x == k);
+                &intermediate[slot.unwrap_or(0) * h * s..][..h * s]
+            };
+            if let Some(groups) = stage.scale.map(|i| &self.scale_groups[i]) {
+                let sources = [image(groups.smooth_source), image(groups.second_source)];
+                groups.long.run(&frame, sources, &restore, &mut maps);
+                groups.short.run(&frame, sources, &restore, &mut maps);
+            }
+            for &f in &stage.per_term {
+                let map = &mut maps[f * h * w..][..h * w];
+                for (i, term) in self.filters[f].terms.iter().enumerate() {
+                    let src = image(term.horizontal);
+                    let r = term.vertical.radius();
+                    for (y, out) in map.chunks_exact_mut(w).enumerate() {
+                        let rows = &self.row_map[self.vpad + y - r..][..2 * r + 1];
+                        correlate_line(&term.vertical, out, i > 0, |t, c0| {
+                            &src[rows[t] * s + c0..]
+                        });
+                    }
+                }
+                if restore[f] != 0.0 {
+                    map.iter_mut().for_each(|v| *v += restore[f]);
+                }
             }
         }
         Ok(maps)
@@ -641,7 +717,8 @@ impl<const NC: usize, const SHIFTED: bool> FoldGroup<NC, SHIFTED> {
     }
 
     /// Computes the group's maps from the x passes `[G, H]` (`height × stride` each).
-    fn run(&self, frame: &Frame, sources: [&[f32]; 2], maps: &mut [f32]) {
+    /// `restore[f]` is added to every value of map `f`.
+    fn run(&self, frame: &Frame, sources: [&[f32]; 2], restore: &[f32], maps: &mut [f32]) {
         let (w, s, r) = (frame.width, frame.stride, self.radius);
         let plane = w * frame.height;
         for y in 0..frame.height {
@@ -685,7 +762,10 @@ impl<const NC: usize, const SHIFTED: bool> FoldGroup<NC, SHIFTED> {
                 }
                 let n = FOLD.min(w - c0);
                 let mut put = |map: usize, values: &[f32; FOLD]| {
-                    maps[map * plane + y * w + c0..][..n].copy_from_slice(&values[..n]);
+                    let out = &mut maps[map * plane + y * w + c0..][..n];
+                    for (o, v) in out.iter_mut().zip(values) {
+                        *o = v + restore[map];
+                    }
                 };
                 for (c, [sm, la]) in self.outputs.iter().enumerate() {
                     put(*sm, &smooth[c]);
