@@ -258,6 +258,67 @@ struct FoldGroup<const NC: usize, const SHIFTED: bool> {
     /// Taps for `t = 0..=radius`, [`Self::TAPS_PER_ROW`] per `t`: per class `g`, `g'`, `h'` at
     /// `t` (`= −t`), then the even and odd halves of the bottom shift.
     taps: Vec<f32>,
+    /// Runs of `t` (each ending before `.0`) over which the first `.1` classes (ordered by
+    /// decreasing radius) and, if `.2`, the shift have taps: beyond them all taps are zero.
+    spans: Vec<(usize, usize, bool)>,
+}
+
+/// The register-held sums of a [`FoldGroup`] for one chunk of columns.
+struct Accumulators<const NC: usize> {
+    smooth: [[f32; FOLD]; NC],
+    laplacian: [[f32; FOLD]; NC],
+    even: [f32; FOLD],
+    odd: [f32; FOLD],
+}
+
+/// The taps of a run of `t`, starting at `first`, for a group of radius `radius`.
+struct Span<'a> {
+    taps: &'a [f32],
+    first: usize,
+    radius: usize,
+}
+
+impl Span<'_> {
+    /// Adds this run's terms of the first `M` classes (and the shift if `SHIFTED`) to `acc`;
+    /// `chunk(source, row)` is the chunk of source `G` (0) or `H` (1) at padded row `row`.
+    #[inline(always)]
+    fn accumulate<'a, const NC: usize, const M: usize, const SHIFTED: bool>(
+        &self,
+        chunk: impl Fn(usize, usize) -> &'a [f32; FOLD],
+        acc: &mut Accumulators<NC>,
+    ) {
+        let r = self.radius;
+        let per_row = 3 * NC + 2;
+        for (i, taps) in self.taps.chunks_exact(per_row).enumerate() {
+            let t = self.first + i;
+            let (g, hh, dg) = if t == 0 {
+                (*chunk(0, r), *chunk(1, r), [0f32; FOLD])
+            } else {
+                let (gu, gd) = (chunk(0, r - t), chunk(0, r + t));
+                let (hu, hd) = (chunk(1, r - t), chunk(1, r + t));
+                (
+                    std::array::from_fn(|i| gu[i] + gd[i]),
+                    std::array::from_fn(|i| hu[i] + hd[i]),
+                    std::array::from_fn(|i| gd[i] - gu[i]),
+                )
+            };
+            let classes = acc.smooth.iter_mut().zip(&mut acc.laplacian);
+            for ((smooth, laplacian), k) in classes.zip(taps.chunks_exact(3)).take(M) {
+                let (a, b, d) = (k[0], k[1], k[2]);
+                for i in 0..FOLD {
+                    smooth[i] = a.mul_add(g[i], smooth[i]);
+                    laplacian[i] = d.mul_add(g[i], b.mul_add(hh[i], laplacian[i]));
+                }
+            }
+            if SHIFTED {
+                let (e, o) = (taps[3 * NC], taps[3 * NC + 1]);
+                for i in 0..FOLD {
+                    acc.even[i] = e.mul_add(g[i], acc.even[i]);
+                    acc.odd[i] = o.mul_add(dg[i], acc.odd[i]);
+                }
+            }
+        }
+    }
 }
 
 /// The index that `p` reflects to in `0..n` under BORDER_REFLECT_101 applied repeatedly
@@ -622,10 +683,12 @@ const fn alog(k: usize, j: usize) -> usize {
 impl ScaleGroups {
     fn new(filters: &[Filter], k: usize) -> Self {
         // Skews 1/4, 1/3, 1/2 are short; skew 1 is the plain Gaussian and LoG of the scale.
-        let long = [(gauss(k), log(k)), (agauss(k, 3), alog(k, 3))]
-            .into_iter()
-            .chain((4..6).map(|j| (agauss(k, j), alog(k, j))));
-        let short = (0..3).map(|j| (agauss(k, j), alog(k, j)));
+        // Classes go by decreasing radius, so that the classes still active at `t` come first.
+        let long = (3..6)
+            .rev()
+            .map(|j| (agauss(k, j), alog(k, j)))
+            .chain([(gauss(k), log(k))]);
+        let short = (0..3).rev().map(|j| (agauss(k, j), alog(k, j)));
         Self {
             smooth_source: filters[gauss(k)].terms[0].horizontal,
             second_source: filters[log(k)].terms[0].horizontal,
@@ -687,6 +750,19 @@ impl<const NC: usize, const SHIFTED: bool> FoldGroup<NC, SHIFTED> {
             let r = kernel.radius();
             if t <= r { kernel.taps64[r + t] } else { 0.0 }
         };
+        let mut spans: Vec<(usize, usize, bool)> = Vec::new();
+        for t in 0..=radius {
+            // Up to the last class with a tap at `t` (classes before it may have zeros there).
+            let active = kernels
+                .iter()
+                .rposition(|class| class.iter().any(|k| k.radius() >= t))
+                .map_or(0, |last| last + 1);
+            let shifted = shift.is_some_and(|b| b.radius() >= t);
+            match spans.last_mut() {
+                Some(last) if (last.1, last.2) == (active, shifted) => last.0 = t + 1,
+                _ => spans.push((t + 1, active, shifted)),
+            }
+        }
         let mut taps = Vec::with_capacity((radius + 1) * Self::TAPS_PER_ROW);
         for t in 0..=radius {
             for class in &kernels {
@@ -713,6 +789,7 @@ impl<const NC: usize, const SHIFTED: bool> FoldGroup<NC, SHIFTED> {
             outputs,
             shifted_outputs,
             taps,
+            spans,
         }
     }
 
@@ -729,37 +806,38 @@ impl<const NC: usize, const SHIFTED: bool> FoldGroup<NC, SHIFTED> {
                     .expect("intermediate rows are a whole number of chunks")
             };
             for c0 in (0..w).step_by(FOLD) {
-                let mut smooth = [[0f32; FOLD]; NC];
-                let mut laplacian = [[0f32; FOLD]; NC];
-                let mut even = [0f32; FOLD];
-                let mut odd = [0f32; FOLD];
-                for (t, taps) in self.taps.chunks_exact(Self::TAPS_PER_ROW).enumerate() {
-                    let (g, hh, dg) = if t == 0 {
-                        (*chunk(0, r, c0), *chunk(1, r, c0), [0f32; FOLD])
-                    } else {
-                        let (gu, gd) = (chunk(0, r - t, c0), chunk(0, r + t, c0));
-                        let (hu, hd) = (chunk(1, r - t, c0), chunk(1, r + t, c0));
-                        (
-                            std::array::from_fn(|i| gu[i] + gd[i]),
-                            std::array::from_fn(|i| hu[i] + hd[i]),
-                            std::array::from_fn(|i| gd[i] - gu[i]),
-                        )
+                let mut acc = Accumulators::<NC> {
+                    smooth: [[0f32; FOLD]; NC],
+                    laplacian: [[0f32; FOLD]; NC],
+                    even: [0f32; FOLD],
+                    odd: [0f32; FOLD],
+                };
+                let mut start = 0;
+                for &(end, active, shifted) in &self.spans {
+                    let span = Span {
+                        taps: &self.taps[start * Self::TAPS_PER_ROW..end * Self::TAPS_PER_ROW],
+                        first: start,
+                        radius: r,
                     };
-                    for c in 0..NC {
-                        let (a, b, d) = (taps[3 * c], taps[3 * c + 1], taps[3 * c + 2]);
-                        for i in 0..FOLD {
-                            smooth[c][i] = a.mul_add(g[i], smooth[c][i]);
-                            laplacian[c][i] = d.mul_add(g[i], b.mul_add(hh[i], laplacian[c][i]));
-                        }
+                    let chunk = |source: usize, row: usize| chunk(source, row, c0);
+                    match (active, shifted) {
+                        (4, true) => span.accumulate::<NC, 4, true>(chunk, &mut acc),
+                        (4, false) => span.accumulate::<NC, 4, false>(chunk, &mut acc),
+                        (3, true) => span.accumulate::<NC, 3, true>(chunk, &mut acc),
+                        (3, false) => span.accumulate::<NC, 3, false>(chunk, &mut acc),
+                        (2, true) => span.accumulate::<NC, 2, true>(chunk, &mut acc),
+                        (2, false) => span.accumulate::<NC, 2, false>(chunk, &mut acc),
+                        (1, true) => span.accumulate::<NC, 1, true>(chunk, &mut acc),
+                        _ => span.accumulate::<NC, 1, false>(chunk, &mut acc),
                     }
-                    if SHIFTED {
-                        let (e, o) = (taps[3 * NC], taps[3 * NC + 1]);
-                        for i in 0..FOLD {
-                            even[i] = e.mul_add(g[i], even[i]);
-                            odd[i] = o.mul_add(dg[i], odd[i]);
-                        }
-                    }
+                    start = end;
                 }
+                let Accumulators {
+                    smooth,
+                    laplacian,
+                    even,
+                    odd,
+                } = acc;
                 let n = FOLD.min(w - c0);
                 let mut put = |map: usize, values: &[f32; FOLD]| {
                     let out = &mut maps[map * plane + y * w + c0..][..n];
