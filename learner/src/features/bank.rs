@@ -6,8 +6,9 @@ use super::{FeatureError, MIN_WIDTH, NUM_FEATURES};
 
 /// Columns per register-held chunk of a pass (four AVX-512 registers of `f32`).
 const WIDE: usize = 64;
-/// Columns per chunk at the end of a row; intermediate rows are padded to a multiple of it.
-const NARROW: usize = 16;
+/// Columns per chunk at the end of a row (two AVX-512 registers of `f32`); intermediate rows
+/// are padded to a multiple of it.
+const NARROW: usize = 32;
 
 /// A kernel prepared for the passes: `f64` taps for the pixel path, `f32` for the maps.
 #[derive(Debug, Clone)]
@@ -83,11 +84,36 @@ struct Stage {
     scale: Option<usize>,
     /// Filters computed one y pass per term from them.
     per_term: Vec<usize>,
+    /// The x passes, paired where two kernels can share their loads (taps in `f32`).
+    x_jobs: Vec<RowJob>,
+}
+
+/// A [`ColumnJob`] for the map path's rows, with `f32` taps.
+#[derive(Debug, Clone)]
+enum RowJob {
+    /// One kernel on its own.
+    Single(usize),
+    /// Two kernels in one pass: the horizontals, their folded taps, and whether mirrored.
+    Pair([usize; 2], [Vec<f32>; 2], bool),
+}
+
+fn column_jobs_f32(horizontals: &[PassKernel], indices: &[usize]) -> Vec<RowJob> {
+    column_jobs(horizontals, indices)
+        .into_iter()
+        .map(|job| match job {
+            ColumnJob::Single(k) => RowJob::Single(k),
+            ColumnJob::Pair(pair) => RowJob::Pair(
+                pair.kernels,
+                pair.folded.map(|taps| taps.iter().map(|&v| v as f32).collect()),
+                pair.mirrored,
+            ),
+        })
+        .collect()
 }
 
 /// One stage per scale for its folded groups, then the other filters in order, a new stage
 /// whenever a filter would need more than [`STAGE_SLOTS`] x passes held at once.
-fn stages(filters: &[Filter], scale_groups: &[ScaleGroups]) -> Vec<Stage> {
+fn stages(filters: &[Filter], horizontals: &[PassKernel], scale_groups: &[ScaleGroups]) -> Vec<Stage> {
     let mut stages: Vec<Stage> = scale_groups
         .iter()
         .enumerate()
@@ -95,6 +121,7 @@ fn stages(filters: &[Filter], scale_groups: &[ScaleGroups]) -> Vec<Stage> {
             horizontals: vec![groups.smooth_source, groups.second_source],
             scale: Some(i),
             per_term: Vec::new(),
+            x_jobs: Vec::new(),
         })
         .collect();
     let grouped: Vec<usize> = scale_groups.iter().flat_map(ScaleGroups::maps).collect();
@@ -102,11 +129,17 @@ fn stages(filters: &[Filter], scale_groups: &[ScaleGroups]) -> Vec<Stage> {
         horizontals: Vec::new(),
         scale: None,
         per_term: Vec::new(),
+        x_jobs: Vec::new(),
     };
-    for (f, filter) in filters.iter().enumerate() {
-        if grouped.contains(&f) {
-            continue;
-        }
+    // By x radius, so that a kernel and its mirror image share a stage (and a pass).
+    let mut rest: Vec<usize> = (0..filters.len()).filter(|f| !grouped.contains(f)).collect();
+    let widest = |f: &usize| {
+        let terms = filters[*f].terms.iter();
+        terms.map(|t| horizontals[t.horizontal].radius()).max()
+    };
+    rest.sort_by_key(widest);
+    for f in rest {
+        let filter = &filters[f];
         let mut needed = current.horizontals.clone();
         for term in &filter.terms {
             if !needed.contains(&term.horizontal) {
@@ -120,6 +153,7 @@ fn stages(filters: &[Filter], scale_groups: &[ScaleGroups]) -> Vec<Stage> {
                     horizontals: Vec::new(),
                     scale: None,
                     per_term: Vec::new(),
+                    x_jobs: Vec::new(),
                 },
             ));
             needed = filter.terms.iter().map(|t| t.horizontal).collect();
@@ -205,23 +239,22 @@ impl ColumnPair {
 }
 
 /// Pairs the horizontals that can share a pixel-path pass (each at most once, first come).
-fn column_jobs(horizontals: &[PassKernel]) -> Vec<ColumnJob> {
-    let mut taken = vec![false; horizontals.len()];
+fn column_jobs(horizontals: &[PassKernel], indices: &[usize]) -> Vec<ColumnJob> {
+    let mut taken = vec![false; indices.len()];
     let mut jobs = Vec::new();
-    for i in 0..horizontals.len() {
-        if taken[i] {
+    for (n, &i) in indices.iter().enumerate() {
+        if taken[n] {
             continue;
         }
-        taken[i] = true;
-        let partner = (i + 1..horizontals.len()).find_map(|j| {
-            if taken[j] {
-                return None;
-            }
-            ColumnPair::new([i, j], &horizontals[i], &horizontals[j])
+        taken[n] = true;
+        let partner = (n + 1..indices.len()).find_map(|m| {
+            let j = indices[m];
+            let pair = ColumnPair::new([i, j], &horizontals[i], &horizontals[j]);
+            pair.filter(|_| !taken[m]).map(|pair| (m, pair))
         });
         jobs.push(match partner {
-            Some(pair) => {
-                taken[pair.kernels[1]] = true;
+            Some((m, pair)) => {
+                taken[m] = true;
                 ColumnJob::Pair(pair)
             }
             None => ColumnJob::Single(i),
@@ -390,8 +423,12 @@ impl FilterBank {
         let scale_groups: Vec<ScaleGroups> = (0..NUM_SCALES)
             .map(|k| ScaleGroups::new(&filters, k))
             .collect();
-        let stages = stages(&filters, &scale_groups);
-        let column_jobs = column_jobs(&horizontals);
+        let mut stages = stages(&filters, &horizontals, &scale_groups);
+        let all: Vec<usize> = (0..horizontals.len()).collect();
+        let column_jobs = column_jobs(&horizontals, &all);
+        for stage in &mut stages {
+            stage.x_jobs = column_jobs_f32(&horizontals, &stage.horizontals);
+        }
         Ok(Self {
             width,
             height,
@@ -501,17 +538,32 @@ impl FilterBank {
         let slots = self.stages.iter().map(|st| st.horizontals.len()).max();
         let mut intermediate = vec![0f32; slots.unwrap_or(0) * h * s];
         for stage in &self.stages {
-            for (&k, image) in stage.horizontals.iter().zip(intermediate.chunks_exact_mut(h * s)) {
-                let kernel = &self.horizontals[k];
-                let base = self.hpad - kernel.radius();
-                for (row, out) in padded.chunks_exact(padded_len).zip(image.chunks_exact_mut(s)) {
-                    correlate_line(kernel, out, false, |t, c0| &row[base + t + c0..]);
+            let slot = |k: usize| stage.horizontals.iter().position(|&x| x == k).unwrap_or(0);
+            let mut images: Vec<&mut [f32]> = intermediate.chunks_exact_mut(h * s).collect();
+            for job in &stage.x_jobs {
+                match job {
+                    RowJob::Single(k) => {
+                        let kernel = &self.horizontals[*k];
+                        let base = self.hpad - kernel.radius();
+                        let rows = padded.chunks_exact(padded_len);
+                        for (row, out) in rows.zip(images[slot(*k)].chunks_exact_mut(s)) {
+                            correlate_line(kernel, out, false, |t, c0| &row[base + t + c0..]);
+                        }
+                    }
+                    RowJob::Pair(kernels, taps, mirrored) => {
+                        let [a, b] = images
+                            .get_disjoint_mut(kernels.map(slot))
+                            .expect("a pair holds two distinct kernels");
+                        let base = self.hpad - (taps[0].len() - 1);
+                        let rows = padded.chunks_exact(padded_len);
+                        for ((row, a), b) in rows.zip(a.chunks_exact_mut(s)).zip(b.chunks_exact_mut(s))
+                        {
+                            correlate_pair(taps, *mirrored, &row[base..], [a, b]);
+                        }
+                    }
                 }
             }
-            let image = |k: usize| {
-                let slot = stage.horizontals.iter().position(|&x| x == k);
-                &intermediate[slot.unwrap_or(0) * h * s..][..h * s]
-            };
+            let image = |k: usize| &intermediate[slot(k) * h * s..][..h * s];
             if let Some(groups) = stage.scale.map(|i| &self.scale_groups[i]) {
                 let sources = [image(groups.smooth_source), image(groups.second_source)];
                 groups.long.run(&frame, sources, &restore, &mut maps);
@@ -658,7 +710,7 @@ struct Frame<'a> {
 }
 
 /// Columns per register-held chunk of a folded y pass (two AVX-512 registers of `f32`).
-const FOLD: usize = 2 * NARROW;
+const FOLD: usize = NARROW;
 
 /// Descriptor indices of the filter families of scale `k` (DESIGN.md order).
 const fn gauss(k: usize) -> usize {
@@ -1018,6 +1070,58 @@ fn correlate_line<'a>(
         let end = out.len().min(c0 + NARROW);
         store(&mut out[c0..end], &acc, accumulate);
         c0 += NARROW;
+    }
+}
+
+/// Two x passes of one output row at once (a [`RowJob::Pair`]): `row` starts at the kernels'
+/// leftmost tap for column 0 and holds a whole chunk past the row's end.
+fn correlate_pair(taps: &[Vec<f32>; 2], mirrored: bool, row: &[f32], outs: [&mut [f32]; 2]) {
+    let [first, second] = outs;
+    let mut c0 = 0;
+    while c0 < first.len() {
+        let n = if c0 + WIDE <= first.len() { WIDE } else { NARROW };
+        let line = &row[c0..];
+        let (a, b) = (&mut first[c0..c0 + n], &mut second[c0..c0 + n]);
+        match (n == WIDE, mirrored) {
+            (true, true) => pair_row_chunk::<WIDE, true>(taps, line, a, b),
+            (true, false) => pair_row_chunk::<WIDE, false>(taps, line, a, b),
+            (false, true) => pair_row_chunk::<NARROW, true>(taps, line, a, b),
+            (false, false) => pair_row_chunk::<NARROW, false>(taps, line, a, b),
+        }
+        c0 += n;
+    }
+}
+
+/// `N` columns of [`correlate_pair`], accumulated in registers: the sums `X[c+t] + X[c−t]` feed
+/// both kernels, or (`MIRRORED`) the even half while the differences feed the odd half.
+#[inline(always)]
+fn pair_row_chunk<const N: usize, const MIRRORED: bool>(
+    taps: &[Vec<f32>; 2],
+    line: &[f32],
+    first: &mut [f32],
+    second: &mut [f32],
+) {
+    let [k1, k2] = taps;
+    let r = k1.len() - 1;
+    let chunk = |j: usize| -> &[f32; N] {
+        line[j..]
+            .first_chunk()
+            .expect("every line holds a whole chunk (stride and padding)")
+    };
+    let centre = chunk(r);
+    let mut a: [f32; N] = std::array::from_fn(|i| k1[0] * centre[i]);
+    let mut b: [f32; N] = std::array::from_fn(|i| k2[0] * centre[i]);
+    for (t, (&x, &y)) in k1.iter().zip(k2).enumerate().skip(1) {
+        let (lo, hi) = (chunk(r - t), chunk(r + t));
+        for i in 0..N {
+            let sum = hi[i] + lo[i];
+            let other = if MIRRORED { hi[i] - lo[i] } else { sum };
+            a[i] = x.mul_add(sum, a[i]);
+            b[i] = y.mul_add(other, b[i]);
+        }
+    }
+    for ((f, s), (x, y)) in first.iter_mut().zip(second).zip(a.iter().zip(&b)) {
+        (*f, *s) = if MIRRORED { (x + y, x - y) } else { (*x, *y) };
     }
 }
 
