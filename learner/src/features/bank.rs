@@ -104,7 +104,8 @@ fn column_jobs_f32(horizontals: &[PassKernel], indices: &[usize]) -> Vec<RowJob>
             ColumnJob::Single(k) => RowJob::Single(k),
             ColumnJob::Pair(pair) => RowJob::Pair(
                 pair.kernels,
-                pair.folded.map(|taps| taps.iter().map(|&v| v as f32).collect()),
+                pair.folded
+                    .map(|taps| taps.iter().map(|&v| v as f32).collect()),
                 pair.mirrored,
             ),
         })
@@ -113,7 +114,11 @@ fn column_jobs_f32(horizontals: &[PassKernel], indices: &[usize]) -> Vec<RowJob>
 
 /// One stage per scale for its folded groups, then the other filters in order, a new stage
 /// whenever a filter would need more than [`STAGE_SLOTS`] x passes held at once.
-fn stages(filters: &[Filter], horizontals: &[PassKernel], scale_groups: &[ScaleGroups]) -> Vec<Stage> {
+fn stages(
+    filters: &[Filter],
+    horizontals: &[PassKernel],
+    scale_groups: &[ScaleGroups],
+) -> Vec<Stage> {
     let mut stages: Vec<Stage> = scale_groups
         .iter()
         .enumerate()
@@ -132,7 +137,9 @@ fn stages(filters: &[Filter], horizontals: &[PassKernel], scale_groups: &[ScaleG
         x_jobs: Vec::new(),
     };
     // By x radius, so that a kernel and its mirror image share a stage (and a pass).
-    let mut rest: Vec<usize> = (0..filters.len()).filter(|f| !grouped.contains(f)).collect();
+    let mut rest: Vec<usize> = (0..filters.len())
+        .filter(|f| !grouped.contains(f))
+        .collect();
     let widest = |f: &usize| {
         let terms = filters[*f].terms.iter();
         terms.map(|t| horizontals[t.horizontal].radius()).max()
@@ -556,7 +563,8 @@ impl FilterBank {
                             .expect("a pair holds two distinct kernels");
                         let base = self.hpad - (taps[0].len() - 1);
                         let rows = padded.chunks_exact(padded_len);
-                        for ((row, a), b) in rows.zip(a.chunks_exact_mut(s)).zip(b.chunks_exact_mut(s))
+                        for ((row, a), b) in
+                            rows.zip(a.chunks_exact_mut(s)).zip(b.chunks_exact_mut(s))
                         {
                             correlate_pair(taps, *mirrored, &row[base..], [a, b]);
                         }
@@ -927,7 +935,12 @@ fn x_pass_down_column(kernel: &PassKernel, image: &[f64], column_len: usize, out
     for (c, chunk) in head.as_chunks_mut::<PIXEL_CHUNK>().0.iter_mut().enumerate() {
         *chunk = x_pass_chunk(kernel, &image[c * PIXEL_CHUNK..], column_len);
     }
-    for (c, chunk) in tail.as_chunks_mut::<PIXEL_NARROW>().0.iter_mut().enumerate() {
+    for (c, chunk) in tail
+        .as_chunks_mut::<PIXEL_NARROW>()
+        .0
+        .iter_mut()
+        .enumerate()
+    {
         *chunk = x_pass_chunk(kernel, &image[wide + c * PIXEL_NARROW..], column_len);
     }
 }
@@ -955,7 +968,11 @@ fn pair_pass_down_column(
 
 /// `N` rows of [`pair_pass_down_column`], accumulated in registers.
 #[inline(always)]
-fn pair_chunk<const N: usize>(pair: &ColumnPair, image: &[f64], column_len: usize) -> [[f64; N]; 2] {
+fn pair_chunk<const N: usize>(
+    pair: &ColumnPair,
+    image: &[f64],
+    column_len: usize,
+) -> [[f64; N]; 2] {
     if pair.mirrored {
         pair_chunk_of::<N, true>(pair, image, column_len)
     } else {
@@ -1079,7 +1096,11 @@ fn correlate_pair(taps: &[Vec<f32>; 2], mirrored: bool, row: &[f32], outs: [&mut
     let [first, second] = outs;
     let mut c0 = 0;
     while c0 < first.len() {
-        let n = if c0 + WIDE <= first.len() { WIDE } else { NARROW };
+        let n = if c0 + WIDE <= first.len() {
+            WIDE
+        } else {
+            NARROW
+        };
         let line = &row[c0..];
         let (a, b) = (&mut first[c0..c0 + n], &mut second[c0..c0 + n]);
         match (n == WIDE, mirrored) {
