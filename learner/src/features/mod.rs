@@ -3,10 +3,15 @@
 //! Every filter of the bank (DESIGN.md "Visual descriptors") is separable or a sum of two
 //! separable terms, so [`FilterBank`] filters each image row once per distinct x kernel (37 of
 //! them: a Gaussian, two shifted Gaussians and a second derivative per scale, and the small
-//! Sobel/Laplace kernels) and then runs one vertical pass per term on those shared intermediate
-//! images. The map path works in `f32` on the image minus its mean (which keeps the rounding
-//! error of the sum-zero filters far below their responses); the pixel path works in `f64`
-//! and computes, for each asked pixel, only the rows and columns the asked filters reach.
+//! Sobel/Laplace kernels) and then runs the y passes on those shared intermediate images, a few
+//! of them at a time so that they stay in cache. Most kernels are symmetric, so passes work on
+//! the sums `X[c+t] + X[c−t]` (half the multiplies); a shifted Gaussian and its mirror image are
+//! one pass over the even and odd halves; and for each scale one y pass over the row pairs
+//! `y ± t` of its Gaussian and second-derivative x passes feeds all of that scale's Gaussian,
+//! anisotropic, LoG and top/bottom filters at once, so each loaded row serves many outputs. The
+//! map path works in `f32` on the image minus its mean (which keeps the rounding error of the
+//! sum-zero filters far below their responses); the pixel path works in `f64` and computes, for
+//! each asked pixel, only the rows and columns the asked filters reach.
 
 mod bank;
 mod kernels;
