@@ -151,7 +151,7 @@ fn run_episode(
     let object = world.reset(scene_seed)?;
     let candidates = world.candidates(&config.candidates)?;
     let plain = posteriors_at(world, model, &candidates)?;
-    let noisy = noisy_posteriors(world, model, &candidates, &plain)?;
+    let noisy = noisy_posteriors(world, model, &candidates, &plain, config.candidates.stride)?;
     let mut rng = StdRng::seed_from_u64(derived_seed(config.seed, Purpose::TestChoice, g, e));
     let chosen = best(&noisy, &mut rng)?;
     let top = best(&plain, &mut rng)?;
