@@ -5,7 +5,7 @@ use afford_env::{Action, EnvConfig, GraspEnv, Observation};
 use afford_learner::features::{FilterBank, saturation};
 
 use crate::error::{AgentError, Result};
-use crate::world::{Outcome, Reason, World};
+use crate::world::{Outcome, World};
 
 /// The simulator with its camera image described by the filter bank. Each reset keeps the
 /// observation, its saturation and its mask; descriptors are computed from the saturation at
@@ -57,18 +57,6 @@ impl GraspWorld {
     /// The filter bank.
     pub fn bank(&self) -> &FilterBank {
         &self.bank
-    }
-}
-
-impl From<afford_env::Reason> for Reason {
-    fn from(reason: afford_env::Reason) -> Self {
-        match reason {
-            afford_env::Reason::Success => Reason::Success,
-            afford_env::Reason::Missed => Reason::Missed,
-            afford_env::Reason::Slipped => Reason::Slipped,
-            afford_env::Reason::Blocked => Reason::Blocked,
-            afford_env::Reason::Invalid => Reason::Invalid,
-        }
     }
 }
 
@@ -136,7 +124,7 @@ impl World for GraspWorld {
         let info = step.info;
         Ok(Outcome {
             success: info.success,
-            reason: info.reason.into(),
+            reason: info.reason,
             actual_pixel: info.actual_pixel,
             lift: info.lift,
         })

@@ -9,26 +9,11 @@
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
-use serde::{Deserialize, Serialize};
 
 use crate::candidates::CandidateParams;
 use crate::error::{AgentError, Result, check_range};
 
-/// Why a grasp ended as it did (the env's reasons).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Reason {
-    /// Lifted and held.
-    Success,
-    /// Nothing between the fingers.
-    Missed,
-    /// Lifted, then lost.
-    Slipped,
-    /// The hand could not descend or close as planned.
-    Blocked,
-    /// The trial's physics went bad; it is not data.
-    Invalid,
-}
+pub use afford_env::Reason;
 
 /// The outcome of one grasp.
 #[derive(Debug, Clone, Copy, PartialEq)]

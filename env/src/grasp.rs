@@ -8,14 +8,14 @@
 
 use rapier3d::parry::query::{self, ShapeCastOptions};
 use rapier3d::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::config::{EnvConfig, HandConfig};
 use crate::math::{Pose, Vec3};
 use crate::world::{PreparedObject, build_world};
 
 /// Why a trial ended as it did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Reason {
     /// The object rose at least `success_rise` and is still between the fingers.
