@@ -432,6 +432,7 @@ fn bad_input_is_refused_in_one_line_and_overwrites_nothing() {
         &["compare", "--strategies", "random,bogus", "--out", out],
         "unknown strategy 'bogus'; known: random, greedy, thompson",
     );
+    refused(&["compare", "--resume"], "--resume needs --out");
     std::fs::create_dir_all(&scratch).unwrap();
     let bad = scratch.join("bad.toml");
     std::fs::write(&bad, "seeds = 2\n[battery]\nposes = 1\ncolour = 3\n").unwrap();

@@ -203,6 +203,9 @@ pub fn run(args: Args) -> Result<()> {
         Some(j) if j >= 1 => j as usize,
         Some(j) => bail!("--jobs {j}: must be at least 1"),
     };
+    if args.resume && args.out.is_none() {
+        bail!("--resume needs --out DIR, the comparison folder to continue");
+    }
     let out = args
         .out
         .clone()
