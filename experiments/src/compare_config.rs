@@ -8,7 +8,7 @@ use afford_agent::{
     CandidateParams, ExplorerConfig, LearnerParams, RefitSchedule, StrategySpec,
     acquisition::{DEFAULT_EPSILON, DEFAULT_KAPPA},
 };
-use afford_env::EnvConfig;
+use afford_env::{EnvConfig, TEST_OBJECTS};
 use serde::{Deserialize, Serialize};
 
 use crate::battery::BatterySpec;
@@ -154,18 +154,10 @@ impl Default for CompareConfig {
             base_seed: 0,
             trials: 200,
             checkpoints: vec![0, 10, 25, 50, 100, 150, 200],
-            strategies: [
-                "random",
-                "greedy",
-                "thompson",
-                "ucb",
-                "bayes-ucb",
-                "max-variance",
-                "epsilon-greedy",
-            ]
-            .into_iter()
-            .map(StrategyEntry::named)
-            .collect(),
+            strategies: StrategySpec::KNOWN
+                .into_iter()
+                .map(StrategyEntry::named)
+                .collect(),
             battery: BatteryConfig::default(),
             analysis: AnalysisConfig::default(),
             explore: ExploreSettings::default(),
@@ -176,20 +168,7 @@ impl Default for CompareConfig {
 impl Default for BatteryConfig {
     fn default() -> Self {
         Self {
-            objects: [
-                "ball",
-                "pencil_box",
-                "plastic_cup",
-                "tea_box_1",
-                "tea_box_2",
-                "bat",
-                "salt_shaker",
-                "can",
-                "basket",
-            ]
-            .into_iter()
-            .map(String::from)
-            .collect(),
+            objects: TEST_OBJECTS.into_iter().map(String::from).collect(),
             poses: 3,
             candidates_per_scene: 24,
             truth_samples: 24,

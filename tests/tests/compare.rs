@@ -53,22 +53,24 @@ impl Fixture {
     fn base(&self) -> PathBuf {
         self.root.path().join("base")
     }
+    /// The arguments of `afford compare` on the tiny config and shared cache into `out`,
+    /// followed by `extra`.
+    fn args(&self, out: &Path, extra: &[&str]) -> Vec<String> {
+        let paths = [self.config(), self.cache(), out.to_path_buf()];
+        let [config, cache, out] = paths.map(|p| p.to_str().unwrap().to_string());
+        ["compare", "--config", &config, "--cache", &cache]
+            .into_iter()
+            .chain(["--out", &out])
+            .chain(extra.iter().copied())
+            .map(String::from)
+            .collect()
+    }
+
     /// Runs `afford compare` on the tiny config with `extra` arguments into `out`, asserting
     /// success, and returns its standard output.
     fn compare(&self, out: &Path, extra: &[&str]) -> String {
-        let config = self.config();
-        let cache = self.cache();
-        let mut args = vec![
-            "compare",
-            "--config",
-            config.to_str().unwrap(),
-            "--cache",
-            cache.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        let output = afford(&args);
+        let args = self.args(out, extra);
+        let output = afford(&strs(&args));
         assert!(
             output.status.success(),
             "afford {args:?} failed: {}",
@@ -76,6 +78,10 @@ impl Fixture {
         );
         String::from_utf8(output.stdout).unwrap()
     }
+}
+
+fn strs(args: &[String]) -> Vec<&str> {
+    args.iter().map(String::as_str).collect()
 }
 
 fn fixture() -> &'static Fixture {
@@ -320,19 +326,7 @@ fn a_killed_compare_resumes_to_the_same_files() {
 fn a_compare_killed_by_a_signal_resumes_to_the_same_files() {
     let f = fixture();
     let dir = f.root.path().join("signalled");
-    let config = f.config();
-    let cache = f.cache();
-    let args = [
-        "compare",
-        "--config",
-        config.to_str().unwrap(),
-        "--cache",
-        cache.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--jobs",
-        "1",
-    ];
+    let args = f.args(&dir, &["--jobs", "1"]);
     let mut child = std::process::Command::new(afford_tests::afford_bin())
         .args(args)
         .stdout(std::process::Stdio::null())
@@ -455,19 +449,10 @@ fn bad_input_is_refused_in_one_line_and_overwrites_nothing() {
     // A folder holding a comparison is neither overwritten nor resumed with another config.
     let base = f.base();
     let before: Vec<Vec<u8>> = deterministic_files(&base).iter().map(|p| read(p)).collect();
-    let config = f.config();
-    let cache = f.cache();
-    let common = [
-        "compare",
-        "--config",
-        config.to_str().unwrap(),
-        "--cache",
-        cache.to_str().unwrap(),
-        "--out",
-        base.to_str().unwrap(),
-    ];
+    let common = f.args(&base, &[]);
+    let common = strs(&common);
     refused(&common, "--resume");
-    let mut other = common.to_vec();
+    let mut other = common.clone();
     other.extend(["--resume", "--trials", "5"]);
     refused(&other, "'trials'");
     let after: Vec<Vec<u8>> = deterministic_files(&base).iter().map(|p| read(p)).collect();
