@@ -5,6 +5,7 @@ use afford_learner::synthetic::{sinus, sinus_probability};
 use afford_learner::{Dataset, FitParams, Posterior, SmoothedBeta};
 use anyhow::{Result, anyhow, bail};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -159,20 +160,34 @@ fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("drawing failed: {e:?}")
 }
 
+/// A white chart over x ∈ `X_RANGE` and p ∈ `p_range`, with the two figures' caption style,
+/// margin and label areas.
+fn chart_over_x<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    p_range: std::ops::Range<f64>,
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>> {
+    area.fill(&WHITE).map_err(plot_err)?;
+    ChartBuilder::on(area)
+        .caption(caption, (FONT, 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(X_RANGE.0..X_RANGE.1, p_range)
+        .map_err(plot_err)
+}
+
 /// Fig. 3a: true p, observations, posterior mean and the 90% band.
 fn draw_curves<DB: DrawingBackend>(
     area: DrawingArea<DB, Shift>,
     curves: &[Curve],
     data: &Dataset,
 ) -> Result<()> {
-    area.fill(&WHITE).map_err(plot_err)?;
-    let mut chart = ChartBuilder::on(&area)
-        .caption("Smoothed Beta on p(x) = 0.5 + 0.4 sin 2x", (FONT, 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(X_RANGE.0..X_RANGE.1, -0.05..1.05)
-        .map_err(plot_err)?;
+    let mut chart = chart_over_x(
+        &area,
+        "Smoothed Beta on p(x) = 0.5 + 0.4 sin 2x",
+        -0.05..1.05,
+    )?;
     chart
         .configure_mesh()
         .x_desc("x")
@@ -252,14 +267,7 @@ fn draw_densities<DB: DrawingBackend>(
     model: &SmoothedBeta,
     curves: &[Curve],
 ) -> Result<()> {
-    area.fill(&WHITE).map_err(plot_err)?;
-    let mut chart = ChartBuilder::on(&area)
-        .caption("Posterior Beta densities along x", (FONT, 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(X_RANGE.0..X_RANGE.1, 0.0..1.0)
-        .map_err(plot_err)?;
+    let mut chart = chart_over_x(&area, "Posterior Beta densities along x", 0.0..1.0)?;
     chart
         .configure_mesh()
         .x_desc("x")
