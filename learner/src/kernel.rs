@@ -80,89 +80,6 @@ pub(crate) fn kernel_row<C: AsRef<[f64]>>(columns: &[C], query: &[f64], out: &mu
     }
 }
 
-/// Points per block of [`kernel_sums`]: eight 512-bit registers of distances.
-const SUM_CHUNK: usize = 64;
-
-/// Training points scaled by `√w` for fast posterior queries: feature columns and squared norms.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct ScaledColumns {
-    /// One column per feature, `z_jk` for every point j.
-    pub(crate) columns: Vec<Vec<f64>>,
-    /// `‖z_j‖²` per point.
-    pub(crate) norms: Vec<f64>,
-}
-
-impl ScaledColumns {
-    /// Appends the point `z` (one value per column).
-    pub(crate) fn push(&mut self, z: &[f64]) {
-        for (column, &v) in self.columns.iter_mut().zip(z) {
-            column.push(v);
-        }
-        self.norms.push(z.iter().map(|v| v * v).sum());
-    }
-}
-
-/// For every scaled query (rows of `queries`, one value per column of `points`), the sums
-/// `(Σ_j K_j s_j, Σ_j K_j u_j)` with `K_j = exp(−½ max(0, ‖q‖² + ‖z_j‖² − 2 q·z_j))`, the kernel
-/// against every scaled point, written to `sums`, without storing kernel values. The expanded
-/// distance costs one fused multiply-add per feature (against two for the direct difference);
-/// its rounding is that of the norms, small when the points are centred. Each block of points
-/// serves all the queries while it is in the L1 cache (the columns of all points are not).
-/// Per query the sums run lane-wise over the blocks in order, then over the lanes, then the tail,
-/// so a query's result does not depend on the others.
-pub(crate) fn kernel_sums(
-    points: &ScaledColumns,
-    queries: &[f64],
-    s: &[f64],
-    u: &[f64],
-    sums: &mut [(f64, f64)],
-) {
-    let a = points.columns.len();
-    let norms = &points.norms;
-    let n = norms.len().min(s.len()).min(u.len());
-    let full = n - n % SUM_CHUNK;
-    let rows = |q: usize| &queries[q * a..(q + 1) * a];
-    let query_norms: Vec<f64> = (0..sums.len())
-        .map(|q| rows(q).iter().map(|v| v * v).sum())
-        .collect();
-    let minus_two: Vec<f64> = queries.iter().map(|v| -2.0 * v).collect();
-    let mut lanes = vec![([0.0_f64; SUM_CHUNK], [0.0_f64; SUM_CHUNK]); sums.len()];
-    for start in (0..full).step_by(SUM_CHUNK) {
-        let (sc, uc) = (&s[start..start + SUM_CHUNK], &u[start..start + SUM_CHUNK]);
-        for (q, (ls, lu)) in lanes.iter_mut().enumerate() {
-            let mut acc = [0.0_f64; SUM_CHUNK];
-            for (v, &norm) in acc.iter_mut().zip(&norms[start..start + SUM_CHUNK]) {
-                *v = query_norms[q] + norm;
-            }
-            for (column, &m) in points.columns.iter().zip(&minus_two[q * a..(q + 1) * a]) {
-                for (v, &c) in acc.iter_mut().zip(&column[start..start + SUM_CHUNK]) {
-                    *v = c.mul_add(m, *v);
-                }
-            }
-            for v in &mut acc {
-                *v = exp_nonpositive(-0.5 * v.max(0.0));
-            }
-            for l in 0..SUM_CHUNK {
-                ls[l] = acc[l].mul_add(sc[l], ls[l]);
-                lu[l] = acc[l].mul_add(uc[l], lu[l]);
-            }
-        }
-    }
-    for (q, ((ls, lu), out)) in lanes.iter().zip(sums.iter_mut()).enumerate() {
-        let (mut ks, mut ku) = (ls.iter().sum::<f64>(), lu.iter().sum::<f64>());
-        for j in full..n {
-            let mut v = query_norms[q] + norms[j];
-            for (column, &m) in points.columns.iter().zip(&minus_two[q * a..(q + 1) * a]) {
-                v = column[j].mul_add(m, v);
-            }
-            let k = exp_nonpositive(-0.5 * v.max(0.0));
-            ks = k.mul_add(s[j], ks);
-            ku = k.mul_add(u[j], ku);
-        }
-        *out = (ks, ku);
-    }
-}
-
 /// Independent partial sums of [`weighted_sums`] and [`weight_row`]: four 512-bit
 /// accumulators per sum, enough to hide the latency of the additions (a single running sum
 /// is one dependent addition per point, several times slower than the kernel itself).
@@ -367,39 +284,5 @@ mod tests {
             assert_eq!(o, exp_nonpositive(-0.5 * d), "point {j}");
             assert!((o - (-0.5 * d).exp()).abs() < 1e-15);
         }
-    }
-
-    #[test]
-    fn kernel_sums_of_several_queries_agree_with_the_direct_kernel() {
-        let (n, a) = (2 * SUM_CHUNK + 7, 3);
-        let mut points = ScaledColumns {
-            columns: vec![Vec::new(); a],
-            norms: Vec::new(),
-        };
-        for j in 0..n {
-            let z: Vec<f64> = (0..a)
-                .map(|k| ((j * (k + 3)) % 17) as f64 * 0.1 - 0.8)
-                .collect();
-            points.push(&z);
-        }
-        let s: Vec<f64> = (0..n).map(|j| (j % 3) as f64).collect();
-        let u: Vec<f64> = (0..n).map(|j| (j % 2) as f64).collect();
-        let queries = [0.3, -0.2, 1.1, -0.5, 0.0, 0.4];
-        let mut sums = [(0.0, 0.0); 2];
-        kernel_sums(&points, &queries, &s, &u, &mut sums);
-        for (q, &(ks, ku)) in queries.chunks_exact(a).zip(&sums) {
-            let (mut es, mut eu) = (0.0, 0.0);
-            for j in 0..n {
-                let d2: f64 = (0..a).map(|k| (q[k] - points.columns[k][j]).powi(2)).sum();
-                let k = (-0.5 * d2).exp();
-                es += k * s[j];
-                eu += k * u[j];
-            }
-            assert!((ks - es).abs() < 1e-12 * es && (ku - eu).abs() < 1e-12 * eu);
-        }
-        // One query alone gets the same bits as within a block.
-        let mut alone = [(0.0, 0.0)];
-        kernel_sums(&points, &queries[a..], &s, &u, &mut alone);
-        assert_eq!(alone[0], sums[1]);
     }
 }

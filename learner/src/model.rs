@@ -1,13 +1,15 @@
 //! The smoothed Beta model: training trials, kernel weights, prior, and fast posterior queries.
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Dataset, Prior, Standardizer};
 use crate::error::{LearnerError, Result};
-use crate::kernel::{ScaledColumns, kernel_sums};
 use crate::loo::check_weights;
 use crate::posterior::Posterior;
+use crate::query_sums::{ScaledColumns, coordinate_scale, kernel_sums};
 
 /// Queries per parallel work item of [`SmoothedBeta::posteriors`], all served by each block of
 /// training points while it is in cache.
@@ -32,7 +34,8 @@ pub struct SmoothedBeta {
     standardizer: Option<Standardizer>,
     /// Features with `w_j > 0` (and nonzero spread when standardised), increasing.
     active: Vec<usize>,
-    /// `√w` in raw units of each active feature (`w_j / std_j²` when standardised).
+    /// The coordinate scale `√(8 log2(e) w)` of each active feature, w in raw units
+    /// (`w_j / std_j²` when standardised): see [`coordinate_scale`].
     roots: Vec<f64>,
     /// The raw values of the active features of the first training point (zeros without
     /// points): distances do not depend on the centre, and the one point always present
@@ -104,7 +107,7 @@ impl SmoothedBeta {
                     Some(_) => 0.0,
                     None => w,
                 };
-                (raw > 0.0).then_some((j, raw.sqrt()))
+                (raw > 0.0).then_some((j, coordinate_scale(raw)))
             })
             .unzip();
         let centre = match data.x.chunks_exact(data.d).next() {
@@ -116,10 +119,7 @@ impl SmoothedBeta {
             weights,
             prior,
             standardizer,
-            points: ScaledColumns {
-                columns: vec![Vec::new(); active.len()],
-                norms: Vec::new(),
-            },
+            points: ScaledColumns::empty(active.len()),
             active,
             roots,
             centre,
@@ -127,7 +127,9 @@ impl SmoothedBeta {
         let mut z = vec![0.0; model.active.len()];
         for i in 0..model.n() {
             model.scale_raw(model.data.row(i), &mut z);
-            model.points.push(&z);
+            model
+                .points
+                .push(&z, model.data.successes[i], model.data.failures[i]);
         }
         Ok(model)
     }
@@ -138,8 +140,7 @@ impl SmoothedBeta {
     /// If `x_raw.len() != d` (a caller bug, like indexing out of bounds).
     pub fn posterior(&self, x_raw: &[f64]) -> Posterior {
         assert_eq!(x_raw.len(), self.d(), "query length must equal d");
-        let active: Vec<f64> = self.active.iter().map(|&j| x_raw[j]).collect();
-        self.posterior_active(&active)
+        self.block_posteriors(0..1, &|_, z| self.scale_raw(x_raw, z))[0]
     }
 
     /// The posteriors of m raw queries (row-major m×d); only the active features are read.
@@ -149,11 +150,9 @@ impl SmoothedBeta {
     pub fn posteriors(&self, xs_raw: &[f64]) -> Vec<Posterior> {
         let d = self.d();
         assert_eq!(xs_raw.len() % d, 0, "queries must be m rows of d values");
-        let active: Vec<f64> = xs_raw
-            .chunks_exact(d)
-            .flat_map(|row| self.active.iter().map(move |&j| row[j]))
-            .collect();
-        self.posteriors_of(&active, xs_raw.len() / d)
+        self.posteriors_of(xs_raw.len() / d, |q, z| {
+            self.scale_raw(&xs_raw[q * d..(q + 1) * d], z)
+        })
     }
 
     /// The active features: `w_j > 0` (and nonzero spread when standardised), increasing.
@@ -172,7 +171,7 @@ impl SmoothedBeta {
             self.active.len(),
             "query length must equal the number of active features"
         );
-        self.block_posteriors(x_active_raw, 1)[0]
+        self.block_posteriors(0..1, &|_, z| self.scale_active(x_active_raw, z))[0]
     }
 
     /// The posteriors of m queries given as active-feature values (row-major m×|active|).
@@ -186,38 +185,40 @@ impl SmoothedBeta {
         let a = self.active.len();
         let m = xs.len().checked_div(a).unwrap_or(0);
         assert_eq!(m * a, xs.len(), "queries must be m rows of |active| values");
-        self.posteriors_of(xs, m)
+        self.posteriors_of(m, |q, z| self.scale_active(&xs[q * a..(q + 1) * a], z))
     }
 
-    /// The posteriors of `m` active-feature queries, in parallel over fixed blocks.
-    fn posteriors_of(&self, xs: &[f64], m: usize) -> Vec<Posterior> {
-        let a = self.active.len();
+    /// The posteriors of queries 0..m, in parallel over fixed blocks; `scale_row(q, z)` writes
+    /// query q in scaled active coordinates to z (each block reads only its own rows).
+    fn posteriors_of(
+        &self,
+        m: usize,
+        scale_row: impl Fn(usize, &mut [f64]) + Sync,
+    ) -> Vec<Posterior> {
         (0..m.div_ceil(QUERY_BLOCK))
             .into_par_iter()
             .flat_map_iter(|b| {
-                let (start, end) = (b * QUERY_BLOCK, ((b + 1) * QUERY_BLOCK).min(m));
-                self.block_posteriors(&xs[start * a..end * a], end - start)
+                self.block_posteriors(b * QUERY_BLOCK..((b + 1) * QUERY_BLOCK).min(m), &scale_row)
             })
             .collect()
     }
 
-    /// The posteriors of `count` active-feature queries (row-major count×|active|).
-    fn block_posteriors(&self, xs: &[f64], count: usize) -> Vec<Posterior> {
+    /// The posteriors of the queries `rows`, scaled by `scale_row` as in
+    /// [`SmoothedBeta::posteriors_of`].
+    fn block_posteriors(
+        &self,
+        rows: Range<usize>,
+        scale_row: &impl Fn(usize, &mut [f64]),
+    ) -> Vec<Posterior> {
         let a = self.active.len();
-        let mut scaled = vec![0.0; xs.len()];
+        let mut scaled = vec![0.0; rows.len() * a];
         if a > 0 {
-            for (z, x) in scaled.chunks_exact_mut(a).zip(xs.chunks_exact(a)) {
-                self.scale_active(x, z);
+            for (z, q) in scaled.chunks_exact_mut(a).zip(rows.clone()) {
+                scale_row(q, z);
             }
         }
-        let mut sums = vec![(0.0, 0.0); count];
-        kernel_sums(
-            &self.points,
-            &scaled,
-            &self.data.successes,
-            &self.data.failures,
-            &mut sums,
-        );
+        let mut sums = vec![(0.0, 0.0); rows.len()];
+        kernel_sums(&self.points, &scaled, &mut sums);
         sums.iter()
             .map(|&(ks, ku)| Posterior::new(self.prior.alpha + ks, self.prior.beta + ku))
             .collect()
@@ -250,12 +251,12 @@ impl SmoothedBeta {
     /// Adds one trial outcome at raw features `x_raw` (O(d) amortised; the weights stay).
     pub fn add(&mut self, x_raw: &[f64], successes: f64, failures: f64) -> Result<()> {
         self.data.push(x_raw, successes, failures)?;
-        if self.points.norms.is_empty() {
+        if self.points.len() == 0 {
             self.centre = self.active.iter().map(|&j| x_raw[j]).collect();
         }
         let mut z = vec![0.0; self.active.len()];
         self.scale_raw(x_raw, &mut z);
-        self.points.push(&z);
+        self.points.push(&z, successes, failures);
         Ok(())
     }
 

@@ -1,0 +1,451 @@
+//! Kernel sums of posterior queries: expanded distances through a table-driven base-2 exponential, on an AVX-512 path and a portable path that give the same bits.
+//!
+//! The stored coordinates are scaled so that the kernel is `2^(T/16)` with `T = −‖q − z‖²`
+//! ([`coordinate_scale`]): the factors ½ and log2(e) of `exp(−½ d²)` cost nothing per pair.
+//! Rounding `T` to an integer k splits `2^(T/16)` into `2^⌊k/16⌋` (exact scaling),
+//! `2^((k mod 16)/16)` (a 16-entry table, one permute on AVX-512) and `2^((T − k)/16)` with
+//! `|T − k| ≤ ½`, where a degree-6 polynomial is accurate to 8e-18. Per pair this is 12
+//! multiply-adds of distance (12 active features), 6 of polynomial and five other operations,
+//! against 16 for the degree-11 exponential of the fit's kernel.
+//!
+//! Every operation of both paths is a correctly rounded IEEE operation (fused multiply-add,
+//! multiply, add, min, max, scaling by a power of two) in the same order, so the portable path
+//! reproduces the AVX-512 bits exactly and a machine without AVX-512 gets the same numbers.
+
+use std::f64::consts::LOG2_E;
+
+/// Points per block: eight vectors of eight f64.
+const BLOCK: usize = 64;
+/// f64 values per 512-bit vector.
+const WIDTH: usize = 8;
+/// Vectors per block.
+const VECTORS: usize = BLOCK / WIDTH;
+
+/// `‖q − z‖² = UNITS · Σ w (x − y)²` for coordinates scaled by [`coordinate_scale`]:
+/// `16 · log2(e) · ½`, so that `exp(−½ Σ w (x − y)²) = 2^(−‖q − z‖² / 16)`.
+const UNITS: f64 = 8.0 * LOG2_E;
+
+/// `2^(j/16)` for j = 0..15, correctly rounded.
+const TABLE: [f64; 16] = [
+    1.0,
+    1.044_273_782_427_413_8,
+    1.090_507_732_665_257_7,
+    1.138_788_634_756_691_6,
+    1.189_207_115_002_721,
+    1.241_857_812_073_484,
+    1.296_839_554_651_009_6,
+    1.354_255_546_936_892_7,
+    std::f64::consts::SQRT_2,
+    1.476_826_145_939_499_3,
+    1.542_210_825_407_940_7,
+    1.610_490_331_949_254_3,
+    1.681_792_830_507_429,
+    1.756_252_160_373_299_5,
+    1.834_008_086_409_342_4,
+    1.915_206_561_397_147_4,
+];
+
+/// `2^(r/16)` for `|r| ≤ ½`: coefficients of r^0..r^6 of the Chebyshev interpolant of degree
+/// 6 (worst relative error 7.8e-18 with these rounded coefficients, below an ulp).
+const POLY: [f64; 7] = [
+    1.0,
+    4.332_169_878_499_668e-2,
+    9.383_847_928_089_877e-4,
+    1.355_080_777_639_003_2e-5,
+    1.467_610_032_123_669_7e-7,
+    1.271_612_054_385_112_7e-9,
+    9.181_354_192_172_116e-12,
+];
+
+/// 1.5·2^52: adding it rounds a value of magnitude below 2^51 to an integer held in the low
+/// mantissa bits.
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+
+/// Lowest `T` kept: the kernel there is `2^−1100`, which the scaling rounds to exactly 0, so
+/// farther points contribute exactly nothing and no operation sees an infinity.
+const LOWEST: f64 = -16.0 * 1100.0;
+
+/// The factor of stored and query coordinates for kernel weight `w`: `√(UNITS · w)`.
+pub(crate) fn coordinate_scale(w: f64) -> f64 {
+    (UNITS * w).sqrt()
+}
+
+/// One value per point of a block, on its own cache lines, so that every vector load of the
+/// block loop is aligned (a load that straddles two lines costs two).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct Strip([f64; BLOCK]);
+
+impl Strip {
+    const ZERO: Strip = Strip([0.0; BLOCK]);
+}
+
+/// Training points in scaled coordinates ([`coordinate_scale`]) with their trial counts, in
+/// blocks of [`BLOCK`] points: per block one [`Strip`] per feature, then the squared norms
+/// `‖z‖²`, the successes and the failures, contiguous. The last block is padded with points of
+/// no trials (all zero), which add nothing to any sum.
+#[derive(Debug, Clone)]
+pub(crate) struct ScaledColumns {
+    features: usize,
+    len: usize,
+    strips: Vec<Strip>,
+}
+
+/// One block of [`ScaledColumns`].
+struct Block<'a> {
+    columns: &'a [Strip],
+    norms: &'a Strip,
+    s: &'a Strip,
+    u: &'a Strip,
+}
+
+impl ScaledColumns {
+    /// No points over `features` columns.
+    pub(crate) fn empty(features: usize) -> Self {
+        Self {
+            features,
+            len: 0,
+            strips: Vec::new(),
+        }
+    }
+
+    /// Number of points.
+    pub(crate) fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Strips per block: the features, the norms and the two counts.
+    fn stride(&self) -> usize {
+        self.features + 3
+    }
+
+    /// Appends the point `z` (one value per feature) with its successes and failures.
+    pub(crate) fn push(&mut self, z: &[f64], successes: f64, failures: f64) {
+        let lane = self.len % BLOCK;
+        if lane == 0 {
+            let stride = self.stride();
+            self.strips.resize(self.strips.len() + stride, Strip::ZERO);
+        }
+        let start = self.strips.len() - self.stride();
+        let block = &mut self.strips[start..];
+        for (strip, &v) in block.iter_mut().zip(z) {
+            strip.0[lane] = v;
+        }
+        let counts = &mut block[self.features..];
+        counts[0].0[lane] = z.iter().map(|v| v * v).sum();
+        counts[1].0[lane] = successes;
+        counts[2].0[lane] = failures;
+        self.len += 1;
+    }
+
+    /// The blocks in order.
+    fn blocks(&self) -> impl Iterator<Item = Block<'_>> {
+        self.strips.chunks_exact(self.stride()).map(|block| {
+            let (columns, counts) = block.split_at(self.features);
+            Block {
+                columns,
+                norms: &counts[0],
+                s: &counts[1],
+                u: &counts[2],
+            }
+        })
+    }
+}
+
+/// Per-lane partial sums of one query, `Σ K s` and `Σ K u`.
+#[derive(Clone)]
+struct Lanes {
+    s: Strip,
+    u: Strip,
+}
+
+/// A query in the form the block loop uses: `2q` per column and `−‖q‖²`.
+struct Query<'a> {
+    twice: &'a [f64],
+    neg_norm: f64,
+}
+
+/// For every scaled query (rows of `queries`, one value per feature of `points`), the sums
+/// `(Σ_j K_j s_j, Σ_j K_j u_j)` over the points' successes s and failures u, with
+/// `K_j = 2^(−max(0, ‖q‖² + ‖z_j‖² − 2 q·z_j)/16)`, the kernel against every point, written
+/// to `sums`, without storing kernel values. The expanded distance costs one fused
+/// multiply-add per feature; its rounding is that of the norms, small when the points are
+/// centred. Each block of points serves all the queries while it is in the L1 cache (the
+/// columns of all points are not). Per query the sums run lane-wise over the blocks in order,
+/// then over the lanes, so a query's result depends on nothing but itself and the points.
+pub(crate) fn kernel_sums(points: &ScaledColumns, queries: &[f64], sums: &mut [(f64, f64)]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        #[allow(unsafe_code)]
+        // SAFETY: the CPU has AVX-512F, the only target feature the function enables.
+        unsafe {
+            avx512::kernel_sums(points, queries, sums)
+        };
+        return;
+    }
+    sums_over_blocks(points, queries, sums, portable_block);
+}
+
+/// The block loop of [`kernel_sums`], with `accumulate` adding one block's kernel sums of one
+/// query into its lanes.
+#[inline(always)]
+fn sums_over_blocks(
+    points: &ScaledColumns,
+    queries: &[f64],
+    sums: &mut [(f64, f64)],
+    accumulate: impl Fn(&Block, &Query, &mut Lanes),
+) {
+    let a = points.features;
+    let twice: Vec<f64> = queries.iter().map(|v| 2.0 * v).collect();
+    let prepared: Vec<Query> = (0..sums.len())
+        .map(|q| Query {
+            twice: &twice[q * a..(q + 1) * a],
+            neg_norm: -queries[q * a..(q + 1) * a]
+                .iter()
+                .map(|v| v * v)
+                .sum::<f64>(),
+        })
+        .collect();
+    let mut lanes = vec![
+        Lanes {
+            s: Strip::ZERO,
+            u: Strip::ZERO,
+        };
+        sums.len()
+    ];
+    for block in points.blocks() {
+        for (query, lane) in prepared.iter().zip(&mut lanes) {
+            accumulate(&block, query, lane);
+        }
+    }
+    for (lane, out) in lanes.iter().zip(sums.iter_mut()) {
+        *out = (lane.s.0.iter().sum(), lane.u.0.iter().sum());
+    }
+}
+
+/// The portable block step: the same operations as [`avx512::accumulate_block`], lane by lane.
+#[inline(always)]
+fn portable_block(block: &Block, query: &Query, lanes: &mut Lanes) {
+    let mut acc = [0.0_f64; BLOCK];
+    for (v, &norm) in acc.iter_mut().zip(&block.norms.0) {
+        *v = query.neg_norm - norm;
+    }
+    for (column, &m) in block.columns.iter().zip(query.twice) {
+        for (v, &c) in acc.iter_mut().zip(&column.0) {
+            *v = c.mul_add(m, *v);
+        }
+    }
+    for (l, &t) in acc.iter().enumerate() {
+        let k = kernel_of_neg_distance(t);
+        lanes.s.0[l] = k.mul_add(block.s.0[l], lanes.s.0[l]);
+        lanes.u.0[l] = k.mul_add(block.u.0[l], lanes.u.0[l]);
+    }
+}
+
+/// `2^(min(t, 0)/16)` as [`avx512::kernel_of_neg_distance`] computes it.
+#[inline(always)]
+#[expect(
+    clippy::manual_clamp,
+    reason = "clamp keeps a NaN; min, like `_mm512_min_pd(t, 0)`, returns 0 for it"
+)]
+fn kernel_of_neg_distance(t: f64) -> f64 {
+    let t = t.min(0.0).max(LOWEST);
+    let shifted = t + ROUND_MAGIC;
+    let k = shifted - ROUND_MAGIC;
+    let r = t - k;
+    let p = POLY[..6]
+        .iter()
+        .rev()
+        .fold(POLY[6], |p, &c| p.mul_add(r, c));
+    let value = TABLE[(shifted.to_bits() & 15) as usize] * p;
+    scale_by_power_of_two(value, (k * 0.0625).floor())
+}
+
+/// `value · 2^e` correctly rounded (what `vscalefpd` computes) for an integral
+/// `e ∈ [−1100, 0]` and a normal `value`: one exact scaling to a normal number, then, when the
+/// result is subnormal, one rounding multiplication.
+#[inline(always)]
+fn scale_by_power_of_two(value: f64, e: f64) -> f64 {
+    let power = |e: i64| f64::from_bits(((e + 1023) as u64) << 52);
+    let e = e as i64;
+    if e >= -1022 {
+        value * power(e)
+    } else {
+        value * power(e + 600) * power(-600)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    //! The AVX-512F path of [`super::kernel_sums`].
+
+    use std::arch::x86_64::{
+        __m512d, _mm512_add_pd, _mm512_castpd_si512, _mm512_fmadd_pd, _mm512_max_pd, _mm512_min_pd,
+        _mm512_mul_pd, _mm512_permutex2var_pd, _mm512_scalef_pd, _mm512_set1_pd, _mm512_setzero_pd,
+        _mm512_sub_pd,
+    };
+
+    use super::{
+        Block, LOWEST, Lanes, POLY, Query, ROUND_MAGIC, ScaledColumns, Strip, TABLE, VECTORS,
+        WIDTH, sums_over_blocks,
+    };
+
+    /// [`super::kernel_sums`] with every block step on 512-bit vectors.
+    #[target_feature(enable = "avx512f")]
+    pub(super) fn kernel_sums(points: &ScaledColumns, queries: &[f64], sums: &mut [(f64, f64)]) {
+        sums_over_blocks(points, queries, sums, |b, q, l| accumulate_block(b, q, l));
+    }
+
+    /// The eight vectors of a strip.
+    #[inline(always)]
+    fn vectors(strip: &Strip) -> [__m512d; VECTORS] {
+        let (chunks, _) = strip.0.as_chunks::<WIDTH>();
+        std::array::from_fn(|v| bytemuck::cast(chunks[v]))
+    }
+
+    /// Writes eight vectors back to a strip.
+    #[inline(always)]
+    fn store(strip: &mut Strip, vectors: &[__m512d; VECTORS]) {
+        let (chunks, _) = strip.0.as_chunks_mut::<WIDTH>();
+        for (chunk, &v) in chunks.iter_mut().zip(vectors) {
+            *chunk = bytemuck::cast(v);
+        }
+    }
+
+    /// Adds one block's kernel sums of one query into its lanes.
+    #[target_feature(enable = "avx512f")]
+    fn accumulate_block(block: &Block, query: &Query, lanes: &mut Lanes) {
+        let neg_norm = _mm512_set1_pd(query.neg_norm);
+        let mut acc = vectors(block.norms).map(|norm| _mm512_sub_pd(neg_norm, norm));
+        for (column, &m) in block.columns.iter().zip(query.twice) {
+            let m = _mm512_set1_pd(m);
+            for (a, c) in acc.iter_mut().zip(vectors(column)) {
+                *a = _mm512_fmadd_pd(c, m, *a);
+            }
+        }
+        let kernel = kernel_of_neg_distance(acc);
+        let (s, u) = (vectors(block.s), vectors(block.u));
+        let (mut ls, mut lu) = (vectors(&lanes.s), vectors(&lanes.u));
+        for v in 0..VECTORS {
+            ls[v] = _mm512_fmadd_pd(kernel[v], s[v], ls[v]);
+            lu[v] = _mm512_fmadd_pd(kernel[v], u[v], lu[v]);
+        }
+        store(&mut lanes.s, &ls);
+        store(&mut lanes.u, &lu);
+    }
+
+    /// `2^(min(t, 0)/16)` lane-wise: the operations of [`super::kernel_of_neg_distance`], each
+    /// step over all the vectors of a block so that their dependency chains interleave.
+    #[target_feature(enable = "avx512f")]
+    fn kernel_of_neg_distance(t: [__m512d; VECTORS]) -> [__m512d; VECTORS] {
+        let (table_low, table_high): (__m512d, __m512d) = (
+            bytemuck::cast::<[f64; WIDTH], _>(TABLE[..WIDTH].try_into().expect("8 entries")),
+            bytemuck::cast::<[f64; WIDTH], _>(TABLE[WIDTH..].try_into().expect("8 entries")),
+        );
+        let (zero, lowest) = (_mm512_setzero_pd(), _mm512_set1_pd(LOWEST));
+        let magic = _mm512_set1_pd(ROUND_MAGIC);
+        let t = t.map(|t| _mm512_max_pd(_mm512_min_pd(t, zero), lowest));
+        let shifted = t.map(|t| _mm512_add_pd(t, magic));
+        let k = shifted.map(|s| _mm512_sub_pd(s, magic));
+        let r: [__m512d; VECTORS] = std::array::from_fn(|v| _mm512_sub_pd(t[v], k[v]));
+        let mut p = [_mm512_set1_pd(POLY[6]); VECTORS];
+        for &c in POLY[..6].iter().rev() {
+            let c = _mm512_set1_pd(c);
+            for (p, &r) in p.iter_mut().zip(&r) {
+                *p = _mm512_fmadd_pd(*p, r, c);
+            }
+        }
+        let sixteenth = _mm512_set1_pd(0.0625);
+        std::array::from_fn(|v| {
+            // The low four bits of `shifted` are k mod 16; bit 3 picks the table's high half.
+            let index = _mm512_castpd_si512(shifted[v]);
+            let entry = _mm512_permutex2var_pd(table_low, index, table_high);
+            let value = _mm512_mul_pd(entry, p[v]);
+            _mm512_scalef_pd(value, _mm512_mul_pd(k[v], sixteenth))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points and counts of `n` points over `a` features, spread over a few kernel widths.
+    /// Also returns the rows, successes and failures it holds.
+    fn points(n: usize, a: usize) -> (ScaledColumns, Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
+        let rows: Vec<Vec<f64>> = (0..n)
+            .map(|j| {
+                (0..a)
+                    .map(|k| ((j * (k + 3)) % 17) as f64 * 0.4 - 3.2)
+                    .collect()
+            })
+            .collect();
+        let s: Vec<f64> = (0..n).map(|j| (j % 3) as f64).collect();
+        let u: Vec<f64> = (0..n).map(|j| (j % 2) as f64).collect();
+        let mut points = ScaledColumns::empty(a);
+        for ((z, &s), &u) in rows.iter().zip(&s).zip(&u) {
+            points.push(z, s, u);
+        }
+        assert_eq!(points.len(), n);
+        (points, rows, s, u)
+    }
+
+    #[test]
+    fn base_two_kernel_matches_libm() {
+        let mut worst: f64 = 0.0;
+        let mut t: f64 = 0.0;
+        while t > -16.0 * 1000.0 {
+            let exact = (t / 16.0).exp2();
+            worst = worst.max((kernel_of_neg_distance(t) - exact).abs() / exact);
+            t -= 0.0731;
+        }
+        assert!(worst < 1e-15, "worst relative error {worst}");
+        assert_eq!(kernel_of_neg_distance(0.0), 1.0);
+        assert_eq!(kernel_of_neg_distance(3.0), 1.0);
+        assert_eq!(kernel_of_neg_distance(-16.0), 0.5);
+        assert_eq!(kernel_of_neg_distance(-16.0 * 1200.0), 0.0);
+        assert_eq!(kernel_of_neg_distance(f64::NEG_INFINITY), 0.0);
+        // Subnormal results are rounded once, like the vector scaling.
+        let tiny = kernel_of_neg_distance(-16.0 * 1050.0);
+        assert!(tiny > 0.0 && tiny < f64::MIN_POSITIVE);
+        assert_eq!(tiny, 2f64.powi(-1050));
+    }
+
+    #[test]
+    fn kernel_sums_agree_with_the_direct_kernel() {
+        let (n, a) = (2 * BLOCK + 7, 3);
+        let (points, rows, s, u) = points(n, a);
+        let queries = [0.3, -0.2, 1.1, -0.5, 0.0, 0.4];
+        let mut sums = [(0.0, 0.0); 2];
+        kernel_sums(&points, &queries, &mut sums);
+        for (q, &(ks, ku)) in queries.chunks_exact(a).zip(&sums) {
+            let (mut es, mut eu) = (0.0, 0.0);
+            for j in 0..n {
+                let d2: f64 = (0..a).map(|k| (q[k] - rows[j][k]).powi(2)).sum();
+                let k = (-d2 / 16.0).exp2();
+                es += k * s[j];
+                eu += k * u[j];
+            }
+            assert!((ks - es).abs() < 1e-12 * es && (ku - eu).abs() < 1e-12 * eu);
+        }
+        // One query alone gets the same bits as within a block.
+        let mut alone = [(0.0, 0.0)];
+        kernel_sums(&points, &queries[a..], &mut alone);
+        assert_eq!(alone[0], sums[1]);
+    }
+
+    #[test]
+    fn the_portable_path_gives_the_bits_of_the_dispatched_one() {
+        for (n, a) in [(5, 2), (BLOCK, 12), (3 * BLOCK + 17, 12), (200, 1)] {
+            let (points, ..) = points(n, a);
+            let queries: Vec<f64> = (0..7 * a)
+                .map(|i| ((i * 7919) % 23) as f64 * 0.3 - 3.0)
+                .collect();
+            let mut dispatched = vec![(0.0, 0.0); 7];
+            kernel_sums(&points, &queries, &mut dispatched);
+            let mut portable = vec![(0.0, 0.0); 7];
+            sums_over_blocks(&points, &queries, &mut portable, portable_block);
+            assert_eq!(dispatched, portable, "n = {n}, a = {a}");
+        }
+    }
+}
