@@ -116,6 +116,9 @@ impl Evaluation {
 pub struct BatterySpec {
     /// The afford version: a new version may simulate differently.
     pub afford_version: String,
+    /// A fingerprint of the code that simulates, renders and describes the scenes (see
+    /// `build.rs`): a change to it makes another battery, even at the same version.
+    pub simulation_code: String,
     /// Objects, poses, candidates, truth samples, seed.
     pub battery: BatteryConfig,
     /// The candidate rule of the agent.
@@ -495,6 +498,14 @@ mod tests {
         assert_ne!(other.key().unwrap().0, key);
         let mut other = tiny_spec();
         other.battery.truth_samples = 4;
+        assert_ne!(other.key().unwrap().0, key);
+        // Other simulation code at the same version makes another battery.
+        assert_ne!(
+            spec.simulation_code, "unknown",
+            "the build script found no sources"
+        );
+        let mut other = tiny_spec();
+        other.simulation_code.push('x');
         assert_ne!(other.key().unwrap().0, key);
     }
 

@@ -334,6 +334,7 @@ impl CompareConfig {
     pub fn battery_spec(&self) -> BatterySpec {
         BatterySpec {
             afford_version: env!("CARGO_PKG_VERSION").to_string(),
+            simulation_code: env!("AFFORD_SIMULATION_FINGERPRINT").to_string(),
             battery: self.battery.clone(),
             candidates: self.explore.candidates,
             env: EnvConfig {
