@@ -7,7 +7,7 @@
 //! the first trial (with `record: None`), after every replayed trial of a resumed run
 //! (`replayed: true`), and after every new trial, each time with the explorer itself, so a
 //! caller can evaluate [`Explorer::model`] at checkpoints. Progress goes to the given
-//! `indicatif` bar (pass `ProgressBar::hidden()` for none).
+//! `indicatif` [`Bars`] (`Bars::single(&ProgressBar::hidden())` for none).
 //!
 //! Resume: the log is read back, a last line without its newline (a kill mid-write) is dropped
 //! with a warning and cut from the file, every complete line must parse and must be the next
@@ -83,12 +83,32 @@ pub fn run(
     dir: &Path,
     config: &ExplorerConfig,
     resume: bool,
-    progress: &ProgressBar,
+    bars: Bars,
     observer: &mut dyn FnMut(&Checkpoint<GraspWorld>) -> Result<()>,
 ) -> Result<ExploreSummary> {
     config.check()?;
     let world = GraspWorld::new(config.env.clone())?;
-    run_with_world(dir, config, world, resume, progress, observer)
+    run_with_world(dir, config, world, resume, bars, observer)
+}
+
+/// Where a run shows itself on standard error.
+#[derive(Clone, Copy)]
+pub struct Bars<'a> {
+    /// Set to this run's trial count and advanced per trial.
+    pub trials: &'a ProgressBar,
+    /// The bar on screen, hidden while a warning prints so that the two do not interleave
+    /// (a caller that counts trials on its own bar passes a hidden `trials` and its own bar).
+    pub screen: &'a ProgressBar,
+}
+
+impl<'a> Bars<'a> {
+    /// One bar for both.
+    pub fn single(bar: &'a ProgressBar) -> Self {
+        Self {
+            trials: bar,
+            screen: bar,
+        }
+    }
 }
 
 /// Runs (or resumes) an explorer of `world` in `dir` (see the module documentation).
@@ -97,9 +117,10 @@ pub fn run_with_world<W: World>(
     config: &ExplorerConfig,
     world: W,
     resume: bool,
-    progress: &ProgressBar,
+    bars: Bars,
     observer: &mut dyn FnMut(&Checkpoint<W>) -> Result<()>,
 ) -> Result<ExploreSummary> {
+    let progress = bars.trials;
     config.check()?;
     let folder = RunFolder::open(dir, COMMAND, config, resume)?;
     let log_path = folder.path(TRIALS_FILE);
@@ -110,7 +131,8 @@ pub fn run_with_world<W: World>(
     };
     for warning in &warnings {
         #[allow(clippy::print_stderr)]
-        progress.suspend(|| eprintln!("afford: warning: {warning}"));
+        bars.screen
+            .suspend(|| eprintln!("afford: warning: {warning}"));
     }
     if logged.len() > config.trials {
         bail!(
@@ -356,7 +378,7 @@ mod tests {
             &config(),
             world.take().unwrap(),
             resume,
-            &ProgressBar::hidden(),
+            Bars::single(&ProgressBar::hidden()),
             &mut |c: &Checkpoint<Counting>| {
                 checkpoints += 1;
                 grasps = c.explorer.world().grasps;
@@ -444,7 +466,7 @@ mod tests {
             &config(),
             world(),
             false,
-            &ProgressBar::hidden(),
+            Bars::single(&ProgressBar::hidden()),
             &mut |_: &Checkpoint<Counting>| Ok(()),
         );
         assert!(again.is_err());

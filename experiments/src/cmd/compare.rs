@@ -377,7 +377,10 @@ fn run_one(
         dir,
         &explorer_config,
         true,
-        &ProgressBar::hidden(),
+        explore_run::Bars {
+            trials: &ProgressBar::hidden(),
+            screen: progress,
+        },
         &mut observe,
     )?;
     sort_rows(&mut rows, &[name]);

@@ -73,7 +73,13 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         explore_run::progress_bar(config.trials)
     };
-    let result = explore_run::run(&out, &config, args.resume, &bar, &mut |_| Ok(()));
+    let result = explore_run::run(
+        &out,
+        &config,
+        args.resume,
+        explore_run::Bars::single(&bar),
+        &mut |_| Ok(()),
+    );
     bar.finish_and_clear();
     print_json(&result?)
 }
