@@ -21,13 +21,13 @@
 //! every random start comes from a given seed, so results do not depend on the thread count.
 //! Exponentials use a branch-free polynomial that vectorises (libm's does not), accurate to a
 //! few ulps; the kernel runs on `√w`-scaled columns, which differs from the textbook sum only
-//! by rounding. Queries expand the squared distance as `‖q‖² + ‖z‖² − 2 q·z` over training
-//! points centred at the first one (one multiply-add per feature), in coordinates scaled so that
-//! the kernel is a power of two (`2^(−‖q − z‖²/16)`: a 16-entry table and a degree-6 polynomial,
-//! on AVX-512 when the CPU has it and in portable code of the same bits otherwise), serve blocks
-//! of 16 queries from each cached block of training points, and never store kernel values. Sums
-//! over points run in fixed lanes (a single running sum would cost one dependent addition per
-//! point).
+//! by rounding. Queries sum squared differences over training points centred at the first one
+//! (a subtraction and a multiply-add per feature, accurate wherever the points lie), in
+//! coordinates scaled so that the kernel is a power of two (`2^(−‖q − z‖²/16)`: a 16-entry
+//! table and a degree-6 polynomial, on AVX-512 when the CPU has it and in portable code of the
+//! same bits otherwise), serve blocks of 16 queries from each cached block of training points,
+//! and never store kernel values. Sums over points run in fixed lanes (a single running sum
+//! would cost one dependent addition per point).
 
 #![warn(missing_docs)]
 

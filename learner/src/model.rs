@@ -38,9 +38,9 @@ pub struct SmoothedBeta {
     /// (`w_j / std_j²` when standardised): see [`coordinate_scale`].
     roots: Vec<f64>,
     /// The raw values of the active features of the first training point (zeros without
-    /// points): distances do not depend on the centre, and the one point always present
-    /// keeps [`SmoothedBeta::add`] equal to a rebuild while centring the data for the
-    /// expanded distances.
+    /// points): distances do not depend on the centre, which keeps the scaled coordinates
+    /// (and their rounding) small when raw features sit far from zero, and the one point
+    /// always present keeps [`SmoothedBeta::add`] equal to a rebuild.
     centre: Vec<f64>,
     /// The training points centred and scaled by the roots, over the active features.
     points: ScaledColumns,

@@ -1,12 +1,13 @@
-//! Kernel sums of posterior queries: expanded distances through a table-driven base-2 exponential, on an AVX-512 path and a portable path that give the same bits.
+//! Kernel sums of posterior queries: squared distances through a table-driven base-2 exponential, on an AVX-512 path and a portable path that give the same bits.
 //!
 //! The stored coordinates are scaled so that the kernel is `2^(T/16)` with `T = −‖q − z‖²`
 //! ([`coordinate_scale`]): the factors ½ and log2(e) of `exp(−½ d²)` cost nothing per pair.
 //! Rounding `T` to an integer k splits `2^(T/16)` into `2^⌊k/16⌋` (exact scaling),
 //! `2^((k mod 16)/16)` (a 16-entry table, one permute on AVX-512) and `2^((T − k)/16)` with
-//! `|T − k| ≤ ½`, where a degree-6 polynomial is accurate to 8e-18. Per pair this is 12
-//! multiply-adds of distance (12 active features), 6 of polynomial and five other operations,
-//! against 16 for the degree-11 exponential of the fit's kernel.
+//! `|T − k| ≤ ½`, where a degree-6 polynomial is accurate to 8e-18. Per pair and feature the
+//! distance costs a subtraction and a multiply-add; the exponential then costs 6 multiply-adds
+//! of polynomial and eight other operations, against about 23 for the degree-11 exponential of
+//! the fit's kernel.
 //!
 //! Every operation of both paths is a correctly rounded IEEE operation (fused multiply-add,
 //! multiply, add, min, max, scaling by a power of two) in the same order, so the portable path
@@ -81,8 +82,8 @@ impl Strip {
 }
 
 /// Training points in scaled coordinates ([`coordinate_scale`]) with their trial counts, in
-/// blocks of [`BLOCK`] points: per block one [`Strip`] per feature, then the squared norms
-/// `‖z‖²`, the successes and the failures, contiguous. The last block is padded with points of
+/// blocks of [`BLOCK`] points: per block one [`Strip`] per feature, then the successes and the
+/// failures, contiguous. The last block is padded with points of
 /// no trials (all zero), which add nothing to any sum.
 #[derive(Debug, Clone)]
 pub(crate) struct ScaledColumns {
@@ -94,7 +95,6 @@ pub(crate) struct ScaledColumns {
 /// One block of [`ScaledColumns`].
 struct Block<'a> {
     columns: &'a [Strip],
-    norms: &'a Strip,
     s: &'a Strip,
     u: &'a Strip,
 }
@@ -114,9 +114,9 @@ impl ScaledColumns {
         self.len
     }
 
-    /// Strips per block: the features, the norms and the two counts.
+    /// Strips per block: the features and the two counts.
     fn stride(&self) -> usize {
-        self.features + 3
+        self.features + 2
     }
 
     /// Appends the point `z` (one value per feature) with its successes and failures.
@@ -132,9 +132,8 @@ impl ScaledColumns {
             strip.0[lane] = v;
         }
         let counts = &mut block[self.features..];
-        counts[0].0[lane] = z.iter().map(|v| v * v).sum();
-        counts[1].0[lane] = successes;
-        counts[2].0[lane] = failures;
+        counts[0].0[lane] = successes;
+        counts[1].0[lane] = failures;
         self.len += 1;
     }
 
@@ -144,9 +143,8 @@ impl ScaledColumns {
             let (columns, counts) = block.split_at(self.features);
             Block {
                 columns,
-                norms: &counts[0],
-                s: &counts[1],
-                u: &counts[2],
+                s: &counts[0],
+                u: &counts[1],
             }
         })
     }
@@ -159,20 +157,16 @@ struct Lanes {
     u: Strip,
 }
 
-/// A query in the form the block loop uses: `2q` per column and `−‖q‖²`.
-struct Query<'a> {
-    twice: &'a [f64],
-    neg_norm: f64,
-}
-
 /// For every scaled query (rows of `queries`, one value per feature of `points`), the sums
 /// `(Σ_j K_j s_j, Σ_j K_j u_j)` over the points' successes s and failures u, with
-/// `K_j = 2^(−max(0, ‖q‖² + ‖z_j‖² − 2 q·z_j)/16)`, the kernel against every point, written
-/// to `sums`, without storing kernel values. The expanded distance costs one fused
-/// multiply-add per feature; its rounding is that of the norms, small when the points are
-/// centred. Each block of points serves all the queries while it is in the L1 cache (the
-/// columns of all points are not). Per query the sums run lane-wise over the blocks in order,
-/// then over the lanes, so a query's result depends on nothing but itself and the points.
+/// `K_j = 2^(−‖q − z_j‖²/16)`, the kernel against every point, written to `sums`, without
+/// storing kernel values. Each difference is squared and summed in feature order by one fused
+/// multiply-add, so the distance is as accurate as the coordinates wherever the points lie
+/// (the expanded `‖q‖² + ‖z‖² − 2 q·z` would lose `‖z‖²·ε` to cancellation, much of a small
+/// distance far from the origin). Each block of points serves all the queries while it is in
+/// the L1 cache (the columns of all points are not). Per query the sums run lane-wise over the
+/// blocks in order, then over the lanes, so a query's result depends on nothing but itself and
+/// the points.
 pub(crate) fn kernel_sums(points: &ScaledColumns, queries: &[f64], sums: &mut [(f64, f64)]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx512f") {
@@ -193,19 +187,9 @@ fn sums_over_blocks(
     points: &ScaledColumns,
     queries: &[f64],
     sums: &mut [(f64, f64)],
-    accumulate: impl Fn(&Block, &Query, &mut Lanes),
+    accumulate: impl Fn(&Block, &[f64], &mut Lanes),
 ) {
     let a = points.features;
-    let twice: Vec<f64> = queries.iter().map(|v| 2.0 * v).collect();
-    let prepared: Vec<Query> = (0..sums.len())
-        .map(|q| Query {
-            twice: &twice[q * a..(q + 1) * a],
-            neg_norm: -queries[q * a..(q + 1) * a]
-                .iter()
-                .map(|v| v * v)
-                .sum::<f64>(),
-        })
-        .collect();
     let mut lanes = vec![
         Lanes {
             s: Strip::ZERO,
@@ -214,8 +198,8 @@ fn sums_over_blocks(
         sums.len()
     ];
     for block in points.blocks() {
-        for (query, lane) in prepared.iter().zip(&mut lanes) {
-            accumulate(&block, query, lane);
+        for (q, lane) in lanes.iter_mut().enumerate() {
+            accumulate(&block, &queries[q * a..(q + 1) * a], lane);
         }
     }
     for (lane, out) in lanes.iter().zip(sums.iter_mut()) {
@@ -225,14 +209,13 @@ fn sums_over_blocks(
 
 /// The portable block step: the same operations as [`avx512::accumulate_block`], lane by lane.
 #[inline(always)]
-fn portable_block(block: &Block, query: &Query, lanes: &mut Lanes) {
+fn portable_block(block: &Block, query: &[f64], lanes: &mut Lanes) {
+    // −‖q − z‖², accumulated as −(t·t) + acc.
     let mut acc = [0.0_f64; BLOCK];
-    for (v, &norm) in acc.iter_mut().zip(&block.norms.0) {
-        *v = query.neg_norm - norm;
-    }
-    for (column, &m) in block.columns.iter().zip(query.twice) {
+    for (column, &q) in block.columns.iter().zip(query) {
         for (v, &c) in acc.iter_mut().zip(&column.0) {
-            *v = c.mul_add(m, *v);
+            let t = c - q;
+            *v = (-t).mul_add(t, *v);
         }
     }
     for (l, &t) in acc.iter().enumerate() {
@@ -280,14 +263,14 @@ mod avx512 {
     //! The AVX-512F path of [`super::kernel_sums`].
 
     use std::arch::x86_64::{
-        __m512d, _mm512_add_pd, _mm512_castpd_si512, _mm512_fmadd_pd, _mm512_max_pd, _mm512_min_pd,
-        _mm512_mul_pd, _mm512_permutex2var_pd, _mm512_scalef_pd, _mm512_set1_pd, _mm512_setzero_pd,
-        _mm512_sub_pd,
+        __m512d, _mm512_add_pd, _mm512_castpd_si512, _mm512_fmadd_pd, _mm512_fnmadd_pd,
+        _mm512_max_pd, _mm512_min_pd, _mm512_mul_pd, _mm512_permutex2var_pd, _mm512_scalef_pd,
+        _mm512_set1_pd, _mm512_setzero_pd, _mm512_sub_pd,
     };
 
     use super::{
-        Block, LOWEST, Lanes, POLY, Query, ROUND_MAGIC, ScaledColumns, Strip, TABLE, VECTORS,
-        WIDTH, sums_over_blocks,
+        Block, LOWEST, Lanes, POLY, ROUND_MAGIC, ScaledColumns, Strip, TABLE, VECTORS, WIDTH,
+        sums_over_blocks,
     };
 
     /// [`super::kernel_sums`] with every block step on 512-bit vectors.
@@ -314,13 +297,13 @@ mod avx512 {
 
     /// Adds one block's kernel sums of one query into its lanes.
     #[target_feature(enable = "avx512f")]
-    fn accumulate_block(block: &Block, query: &Query, lanes: &mut Lanes) {
-        let neg_norm = _mm512_set1_pd(query.neg_norm);
-        let mut acc = vectors(block.norms).map(|norm| _mm512_sub_pd(neg_norm, norm));
-        for (column, &m) in block.columns.iter().zip(query.twice) {
-            let m = _mm512_set1_pd(m);
+    fn accumulate_block(block: &Block, query: &[f64], lanes: &mut Lanes) {
+        let mut acc = [_mm512_setzero_pd(); VECTORS];
+        for (column, &q) in block.columns.iter().zip(query) {
+            let q = _mm512_set1_pd(q);
             for (a, c) in acc.iter_mut().zip(vectors(column)) {
-                *a = _mm512_fmadd_pd(c, m, *a);
+                let t = _mm512_sub_pd(c, q);
+                *a = _mm512_fnmadd_pd(t, t, *a);
             }
         }
         let kernel = kernel_of_neg_distance(acc);
@@ -432,6 +415,34 @@ mod tests {
         let mut alone = [(0.0, 0.0)];
         kernel_sums(&points, &queries[a..], &mut alone);
         assert_eq!(alone[0], sums[1]);
+    }
+
+    #[test]
+    fn near_points_far_from_the_origin_keep_their_kernel() {
+        // |z| ≈ 4·10⁴: the expanded ‖q‖² + ‖z‖² − 2 q·z would lose about 10⁻⁷ of T here.
+        let base = [30_000.123, -25_000.7, 10_000.3];
+        let rows: Vec<[f64; 3]> = [0.0, 0.37, 1.41, 2.9]
+            .iter()
+            .map(|&o| [base[0] + o, base[1] - o, base[2] + 0.3 * o])
+            .collect();
+        let mut points = ScaledColumns::empty(3);
+        for z in &rows {
+            points.push(z, 1.0, 0.0);
+        }
+        let query = [base[0] + 0.25, base[1] + 0.1, base[2] - 0.125];
+        let mut sums = [(0.0, 0.0)];
+        kernel_sums(&points, &query, &mut sums);
+        // Differences of nearby values are exact, so this is the kernel to rounding.
+        let exact: f64 = rows
+            .iter()
+            .map(|z| {
+                let d2: f64 = z.iter().zip(&query).map(|(z, q)| (q - z).powi(2)).sum();
+                (-d2 / 16.0).exp2()
+            })
+            .sum();
+        let error = (sums[0].0 - exact).abs() / exact;
+        assert!(error < 1e-14, "relative error {error}");
+        assert_eq!(sums[0].1, 0.0);
     }
 
     #[test]
