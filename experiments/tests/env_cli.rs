@@ -1,31 +1,6 @@
 //! The world's subcommands end to end: objects, render, grasp, truth, and their bad input.
 
-use std::process::{Command, Output};
-
-fn afford(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_afford"))
-        .args(args)
-        .output()
-        .expect("afford runs")
-}
-
-fn stdout_json(out: &Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
-}
-
-fn fails_with(args: &[&str], needle: &str) {
-    let out = afford(args);
-    assert_eq!(out.status.code(), Some(2), "{args:?}");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains(needle), "{args:?}: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(!err.contains("panicked"));
-}
+use afford_tests::{afford, afford_ok, refused, stdout_json};
 
 #[test]
 fn objects_lists_the_catalogue() {
@@ -44,7 +19,7 @@ fn render_grasp_and_truth_show_the_same_scene() {
     let rgb = dir.path().join("ball.png");
     let mask = dir.path().join("mask.png");
     let camera = dir.path().join("camera.json");
-    let out = afford(&[
+    afford_ok(&[
         "render",
         "--object",
         "ball",
@@ -57,11 +32,6 @@ fn render_grasp_and_truth_show_the_same_scene() {
         "--camera",
         camera.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let mask_img = image::open(&mask).unwrap().to_luma8();
     assert_eq!(mask_img.dimensions(), (160, 120));
     let (mut su, mut sv, mut n) = (0u64, 0u64, 0u64);
@@ -110,7 +80,7 @@ fn render_grasp_and_truth_show_the_same_scene() {
     assert_eq!(t["samples"], 16);
     assert!(t["p"].as_f64().unwrap() > 0.5, "{t}");
     let map = dir.path().join("map.png");
-    let out = afford(&[
+    afford_ok(&[
         "truth",
         "--object",
         "ball",
@@ -123,11 +93,6 @@ fn render_grasp_and_truth_show_the_same_scene() {
         "--samples",
         "4",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert_eq!(
         image::open(&map).unwrap().to_rgb8().dimensions(),
         (160, 120)
@@ -142,27 +107,27 @@ fn bad_input_is_one_line_and_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");
     let out = out.to_str().unwrap();
-    fails_with(
+    refused(
         &["render", "--object", "teapot", "--out", out],
-        "salt_shaker",
+        &["salt_shaker"],
     );
-    fails_with(
+    refused(
         &["grasp", "--object", "ball", "--pixel", "160,3"],
-        "160x120",
+        &["160x120"],
     );
-    fails_with(
+    refused(
         &[
             "grasp", "--object", "ball", "--pixel", "3,3", "--noise", "-0.1",
         ],
-        "--noise",
+        &["--noise"],
     );
-    fails_with(
+    refused(
         &["render", "--object", "ball", "--size", "0x10", "--out", out],
-        "1x1",
+        &["1x1"],
     );
     let config = dir.path().join("ENV.toml");
     std::fs::write(&config, "[hand]\nclosing_force = 0.0\n").unwrap();
-    fails_with(
+    refused(
         &[
             "render",
             "--object",
@@ -172,10 +137,10 @@ fn bad_input_is_one_line_and_exit_2() {
             "--out",
             out,
         ],
-        "hand.closing_force",
+        &["hand.closing_force"],
     );
     std::fs::write(&config, "noise = 0.01\nfingers = 5\n").unwrap();
-    fails_with(
+    refused(
         &[
             "render",
             "--object",
@@ -185,7 +150,7 @@ fn bad_input_is_one_line_and_exit_2() {
             "--out",
             out,
         ],
-        "ENV.toml:2:",
+        &["ENV.toml:2:"],
     );
     assert!(
         !std::path::Path::new(out).exists(),

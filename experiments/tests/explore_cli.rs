@@ -4,21 +4,12 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn afford(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_afford"))
-        .args(args)
-        .output()
-        .expect("run afford")
-}
+use afford_tests::{afford, assert_refusal, stderr};
 
 fn explore(out: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["explore", "--quiet", "--out", out.to_str().unwrap()];
     args.extend_from_slice(extra);
     afford(&args)
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 fn read(dir: &Path, name: &str) -> Vec<u8> {
@@ -151,13 +142,11 @@ fn a_run_writes_its_folder_deterministically_and_resumes_exactly() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// `afford explore` into a fresh folder with `args` is refused, and creates no folder.
 fn refused(args: &[&str], expect: &str) {
     let dir = tempfile::tempdir().unwrap();
     let out = explore(&dir.path().join("x"), args);
-    let text = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {text}");
-    assert_eq!(text.trim_end().lines().count(), 1, "{args:?}: {text}");
-    assert!(text.contains(expect), "{args:?}: {text}");
+    assert_refusal(&out, &[expect], &format!("{args:?}"));
     assert!(
         !dir.path().join("x").exists(),
         "{args:?} created its folder"

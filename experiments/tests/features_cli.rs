@@ -1,19 +1,8 @@
 //! `afford features` end to end: list, maps as .npy, descriptors as CSV, pictures, bad input.
 
 use afford_experiments::npy;
+use afford_tests::{afford_ok, arg, refused};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn afford(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_afford"))
-        .args(args)
-        .output()
-        .expect("afford runs")
-}
-
-fn path_str(p: &Path) -> &str {
-    p.to_str().expect("utf-8 temp path")
-}
 
 /// A deterministic RGB test picture (colour gradients and a block).
 fn write_rgb_png(path: &Path, width: u32, height: u32) {
@@ -49,8 +38,7 @@ impl Scratch {
 
 #[test]
 fn list_prints_the_151_filters() {
-    let out = afford(&["features", "--list"]);
-    assert!(out.status.success());
+    let out = afford_ok(&["features", "--list"]);
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 152);
@@ -69,36 +57,20 @@ fn maps_and_descriptors_agree() {
         s.path("f.csv"),
     );
     write_rgb_png(&img, 96, 40);
-    let out = afford(&[
-        "features",
-        "--image",
-        path_str(&img),
-        "--out",
-        path_str(&npy_path),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    afford_ok(&["features", "--image", arg(&img), "--out", arg(&npy_path)]);
     let (shape, maps) = npy::read(&npy_path).unwrap();
     assert_eq!(shape, vec![151, 40, 96]);
 
     std::fs::write(&pix, "u,v\n0,0\n95,39\n30,17\n").unwrap();
-    let out = afford(&[
+    afford_ok(&[
         "features",
         "--image",
-        path_str(&img),
+        arg(&img),
         "--pixels",
-        path_str(&pix),
+        arg(&pix),
         "--out",
-        path_str(&csv_path),
+        arg(&csv_path),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let mut reader = csv::Reader::from_path(&csv_path).unwrap();
     let header = reader.headers().unwrap().clone();
     assert_eq!(header.len(), 153);
@@ -125,35 +97,17 @@ fn pictures_are_written() {
     image::GrayImage::from_fn(80, 20, |x, y| image::Luma([(x * y % 256) as u8]))
         .save(&img)
         .unwrap();
-    assert!(
-        afford(&["features", "--kernels", path_str(&kernels)])
-            .status
-            .success()
-    );
-    assert!(
-        afford(&[
-            "features",
-            "--image",
-            path_str(&img),
-            "--maps",
-            path_str(&maps)
-        ])
-        .status
-        .success()
-    );
+    afford_ok(&["features", "--kernels", arg(&kernels)]);
+    afford_ok(&["features", "--image", arg(&img), "--maps", arg(&maps)]);
     for p in [&kernels, &maps] {
         let picture = image::open(p).unwrap();
         assert!(picture.width() > 500 && picture.height() > 500);
     }
 }
 
-/// Runs a failing command: exit 2, one line naming `names`, no output file.
+/// Runs a failing command: refused in one line naming `names`, no output file.
 fn assert_refused(args: &[&str], names: &Path, out: &Path) {
-    let result = afford(args);
-    assert_eq!(result.status.code(), Some(2));
-    let stderr = String::from_utf8(result.stderr).unwrap();
-    assert_eq!(stderr.lines().count(), 1, "{stderr}");
-    assert!(stderr.contains(path_str(names)), "{stderr}");
+    refused(args, &[arg(names)]);
     assert!(!out.exists());
 }
 
@@ -171,13 +125,7 @@ fn bad_input_is_refused_cleanly() {
     std::fs::write(&not_png, "hello").unwrap();
     for image in [&narrow, &not_png] {
         assert_refused(
-            &[
-                "features",
-                "--image",
-                path_str(image),
-                "--out",
-                path_str(&out),
-            ],
+            &["features", "--image", arg(image), "--out", arg(&out)],
             image,
             &out,
         );
@@ -195,11 +143,11 @@ fn bad_input_is_refused_cleanly() {
             &[
                 "features",
                 "--image",
-                path_str(&good),
+                arg(&good),
                 "--pixels",
-                path_str(&pixels),
+                arg(&pixels),
                 "--out",
-                path_str(&out),
+                arg(&out),
             ],
             &pixels,
             &out,

@@ -1,25 +1,9 @@
 //! `afford learner` end to end: the fit → model → predict round trip, the loo output, and each
 //! bad input (exit code 2, one line on stderr naming the file and line, no output file).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn afford(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_afford"))
-        .args(args)
-        .output()
-        .expect("the afford binary runs")
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-fn s(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
+use afford_tests::{afford, afford_ok, arg, assert_refusal, write_file};
 
 /// A small training set: two features, the first informative.
 fn training_text() -> String {
@@ -40,24 +24,19 @@ fn training_text() -> String {
 #[test]
 fn fit_model_predict_round_trip() {
     let dir = tempfile::tempdir().unwrap();
-    let train = write(dir.path(), "train.csv", &training_text());
-    let query = write(dir.path(), "query.csv", "x0,x1\n0.5,1\n-1.5,2\n100,100\n");
+    let train = write_file(dir.path(), "train.csv", &training_text());
+    let query = write_file(dir.path(), "query.csv", "x0,x1\n0.5,1\n-1.5,2\n100,100\n");
     let model = dir.path().join("model.json");
-    let fit = afford(&[
+    let fit = afford_ok(&[
         "learner",
         "fit",
         "--train",
-        s(&train),
+        arg(&train),
         "--seed",
         "3",
         "--out",
-        s(&model),
+        arg(&model),
     ]);
-    assert!(
-        fit.status.success(),
-        "{}",
-        String::from_utf8_lossy(&fit.stderr)
-    );
     let fitted: serde_json::Value = serde_json::from_slice(&fit.stdout).unwrap();
     let weights: Vec<f64> = fitted["weights"]
         .as_array()
@@ -70,44 +49,34 @@ fn fit_model_predict_round_trip() {
 
     // Predicting from the model equals predicting from the data and the printed weights.
     let from_model = dir.path().join("p_model.csv");
-    let out = afford(&[
+    afford_ok(&[
         "learner",
         "predict",
         "--model",
-        s(&model),
+        arg(&model),
         "--query",
-        s(&query),
+        arg(&query),
         "--out",
-        s(&from_model),
+        arg(&from_model),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let w_file = write(
+    let w_file = write_file(
         dir.path(),
         "w.csv",
         &format!("{},{}\n", weights[0], weights[1]),
     );
     let from_data = dir.path().join("p_data.csv");
-    let out = afford(&[
+    afford_ok(&[
         "learner",
         "predict",
         "--train",
-        s(&train),
+        arg(&train),
         "--weights",
-        s(&w_file),
+        arg(&w_file),
         "--query",
-        s(&query),
+        arg(&query),
         "--out",
-        s(&from_data),
+        arg(&from_data),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let a = std::fs::read_to_string(&from_model).unwrap();
     assert_eq!(a, std::fs::read_to_string(&from_data).unwrap());
     let lines: Vec<&str> = a.lines().collect();
@@ -117,15 +86,14 @@ fn fit_model_predict_round_trip() {
     assert_eq!(lines[3], "1,1,0.5,0.08333333333333333");
 
     // loo at the fitted weights reproduces the fit's loss, bit for bit.
-    let out = afford(&[
+    let out = afford_ok(&[
         "learner",
         "loo",
         "--train",
-        s(&train),
+        arg(&train),
         "--weights",
-        s(&w_file),
+        arg(&w_file),
     ]);
-    assert!(out.status.success());
     let loo: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(loo["loss"].as_f64(), fitted["loss"].as_f64());
     assert_eq!(loo["grad"].as_array().unwrap().len(), 2);
@@ -134,41 +102,35 @@ fn fit_model_predict_round_trip() {
 #[test]
 fn standardized_fit_and_prior_option() {
     let dir = tempfile::tempdir().unwrap();
-    let train = write(dir.path(), "train.csv", &training_text());
+    let train = write_file(dir.path(), "train.csv", &training_text());
     let model = dir.path().join("m.json");
-    let out = afford(&[
+    afford_ok(&[
         "learner",
         "fit",
         "--train",
-        s(&train),
+        arg(&train),
         "--standardize",
         "--prior",
         "2,3",
         "--restarts",
         "2",
         "--out",
-        s(&model),
+        arg(&model),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let text = std::fs::read_to_string(&model).unwrap();
     assert!(text.contains("\"standardizer\": {"));
-    let query = write(dir.path(), "q.csv", "x0,x1\n1e9,0\n");
+    let query = write_file(dir.path(), "q.csv", "x0,x1\n1e9,0\n");
     let pred = dir.path().join("p.csv");
-    let out = afford(&[
+    afford_ok(&[
         "learner",
         "predict",
         "--model",
-        s(&model),
+        arg(&model),
         "--query",
-        s(&query),
+        arg(&query),
         "--out",
-        s(&pred),
+        arg(&pred),
     ]);
-    assert!(out.status.success());
     assert!(
         std::fs::read_to_string(&pred)
             .unwrap()
@@ -181,21 +143,11 @@ fn standardized_fit_and_prior_option() {
 fn assert_bad(dir: &Path, args: &[&str], expect: &[&str]) {
     let out_file = dir.join("out.file");
     let _ = std::fs::remove_file(&out_file);
-    let mut full: Vec<String> = args.iter().map(|a| a.replace("{dir}", s(dir))).collect();
+    let mut full: Vec<String> = args.iter().map(|a| a.replace("{dir}", arg(dir))).collect();
     full.push("--out".into());
-    full.push(s(&out_file).into());
+    full.push(arg(&out_file).into());
     let refs: Vec<&str> = full.iter().map(String::as_str).collect();
-    let out = afford(&refs);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-    assert_eq!(
-        stderr.trim_end().lines().count(),
-        1,
-        "{args:?}: not one line: {stderr}"
-    );
-    for part in expect {
-        assert!(stderr.contains(part), "{args:?}: '{part}' not in {stderr}");
-    }
+    assert_refusal(&afford(&refs), expect, &format!("{args:?}"));
     assert!(!out_file.exists(), "{args:?}: an output file was written");
 }
 
@@ -203,8 +155,8 @@ fn assert_bad(dir: &Path, args: &[&str], expect: &[&str]) {
 fn bad_training_files() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let w = write(d, "w.csv", "1,1\n");
-    write(d, "q.csv", "x0,x1\n0,0\n");
+    let w = write_file(d, "w.csv", "1,1\n");
+    write_file(d, "q.csv", "x0,x1\n0,0\n");
     let header = "x0,x1,successes,failures\n";
     let cases: &[(&str, String, &[&str])] = &[
         (
@@ -250,22 +202,22 @@ fn bad_training_files() {
         ),
     ];
     for (name, text, expect) in cases {
-        let path = write(d, name, text);
+        let path = write_file(d, name, text);
         assert_bad(
             d,
             &[
                 "learner",
                 "predict",
                 "--train",
-                s(&path),
+                arg(&path),
                 "--weights",
-                s(&w),
+                arg(&w),
                 "--query",
                 "{dir}/q.csv",
             ],
             expect,
         );
-        assert_bad(d, &["learner", "fit", "--train", s(&path)], expect);
+        assert_bad(d, &["learner", "fit", "--train", arg(&path)], expect);
     }
     assert_bad(
         d,
@@ -278,18 +230,18 @@ fn bad_training_files() {
 fn bad_weights_queries_priors_and_models() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let train = write(d, "t.csv", &training_text());
-    let q = write(d, "q.csv", "x0,x1\n0,0\n");
+    let train = write_file(d, "t.csv", &training_text());
+    let q = write_file(d, "q.csv", "x0,x1\n0,0\n");
     let predict = |w: &Path, q: &Path| -> Vec<String> {
         [
             "learner",
             "predict",
             "--train",
-            s(&train),
+            arg(&train),
             "--weights",
-            s(w),
+            arg(w),
             "--query",
-            s(q),
+            arg(q),
         ]
         .iter()
         .map(|a| a.to_string())
@@ -299,35 +251,35 @@ fn bad_weights_queries_priors_and_models() {
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();
         assert_bad(d, &refs, expect);
     };
-    let short = write(d, "short.csv", "x0\n1\n");
+    let short = write_file(d, "short.csv", "x0\n1\n");
     run(predict(&short, &q), &["short.csv:2:", "expected 2 weights"]);
-    let negative = write(d, "neg.csv", "1,-2\n");
+    let negative = write_file(d, "neg.csv", "1,-2\n");
     run(predict(&negative, &q), &["neg.csv:1:", "weight 1", ">= 0"]);
-    let nan_w = write(d, "nanw.csv", "w0,w1\nnan,1\n");
+    let nan_w = write_file(d, "nanw.csv", "w0,w1\nnan,1\n");
     run(predict(&nan_w, &q), &["nanw.csv:2:", "not finite"]);
-    let good_w = write(d, "w.csv", "w0,w1\n1,0\n");
-    let wide_q = write(d, "wide.csv", "x0,x1,x2\n0,0,0\n");
+    let good_w = write_file(d, "w.csv", "w0,w1\n1,0\n");
+    let wide_q = write_file(d, "wide.csv", "x0,x1,x2\n0,0,0\n");
     run(predict(&good_w, &wide_q), &["wide.csv:1:", "3 features"]);
-    let ragged_q = write(d, "raggedq.csv", "x0,x1\n0,0\n0\n");
+    let ragged_q = write_file(d, "raggedq.csv", "x0,x1\n0,0\n0\n");
     run(predict(&good_w, &ragged_q), &["raggedq.csv:3:", "fields"]);
     let mut with_prior = predict(&good_w, &q);
     with_prior.extend(["--prior".to_string(), "0,1".to_string()]);
     run(with_prior, &["--prior 0,1", "positive"]);
     let fit_args = |prior: &str| -> Vec<String> {
-        ["learner", "fit", "--train", s(&train), "--prior", prior]
+        ["learner", "fit", "--train", arg(&train), "--prior", prior]
             .iter()
             .map(|a| a.to_string())
             .collect()
     };
     run(fit_args("1,-1"), &["--prior 1,-1", "positive"]);
-    let bad_model = write(d, "m.json", "{\"format\": 1}");
+    let bad_model = write_file(d, "m.json", "{\"format\": 1}");
     let model_args: Vec<String> = [
         "learner",
         "predict",
         "--model",
-        s(&bad_model),
+        arg(&bad_model),
         "--query",
-        s(&q),
+        arg(&q),
     ]
     .iter()
     .map(|a| a.to_string())
@@ -338,9 +290,9 @@ fn bad_weights_queries_priors_and_models() {
         "learner",
         "loo",
         "--train",
-        s(&train),
+        arg(&train),
         "--weights",
-        s(&negative),
+        arg(&negative),
     ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(out.stdout.is_empty());
@@ -350,12 +302,15 @@ fn bad_weights_queries_priors_and_models() {
 #[test]
 fn sinus_writes_its_figures() {
     let dir = tempfile::tempdir().unwrap();
-    let out = afford(&["sinus", "--n", "120", "--seed", "2", "--out", s(dir.path())]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    afford_ok(&[
+        "sinus",
+        "--n",
+        "120",
+        "--seed",
+        "2",
+        "--out",
+        arg(dir.path()),
+    ]);
     for name in [
         "sinus.png",
         "sinus.svg",

@@ -1,6 +1,7 @@
-//! Helpers for afford's end-to-end tests: locating and running the `afford` binary.
+//! Helpers for afford's end-to-end tests: running the `afford` binary and checking how it
+//! answers, good input and bad.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// The path of the `afford` binary of the profile these tests were built with, building it
@@ -33,4 +34,62 @@ pub fn afford(args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("run afford")
+}
+
+/// Runs `afford` with `args`, asserting that it succeeds (its standard error explains a
+/// failure).
+pub fn afford_ok(args: &[&str]) -> Output {
+    let out = afford(args);
+    assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+    out
+}
+
+/// The one JSON object that a successful `afford` run printed.
+pub fn stdout_json(out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "{}", stderr(out));
+    serde_json::from_slice(&out.stdout).expect("one JSON object on standard output")
+}
+
+/// Standard error as text.
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Asserts that `out` is a refusal of bad input: exit code 2, nothing on standard output, one
+/// line on standard error that is not a panic and contains every one of `needles`. Returns
+/// the line; `context` (the arguments, say) leads every failure message.
+pub fn assert_refusal(out: &Output, needles: &[&str], context: &str) -> String {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(2), "{context}: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{context}: not one line: {err}"
+    );
+    assert!(!err.contains("panicked"), "{context}: {err}");
+    for needle in needles {
+        assert!(err.contains(needle), "{context}: '{needle}' not in: {err}");
+    }
+    assert!(
+        out.stdout.is_empty(),
+        "{context}: a refusal printed a result"
+    );
+    err
+}
+
+/// Runs `afford` with `args` and asserts that it refuses them ([`assert_refusal`]).
+pub fn refused(args: &[&str], needles: &[&str]) -> String {
+    assert_refusal(&afford(args), needles, &format!("{args:?}"))
+}
+
+/// Writes `text` to `dir/name` and returns the path.
+pub fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write a test file");
+    path
+}
+
+/// A path as a command-line argument (test paths are UTF-8).
+pub fn arg(path: &Path) -> &str {
+    path.to_str().expect("a UTF-8 path")
 }

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use afford_tests::afford;
+use afford_tests::{afford, afford_ok, refused};
 
 /// 2 strategies × 2 seeds × 6 trials, a battery of 2 scenes × 4 candidates.
 const TINY: &str = r#"
@@ -70,13 +70,7 @@ impl Fixture {
     /// success, and returns its standard output.
     fn compare(&self, out: &Path, extra: &[&str]) -> String {
         let args = self.args(out, extra);
-        let output = afford(&strs(&args));
-        assert!(
-            output.status.success(),
-            "afford {args:?} failed: {}",
-            String::from_utf8_lossy(&output.stderr)
-        );
-        String::from_utf8(output.stdout).unwrap()
+        String::from_utf8(afford_ok(&strs(&args)).stdout).unwrap()
     }
 }
 
@@ -260,17 +254,12 @@ fn aggregates_equal_a_recomputation_from_metrics() {
 
     // `afford report` rebuilds the same aggregate from metrics.csv alone.
     let out = fixture().root.path().join("report_of_base");
-    let output = afford(&[
+    afford_ok(&[
         "report",
         dir.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
     for name in ["metrics.csv", "aggregate.csv", "summary.md"] {
         assert!(
             read(&dir.join(name)) == read(&out.join(name)),
@@ -354,18 +343,13 @@ fn reports_merge_folders_that_differ_only_in_seeds() {
     let more = f.root.path().join("seed2");
     f.compare(&more, &["--base-seed", "2", "--seeds", "1"]);
     let merged = f.root.path().join("merged");
-    let output = afford(&[
+    afford_ok(&[
         "report",
         f.base().to_str().unwrap(),
         more.to_str().unwrap(),
         "--out",
         merged.to_str().unwrap(),
     ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
     let seeds: std::collections::BTreeSet<String> = csv_rows(&merged.join("metrics.csv"))
         .into_iter()
         .map(|r| r["seed"].clone())
@@ -404,45 +388,38 @@ fn reports_merge_folders_that_differ_only_in_seeds() {
     assert!(err.contains("'trials'"), "{err}");
 }
 
-/// Runs afford expecting exit code 2 with one line on standard error containing `needle`.
-fn refused(args: &[&str], needle: &str) {
-    let output = afford(args);
-    let err = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
-    assert!(err.contains(needle), "{args:?}: {err}");
-    assert!(output.stdout.is_empty());
-}
-
 #[test]
 fn bad_input_is_refused_in_one_line_and_overwrites_nothing() {
     let f = fixture();
     let scratch = f.root.path().join("bad");
     let out = scratch.join("out");
     let out = out.to_str().unwrap();
-    refused(&["compare", "--seeds", "0", "--out", out], "--seeds 0");
-    refused(&["compare", "--trials", "-3", "--out", out], "--trials -3");
+    refused(&["compare", "--seeds", "0", "--out", out], &["--seeds 0"]);
+    refused(
+        &["compare", "--trials", "-3", "--out", out],
+        &["--trials -3"],
+    );
     refused(
         &["compare", "--strategies", "random,bogus", "--out", out],
-        "unknown strategy 'bogus'; known: random, greedy, thompson",
+        &["unknown strategy 'bogus'; known: random, greedy, thompson"],
     );
-    refused(&["compare", "--resume"], "--resume needs --out");
+    refused(&["compare", "--resume"], &["--resume needs --out"]);
     std::fs::create_dir_all(&scratch).unwrap();
     let bad = scratch.join("bad.toml");
     std::fs::write(&bad, "seeds = 2\n[battery]\nposes = 1\ncolour = 3\n").unwrap();
     refused(
         &["compare", "--config", bad.to_str().unwrap(), "--out", out],
-        "bad.toml:4:",
+        &["bad.toml:4:"],
     );
     std::fs::write(&bad, "seeds = 2\n\n[battery]\nposes = 0\n").unwrap();
     refused(
         &["compare", "--config", bad.to_str().unwrap(), "--out", out],
-        "bad.toml:4: battery.poses",
+        &["bad.toml:4: battery.poses"],
     );
     std::fs::write(&bad, "[[strategies]]\nname = \"x\"\nkind = \"ucbb\"\n").unwrap();
     refused(
         &["compare", "--config", bad.to_str().unwrap(), "--out", out],
-        "ucbb",
+        &["ucbb"],
     );
     assert!(!Path::new(out).exists(), "nothing written for bad input");
 
@@ -451,24 +428,23 @@ fn bad_input_is_refused_in_one_line_and_overwrites_nothing() {
     let before: Vec<Vec<u8>> = deterministic_files(&base).iter().map(|p| read(p)).collect();
     let common = f.args(&base, &[]);
     let common = strs(&common);
-    refused(&common, "--resume");
+    refused(&common, &["--resume"]);
     let mut other = common.clone();
     other.extend(["--resume", "--trials", "5"]);
-    refused(&other, "'trials'");
+    refused(&other, &["'trials'"]);
     let after: Vec<Vec<u8>> = deterministic_files(&base).iter().map(|p| read(p)).collect();
     assert!(before == after, "a refused command changed the folder");
 }
 
 #[test]
 fn the_embedded_default_is_printed_and_loads_back() {
-    let output = afford(&["compare", "--print-config"]);
-    assert!(output.status.success());
+    let output = afford_ok(&["compare", "--print-config"]);
     let text = String::from_utf8(output.stdout).unwrap();
     assert!(text.contains("seeds = 8") && text.contains("name = \"epsilon-greedy\""));
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("default.toml");
     std::fs::write(&path, &text).unwrap();
-    let output = afford(&[
+    let output = afford_ok(&[
         "compare",
         "--config",
         path.to_str().unwrap(),
@@ -476,11 +452,6 @@ fn the_embedded_default_is_printed_and_loads_back() {
         "3",
         "--print-config",
     ]);
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
     let resolved = String::from_utf8(output.stdout).unwrap();
     assert!(resolved.contains("seeds = 3"), "{resolved}");
 }

@@ -2,7 +2,7 @@
 
 use afford_learner::features::{FilterBank, NUM_FEATURES, saturation};
 use afford_learner::{Dataset, FitParams};
-use afford_tests::afford;
+use afford_tests::{afford, afford_ok, assert_refusal, stdout_json};
 use std::path::Path;
 
 /// A 160×120 picture: grey table, a saturated blue disc and a red bar.
@@ -61,7 +61,7 @@ fn map_round_trip_on_a_synthetic_image() {
     let model_path = dir.path().join("model.json");
     std::fs::write(&model_path, serde_json::to_string(&model).unwrap()).unwrap();
     let out = dir.path().join("maps");
-    let run = afford(&[
+    let run = afford_ok(&[
         "map",
         "--model",
         model_path.to_str().unwrap(),
@@ -70,11 +70,6 @@ fn map_round_trip_on_a_synthetic_image() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
     let summary: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert_eq!(summary["width"], 160);
     assert_eq!(summary["height"], 120);
@@ -120,10 +115,7 @@ fn map_refuses_bad_input_in_one_line_writing_nothing() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(run.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
-    assert!(stderr.contains("model.json"), "{stderr}");
+    assert_refusal(&run, &["model.json"], "map with a bad model");
     assert!(!out.exists());
 }
 
@@ -157,12 +149,7 @@ fn run_reproduce(config: &Path, out: &Path, threads: usize) -> serde_json::Value
         .env("RAYON_NUM_THREADS", threads.to_string())
         .output()
         .expect("run afford");
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    serde_json::from_slice(&run.stdout).unwrap()
+    stdout_json(&run)
 }
 
 #[test]
@@ -287,10 +274,7 @@ fn reproduce_refuses_a_bad_config_in_one_line_writing_nothing() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        assert_eq!(run.status.code(), Some(2));
-        let stderr = String::from_utf8_lossy(&run.stderr);
-        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
-        assert!(stderr.contains(expected), "{stderr}");
+        assert_refusal(&run, &[expected], text);
         assert!(!out.exists());
     }
 }
