@@ -1,57 +1,17 @@
-//! The numeric kernels: the diagonal Gaussian kernel row by row, a vectorisable exponential,
-//! and the one matrix product of the gradient.
+//! The numeric kernels of the leave-one-out loss: the kernel row by row, lane-wise sums, and the matrix products of the gradient.
 
-/// Natural logarithm of 2, split in a high part exact in few bits and a low correction.
-const LN2_HI: f64 = 6.931_471_803_691_238e-1;
-const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-/// 1.5·2^52: adding it rounds to an integer held in the low mantissa bits.
-const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
-/// Below this argument exp underflows to the subnormal range; the kernel calls that 0.
-const EXP_MIN_ARG: f64 = -708.0;
-
-/// `exp(x)` for `x ≤ 0`, branch-free so that loops over slices vectorise (libm's `exp` does
-/// not, and the fit evaluates millions of kernel values per step). Range reduction
-/// `x = k ln 2 + r`, `|r| ≤ ln2/2`, then a degree-11 polynomial of `exp(r)` (the Chebyshev
-/// fit: two multiply-adds fewer than the Taylor series of the same accuracy), then the scaling by 2^k through the exponent bits. Arguments below
-/// -708 give exactly 0. Relative error is a few ulps against libm. The fused multiply-adds
-/// compile to single instructions with the FMA extension (`.cargo/config.toml` builds for the
-/// native CPU).
-#[inline(always)]
-pub(crate) fn exp_nonpositive(x: f64) -> f64 {
-    let xc = x.max(EXP_MIN_ARG);
-    let shifted = xc * std::f64::consts::LOG2_E + ROUND_MAGIC;
-    let k = shifted - ROUND_MAGIC;
-    let r = (xc - k * LN2_HI) - k * LN2_LO;
-    // Horner form of the degree-11 Chebyshev fit of exp on |r| ≤ ln2/2 (coefficients near
-    // 1/m!; approximation error 3e-18 relative, below the rounding of the evaluation).
-    let mut p: f64 = 2.511_003_760_596_377_7e-8;
-    p = p.mul_add(r, 2.763_263_963_904_103e-7);
-    p = p.mul_add(r, 2.755_724_091_857_897e-6);
-    p = p.mul_add(r, 2.480_148_548_232_849_4e-5);
-    p = p.mul_add(r, 1.984_126_989_004_711_3e-4);
-    p = p.mul_add(r, 1.388_888_895_231_477_5e-3);
-    p = p.mul_add(r, 8.333_333_333_319_601e-3);
-    p = p.mul_add(r, 4.166_666_666_648_81e-2);
-    p = p.mul_add(r, 0.166_666_666_666_666_8);
-    p = p.mul_add(r, 0.500_000_000_000_001_9);
-    p = p.mul_add(r, 1.0);
-    p = p.mul_add(r, 1.0);
-    // The low bits of `shifted` hold 2^51 + k; adding the bias and shifting keeps the exponent.
-    let scale = f64::from_bits(shifted.to_bits().wrapping_add(1023) << 52);
-    let value = p * scale;
-    if x < EXP_MIN_ARG { 0.0 } else { value }
-}
+use crate::exp2::kernels_in_place;
 
 /// Points per register block of [`kernel_row`]: eight 512-bit accumulators, enough
 /// independent additions to hide their latency.
 const CHUNK: usize = 64;
 
-/// `out[j] = exp(−½ Σ_k (q_k − columns[k][j])²)`: the kernel between one query and every
-/// stored point, over feature columns already scaled by `√w_k` (the active ones; the query
-/// scaled alike), summed in feature order with one fused multiply-add per term. The scaling
-/// saves a multiplication per term and changes the distance only by rounding.
-/// The distances of a block of points stay in registers across all features and go straight
-/// through the exponential, so memory traffic is one read per column value.
+/// `out[j] = 2^(−Σ_k (q_k − columns[k][j])²/16)`: the kernel between one query and every
+/// stored point, over feature columns already in the scaled coordinates of
+/// [`crate::exp2::coordinate_scale`] (the active ones; the query scaled alike), the squares
+/// summed in feature order with one fused multiply-add per term. The distances of a block of
+/// points stay in registers across all features, so memory traffic is one read per column
+/// value; then [`kernels_in_place`] turns them into kernel values.
 pub(crate) fn kernel_row<C: AsRef<[f64]>>(columns: &[C], query: &[f64], out: &mut [f64]) {
     let n = out.len();
     let full = n - n % CHUNK;
@@ -63,21 +23,20 @@ pub(crate) fn kernel_row<C: AsRef<[f64]>>(columns: &[C], query: &[f64], out: &mu
         for (column, &q) in columns.iter().zip(query) {
             for (a, &c) in acc.iter_mut().zip(&column.as_ref()[start..start + CHUNK]) {
                 let t = q - c;
-                *a = t.mul_add(t, *a);
+                *a = (-t).mul_add(t, *a);
             }
         }
-        for (o, &a) in block.iter_mut().zip(&acc) {
-            *o = exp_nonpositive(-0.5 * a);
-        }
+        block.copy_from_slice(&acc);
     }
     for (j, o) in out.iter_mut().enumerate().skip(full) {
         let mut a = 0.0_f64;
         for (column, &q) in columns.iter().zip(query) {
             let t = q - column.as_ref()[j];
-            a = t.mul_add(t, a);
+            a = (-t).mul_add(t, a);
         }
-        *o = exp_nonpositive(-0.5 * a);
+        *o = a;
     }
+    kernels_in_place(out);
 }
 
 /// Independent partial sums of [`weighted_sums`] and [`weight_row`]: four 512-bit
@@ -243,21 +202,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fast_exp_matches_libm() {
-        let mut worst: f64 = 0.0;
-        let mut x = 0.0;
-        while x > -700.0 {
-            let rel = (exp_nonpositive(x) - x.exp()).abs() / x.exp();
-            worst = worst.max(rel);
-            x -= 0.0137;
-        }
-        assert!(worst < 1e-15, "worst relative error {worst}");
-        assert_eq!(exp_nonpositive(0.0), 1.0);
-        assert_eq!(exp_nonpositive(-800.0), 0.0);
-        assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
-    }
-
-    #[test]
     fn matmul_small() {
         let a = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]; // 2×3
         let b = [1.0, 0.0, 0.0, 1.0, 1.0, 1.0]; // 3×2
@@ -276,13 +220,13 @@ mod tests {
         let mut out = vec![0.0; n];
         kernel_row(&columns, &q, &mut out);
         for (j, &o) in out.iter().enumerate() {
-            let mut d = 0.0_f64;
+            let mut t = 0.0_f64;
             for k in 0..3 {
-                let t = q[k] - columns[k][j];
-                d = t.mul_add(t, d);
+                let diff = q[k] - columns[k][j];
+                t = (-diff).mul_add(diff, t);
             }
-            assert_eq!(o, exp_nonpositive(-0.5 * d), "point {j}");
-            assert!((o - (-0.5 * d).exp()).abs() < 1e-15);
+            assert_eq!(o, crate::exp2::kernel_of_neg_distance(t), "point {j}");
+            assert!((o - (t / 16.0).exp2()).abs() < 1e-15);
         }
     }
 }

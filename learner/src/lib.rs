@@ -19,20 +19,21 @@
 //!
 //! Determinism: all parallel work is split into fixed blocks reduced in a fixed order, and
 //! every random start comes from a given seed, so results do not depend on the thread count.
-//! Exponentials use a branch-free polynomial that vectorises (libm's does not), accurate to a
-//! few ulps; the kernel runs on `√w`-scaled columns, which differs from the textbook sum only
+//! Coordinates are scaled by `√(8 log2(e) w)`, so that the kernel is a power of two,
+//! `2^(−‖q − z‖²/16)`, computed branch-free by a 16-entry table and a degree-6 polynomial
+//! (`exp2`: on AVX-512 when the CPU has it, otherwise in portable code of the same bits; libm's
+//! `exp` does not vectorise), accurate to a few ulps; this differs from the textbook sum only
 //! by rounding. Queries sum squared differences over training points centred at the first one
-//! (a subtraction and a multiply-add per feature, accurate wherever the points lie), in
-//! coordinates scaled so that the kernel is a power of two (`2^(−‖q − z‖²/16)`: a 16-entry
-//! table and a degree-6 polynomial, on AVX-512 when the CPU has it and in portable code of the
-//! same bits otherwise), serve blocks of 16 queries from each cached block of training points,
-//! and never store kernel values. Sums over points run in fixed lanes (a single running sum
-//! would cost one dependent addition per point).
+//! (a subtraction and a multiply-add per feature, accurate wherever the points lie), serve
+//! blocks of 16 queries from each cached, aligned block of training points, and never store
+//! kernel values. Sums over points run in fixed lanes (a single running sum would cost one
+//! dependent addition per point).
 
 #![warn(missing_docs)]
 
 pub mod dataset;
 pub mod error;
+mod exp2;
 pub mod features;
 pub mod fit;
 mod kernel;

@@ -14,15 +14,14 @@ use rayon::prelude::*;
 
 use crate::dataset::{Dataset, Prior};
 use crate::error::{LearnerError, Result, check_len};
-use crate::kernel::{
-    DOT_ROWS, exp_nonpositive, kernel_row, matmul, rows_dot_columns, weight_row, weighted_sums,
-};
+use crate::exp2::{coordinate_scale, kernels_in_place};
+use crate::kernel::{DOT_ROWS, kernel_row, matmul, rows_dot_columns, weight_row, weighted_sums};
 
 /// Rows per work block: fixed, so the reduction order never depends on the thread count.
 const BLOCK_ROWS: usize = 128;
 
 /// From this many active features on, squared distances come from a matrix product,
-/// `‖z_i‖² + ‖z_j‖² − 2 z_i·z_j` with `z = √w x` (centred), which is several times faster than
+/// `‖z_i‖² + ‖z_j‖² − 2 z_i·z_j` with z the centred features in scaled coordinates, which is several times faster than
 /// the direct sum at that width; below it the direct sum is both fast and exact (an exact
 /// duplicate gets K = 1 to the bit). The fit passes through the wide regime only in its
 /// first steps, before the projection pins the useless weights.
@@ -119,7 +118,10 @@ impl LooProblem {
         gradient_features: Option<&[usize]>,
     ) -> (f64, Vec<f64>) {
         let active: Vec<usize> = (0..self.d).filter(|&k| weights[k] > 0.0).collect();
-        let roots: Vec<f64> = active.iter().map(|&k| weights[k].sqrt()).collect();
+        let roots: Vec<f64> = active
+            .iter()
+            .map(|&k| coordinate_scale(weights[k]))
+            .collect();
         let selected = gradient_features.unwrap_or(&[]);
         let q = selected.len();
         let gathered: Vec<f64> = if gradient_features.is_some() {
@@ -130,7 +132,7 @@ impl LooProblem {
             Vec::new()
         };
         let wide = active.len() >= PRODUCT_DISTANCE_MIN_ACTIVE;
-        // Direct distances read the active columns scaled by √w.
+        // Direct distances read the active columns in scaled coordinates.
         let columns: Vec<Vec<f64>> = if wide {
             Vec::new()
         } else {
@@ -201,7 +203,8 @@ impl LooProblem {
     }
 }
 
-/// The active features scaled by `√w`, for distances through a matrix product.
+/// The active features in scaled coordinates (`exp2::coordinate_scale`), for distances
+/// through a matrix product.
 struct ScaledFeatures {
     /// Row-major n×a.
     rows: Vec<f64>,
@@ -243,9 +246,9 @@ impl ScaledFeatures {
         for (&i, krow) in rows.iter().zip(kernel.chunks_exact_mut(n)) {
             let qi = self.norms[i];
             for (k, &qj) in krow.iter_mut().zip(&self.norms) {
-                let d2 = (qi + qj - 2.0 * *k).max(0.0);
-                *k = exp_nonpositive(-0.5 * d2);
+                *k = -(qi + qj - 2.0 * *k).max(0.0);
             }
+            kernels_in_place(krow);
         }
     }
 }
@@ -260,7 +263,7 @@ struct BlockResult {
 /// The read-only state shared by the blocks of one evaluation.
 struct BlockContext<'a> {
     problem: &'a LooProblem,
-    /// The active features' centred columns scaled by √w (direct distances only).
+    /// The active features' centred columns in scaled coordinates (direct distances only).
     columns: &'a [Vec<f64>],
     /// The scaled features when distances come from a matrix product.
     scaled: Option<&'a ScaledFeatures>,

@@ -7,9 +7,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Dataset, Prior, Standardizer};
 use crate::error::{LearnerError, Result};
+use crate::exp2::coordinate_scale;
 use crate::loo::check_weights;
 use crate::posterior::Posterior;
-use crate::query_sums::{ScaledColumns, coordinate_scale, kernel_sums};
+use crate::query_sums::{ScaledColumns, kernel_sums};
 
 /// Queries per parallel work item of [`SmoothedBeta::posteriors`], all served by each block of
 /// training points while it is in cache.

@@ -1,75 +1,10 @@
-//! Kernel sums of posterior queries: squared distances through a table-driven base-2 exponential, on an AVX-512 path and a portable path that give the same bits.
+//! Kernel sums of posterior queries: squared differences over aligned blocks of training points, through the power-of-two kernel of [`crate::exp2`].
 //!
-//! The stored coordinates are scaled so that the kernel is `2^(T/16)` with `T = −‖q − z‖²`
-//! ([`coordinate_scale`]): the factors ½ and log2(e) of `exp(−½ d²)` cost nothing per pair.
-//! Rounding `T` to an integer k splits `2^(T/16)` into `2^⌊k/16⌋` (exact scaling),
-//! `2^((k mod 16)/16)` (a 16-entry table, one permute on AVX-512) and `2^((T − k)/16)` with
-//! `|T − k| ≤ ½`, where a degree-6 polynomial is accurate to 8e-18. Per pair and feature the
-//! distance costs a subtraction and a multiply-add; the exponential then costs 6 multiply-adds
-//! of polynomial and eight other operations, against about 23 for the degree-11 exponential of
-//! the fit's kernel.
-//!
-//! Every operation of both paths is a correctly rounded IEEE operation (fused multiply-add,
-//! multiply, add, min, max, scaling by a power of two) in the same order, so the portable path
-//! reproduces the AVX-512 bits exactly and a machine without AVX-512 gets the same numbers.
+//! Per pair and feature the distance costs a subtraction and a fused multiply-add, so it is as
+//! accurate as the coordinates wherever the points lie. The AVX-512 path and the portable path
+//! do the same IEEE operations in the same order and give the same bits.
 
-use std::f64::consts::LOG2_E;
-
-/// Points per block: eight vectors of eight f64.
-const BLOCK: usize = 64;
-/// f64 values per 512-bit vector.
-const WIDTH: usize = 8;
-/// Vectors per block.
-const VECTORS: usize = BLOCK / WIDTH;
-
-/// `‖q − z‖² = UNITS · Σ w (x − y)²` for coordinates scaled by [`coordinate_scale`]:
-/// `16 · log2(e) · ½`, so that `exp(−½ Σ w (x − y)²) = 2^(−‖q − z‖² / 16)`.
-const UNITS: f64 = 8.0 * LOG2_E;
-
-/// `2^(j/16)` for j = 0..15, correctly rounded.
-const TABLE: [f64; 16] = [
-    1.0,
-    1.044_273_782_427_413_8,
-    1.090_507_732_665_257_7,
-    1.138_788_634_756_691_6,
-    1.189_207_115_002_721,
-    1.241_857_812_073_484,
-    1.296_839_554_651_009_6,
-    1.354_255_546_936_892_7,
-    std::f64::consts::SQRT_2,
-    1.476_826_145_939_499_3,
-    1.542_210_825_407_940_7,
-    1.610_490_331_949_254_3,
-    1.681_792_830_507_429,
-    1.756_252_160_373_299_5,
-    1.834_008_086_409_342_4,
-    1.915_206_561_397_147_4,
-];
-
-/// `2^(r/16)` for `|r| ≤ ½`: coefficients of r^0..r^6 of the Chebyshev interpolant of degree
-/// 6 (worst relative error 7.8e-18 with these rounded coefficients, below an ulp).
-const POLY: [f64; 7] = [
-    1.0,
-    4.332_169_878_499_668e-2,
-    9.383_847_928_089_877e-4,
-    1.355_080_777_639_003_2e-5,
-    1.467_610_032_123_669_7e-7,
-    1.271_612_054_385_112_7e-9,
-    9.181_354_192_172_116e-12,
-];
-
-/// 1.5·2^52: adding it rounds a value of magnitude below 2^51 to an integer held in the low
-/// mantissa bits.
-const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
-
-/// Lowest `T` kept: the kernel there is `2^−1100`, which the scaling rounds to exactly 0, so
-/// farther points contribute exactly nothing and no operation sees an infinity.
-const LOWEST: f64 = -16.0 * 1100.0;
-
-/// The factor of stored and query coordinates for kernel weight `w`: `√(UNITS · w)`.
-pub(crate) fn coordinate_scale(w: f64) -> f64 {
-    (UNITS * w).sqrt()
-}
+use crate::exp2::{BLOCK, VECTORS, WIDTH, kernel_of_neg_distance};
 
 /// One value per point of a block, on its own cache lines, so that every vector load of the
 /// block loop is aligned (a load that straddles two lines costs two).
@@ -81,7 +16,7 @@ impl Strip {
     const ZERO: Strip = Strip([0.0; BLOCK]);
 }
 
-/// Training points in scaled coordinates ([`coordinate_scale`]) with their trial counts, in
+/// Training points in scaled coordinates ([`crate::exp2::coordinate_scale`]) with their trial counts, in
 /// blocks of [`BLOCK`] points: per block one [`Strip`] per feature, then the successes and the
 /// failures, contiguous. The last block is padded with points of
 /// no trials (all zero), which add nothing to any sum.
@@ -225,53 +160,18 @@ fn portable_block(block: &Block, query: &[f64], lanes: &mut Lanes) {
     }
 }
 
-/// `2^(min(t, 0)/16)` as [`avx512::kernel_of_neg_distance`] computes it.
-#[inline(always)]
-#[expect(
-    clippy::manual_clamp,
-    reason = "clamp keeps a NaN; min, like `_mm512_min_pd(t, 0)`, returns 0 for it"
-)]
-fn kernel_of_neg_distance(t: f64) -> f64 {
-    let t = t.min(0.0).max(LOWEST);
-    let shifted = t + ROUND_MAGIC;
-    let k = shifted - ROUND_MAGIC;
-    let r = t - k;
-    let p = POLY[..6]
-        .iter()
-        .rev()
-        .fold(POLY[6], |p, &c| p.mul_add(r, c));
-    let value = TABLE[(shifted.to_bits() & 15) as usize] * p;
-    scale_by_power_of_two(value, (k * 0.0625).floor())
-}
-
-/// `value · 2^e` correctly rounded (what `vscalefpd` computes) for an integral
-/// `e ∈ [−1100, 0]` and a normal `value`: one exact scaling to a normal number, then, when the
-/// result is subnormal, one rounding multiplication.
-#[inline(always)]
-fn scale_by_power_of_two(value: f64, e: f64) -> f64 {
-    let power = |e: i64| f64::from_bits(((e + 1023) as u64) << 52);
-    let e = e as i64;
-    if e >= -1022 {
-        value * power(e)
-    } else {
-        value * power(e + 600) * power(-600)
-    }
-}
-
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
     //! The AVX-512F path of [`super::kernel_sums`].
 
     use std::arch::x86_64::{
-        __m512d, _mm512_add_pd, _mm512_castpd_si512, _mm512_fmadd_pd, _mm512_fnmadd_pd,
-        _mm512_max_pd, _mm512_min_pd, _mm512_mul_pd, _mm512_permutex2var_pd, _mm512_scalef_pd,
-        _mm512_set1_pd, _mm512_setzero_pd, _mm512_sub_pd,
+        __m512d, _mm512_fmadd_pd, _mm512_fnmadd_pd, _mm512_set1_pd, _mm512_setzero_pd,
+        _mm512_sub_pd,
     };
 
-    use super::{
-        Block, LOWEST, Lanes, POLY, ROUND_MAGIC, ScaledColumns, Strip, TABLE, VECTORS, WIDTH,
-        sums_over_blocks,
-    };
+    use crate::exp2::avx512::kernels_of_neg_distances;
+
+    use super::{Block, Lanes, ScaledColumns, Strip, VECTORS, WIDTH, sums_over_blocks};
 
     /// [`super::kernel_sums`] with every block step on 512-bit vectors.
     #[target_feature(enable = "avx512f")]
@@ -306,7 +206,7 @@ mod avx512 {
                 *a = _mm512_fnmadd_pd(t, t, *a);
             }
         }
-        let kernel = kernel_of_neg_distance(acc);
+        let kernel = kernels_of_neg_distances(acc);
         let (s, u) = (vectors(block.s), vectors(block.u));
         let (mut ls, mut lu) = (vectors(&lanes.s), vectors(&lanes.u));
         for v in 0..VECTORS {
@@ -315,37 +215,6 @@ mod avx512 {
         }
         store(&mut lanes.s, &ls);
         store(&mut lanes.u, &lu);
-    }
-
-    /// `2^(min(t, 0)/16)` lane-wise: the operations of [`super::kernel_of_neg_distance`], each
-    /// step over all the vectors of a block so that their dependency chains interleave.
-    #[target_feature(enable = "avx512f")]
-    fn kernel_of_neg_distance(t: [__m512d; VECTORS]) -> [__m512d; VECTORS] {
-        let (table_low, table_high): (__m512d, __m512d) = (
-            bytemuck::cast::<[f64; WIDTH], _>(TABLE[..WIDTH].try_into().expect("8 entries")),
-            bytemuck::cast::<[f64; WIDTH], _>(TABLE[WIDTH..].try_into().expect("8 entries")),
-        );
-        let (zero, lowest) = (_mm512_setzero_pd(), _mm512_set1_pd(LOWEST));
-        let magic = _mm512_set1_pd(ROUND_MAGIC);
-        let t = t.map(|t| _mm512_max_pd(_mm512_min_pd(t, zero), lowest));
-        let shifted = t.map(|t| _mm512_add_pd(t, magic));
-        let k = shifted.map(|s| _mm512_sub_pd(s, magic));
-        let r: [__m512d; VECTORS] = std::array::from_fn(|v| _mm512_sub_pd(t[v], k[v]));
-        let mut p = [_mm512_set1_pd(POLY[6]); VECTORS];
-        for &c in POLY[..6].iter().rev() {
-            let c = _mm512_set1_pd(c);
-            for (p, &r) in p.iter_mut().zip(&r) {
-                *p = _mm512_fmadd_pd(*p, r, c);
-            }
-        }
-        let sixteenth = _mm512_set1_pd(0.0625);
-        std::array::from_fn(|v| {
-            // The low four bits of `shifted` are k mod 16; bit 3 picks the table's high half.
-            let index = _mm512_castpd_si512(shifted[v]);
-            let entry = _mm512_permutex2var_pd(table_low, index, table_high);
-            let value = _mm512_mul_pd(entry, p[v]);
-            _mm512_scalef_pd(value, _mm512_mul_pd(k[v], sixteenth))
-        })
     }
 }
 
@@ -371,27 +240,6 @@ mod tests {
         }
         assert_eq!(points.len(), n);
         (points, rows, s, u)
-    }
-
-    #[test]
-    fn base_two_kernel_matches_libm() {
-        let mut worst: f64 = 0.0;
-        let mut t: f64 = 0.0;
-        while t > -16.0 * 1000.0 {
-            let exact = (t / 16.0).exp2();
-            worst = worst.max((kernel_of_neg_distance(t) - exact).abs() / exact);
-            t -= 0.0731;
-        }
-        assert!(worst < 1e-15, "worst relative error {worst}");
-        assert_eq!(kernel_of_neg_distance(0.0), 1.0);
-        assert_eq!(kernel_of_neg_distance(3.0), 1.0);
-        assert_eq!(kernel_of_neg_distance(-16.0), 0.5);
-        assert_eq!(kernel_of_neg_distance(-16.0 * 1200.0), 0.0);
-        assert_eq!(kernel_of_neg_distance(f64::NEG_INFINITY), 0.0);
-        // Subnormal results are rounded once, like the vector scaling.
-        let tiny = kernel_of_neg_distance(-16.0 * 1050.0);
-        assert!(tiny > 0.0 && tiny < f64::MIN_POSITIVE);
-        assert_eq!(tiny, 2f64.powi(-1050));
     }
 
     #[test]
