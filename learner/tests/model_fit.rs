@@ -41,6 +41,30 @@ fn relevant_features_are_found_and_noise_lands_on_zero() {
     );
 }
 
+/// The quality target at its scale: on n = 550, d = 151 the two strong features are
+/// always active and the third in most seeds.
+#[test]
+fn the_relevant_features_of_151_are_found_at_550_trials() {
+    let d = 151;
+    let [a, b, c] = relevant_features(d);
+    let mut with_c = 0;
+    for seed in 0..3 {
+        let fit = FitParams::default()
+            .fit(&three_feature(550, d, seed))
+            .unwrap();
+        assert!(
+            fit.active.contains(&a) && fit.active.contains(&b),
+            "seed {seed}: {:?}",
+            fit.active
+        );
+        with_c += usize::from(fit.active.contains(&c));
+    }
+    assert!(
+        with_c >= 2,
+        "the third feature active in {with_c} of 3 seeds"
+    );
+}
+
 #[test]
 fn fit_is_deterministic_across_thread_counts() {
     let data = three_feature(150, 6, 9);

@@ -1,8 +1,9 @@
-//! The `learner` section of `afford bench`: the 5-start fit at n = 2000, d = 151 and 20,000
-//! posterior queries against 2000 points with 12 active features, on the issue's synthetic
-//! data (x ~ N(0, I_d), three relevant features, one trial per point).
+//! The `learner` section of `afford bench`: the 5-start fit at n = 2000, d = 151, whether fits
+//! at n = 550 find the three relevant features, and 20,000 posterior queries against 2000
+//! points with 12 active features, on the issue's synthetic data (x ~ N(0, I_d), three
+//! relevant features, one trial per point).
 
-use afford_learner::synthetic::three_feature;
+use afford_learner::synthetic::{relevant_features, three_feature};
 use afford_learner::{FitParams, Prior, SmoothedBeta};
 use anyhow::Result;
 use std::hint::black_box;
@@ -15,8 +16,28 @@ const DATA_SEED: u64 = 1;
 /// Measures the learner figures.
 pub fn run() -> Result<Vec<Figure>> {
     let mut figures = fit_figures()?;
+    figures.push(relevant_features_figure()?);
     figures.push(predict_figure()?);
     Ok(figures)
+}
+
+/// Of 6 data seeds at n = 550, d = 151, how many fits keep all three relevant features active
+/// (the issue: the two strong ones always, all three in most seeds; a SciPy L-BFGS-B fit of the
+/// same loss keeps all three in 5 of 6).
+fn relevant_features_figure() -> Result<Figure> {
+    let d = 151;
+    let relevant = relevant_features(d);
+    let mut found = 0;
+    for seed in 0..6 {
+        let fit = FitParams::default().fit(&three_feature(550, d, seed))?;
+        found += usize::from(relevant.iter().all(|j| fit.active.contains(j)));
+    }
+    Ok(Figure::new(
+        "learner.fit_all_three_found_n550_d151",
+        found as f64,
+        "of 6 seeds",
+        Some(">= 4"),
+    ))
 }
 
 /// The fit time (median of 3 after a warm-up) with the fit's loss, iterations and number of
