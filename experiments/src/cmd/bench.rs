@@ -61,10 +61,27 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// Integers as integers, other values with at least five significant digits up to 1000 (a
+/// loss of 357.79 stays distinguishable from another fit's).
 fn format_value(v: f64) -> String {
-    if v.abs() >= 100.0 || v == v.trunc() {
+    if v.abs() >= 1000.0 || v == v.trunc() {
         format!("{v:.0}")
+    } else if v.abs() >= 100.0 {
+        format!("{v:.2}")
     } else {
         format!("{v:.3}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::format_value;
+
+    #[test]
+    fn values_keep_their_significant_digits() {
+        assert_eq!(format_value(357.792_768), "357.79");
+        assert_eq!(format_value(4252.8), "4253");
+        assert_eq!(format_value(23.537_1), "23.537");
+        assert_eq!(format_value(6.0), "6");
     }
 }
