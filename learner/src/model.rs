@@ -10,7 +10,7 @@ use crate::error::{LearnerError, Result};
 use crate::exp2::coordinate_scale;
 use crate::loo::check_weights;
 use crate::posterior::Posterior;
-use crate::query_sums::{ScaledColumns, kernel_sums};
+use crate::query_sums::{ScaledPoints, kernel_sums};
 
 /// Queries per parallel work item of [`SmoothedBeta::posteriors`], all served by each block of
 /// training points while it is in cache.
@@ -44,7 +44,7 @@ pub struct SmoothedBeta {
     /// always present keeps [`SmoothedBeta::add`] equal to a rebuild.
     centre: Vec<f64>,
     /// The training points centred and scaled by the roots, over the active features.
-    points: ScaledColumns,
+    points: ScaledPoints,
 }
 
 /// The serialised form of [`SmoothedBeta`].
@@ -120,7 +120,7 @@ impl SmoothedBeta {
             weights,
             prior,
             standardizer,
-            points: ScaledColumns::empty(active.len()),
+            points: ScaledPoints::empty(active.len()),
             active,
             roots,
             centre,

@@ -16,25 +16,25 @@ impl Strip {
     const ZERO: Strip = Strip([0.0; BLOCK]);
 }
 
-/// Training points in scaled coordinates ([`crate::exp2::coordinate_scale`]) with their trial counts, in
-/// blocks of [`BLOCK`] points: per block one [`Strip`] per feature, then the successes and the
-/// failures, contiguous. The last block is padded with points of
-/// no trials (all zero), which add nothing to any sum.
+/// Training points in scaled coordinates ([`crate::exp2::coordinate_scale`]) with their
+/// trial counts, in blocks of [`BLOCK`] points: per block one [`Strip`] per feature, then the
+/// successes and the failures, contiguous. The last block is padded with points of no trials
+/// (all zero), which add nothing to any sum.
 #[derive(Debug, Clone)]
-pub(crate) struct ScaledColumns {
+pub(crate) struct ScaledPoints {
     features: usize,
     len: usize,
     strips: Vec<Strip>,
 }
 
-/// One block of [`ScaledColumns`].
+/// One block of [`ScaledPoints`].
 struct Block<'a> {
     columns: &'a [Strip],
     s: &'a Strip,
     u: &'a Strip,
 }
 
-impl ScaledColumns {
+impl ScaledPoints {
     /// No points over `features` columns.
     pub(crate) fn empty(features: usize) -> Self {
         Self {
@@ -102,7 +102,7 @@ struct Lanes {
 /// the L1 cache (the columns of all points are not). Per query the sums run lane-wise over the
 /// blocks in order, then over the lanes, so a query's result depends on nothing but itself and
 /// the points.
-pub(crate) fn kernel_sums(points: &ScaledColumns, queries: &[f64], sums: &mut [(f64, f64)]) {
+pub(crate) fn kernel_sums(points: &ScaledPoints, queries: &[f64], sums: &mut [(f64, f64)]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx512f") {
         #[allow(unsafe_code)]
@@ -119,7 +119,7 @@ pub(crate) fn kernel_sums(points: &ScaledColumns, queries: &[f64], sums: &mut [(
 /// query into its lanes.
 #[inline(always)]
 fn sums_over_blocks(
-    points: &ScaledColumns,
+    points: &ScaledPoints,
     queries: &[f64],
     sums: &mut [(f64, f64)],
     accumulate: impl Fn(&Block, &[f64], &mut Lanes),
@@ -171,11 +171,11 @@ mod avx512 {
 
     use crate::exp2::avx512::kernels_of_neg_distances;
 
-    use super::{Block, Lanes, ScaledColumns, Strip, VECTORS, WIDTH, sums_over_blocks};
+    use super::{Block, Lanes, ScaledPoints, Strip, VECTORS, WIDTH, sums_over_blocks};
 
     /// [`super::kernel_sums`] with every block step on 512-bit vectors.
     #[target_feature(enable = "avx512f")]
-    pub(super) fn kernel_sums(points: &ScaledColumns, queries: &[f64], sums: &mut [(f64, f64)]) {
+    pub(super) fn kernel_sums(points: &ScaledPoints, queries: &[f64], sums: &mut [(f64, f64)]) {
         sums_over_blocks(points, queries, sums, |b, q, l| accumulate_block(b, q, l));
     }
 
@@ -224,7 +224,7 @@ mod tests {
 
     /// Points and counts of `n` points over `a` features, spread over a few kernel widths.
     /// Also returns the rows, successes and failures it holds.
-    fn points(n: usize, a: usize) -> (ScaledColumns, Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
+    fn points(n: usize, a: usize) -> (ScaledPoints, Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
         let rows: Vec<Vec<f64>> = (0..n)
             .map(|j| {
                 (0..a)
@@ -234,7 +234,7 @@ mod tests {
             .collect();
         let s: Vec<f64> = (0..n).map(|j| (j % 3) as f64).collect();
         let u: Vec<f64> = (0..n).map(|j| (j % 2) as f64).collect();
-        let mut points = ScaledColumns::empty(a);
+        let mut points = ScaledPoints::empty(a);
         for ((z, &s), &u) in rows.iter().zip(&s).zip(&u) {
             points.push(z, s, u);
         }
@@ -273,7 +273,7 @@ mod tests {
             .iter()
             .map(|&o| [base[0] + o, base[1] - o, base[2] + 0.3 * o])
             .collect();
-        let mut points = ScaledColumns::empty(3);
+        let mut points = ScaledPoints::empty(3);
         for z in &rows {
             points.push(z, 1.0, 0.0);
         }
