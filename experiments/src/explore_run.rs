@@ -25,12 +25,27 @@ use afford_agent::{Explorer, ExplorerConfig, GraspWorld, Reason, TrialRecord, Wo
 
 use crate::io::{AppendLog, write_atomic, write_json_atomic};
 use crate::learner_csv::training_csv;
-use crate::run_folder::RunFolder;
+use crate::run_folder::{CONFIG_FILE, RunFolder};
 
 /// The command name written into `meta.json`.
 const COMMAND: &str = "explore";
 /// The trial log's file name.
 pub const TRIALS_FILE: &str = "trials.jsonl";
+/// The training set in the learner's CSV format, written at the end.
+pub const TRAIN_FILE: &str = "train.csv";
+/// The long metrics CSV, written at the end.
+pub const METRICS_FILE: &str = "metrics.csv";
+/// The final model, written at the end.
+pub const MODEL_FILE: &str = "model.json";
+/// Every file of a finished run folder besides `meta.json` (which holds times): what a
+/// resumed run reproduces byte for byte.
+pub const RESULT_FILES: [&str; 5] = [
+    CONFIG_FILE,
+    TRIALS_FILE,
+    TRAIN_FILE,
+    METRICS_FILE,
+    MODEL_FILE,
+];
 
 /// What the observer sees at each checkpoint.
 pub struct Checkpoint<'a, W: World> {
@@ -257,9 +272,9 @@ pub fn read_log(path: &Path) -> Result<(Vec<TrialRecord>, Vec<String>)> {
 fn write_results<W: World>(folder: &RunFolder, explorer: &Explorer<W>) -> Result<()> {
     let train = training_csv(explorer.model().data());
     let metrics = metrics_csv(explorer);
-    write_atomic(&folder.path("train.csv"), train.as_bytes())?;
-    write_atomic(&folder.path("metrics.csv"), metrics.as_bytes())?;
-    write_json_atomic(&folder.path("model.json"), explorer.model())
+    write_atomic(&folder.path(TRAIN_FILE), train.as_bytes())?;
+    write_atomic(&folder.path(METRICS_FILE), metrics.as_bytes())?;
+    write_json_atomic(&folder.path(MODEL_FILE), explorer.model())
 }
 
 /// The long metrics table `trials,metric,value`, one group of rows per trial count.
@@ -390,14 +405,6 @@ mod tests {
         (summary, grasps)
     }
 
-    const FILES: [&str; 5] = [
-        "config.toml",
-        "trials.jsonl",
-        "train.csv",
-        "metrics.csv",
-        "model.json",
-    ];
-
     #[test]
     fn a_killed_run_resumes_to_the_same_files_without_rerunning_trials() {
         let whole = tempfile::tempdir().unwrap();
@@ -406,11 +413,7 @@ mod tests {
 
         // A kill after 17 trials, halfway through writing the 18th line.
         let cut = tempfile::tempdir().unwrap();
-        std::fs::copy(
-            whole.path().join("config.toml"),
-            cut.path().join("config.toml"),
-        )
-        .unwrap();
+        std::fs::copy(whole.path().join(CONFIG_FILE), cut.path().join(CONFIG_FILE)).unwrap();
         let log = std::fs::read_to_string(whole.path().join(TRIALS_FILE)).unwrap();
         let lines: Vec<&str> = log.lines().collect();
         let mut partial = lines[..17].join("\n");
@@ -421,7 +424,7 @@ mod tests {
         let (resumed, grasps) = run_in(cut.path(), world(), true);
         assert_eq!((resumed.replayed, grasps), (17, 23));
         assert_eq!(resumed.warnings.len(), 1, "{:?}", resumed.warnings);
-        for name in FILES {
+        for name in RESULT_FILES {
             let a = std::fs::read(whole.path().join(name)).unwrap();
             let b = std::fs::read(cut.path().join(name)).unwrap();
             assert!(a == b, "{name} differs after resume");
@@ -432,7 +435,7 @@ mod tests {
     fn results_have_their_formats() {
         let dir = tempfile::tempdir().unwrap();
         run_in(dir.path(), world(), false);
-        let train = std::fs::read_to_string(dir.path().join("train.csv")).unwrap();
+        let train = std::fs::read_to_string(dir.path().join(TRAIN_FILE)).unwrap();
         let header = train.lines().next().unwrap();
         assert_eq!(header, "x0,x1,x2,x3,successes,failures");
         let log = std::fs::read_to_string(dir.path().join(TRIALS_FILE)).unwrap();
@@ -446,12 +449,12 @@ mod tests {
                 1.0
             );
         }
-        let metrics = std::fs::read_to_string(dir.path().join("metrics.csv")).unwrap();
+        let metrics = std::fs::read_to_string(dir.path().join(METRICS_FILE)).unwrap();
         assert!(metrics.starts_with("trials,metric,value\n"));
         assert!(metrics.contains("\n40,explore/success_rate,"));
         assert!(metrics.contains(",model/loo_loss,"));
         let model: afford_learner::SmoothedBeta =
-            serde_json::from_str(&std::fs::read_to_string(dir.path().join("model.json")).unwrap())
+            serde_json::from_str(&std::fs::read_to_string(dir.path().join(MODEL_FILE)).unwrap())
                 .unwrap();
         assert_eq!(model.n(), valid);
         assert!(model.standardizer().is_some());

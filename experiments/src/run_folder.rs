@@ -5,6 +5,9 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
+/// The file every run folder starts with: the fully resolved configuration.
+pub const CONFIG_FILE: &str = "config.toml";
+
 use crate::io::{write_atomic, write_json_atomic};
 
 /// A run folder whose `config.toml` holds the fully resolved configuration of its run.
@@ -35,7 +38,7 @@ impl RunFolder {
     /// nothing in it is touched.
     pub fn open<C: Serialize>(dir: &Path, command: &str, config: &C, resume: bool) -> Result<Self> {
         let wanted = toml::Value::try_from(config).context("config does not serialise to TOML")?;
-        let path = dir.join("config.toml");
+        let path = dir.join(CONFIG_FILE);
         let resumed = if path.exists() {
             let text = std::fs::read_to_string(&path)
                 .with_context(|| format!("{}: cannot read", path.display()))?;

@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+use afford_experiments::explore_run::RESULT_FILES;
 use afford_tests::{afford, assert_refusal, stderr};
 
 fn explore(out: &Path, extra: &[&str]) -> Output {
@@ -17,13 +18,6 @@ fn read(dir: &Path, name: &str) -> Vec<u8> {
 }
 
 const RUN: [&str; 6] = ["--strategy", "thompson", "--trials", "4", "--seed", "5"];
-const RESULTS: [&str; 5] = [
-    "config.toml",
-    "trials.jsonl",
-    "train.csv",
-    "metrics.csv",
-    "model.json",
-];
 
 #[test]
 fn a_run_writes_its_folder_deterministically_and_resumes_exactly() {
@@ -92,7 +86,7 @@ fn a_run_writes_its_folder_deterministically_and_resumes_exactly() {
         .output()
         .unwrap();
     assert!(single.status.success(), "{}", stderr(&single));
-    for name in RESULTS {
+    for name in RESULT_FILES {
         assert!(
             read(&a, name) == read(&b, name),
             "{name} differs on one thread"
@@ -116,7 +110,7 @@ fn a_run_writes_its_folder_deterministically_and_resumes_exactly() {
     assert!(stderr(&out).contains("truncated"), "{}", stderr(&out));
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["replayed"], 2);
-    for name in RESULTS {
+    for name in RESULT_FILES {
         assert!(
             read(&a, name) == read(&c, name),
             "{name} differs after resume"

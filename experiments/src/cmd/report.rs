@@ -12,7 +12,7 @@ use crate::compare_config::CompareConfig;
 use crate::config::load_toml;
 use crate::curves::Curves;
 use crate::io::{write_atomic, write_json_atomic};
-use crate::run_folder::{first_difference, timestamp};
+use crate::run_folder::{CONFIG_FILE, first_difference, timestamp};
 use crate::summary::SummaryInput;
 
 /// Arguments of `afford report`.
@@ -42,7 +42,7 @@ struct Source {
 }
 
 fn read_source(dir: &Path) -> Result<Source> {
-    let config_path = dir.join("config.toml");
+    let config_path = dir.join(CONFIG_FILE);
     if !config_path.exists() {
         bail!(
             "{}: not a comparison folder (no config.toml)",
@@ -216,7 +216,7 @@ pub fn run(args: Args) -> Result<()> {
             out.display()
         );
     }
-    if !is_source && out.join("config.toml").exists() {
+    if !is_source && out.join(CONFIG_FILE).exists() {
         bail!(
             "{}: holds a comparison of its own; choose another --out",
             out.display()
