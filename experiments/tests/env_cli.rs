@@ -126,32 +126,19 @@ fn bad_input_is_one_line_and_exit_2() {
         &["1x1"],
     );
     let config = dir.path().join("ENV.toml");
-    std::fs::write(&config, "[hand]\nclosing_force = 0.0\n").unwrap();
-    refused(
-        &[
-            "render",
-            "--object",
-            "ball",
-            "--config",
-            config.to_str().unwrap(),
-            "--out",
-            out,
-        ],
-        &["hand.closing_force"],
-    );
-    std::fs::write(&config, "noise = 0.01\nfingers = 5\n").unwrap();
-    refused(
-        &[
-            "render",
-            "--object",
-            "ball",
-            "--config",
-            config.to_str().unwrap(),
-            "--out",
-            out,
-        ],
-        &["ENV.toml:2:"],
-    );
+    for (text, needle) in [
+        ("[hand]\nclosing_force = 0.0\n", "hand.closing_force"),
+        ("noise = 0.01\nfingers = 5\n", "ENV.toml:2:"),
+    ] {
+        std::fs::write(&config, text).unwrap();
+        let config = config.to_str().unwrap();
+        refused(
+            &[
+                "render", "--object", "ball", "--config", config, "--out", out,
+            ],
+            &[needle],
+        );
+    }
     assert!(
         !std::path::Path::new(out).exists(),
         "no output file on error"

@@ -21,6 +21,20 @@ fn training_text() -> String {
     text
 }
 
+/// `afford learner predict --model M --query Q --out P`, which must succeed.
+fn predict_from_model(model: &Path, query: &Path, out: &Path) {
+    afford_ok(&[
+        "learner",
+        "predict",
+        "--model",
+        arg(model),
+        "--query",
+        arg(query),
+        "--out",
+        arg(out),
+    ]);
+}
+
 #[test]
 fn fit_model_predict_round_trip() {
     let dir = tempfile::tempdir().unwrap();
@@ -49,16 +63,7 @@ fn fit_model_predict_round_trip() {
 
     // Predicting from the model equals predicting from the data and the printed weights.
     let from_model = dir.path().join("p_model.csv");
-    afford_ok(&[
-        "learner",
-        "predict",
-        "--model",
-        arg(&model),
-        "--query",
-        arg(&query),
-        "--out",
-        arg(&from_model),
-    ]);
+    predict_from_model(&model, &query, &from_model);
     let w_file = write_file(
         dir.path(),
         "w.csv",
@@ -121,16 +126,7 @@ fn standardized_fit_and_prior_option() {
     assert!(text.contains("\"standardizer\": {"));
     let query = write_file(dir.path(), "q.csv", "x0,x1\n1e9,0\n");
     let pred = dir.path().join("p.csv");
-    afford_ok(&[
-        "learner",
-        "predict",
-        "--model",
-        arg(&model),
-        "--query",
-        arg(&query),
-        "--out",
-        arg(&pred),
-    ]);
+    predict_from_model(&model, &query, &pred);
     assert!(
         std::fs::read_to_string(&pred)
             .unwrap()
