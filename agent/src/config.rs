@@ -62,13 +62,41 @@ impl ExplorerConfig {
         }
     }
 
-    /// Checks every part, the env's config included.
-    pub fn check(&self) -> Result<()> {
+    /// Checks every part, the env's config included, once: the explorer takes only the
+    /// [`ValidExplorerConfig`] this returns, so nothing inside a run checks again.
+    pub fn validate(self) -> Result<ValidExplorerConfig> {
         self.strategy.check()?;
         self.candidates.check()?;
         self.refit.check()?;
         self.learner.check()?;
-        Ok(self.env.check()?)
+        self.env.check()?;
+        Ok(ValidExplorerConfig(self))
+    }
+}
+
+/// An [`ExplorerConfig`] that passed [`ExplorerConfig::validate`]; it reads as the config it
+/// holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidExplorerConfig(ExplorerConfig);
+
+impl ValidExplorerConfig {
+    /// The same configuration with another run seed (every seed is valid).
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.0.seed = seed;
+        self
+    }
+
+    /// The configuration.
+    pub fn into_inner(self) -> ExplorerConfig {
+        self.0
+    }
+}
+
+impl std::ops::Deref for ValidExplorerConfig {
+    type Target = ExplorerConfig;
+
+    fn deref(&self) -> &ExplorerConfig {
+        &self.0
     }
 }
 
@@ -213,9 +241,13 @@ mod tests {
     fn bad_values_are_refused() {
         let mut config = ExplorerConfig::new(StrategySpec::Greedy);
         config.refit.factor = 1;
-        assert!(config.check().is_err());
+        assert!(config.validate().is_err());
         let mut config = ExplorerConfig::new(StrategySpec::Greedy);
         config.learner.prior_beta = 0.0;
-        assert!(config.check().is_err());
+        assert!(config.validate().is_err());
+        let valid = ExplorerConfig::new(StrategySpec::Greedy)
+            .validate()
+            .unwrap();
+        assert_eq!(valid.with_seed(9).seed, 9);
     }
 }

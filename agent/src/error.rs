@@ -25,7 +25,14 @@ pub enum AgentError {
     /// A strategy was asked to choose among no candidates.
     #[error("no candidates to choose from")]
     NoCandidates,
-    /// The world (simulator or synthetic problem) failed.
+    /// The simulator refused an action or a configuration.
+    #[error("world: {0}")]
+    Env(#[from] afford_env::EnvError),
+    /// The image could not be described (wrong size, pixel outside it, unknown feature); the
+    /// message is the learner's, so a command describing an image file reads as before.
+    #[error(transparent)]
+    Perception(#[from] afford_learner::features::FeatureError),
+    /// The synthetic world was asked for a pixel or feature it does not have.
     #[error("world: {0}")]
     World(String),
     /// The learner refused data or parameters.

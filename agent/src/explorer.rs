@@ -21,7 +21,7 @@ use afford_learner::{Posterior, SmoothedBeta, Standardizer};
 use rand::Rng;
 
 use crate::acquisition::Acquisition;
-use crate::config::ExplorerConfig;
+use crate::config::{ExplorerConfig, ValidExplorerConfig};
 use crate::error::{AgentError, Result};
 use crate::grasp_world::GraspWorld;
 use crate::model::{ExplorerModel, FitSummary};
@@ -159,7 +159,7 @@ pub fn decide<W: World + ?Sized>(
 
 /// An agent exploring a world: its configuration, strategy, model and trial history.
 pub struct Explorer<W: World = GraspWorld> {
-    config: ExplorerConfig,
+    config: ValidExplorerConfig,
     world: W,
     strategy: Box<dyn Acquisition>,
     model: ExplorerModel,
@@ -168,8 +168,7 @@ pub struct Explorer<W: World = GraspWorld> {
 
 impl Explorer<GraspWorld> {
     /// An explorer of the physics world built from `config.env`, with no trials yet.
-    pub fn new(config: ExplorerConfig) -> Result<Self> {
-        config.check()?;
+    pub fn new(config: ValidExplorerConfig) -> Result<Self> {
         let world = GraspWorld::new(config.env.clone())?;
         Self::with_world(config, world)
     }
@@ -177,7 +176,7 @@ impl Explorer<GraspWorld> {
     /// An explorer of the physics world continued after the logged `records`: replaying them
     /// gives the model the state it had after those trials (see [`Explorer::replay`]).
     pub fn resume(
-        config: ExplorerConfig,
+        config: ValidExplorerConfig,
         records: impl IntoIterator<Item = TrialRecord>,
     ) -> Result<Self> {
         let world = GraspWorld::new(config.env.clone())?;
@@ -186,10 +185,9 @@ impl Explorer<GraspWorld> {
 }
 
 impl<W: World> Explorer<W> {
-    /// An explorer of `world` with no trials yet. Checks the config and observes the first
-    /// scene once to set the model's default standardisation (see [`crate::model`]).
-    pub fn with_world(config: ExplorerConfig, mut world: W) -> Result<Self> {
-        config.check()?;
+    /// An explorer of `world` with no trials yet. Observes the first scene once to set the
+    /// model's default standardisation (see [`crate::model`]).
+    pub fn with_world(config: ValidExplorerConfig, mut world: W) -> Result<Self> {
         let strategy = config.strategy.build()?;
         world.reset(seeds::scene_seed(config.seed, 0))?;
         let candidates = world.candidates(&config.candidates)?;
@@ -208,7 +206,7 @@ impl<W: World> Explorer<W> {
 
     /// An explorer of `world` continued after the logged `records` (see [`Explorer::replay`]).
     pub fn resume_with_world(
-        config: ExplorerConfig,
+        config: ValidExplorerConfig,
         world: W,
         records: impl IntoIterator<Item = TrialRecord>,
     ) -> Result<Self> {

@@ -1,22 +1,20 @@
-//! The physics world as a [`World`]: the env's `GraspEnv` seen through the learner's
-//! saturation channel and 151-filter bank.
+//! The physics world as a [`World`]: the env's `GraspEnv` seen through the agent's
+//! [`Perception`].
 
 use afford_env::{Action, EnvConfig, GraspEnv, Observation};
-use afford_learner::features::{FilterBank, saturation};
 
-use crate::error::{AgentError, Result};
+use crate::error::Result;
+use crate::perception::{Perception, View};
 use crate::world::{Outcome, World};
 
-/// The simulator with its camera image described by the filter bank. Each reset keeps the
-/// observation, its saturation and its mask; descriptors are computed from the saturation at
-/// the asked pixels only.
+/// The simulator with its camera image seen through [`Perception`]. Each reset keeps the
+/// observation and its [`View`]; descriptors are computed at the asked pixels only.
 #[derive(Debug, Clone)]
 pub struct GraspWorld {
     env: GraspEnv,
-    bank: FilterBank,
+    perception: Perception,
     observation: Observation,
-    saturation: Vec<f32>,
-    mask: Vec<bool>,
+    view: View,
 }
 
 impl GraspWorld {
@@ -24,24 +22,14 @@ impl GraspWorld {
     pub fn new(config: EnvConfig) -> Result<Self> {
         let env = GraspEnv::new(config)?;
         let observation = env.observation().clone();
-        let bank = FilterBank::new(observation.width as usize, observation.height as usize)?;
-        let mut world = Self {
+        let perception = Perception::new(observation.width, observation.height)?;
+        let view = perception.look(&observation)?;
+        Ok(Self {
             env,
-            bank,
+            perception,
             observation,
-            saturation: Vec::new(),
-            mask: Vec::new(),
-        };
-        world.look()?;
-        Ok(world)
-    }
-
-    /// Computes the saturation and mask of the stored observation.
-    fn look(&mut self) -> Result<()> {
-        let obs = &self.observation;
-        self.saturation = saturation(&obs.rgb, obs.width as usize, obs.height as usize)?;
-        self.mask = obs.mask.iter().map(|&id| id != 0).collect();
-        Ok(())
+            view,
+        })
     }
 
     /// The env.
@@ -54,17 +42,22 @@ impl GraspWorld {
         &self.observation
     }
 
-    /// The filter bank.
-    pub fn bank(&self) -> &FilterBank {
-        &self.bank
+    /// How the world's images are described.
+    pub fn perception(&self) -> &Perception {
+        &self.perception
+    }
+
+    /// The last reset's image, seen.
+    pub fn view(&self) -> &View {
+        &self.view
     }
 }
 
 impl World for GraspWorld {
     fn reset(&mut self, scene_seed: u64) -> Result<String> {
         let (observation, info) = self.env.reset(Some(scene_seed));
+        self.view = self.perception.look(&observation)?;
         self.observation = observation;
-        self.look()?;
         Ok(info.object)
     }
 
@@ -73,19 +66,19 @@ impl World for GraspWorld {
     }
 
     fn saturation(&self) -> &[f32] {
-        &self.saturation
+        self.view.saturation()
     }
 
     fn mask(&self) -> Option<&[bool]> {
-        Some(&self.mask)
+        self.view.mask()
     }
 
     fn num_features(&self) -> usize {
-        afford_learner::features::NUM_FEATURES
+        self.perception.num_features()
     }
 
     fn describe(&self, pixels: &[[u32; 2]], features: &[usize]) -> Result<Vec<f64>> {
-        Ok(self.bank.descriptors(&self.saturation, pixels, features)?)
+        self.perception.describe(&self.view, pixels, features)
     }
 
     fn control_noise(&self) -> f64 {
@@ -128,17 +121,5 @@ impl World for GraspWorld {
             actual_pixel: info.actual_pixel,
             lift: info.lift,
         })
-    }
-}
-
-impl From<afford_env::EnvError> for AgentError {
-    fn from(e: afford_env::EnvError) -> Self {
-        AgentError::World(e.to_string())
-    }
-}
-
-impl From<afford_learner::features::FeatureError> for AgentError {
-    fn from(e: afford_learner::features::FeatureError) -> Self {
-        AgentError::World(e.to_string())
     }
 }

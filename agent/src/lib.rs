@@ -18,8 +18,10 @@
 //! scenes (common random numbers).
 //!
 //! # Use
+//! - [`ExplorerConfig::validate`] checks a configuration once, into the
+//!   [`ValidExplorerConfig`] that the explorer takes.
 //! - [`Explorer::new`]`(config)` builds an explorer of the physics world ([`GraspWorld`], from
-//!   `config.env`), [`Explorer::with_world`]`(config, world)` of any world (checking the config);
+//!   `config.env`), [`Explorer::with_world`]`(config, world)` of any world;
 //!   [`Explorer::step`] runs one trial and returns its [`TrialRecord`];
 //!   [`Explorer::model`] is the current [`afford_learner::SmoothedBeta`] (raw descriptors in);
 //!   [`Explorer::trials`] the records so far; [`Explorer::finish`] the optional final refit.
@@ -41,16 +43,18 @@ pub mod fixture;
 pub mod grasp_world;
 pub mod model;
 pub mod noise_aware;
+pub mod perception;
 pub mod record;
 pub mod seeds;
 pub mod world;
 
 pub use acquisition::{Acquisition, StrategySpec};
 pub use candidates::CandidateParams;
-pub use config::{ExplorerConfig, LearnerParams, RefitSchedule};
+pub use config::{ExplorerConfig, LearnerParams, RefitSchedule, ValidExplorerConfig};
 pub use error::AgentError;
 pub use explorer::{Decision, Explorer};
 pub use grasp_world::GraspWorld;
 pub use model::FitSummary;
+pub use perception::{Perception, View};
 pub use record::TrialRecord;
 pub use world::{Outcome, Reason, SyntheticParams, SyntheticWorld, World};

@@ -1,4 +1,5 @@
-//! Deterministic per-trial seeds derived from the run seed, one independent stream per use.
+//! Deterministic per-trial seeds derived from the run seed, one independent stream per use:
+//! the agent's branch of the seed tree (see `afford_seeds` and ARCHITECTURE.md).
 //!
 //! Every random choice of trial `t` draws from a generator seeded by `(run seed, t, stream)`
 //! alone, never from a generator carried across trials. That is what makes a resumed run
@@ -6,7 +7,7 @@
 //! scene of trial `t` depends only on the run seed and `t`, so every strategy run with the
 //! same seed sees the same sequence of scenes.
 
-use rand::SeedableRng;
+use afford_seeds::Seed;
 use rand::rngs::StdRng;
 
 /// The independent uses of randomness in a trial.
@@ -21,7 +22,8 @@ pub enum Stream {
 }
 
 impl Stream {
-    fn tag(self) -> u64 {
+    /// The branch key of the stream under a run's node.
+    const fn tag(self) -> u64 {
         match self {
             Stream::Scene => 0x5343_454e_4500_0001,
             Stream::Choice => 0x4348_4f49_4345_0002,
@@ -30,17 +32,18 @@ impl Stream {
     }
 }
 
-/// SplitMix64's finaliser: a bijective mix of 64 bits with full avalanche.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+/// The node of `stream` at trial `trial` of a run seeded with `seed`: run seed → its mixed node
+/// → the stream's tag → the trial.
+pub fn node(seed: u64, trial: usize, stream: Stream) -> Seed {
+    Seed::new(seed)
+        .branch(0)
+        .branch(stream.tag())
+        .branch(trial as u64)
 }
 
 /// The seed of `stream` at trial `trial` of a run seeded with `seed`.
 pub fn derive(seed: u64, trial: usize, stream: Stream) -> u64 {
-    mix(mix(mix(seed) ^ stream.tag()) ^ trial as u64)
+    node(seed, trial, stream).value()
 }
 
 /// The scene seed of trial `trial`: the same for every strategy run with `seed`.
@@ -50,7 +53,7 @@ pub fn scene_seed(seed: u64, trial: usize) -> u64 {
 
 /// A generator for `stream` at trial `trial`.
 pub fn rng(seed: u64, trial: usize, stream: Stream) -> StdRng {
-    StdRng::seed_from_u64(derive(seed, trial, stream))
+    node(seed, trial, stream).rng()
 }
 
 #[cfg(test)]
@@ -73,5 +76,14 @@ mod tests {
     fn derivation_is_a_pure_function() {
         assert_eq!(scene_seed(7, 3), scene_seed(7, 3));
         assert_ne!(scene_seed(7, 3), scene_seed(8, 3));
+    }
+
+    /// The values of the derivation this module had before the seed tree was one crate, so
+    /// every existing run keeps its scenes, choices and fits.
+    #[test]
+    fn derivation_keeps_its_values() {
+        assert_eq!(derive(7, 3, Stream::Scene), 0x627d_896d_acac_a679);
+        assert_eq!(derive(7, 3, Stream::Choice), 0x6d9a_b6f9_fcab_a5fd);
+        assert_eq!(derive(7, 3, Stream::Fit), 0x7aa3_26cf_ed5d_e3f0);
     }
 }

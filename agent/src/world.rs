@@ -6,8 +6,8 @@
 //! [`SyntheticWorld`], a Bernoulli problem on a small image with no physics, whose success
 //! probability is known exactly: fast enough for tests and benchmarks of the strategies.
 
-use rand::rngs::StdRng;
-use rand::{RngExt, SeedableRng};
+use afford_seeds::Seed;
+use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::candidates::CandidateParams;
@@ -66,6 +66,10 @@ pub trait World {
         params.select(self.saturation(), self.mask(), w, h)
     }
 }
+
+/// The salt of a synthetic scene's grasp draws (ASCII "grasp"): the one salted branch of the
+/// seed tree, kept for the values the strategy tests rely on.
+const GRASP_SALT: u64 = 0x0067_7261_7370;
 
 /// The shape of a [`SyntheticWorld`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -143,7 +147,7 @@ impl SyntheticWorld {
 
     fn draw_scene(&mut self, scene_seed: u64) {
         let SyntheticParams { width, height, .. } = self.params;
-        let mut rng = StdRng::seed_from_u64(scene_seed);
+        let mut rng = Seed::new(scene_seed).rng();
         let (w, h) = (f64::from(width), f64::from(height));
         let radius = rng.random_range(0.15..0.25) * w.min(h);
         let centre = [
@@ -251,7 +255,7 @@ impl World for SyntheticWorld {
             )));
         }
         // The grasp's randomness is fixed by the scene seed, like the env's control noise.
-        let mut rng = StdRng::seed_from_u64(self.scene_seed ^ 0x0067_7261_7370);
+        let mut rng = Seed::new(self.scene_seed).salted(GRASP_SALT).rng();
         let sigma = self.params.noise;
         let mut normal = || -> f64 { StandardNormal.sample(&mut rng) };
         let offset = [sigma * normal(), sigma * normal()];

@@ -1,13 +1,13 @@
 //! The explorer on the physics world, with a tiny budget (run in release mode).
 
-use afford_agent::{Explorer, ExplorerConfig, StrategySpec};
+use afford_agent::{Explorer, ExplorerConfig, StrategySpec, ValidExplorerConfig};
 
-fn config() -> ExplorerConfig {
+fn config() -> ValidExplorerConfig {
     let mut config = ExplorerConfig::new(StrategySpec::Ucb { kappa: 2.0 });
     config.trials = 8;
     config.seed = 11;
     config.refit.first = 3;
-    config
+    config.validate().unwrap()
 }
 
 #[test]

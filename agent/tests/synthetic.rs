@@ -5,24 +5,24 @@ use afford_agent::acquisition::Greedy;
 use afford_agent::explorer::decide;
 use afford_agent::{
     Explorer, ExplorerConfig, Reason, StrategySpec, SyntheticParams, SyntheticWorld, TrialRecord,
-    World,
+    ValidExplorerConfig, World,
 };
 use afford_learner::{Dataset, Prior, SmoothedBeta};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
-fn config(strategy: StrategySpec, trials: usize, seed: u64) -> ExplorerConfig {
+fn config(strategy: StrategySpec, trials: usize, seed: u64) -> ValidExplorerConfig {
     let mut config = ExplorerConfig::new(strategy);
     config.trials = trials;
     config.seed = seed;
-    config
+    config.validate().unwrap()
 }
 
 fn world(params: SyntheticParams) -> SyntheticWorld {
     SyntheticWorld::new(params).unwrap()
 }
 
-fn run(config: ExplorerConfig, params: SyntheticParams) -> Explorer<SyntheticWorld> {
+fn run(config: ValidExplorerConfig, params: SyntheticParams) -> Explorer<SyntheticWorld> {
     let mut explorer = Explorer::with_world(config, world(params)).unwrap();
     while !explorer.is_done() {
         explorer.step().unwrap();

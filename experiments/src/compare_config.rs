@@ -6,6 +6,7 @@
 
 use afford_agent::{
     CandidateParams, ExplorerConfig, LearnerParams, RefitSchedule, StrategySpec,
+    ValidExplorerConfig,
     acquisition::{DEFAULT_EPSILON, DEFAULT_KAPPA},
 };
 use afford_env::{EnvConfig, TEST_OBJECTS};
@@ -294,7 +295,7 @@ impl CompareConfig {
         &self,
         entry: &StrategyEntry,
         seed: u64,
-    ) -> anyhow::Result<ExplorerConfig> {
+    ) -> anyhow::Result<ValidExplorerConfig> {
         let strategy = self
             .strategy_spec(entry)
             .map_err(|e| anyhow::anyhow!("strategy '{}': {e}", entry.name))?;
@@ -308,17 +309,14 @@ impl CompareConfig {
             refit: e.refit,
             learner: e.learner,
             env: e.env.clone(),
-        })
+        }
+        .validate()?)
     }
 
     /// Checks the explorer's settings and the battery's world with the agent and the env.
     pub fn check_explore(&self) -> Result<(), Invalid> {
         let entry = StrategyEntry::named("random");
-        let config = self
-            .explorer_config(&entry, self.base_seed)
-            .map_err(|e| invalid("explore", "", e.to_string()))?;
-        config
-            .check()
+        self.explorer_config(&entry, self.base_seed)
             .map_err(|e| invalid("explore", "", e.to_string()))?;
         self.explore
             .env

@@ -21,7 +21,7 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use afford_agent::{Explorer, ExplorerConfig, GraspWorld, Reason, TrialRecord, World};
+use afford_agent::{Explorer, GraspWorld, Reason, TrialRecord, ValidExplorerConfig, World};
 
 use crate::io::{AppendLog, write_atomic, write_json_atomic};
 use crate::learner_csv::training_csv;
@@ -96,12 +96,11 @@ pub fn progress_bar(trials: usize) -> ProgressBar {
 /// Runs (or resumes) an explorer of the physics world in `dir`.
 pub fn run(
     dir: &Path,
-    config: &ExplorerConfig,
+    config: &ValidExplorerConfig,
     resume: bool,
     bars: Bars,
     observer: &mut dyn FnMut(&Checkpoint<GraspWorld>) -> Result<()>,
 ) -> Result<ExploreSummary> {
-    config.check()?;
     let world = GraspWorld::new(config.env.clone())?;
     run_with_world(dir, config, world, resume, bars, observer)
 }
@@ -129,15 +128,14 @@ impl<'a> Bars<'a> {
 /// Runs (or resumes) an explorer of `world` in `dir` (see the module documentation).
 pub fn run_with_world<W: World>(
     dir: &Path,
-    config: &ExplorerConfig,
+    config: &ValidExplorerConfig,
     world: W,
     resume: bool,
     bars: Bars,
     observer: &mut dyn FnMut(&Checkpoint<W>) -> Result<()>,
 ) -> Result<ExploreSummary> {
     let progress = bars.trials;
-    config.check()?;
-    let folder = RunFolder::open(dir, COMMAND, config, resume)?;
+    let folder = RunFolder::open(dir, COMMAND, &**config, resume)?;
     let log_path = folder.path(TRIALS_FILE);
     let (logged, warnings) = if folder.resumed() {
         read_log(&log_path)?
@@ -376,12 +374,12 @@ mod tests {
         }
     }
 
-    fn config() -> ExplorerConfig {
-        let mut config = ExplorerConfig::new(StrategySpec::Thompson);
+    fn config() -> ValidExplorerConfig {
+        let mut config = afford_agent::ExplorerConfig::new(StrategySpec::Thompson);
         config.trials = 40;
         config.seed = 3;
         config.refit.first = 10;
-        config
+        config.validate().unwrap()
     }
 
     fn run_in(dir: &Path, world: Counting, resume: bool) -> (ExploreSummary, usize) {

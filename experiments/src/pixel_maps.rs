@@ -1,7 +1,7 @@
-//! A fitted model over every pixel of an image: posterior mean and variance maps from the filter bank's response maps.
+//! A fitted model over every pixel of an image: posterior mean and variance maps from the agent's perception (the filter bank's response maps).
 
+use afford_agent::{Perception, View};
 use afford_learner::SmoothedBeta;
-use afford_learner::features::{FilterBank, NUM_FEATURES, saturation};
 use anyhow::{Result, bail};
 
 use crate::heatmap::{Layer, Mark, Panel};
@@ -22,33 +22,40 @@ pub struct PixelMaps {
 }
 
 impl PixelMaps {
-    /// The maps of the row-major RGB image `rgb` (`width × height × 3` bytes) under `model`,
-    /// which must take the bank's 151 raw descriptors.
+    /// The maps of the row-major RGB image `rgb` (`width × height × 3` bytes, from a file: no
+    /// mask) under `model`, seen by the agent's [`Perception`].
+    pub fn of_image(model: &SmoothedBeta, rgb: &[u8], width: u32, height: u32) -> Result<Self> {
+        let perception = Perception::new(width, height)?;
+        let view = perception.look_at(rgb)?;
+        Self::predict(model, &perception, &view)
+    }
+
+    /// The maps of `view` under `model`, which must take the perception's raw descriptors.
     ///
-    /// Descriptors come from the bank's `f32` response maps (only the model's active features
-    /// are read), so a map costs one pass of the bank over the image instead of one descriptor
-    /// computation per pixel.
-    pub fn predict(model: &SmoothedBeta, rgb: &[u8], width: u32, height: u32) -> Result<Self> {
-        if model.d() != NUM_FEATURES {
+    /// Descriptors come from the perception's `f32` response maps (only the model's active
+    /// features are read), so a map costs one pass of the bank over the image instead of one
+    /// descriptor computation per pixel.
+    pub fn predict(model: &SmoothedBeta, perception: &Perception, view: &View) -> Result<Self> {
+        let features = perception.num_features();
+        if model.d() != features {
             bail!(
-                "the model takes {} features, the filter bank gives {NUM_FEATURES}",
+                "the model takes {} features, the filter bank gives {features}",
                 model.d()
             );
         }
-        let (w, h) = (width as usize, height as usize);
-        let sat = saturation(rgb, w, h)?;
-        let bank = FilterBank::new(w, h)?;
+        let (width, height) = view.size();
+        let pixels = width as usize * height as usize;
         let active = model.active_features();
         let posteriors = if active.is_empty() {
             // Every weight is zero: the kernel is 1 everywhere and every pixel sees all data.
-            vec![model.posterior(&[0.0; NUM_FEATURES]); w * h]
+            vec![model.posterior(&vec![0.0; features]); pixels]
         } else {
-            let maps = bank.response_maps(&sat)?;
-            let queries: Vec<f64> = (0..w * h)
+            let maps = perception.response_maps(view)?;
+            let queries: Vec<f64> = (0..pixels)
                 .flat_map(|i| {
                     active
                         .iter()
-                        .map(|&f| f64::from(maps[f * w * h + i]))
+                        .map(|&f| f64::from(maps[f * pixels + i]))
                         .collect::<Vec<_>>()
                 })
                 .collect();
@@ -57,7 +64,7 @@ impl PixelMaps {
         Ok(Self {
             width,
             height,
-            saturation: sat,
+            saturation: view.saturation().to_vec(),
             mean: posteriors.iter().map(|p| p.mean()).collect(),
             variance: posteriors.iter().map(|p| p.variance()).collect(),
         })
@@ -136,6 +143,7 @@ impl PixelMaps {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use afford_learner::features::NUM_FEATURES;
     use afford_learner::{Dataset, Prior};
 
     /// A 96×80 image: grey table with a saturated red square in the middle.
@@ -158,21 +166,21 @@ mod tests {
     #[test]
     fn maps_follow_the_training_points_and_agree_with_exact_descriptors() {
         let (rgb, w, h) = square_image();
-        let sat = saturation(&rgb, w as usize, h as usize).unwrap();
-        let bank = FilterBank::new(w as usize, h as usize).unwrap();
+        let perception = Perception::new(w, h).unwrap();
+        let view = perception.look_at(&rgb).unwrap();
         let all: Vec<usize> = (0..NUM_FEATURES).collect();
         // Successes on the square, failures on the table.
         let on = [[40, 35], [45, 45], [50, 40]];
         let off = [[5, 5], [85, 70], [10, 70]];
         let pixels: Vec<[u32; 2]> = on.iter().chain(&off).copied().collect();
-        let x = bank.descriptors(&sat, &pixels, &all).unwrap();
+        let x = perception.describe(&view, &pixels, &all).unwrap();
         let successes = vec![1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
         let failures: Vec<f64> = successes.iter().map(|s| 1.0 - s).collect();
         let data = Dataset::from_parts(NUM_FEATURES, x.clone(), successes, failures).unwrap();
         let mut weights = vec![0.0; NUM_FEATURES];
         weights[0] = 20.0;
         let model = SmoothedBeta::new(data, weights, Prior::default(), None).unwrap();
-        let maps = PixelMaps::predict(&model, &rgb, w, h).unwrap();
+        let maps = PixelMaps::predict(&model, &perception, &view).unwrap();
         let at = |[u, v]: [u32; 2]| (v * w + u) as usize;
         assert!(maps.mean[at([45, 40])] > 0.6, "{}", maps.mean[at([45, 40])]);
         assert!(maps.mean[at([80, 10])] < 0.4, "{}", maps.mean[at([80, 10])]);
@@ -191,13 +199,13 @@ mod tests {
         let data = Dataset::from_parts(2, vec![0.0, 1.0], vec![1.0], vec![0.0]).unwrap();
         let model = SmoothedBeta::new(data, vec![1.0, 1.0], Prior::default(), None).unwrap();
         let (rgb, w, h) = square_image();
-        assert!(PixelMaps::predict(&model, &rgb, w, h).is_err());
+        assert!(PixelMaps::of_image(&model, &rgb, w, h).is_err());
         let data = Dataset::from_parts(NUM_FEATURES, vec![0.0; NUM_FEATURES], vec![1.0], vec![0.0])
             .unwrap();
         let model =
             SmoothedBeta::new(data, vec![0.0; NUM_FEATURES], Prior::default(), None).unwrap();
-        assert!(PixelMaps::predict(&model, &vec![0; 40 * 40 * 3], 40, 40).is_err());
-        let flat = PixelMaps::predict(&model, &rgb, w, h).unwrap();
+        assert!(PixelMaps::of_image(&model, &vec![0; 40 * 40 * 3], 40, 40).is_err());
+        let flat = PixelMaps::of_image(&model, &rgb, w, h).unwrap();
         assert!(flat.mean.iter().all(|&p| (p - 2.0 / 3.0).abs() < 1e-12));
     }
 }

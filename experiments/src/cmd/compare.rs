@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use afford_agent::{ExplorerConfig, GraspWorld};
+use afford_agent::GraspWorld;
 
 use crate::aggregate::{MetricRow, read_metrics, sort_rows, write_metrics};
 use crate::battery::{self, Battery};
@@ -328,7 +328,7 @@ fn run_one(
         progress.inc(config.trials);
         return read_metrics(&finished);
     }
-    let explorer_config: ExplorerConfig = config.explorer_config(entry, seed)?;
+    let explorer_config = config.explorer_config(entry, seed)?;
     let checkpoints = config.effective_checkpoints();
     let mut rows: Vec<MetricRow> = Vec::new();
     let mut observe = |c: &Checkpoint<GraspWorld>| -> Result<()> {

@@ -3,7 +3,7 @@
 use anyhow::{Result, bail};
 use std::path::PathBuf;
 
-use afford_agent::{ExplorerConfig, StrategySpec};
+use afford_agent::{ExplorerConfig, StrategySpec, ValidExplorerConfig};
 use afford_env::{TEST_OBJECTS, TRAIN_OBJECTS, catalogue};
 
 use crate::config::load_toml;
@@ -85,7 +85,7 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 /// The full configuration: the config file (or the defaults), then every flag given.
-fn resolve(args: &Args) -> Result<ExplorerConfig> {
+fn resolve(args: &Args) -> Result<ValidExplorerConfig> {
     let mut config = match (&args.config, &args.strategy) {
         (Some(path), _) => load_toml::<ExplorerConfig>(path)?,
         (None, Some(name)) => ExplorerConfig::new(StrategySpec::from_name(name)?),
@@ -132,8 +132,7 @@ fn resolve(args: &Args) -> Result<ExplorerConfig> {
     if i64::try_from(config.seed).is_err() {
         bail!("--seed {} is too large (at most {})", config.seed, i64::MAX);
     }
-    config.check()?;
-    Ok(config)
+    Ok(config.validate()?)
 }
 
 /// `train`, `test`, or a comma-separated list of catalogue names.

@@ -1,6 +1,7 @@
 //! `afford features`: the 151-filter bank on the command line (list, maps, descriptors, pictures).
 
-use afford_learner::features::{FilterBank, NUM_FEATURES, feature_names, saturation};
+use afford_agent::Perception;
+use afford_learner::features::{FilterBank, NUM_FEATURES, feature_names};
 use anyhow::{Context, Result, bail};
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -54,22 +55,22 @@ pub fn run(args: Args) -> Result<()> {
         bail!("afford features: --pixels needs --out F.csv");
     }
     let (rgb, width, height) = load_rgb(image_path)?;
-    let bank =
-        FilterBank::new(width, height).with_context(|| format!("{}", image_path.display()))?;
-    let sat = saturation(&rgb, width, height)?;
+    let perception = Perception::new(width as u32, height as u32)
+        .with_context(|| format!("{}", image_path.display()))?;
+    let view = perception.look_at(&rgb)?;
     let pixels = match &args.pixels {
         Some(path) => Some(read_pixels(path, width, height)?),
         None => None,
     };
     // Everything is validated; compute, then write.
     let maps = if pixels.is_none() || args.maps.is_some() {
-        Some(bank.response_maps(&sat)?)
+        Some(perception.response_maps(&view)?)
     } else {
         None
     };
     if let (Some(out), Some(pixels)) = (&args.out, &pixels) {
         let all: Vec<usize> = (0..NUM_FEATURES).collect();
-        let values = bank.descriptors(&sat, pixels, &all)?;
+        let values = perception.describe(&view, pixels, &all)?;
         crate::io::write_atomic(out, descriptor_csv(pixels, &values).as_bytes())?;
     } else if let (Some(out), Some(maps)) = (&args.out, &maps) {
         crate::npy::write(out, &[NUM_FEATURES, height, width], maps)?;

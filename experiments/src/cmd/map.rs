@@ -59,7 +59,7 @@ pub fn run(args: Args) -> Result<()> {
         .map_err(|e| anyhow!("{}: cannot read image: {e}", args.image.display()))?
         .to_rgb8();
     let (width, height) = image.dimensions();
-    let maps = PixelMaps::predict(&model, image.as_raw(), width, height)
+    let maps = PixelMaps::of_image(&model, image.as_raw(), width, height)
         .with_context(|| args.image.display().to_string())?;
     let shape = [height as usize, width as usize];
     let as_f32 = |values: &[f64]| values.iter().map(|&v| v as f32).collect::<Vec<f32>>();

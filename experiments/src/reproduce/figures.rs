@@ -151,8 +151,7 @@ pub fn fig7(
         let truth = &truths[offset..offset + pixels[i].len()];
         offset += pixels[i].len();
         let (w, h) = scene.world.size();
-        let rgb = &scene.world.observation().rgb;
-        let maps = PixelMaps::predict(model, rgb, w, h)?;
+        let maps = PixelMaps::predict(model, scene.world.perception(), scene.world.view())?;
         let truth_at: HashMap<[u32; 2], f64> = pixels[i]
             .iter()
             .copied()

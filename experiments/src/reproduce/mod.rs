@@ -246,7 +246,7 @@ pub fn collect(
         factor: 2,
         final_fit: false,
     };
-    let mut explorer = Explorer::with_world(explorer_config, world)?;
+    let mut explorer = Explorer::with_world(explorer_config.validate()?, world)?;
     let mut log = AppendLog::open(log_path)?;
     let bar = bar(progress, config.collect.trials, "trials");
     bar.set_prefix("1 collect");

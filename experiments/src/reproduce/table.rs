@@ -201,8 +201,7 @@ fn fig8(
         g,
         episode.episode,
     ))?;
-    let (width, height) = w.size();
-    let maps = PixelMaps::predict(model, &w.observation().rgb, width, height)?;
+    let maps = PixelMaps::predict(model, w.perception(), w.view())?;
     let marks = vec![
         Mark::at_pixel(episode.max_pixel, MarkKind::MaxPredicted),
         Mark::at_pixel(episode.pixel, MarkKind::NoiseAware),
