@@ -15,6 +15,9 @@
 
 mod bank;
 mod kernels;
+mod maps;
+mod pixels;
+mod scale_groups;
 
 pub use bank::FilterBank;
 
