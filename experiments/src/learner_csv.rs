@@ -6,30 +6,55 @@ use anyhow::{Result, bail};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The non-blank lines of a file with their 1-based line numbers.
+/// The non-blank records of a file with the 1-based line each starts on.
 struct Lines {
     file: String,
     lines: Vec<(usize, Vec<String>)>,
 }
 
 impl Lines {
+    /// Reads `path` as CSV: quoted fields (R's `write.csv` quotes its header) are unquoted,
+    /// a leading UTF-8 byte-order mark (spreadsheets write one) is dropped, every field is
+    /// trimmed of whitespace, and blank lines are skipped. Rows may differ in width: the
+    /// callers check it with their own messages.
     fn read(path: &Path) -> Result<Self> {
         let file = path.display().to_string();
         let text = match std::fs::read_to_string(path) {
             Ok(text) => text,
             Err(e) => bail!("{file}: cannot read: {e}"),
         };
-        let lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, line)| !line.trim().is_empty())
-            .map(|(i, line)| {
-                (
-                    i + 1,
-                    line.split(',').map(|f| f.trim().to_string()).collect(),
-                )
-            })
-            .collect();
+        let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let bytes = text.as_bytes();
+        // The csv crate's line of a record that follows empty lines is off, and its byte
+        // offset points at the first of them: skip those, then count the newlines before.
+        let (mut counted, mut line) = (0, 1);
+        let mut lines = Vec::new();
+        for record in reader.records() {
+            let record = match record {
+                Ok(record) => record,
+                Err(e) => bail!("{file}: cannot read: {e}"),
+            };
+            // A line of whitespace only is one empty field.
+            if record.len() == 1 && record[0].is_empty() {
+                continue;
+            }
+            let offset = record.position().map_or(counted, |p| p.byte() as usize);
+            let empty = bytes[offset..]
+                .iter()
+                .take_while(|b| matches!(b, b'\r' | b'\n'));
+            let start = offset + empty.count();
+            line += bytes[counted..start]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count();
+            counted = start;
+            lines.push((line, record.iter().map(str::to_string).collect()));
+        }
         Ok(Self { file, lines })
     }
 
@@ -199,4 +224,92 @@ pub fn training_csv(data: &Dataset) -> String {
         let _ = writeln!(out, "{},{}", data.successes[i], data.failures[i]);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+        let path = dir.join(name);
+        std::fs::write(&path, text).expect("write a test file");
+        path
+    }
+
+    /// The bits of a dataset, so that equal reads mean equal numbers to the last bit.
+    fn bits(data: &Dataset) -> (usize, Vec<u64>) {
+        let values = data.x.iter().chain(&data.successes).chain(&data.failures);
+        (data.d, values.map(|v| v.to_bits()).collect())
+    }
+
+    const ROWS: &str = "0.1,-0,1,0\n2.2250738585072014e-308, 1e-310 ,0.5,2\n";
+
+    #[test]
+    fn spreadsheet_and_r_files_read_like_plain_ones() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let plain = read_training(&write(
+            d,
+            "plain.csv",
+            &format!("x0,x1,successes,failures\n{ROWS}"),
+        ))
+        .unwrap();
+        assert_eq!(plain.n(), 2);
+        let expected: Vec<u64> = ["0.1", "-0", "2.2250738585072014e-308", "1e-310"]
+            .iter()
+            .map(|s| s.parse::<f64>().unwrap().to_bits())
+            .collect();
+        assert_eq!(bits(&plain).1[..4], expected[..]);
+        let bom = format!(
+            "\u{feff}x0,x1,successes,failures\r\n{}",
+            ROWS.replace('\n', "\r\n")
+        );
+        let r_style = format!("\"x0\",\"x1\",\"successes\",\"failures\"\n{ROWS}");
+        let both = format!("\u{feff}{r_style}");
+        for (name, text) in [("bom.csv", bom), ("r.csv", r_style), ("both.csv", both)] {
+            let read = read_training(&write(d, name, &text)).unwrap();
+            assert_eq!(bits(&read), bits(&plain), "{name}");
+        }
+        let queries = write(d, "q.csv", "\u{feff}\"x0\",\"x1\"\n0.5,1\n");
+        assert_eq!(read_queries(&queries, 2).unwrap(), vec![0.5, 1.0]);
+        let weights = write(d, "w.csv", "\u{feff}\"w0\",\"w1\"\n0.25,0\n");
+        assert_eq!(read_weights(&weights, 2).unwrap(), vec![0.25, 0.0]);
+    }
+
+    #[test]
+    fn a_bad_number_names_the_file_and_its_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let text = "\u{feff}\"x0\",\"x1\",\"successes\",\"failures\"\n1,2,1,0\n\n  \n1,abc,1,0\n";
+        let path = write(dir.path(), "bad.csv", text);
+        let message = read_training(&path).unwrap_err().to_string();
+        assert_eq!(
+            message,
+            format!("{}:5: column x1: 'abc' is not a number", path.display())
+        );
+    }
+
+    #[test]
+    fn records_are_numbered_by_their_line_in_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let texts = [
+            "x0,x1\n0,0\n\n0\n",
+            "\n\nx0\r\n\r\n1\r\n  \r\n2",
+            "a\n\n\n\nb\n\nc\n\n",
+            "\u{feff}\"x\",\"y\"\n\n1,2\n\n\n3,4",
+        ];
+        for text in texts {
+            let lines = Lines::read(&write(dir.path(), "lines.csv", text)).unwrap();
+            let numbers: Vec<usize> = lines.lines.iter().map(|(line, _)| *line).collect();
+            let non_blank = text.lines().enumerate();
+            let non_blank = non_blank.filter(|(_, line)| !line.trim().is_empty());
+            let expected: Vec<usize> = non_blank.map(|(i, _)| i + 1).collect();
+            assert_eq!(numbers, expected, "{text:?}");
+        }
+        let path = write(dir.path(), "ragged.csv", texts[0]);
+        let message = read_queries(&path, 2).unwrap_err().to_string();
+        assert!(
+            message.ends_with("ragged.csv:4: expected 2 fields (as the header), found 1"),
+            "{message}"
+        );
+    }
 }

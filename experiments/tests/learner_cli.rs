@@ -105,6 +105,34 @@ fn fit_model_predict_round_trip() {
 }
 
 #[test]
+fn spreadsheet_and_r_files_give_the_same_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let text = training_text();
+    let plain = write_file(d, "plain.csv", &text);
+    // A spreadsheet's byte-order mark and CRLF lines; R's write.csv quotes its header.
+    let spreadsheet = format!("\u{feff}{}", text.replace('\n', "\r\n"));
+    let r_header = "\"x0\",\"x1\",\"successes\",\"failures\"";
+    let r_style = text.replacen("x0,x1,successes,failures", r_header, 1);
+    let w = write_file(d, "w.csv", "\u{feff}\"w0\",\"w1\"\n0.5,2\n");
+    let loo = |train: &Path| {
+        afford_ok(&[
+            "learner",
+            "loo",
+            "--train",
+            arg(train),
+            "--weights",
+            arg(&w),
+        ])
+    };
+    let expected = loo(&plain).stdout;
+    for (name, text) in [("spreadsheet.csv", spreadsheet), ("r.csv", r_style)] {
+        let path = write_file(d, name, &text);
+        assert_eq!(loo(&path).stdout, expected, "{name}");
+    }
+}
+
+#[test]
 fn standardized_fit_and_prior_option() {
     let dir = tempfile::tempdir().unwrap();
     let train = write_file(dir.path(), "train.csv", &training_text());
@@ -185,6 +213,11 @@ fn bad_training_files() {
             "text.csv",
             format!("{header}1,abc,1,0\n"),
             &["text.csv:2:", "not a number"],
+        ),
+        (
+            "rstyle.csv",
+            "\u{feff}\"x0\",\"x1\",\"successes\",\"failures\"\n1,2,1,0\n\n1,abc,1,0\n".into(),
+            &["rstyle.csv:4:", "x1", "'abc' is not a number"],
         ),
         (
             "neg.csv",
