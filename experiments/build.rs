@@ -1,10 +1,12 @@
 //! Fingerprints the code that determines a comparison battery, so that a battery cached by other simulation code is never reused.
 //!
 //! The battery holds simulated scenes, their rendered descriptors at candidate pixels and their
-//! Monte-Carlo ground truth: the world (`env`), the descriptors (`learner`'s features), the
-//! candidate rule (`agent`), the battery builder itself and the locked dependency versions
-//! (rapier) decide it. The fingerprint is an FNV-1a hash of those files, exported to the crate
-//! as `AFFORD_SIMULATION_FINGERPRINT` ("unknown" outside the workspace).
+//! Monte-Carlo ground truth: the seed tree (`seeds`), the world and its catalogue (`env`), the
+//! descriptors (the agent's perception over the learner's features), the candidate rule, the
+//! battery builder itself and the locked dependency versions (rapier) decide it. The
+//! fingerprint is an FNV-1a hash of those files' names and contents, exported to the crate as
+//! `AFFORD_SIMULATION_FINGERPRINT`. A listed path that does not exist fails the build: a moved
+//! file must not silently drop out of the fingerprint.
 
 #![allow(
     clippy::print_stdout,
@@ -15,10 +17,13 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 /// What determines a battery, relative to the workspace root.
-const SOURCES: [&str; 5] = [
+const SOURCES: [&str; 8] = [
+    "seeds/src",
     "env/src",
     "learner/src/features",
     "agent/src/candidates.rs",
+    "agent/src/perception.rs",
+    "agent/src/grasp_world.rs",
     "experiments/src/battery.rs",
     "Cargo.lock",
 ];
@@ -30,32 +35,27 @@ fn main() {
     for source in SOURCES {
         let path = root.join(source);
         println!("cargo::rerun-if-changed={}", path.display());
+        assert!(
+            path.exists(),
+            "the battery fingerprint lists {source}, which does not exist: update SOURCES in \
+             experiments/build.rs"
+        );
         collect(&path, &mut files);
     }
     files.sort();
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut feed = |bytes: &[u8]| {
-        for &b in bytes {
-            hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    let mut read_any = false;
+    let mut material = Vec::new();
     for file in &files {
-        if let Ok(contents) = fs::read(file) {
-            let name = file.strip_prefix(&root).unwrap_or(file);
-            feed(name.to_string_lossy().as_bytes());
-            feed(&[0]);
-            feed(&contents);
-            feed(&[0]);
-            read_any = true;
-        }
+        let contents = fs::read(file).unwrap_or_else(|e| {
+            panic!("cannot read {} for the fingerprint: {e}", file.display())
+        });
+        let name = file.strip_prefix(&root).unwrap_or(file);
+        material.extend_from_slice(name.to_string_lossy().as_bytes());
+        material.push(0);
+        material.extend_from_slice(&contents);
+        material.push(0);
     }
-    let fingerprint = if read_any {
-        format!("{hash:016x}")
-    } else {
-        "unknown".to_string()
-    };
-    println!("cargo::rustc-env=AFFORD_SIMULATION_FINGERPRINT={fingerprint}");
+    let fingerprint = afford_seeds::fnv1a(&material);
+    println!("cargo::rustc-env=AFFORD_SIMULATION_FINGERPRINT={fingerprint:016x}");
 }
 
 /// `path` itself when it is a file, or every file below it.
