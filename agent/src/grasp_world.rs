@@ -63,7 +63,7 @@ impl GraspWorld {
 impl World for GraspWorld {
     fn reset(&mut self, scene_seed: u64) -> Result<String> {
         let (observation, info) = self.env.reset(Some(scene_seed));
-        self.observation = observation;
+        self.observation.clone_from(observation);
         self.look()?;
         Ok(info.object)
     }

@@ -6,7 +6,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 fn observations(c: &mut Criterion) {
     let mut env = GraspEnv::new(EnvConfig::default()).expect("default config is valid");
     c.bench_function("env/observation_160x120", |b| {
-        b.iter(|| env.reset(None));
+        b.iter(|| env.reset(None).1);
     });
 }
 

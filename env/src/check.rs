@@ -3,7 +3,8 @@
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
-use crate::env::{Action, GraspEnv};
+use crate::action::Action;
+use crate::env::GraspEnv;
 use crate::error::EnvError;
 
 fn fail(message: impl Into<String>) -> EnvError {
@@ -13,7 +14,8 @@ fn fail(message: impl Into<String>) -> EnvError {
 /// Checks the gym contract on `env`, as Gymnasium's `check_env` does: the reset observation is
 /// in the observation space; `reset` with a seed is deterministic (same seed, same observation
 /// and info; a different seed may differ) and `reset(None)` continues the stream
-/// reproducibly; `step` returns an observation in the space, a reward of 0 or 1, `terminated`
+/// reproducibly; `step` leaves the observation of its scene in the space, returns a reward of
+/// 0 or 1, `terminated`
 /// set, and is deterministic after the same seeded reset; sampled actions are in the action
 /// space and actions outside it are rejected with an error; stepping a finished episode is
 /// refused. Leaves `env` reset with seed 0.
@@ -23,6 +25,7 @@ pub fn check_env(env: &mut GraspEnv) -> Result<(), EnvError> {
 
     // Reset: space membership and determinism.
     let (obs_a, info_a) = env.reset(Some(123));
+    let obs_a = obs_a.clone();
     if !obs_space.contains(&obs_a) {
         return Err(fail(
             "the reset observation is not in the observation space",
@@ -32,15 +35,15 @@ pub fn check_env(env: &mut GraspEnv) -> Result<(), EnvError> {
         return Err(fail("observation() differs from what reset returned"));
     }
     let (obs_b, info_b) = env.reset(Some(123));
-    if obs_a != obs_b || info_a != info_b {
+    if *obs_b != obs_a || info_a != info_b {
         return Err(fail(
             "reset(Some(123)) twice gave different observations or infos",
         ));
     }
-    let (next_a, _) = env.reset(None);
+    let next_a = env.reset(None).0.clone();
     env.reset(Some(123));
     let (next_b, _) = env.reset(None);
-    if next_a != next_b {
+    if *next_b != next_a {
         return Err(fail(
             "reset(None) after the same seeded reset gave different scenes",
         ));
@@ -77,7 +80,7 @@ pub fn check_env(env: &mut GraspEnv) -> Result<(), EnvError> {
         env.step(&action)
     };
     let step_a = step_once(env)?;
-    if !obs_space.contains(&step_a.observation) {
+    if !obs_space.contains(env.observation()) {
         return Err(fail("the step observation is not in the observation space"));
     }
     if step_a.reward != 0.0 && step_a.reward != 1.0 {

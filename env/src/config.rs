@@ -1,9 +1,14 @@
 //! The world's configuration (`ENV.toml`): objects, control noise, hand, camera, light, trial timing.
+//!
+//! A configuration is checked once, at the boundary: [`EnvConfig::validate`] turns it into a
+//! [`ValidEnvConfig`], the only form the world is built from and passes inward.
+
+use std::ops::Deref;
 
 use serde::{Deserialize, Serialize};
 
+use crate::catalogue::{TRAIN_OBJECTS, find_object};
 use crate::error::EnvError;
-use crate::objects::{TRAIN_OBJECTS, find_object};
 
 /// Everything that shapes the world and the grasp trial. Every field has a documented default
 /// ([`EnvConfig::default`]); unknown keys are refused when deserialising.
@@ -167,7 +172,33 @@ fn require(field: &str, value: f64, ok: bool, problem: &str) -> Result<(), EnvEr
     }
 }
 
+/// An [`EnvConfig`] whose every value has passed [`EnvConfig::check`]; only
+/// [`EnvConfig::validate`] makes one. Reads as the configuration it holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidEnvConfig(EnvConfig);
+
+impl Deref for ValidEnvConfig {
+    type Target = EnvConfig;
+
+    fn deref(&self) -> &EnvConfig {
+        &self.0
+    }
+}
+
+impl ValidEnvConfig {
+    /// The configuration, to change and validate again.
+    pub fn into_inner(self) -> EnvConfig {
+        self.0
+    }
+}
+
 impl EnvConfig {
+    /// This configuration, checked ([`EnvConfig::check`]).
+    pub fn validate(self) -> Result<ValidEnvConfig, EnvError> {
+        self.check()?;
+        Ok(ValidEnvConfig(self))
+    }
+
     /// Checks every value: known object names, non-negative noise, positive sizes and forces,
     /// the trial timing limits of the design (dt at most 1/120 s, lift speed at most 0.3 m/s,
     /// hold at least 0.5 s).

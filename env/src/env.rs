@@ -6,74 +6,21 @@ use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::camera::Camera;
-use crate::config::EnvConfig;
+use crate::action::Action;
+use crate::catalogue::{ObjectSpec, catalogue, find_object};
+use crate::config::{EnvConfig, ValidEnvConfig};
 use crate::error::EnvError;
+use crate::frames::FrameRecorder;
 use crate::grasp::{Reason, TrialOutcome, TrialView, run_trial};
 use crate::math::{Pose, arr3, derive_seed};
-use crate::objects::{ObjectSpec, catalogue, find_object};
-use crate::render::{Images, LocalShape, Solid, render};
+use crate::observation::{Frame, Observation};
+use crate::render::render;
 use crate::spaces::{ActionSpace, ObservationSpace};
 use crate::world::{PreparedObject, Scene};
 
 /// Stream ids of [`derive_seed`] within one scene seed.
 const SCENE_STREAM: u64 = 1;
 const CONTROL_STREAM: u64 = 2;
-
-/// A grasp attempt at a pixel of the current observation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct Action {
-    /// `[u, v]` = `[column, row]`, from the top left.
-    pub pixel: [u32; 2],
-}
-
-/// What the camera sees: RGB, depth and mask from the same rays, and the camera model.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Observation {
-    /// Image width, pixels.
-    pub width: u32,
-    /// Image height, pixels.
-    pub height: u32,
-    /// Row-major RGB, `height * width * 3` bytes.
-    pub rgb: Vec<u8>,
-    /// Row-major depth along the optical axis, metres; `+inf` where the ray meets nothing.
-    pub depth: Vec<f32>,
-    /// Row-major object id per pixel (catalogue index + 1); 0 on table and background.
-    pub mask: Vec<u8>,
-    /// The camera.
-    pub camera: Camera,
-}
-
-impl Observation {
-    /// The pixel at the centroid of the object's mask (rounded down), if the object is in view.
-    /// The centroid of a non-convex silhouette may fall off the mask.
-    pub fn mask_centre(&self) -> Option<[u32; 2]> {
-        let (mut su, mut sv, mut n) = (0u64, 0u64, 0u64);
-        for (i, m) in self.mask.iter().enumerate() {
-            if *m != 0 {
-                su += i as u64 % self.width as u64;
-                sv += i as u64 / self.width as u64;
-                n += 1;
-            }
-        }
-        let u = su.checked_div(n)?;
-        let v = sv.checked_div(n)?;
-        Some([u as u32, v as u32])
-    }
-}
-
-/// One RGB frame of a trial, with the hand drawn (`step_with_frames`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Frame {
-    /// Simulated time since the fingers started closing, seconds.
-    pub time: f64,
-    /// Image width, pixels.
-    pub width: u32,
-    /// Image height, pixels.
-    pub height: u32,
-    /// Row-major RGB.
-    pub rgb: Vec<u8>,
-}
 
 /// What happened in an episode so far.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -102,11 +49,10 @@ pub struct Info {
     pub steps: u64,
 }
 
-/// The result of [`GraspEnv::step`].
+/// The result of [`GraspEnv::step`]. The episode is over; the scene the grasp was made in is
+/// still [`GraspEnv::observation`] until `reset` draws a new one.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Step {
-    /// The scene as observed before the grasp (the episode is over; `reset` draws a new one).
-    pub observation: Observation,
     /// 1.0 on success, 0.0 otherwise.
     pub reward: f64,
     /// Always true: one grasp per episode.
@@ -133,40 +79,48 @@ pub struct Truth {
 /// The grasp world behind a gym-style API.
 #[derive(Debug, Clone)]
 pub struct GraspEnv {
-    config: EnvConfig,
+    config: ValidEnvConfig,
     objects: Vec<PreparedObject>,
     /// The reset stream: scene seeds are `derive_seed(stream_seed, counter)`.
     stream_seed: u64,
     stream_counter: u64,
     scene: Scene,
+    /// The scene's observation, rendered in place by every reset and lent out.
     observation: Observation,
-    images: Images,
     done: bool,
 }
 
 impl GraspEnv {
     /// A world drawing its scenes from `config.objects` (catalogue names), reset with seed 0.
     pub fn new(config: EnvConfig) -> Result<Self, EnvError> {
-        config.check()?;
+        Self::from_valid_config(config.validate()?)
+    }
+
+    /// [`GraspEnv::new`] for a configuration checked already.
+    pub fn from_valid_config(config: ValidEnvConfig) -> Result<Self, EnvError> {
         let specs = config
             .objects
             .iter()
             .map(|name| find_object(name).cloned())
             .collect::<Result<Vec<_>, _>>()?;
-        Self::with_objects(config, specs)
+        Self::build(config, specs)
     }
 
     /// A world drawing its scenes from the given object specifications (for example a catalogue
     /// object made narrower); `config.objects` is then not used. Reset with seed 0.
     pub fn with_objects(config: EnvConfig, specs: Vec<ObjectSpec>) -> Result<Self, EnvError> {
-        config.check()?;
+        Self::build(config.validate()?, specs)
+    }
+
+    fn build(config: ValidEnvConfig, specs: Vec<ObjectSpec>) -> Result<Self, EnvError> {
         if specs.is_empty() {
             return Err(EnvError::InvalidArgument("no objects given".into()));
         }
+        let known = catalogue()?;
         let objects = specs
             .into_iter()
             .map(|spec| {
-                let id = catalogue()
+                let id = known
                     .iter()
                     .position(|o| o.name == spec.name)
                     .map_or(255, |i| i as u8 + 1);
@@ -174,20 +128,11 @@ impl GraspEnv {
             })
             .collect::<Vec<_>>();
         let scene = Scene::random(&config, &objects, 0, &mut StdRng::seed_from_u64(0));
-        let camera = scene.camera.clone();
         let mut env = Self {
-            observation: Observation {
-                width: camera.width,
-                height: camera.height,
-                rgb: Vec::new(),
-                depth: Vec::new(),
-                mask: Vec::new(),
-                camera,
-            },
+            observation: Observation::empty(scene.camera.clone()),
             config,
             objects,
             scene,
-            images: Images::default(),
             done: false,
             stream_seed: 0,
             stream_counter: 0,
@@ -198,8 +143,10 @@ impl GraspEnv {
 
     /// Starts an episode: a new scene (object, stable pose, light and camera jitter) from `seed`,
     /// or from the current stream if `None`. A given seed makes this and every later scene
-    /// reproducible; the scene seed also fixes the control noise of the next grasp.
-    pub fn reset(&mut self, seed: Option<u64>) -> (Observation, Info) {
+    /// reproducible; the scene seed also fixes the control noise of the next grasp. The
+    /// observation is rendered in place and lent: it stays [`GraspEnv::observation`] until the
+    /// next reset, so a caller that keeps it past then clones it.
+    pub fn reset(&mut self, seed: Option<u64>) -> (&Observation, Info) {
         let scene_seed = match seed {
             Some(s) => {
                 self.stream_seed = s;
@@ -216,20 +163,13 @@ impl GraspEnv {
         self.done = false;
         let object = &self.objects[self.scene.object];
         let solids = object.solids(&self.scene.pose);
+        self.observation.camera.clone_from(&self.scene.camera);
         render(
-            &self.scene.camera,
             &self.scene.light(&self.config),
             &solids,
-            &mut self.images,
+            &mut self.observation,
         );
-        let camera = &self.scene.camera;
-        self.observation.width = camera.width;
-        self.observation.height = camera.height;
-        self.observation.camera = camera.clone();
-        self.observation.rgb.clone_from(&self.images.rgb);
-        self.observation.depth.clone_from(&self.images.depth);
-        self.observation.mask.clone_from(&self.images.mask);
-        (self.observation.clone(), self.reset_info())
+        (&self.observation, self.reset_info())
     }
 
     fn reset_info(&self) -> Info {
@@ -241,7 +181,7 @@ impl GraspEnv {
                 .spec
                 .rests
                 .get(self.scene.rest)
-                .map_or("upright", |r| r.name)
+                .map_or("upright", |r| r.name.as_str())
                 .to_string(),
             scene_seed: self.scene.seed,
             pixel: None,
@@ -266,46 +206,15 @@ impl GraspEnv {
         action: &Action,
         every: usize,
     ) -> Result<(Step, Vec<Frame>), EnvError> {
-        let every = every.max(1) as u64;
-        let mut frames = Vec::new();
-        let camera = self.scene.camera.clone();
-        let light = self.scene.light(&self.config);
-        let object = self.objects[self.scene.object].clone();
-        let mut images = Images::default();
-        let mut counter = 0u64;
-        let mut draw = |view: &TrialView| {
-            counter += 1;
-            if !counter.is_multiple_of(every) {
-                return;
-            }
-            let pose = *view.world.bodies[view.object].position();
-            let mut solids = object.solids(&pose);
-            let palm = view.world.bodies[view.palm].position();
-            let mut parts = vec![(*palm, view.hand.palm_half)];
-            for f in view.fingers {
-                parts.push((*view.world.bodies[f].position(), view.hand.finger_half));
-            }
-            for (pose, half) in parts {
-                let shape = rapier3d::prelude::SharedShape::cuboid(half.x, half.y, half.z);
-                solids.push(Solid::new(
-                    LocalShape::Cuboid { half },
-                    &shape,
-                    &pose,
-                    [90, 90, 100],
-                    crate::objects::Pattern::Plain,
-                    0,
-                ));
-            }
-            render(&camera, &light, &solids, &mut images);
-            frames.push(Frame {
-                time: view.time,
-                width: camera.width,
-                height: camera.height,
-                rgb: images.rgb.clone(),
-            });
-        };
-        let step = self.step_observed(action, Some(&mut draw))?;
-        Ok((step, frames))
+        let mut recorder = FrameRecorder::new(
+            self.scene.camera.clone(),
+            self.scene.light(&self.config),
+            self.objects[self.scene.object].clone(),
+            every,
+        );
+        let step =
+            self.step_observed(action, Some(&mut |view: &TrialView| recorder.record(view)))?;
+        Ok((step, recorder.into_frames()))
     }
 
     fn step_observed(
@@ -331,7 +240,6 @@ impl GraspEnv {
         info.lift = outcome.lift;
         info.steps = outcome.steps;
         Ok(Step {
-            observation: self.observation.clone(),
             reward: if info.success { 1.0 } else { 0.0 },
             terminated: true,
             truncated: false,

@@ -13,6 +13,15 @@ pub enum EnvError {
         /// The catalogue's names, comma separated.
         known: String,
     },
+    /// A catalogue file that cannot be read as a catalogue: bad TOML, an unknown or missing key,
+    /// or a value outside its range.
+    #[error("invalid catalogue {origin}: {problem}")]
+    InvalidCatalogue {
+        /// The file, for example `builtin.toml`.
+        origin: String,
+        /// What is wrong, with the line and column when the TOML parser knows them.
+        problem: String,
+    },
     /// A configuration value outside its allowed range.
     #[error("invalid configuration: {field} = {value}: {problem}")]
     InvalidConfig {

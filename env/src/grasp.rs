@@ -10,7 +10,7 @@ use rapier3d::parry::query::{self, ShapeCastOptions};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{EnvConfig, HandConfig};
+use crate::config::{HandConfig, ValidEnvConfig};
 use crate::math::{Pose, Vec3};
 use crate::world::{PreparedObject, build_world};
 
@@ -116,7 +116,7 @@ pub(crate) struct TrialView<'a> {
 /// the table, or higher where a shape cast of the palm or a finger meets the object. Also
 /// whether a finger (rather than the palm or the table) stopped the descent.
 fn descend(
-    config: &EnvConfig,
+    config: &ValidEnvConfig,
     hand: &HandGeometry,
     object: &PreparedObject,
     pose: &Pose,
@@ -165,7 +165,7 @@ fn descend(
 /// Runs one grasp trial with the hand centred above `aim` (x, z on the table plane), from the
 /// object resting at `pose`. `observe` is called after every physics step.
 pub(crate) fn run_trial(
-    config: &EnvConfig,
+    config: &ValidEnvConfig,
     object: &PreparedObject,
     pose: &Pose,
     aim: [f32; 2],

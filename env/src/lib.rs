@@ -21,28 +21,33 @@
 //! - Units are metres, kilograms, seconds; world y is up and the table top is y = 0; the hand
 //!   closes along world x, the camera looks from +z.
 
+mod action;
 mod camera;
+mod catalogue;
 mod check;
 mod config;
 mod env;
 mod error;
+mod frames;
 mod grasp;
 mod math;
-mod objects;
+mod observation;
 mod render;
 mod spaces;
 mod vec_env;
 mod world;
 
+pub use action::Action;
 pub use camera::Camera;
-pub use check::check_env;
-pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig};
-pub use env::{Action, Frame, GraspEnv, Info, Observation, Step, Truth};
-pub use error::EnvError;
-pub use grasp::Reason;
-pub use objects::{
+pub use catalogue::{
     Geometry, ObjectSet, ObjectSpec, Part, Pattern, Rest, TEST_OBJECTS, TRAIN_OBJECTS, catalogue,
     find_object, object_index,
 };
+pub use check::check_env;
+pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig, ValidEnvConfig};
+pub use env::{GraspEnv, Info, Step, Truth};
+pub use error::EnvError;
+pub use grasp::Reason;
+pub use observation::{Frame, Observation};
 pub use spaces::{ActionSpace, ObservationSpace};
 pub use vec_env::VecEnv;

@@ -14,8 +14,9 @@ use rapier3d::math::Pose;
 use rapier3d::prelude::SharedShape;
 
 use crate::camera::Camera;
+use crate::catalogue::{Geometry, Part, Pattern};
 use crate::math::Vec3;
-use crate::objects::{Geometry, Part, Pattern};
+use crate::observation::Observation;
 
 type Mat3 = rapier3d::glamx::Mat3;
 
@@ -433,20 +434,12 @@ fn occluded(solids: &[Solid], keep: impl Fn(usize) -> bool, o: Vec3, d: Vec3) ->
     })
 }
 
-/// The scene a camera sees: light, parts, and the images it renders into.
+/// The light of a scene: a directional light and an ambient term.
 pub(crate) struct Light {
     /// Unit direction towards the light.
     pub(crate) dir: Vec3,
     /// Ambient share.
     pub(crate) ambient: f32,
-}
-
-/// RGB, depth and mask buffers of one image.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct Images {
-    pub(crate) rgb: Vec<u8>,
-    pub(crate) depth: Vec<f32>,
-    pub(crate) mask: Vec<u8>,
 }
 
 /// Inclusive pixel rectangle [u0, u1] x [v0, v1], empty if u0 > u1.
@@ -508,9 +501,12 @@ fn shade(colour: [u8; 3], intensity: f32) -> [u8; 3] {
     colour.map(|c| (c as f32 * intensity).round().clamp(0.0, 255.0) as u8)
 }
 
-/// Renders `solids` on the table as seen by `camera` into `out`.
-pub(crate) fn render(camera: &Camera, light: &Light, solids: &[Solid], out: &mut Images) {
+/// Renders `solids` on the table as seen by `out.camera` into `out`'s images, in place.
+pub(crate) fn render(light: &Light, solids: &[Solid], out: &mut Observation) {
+    let camera = &out.camera;
     let (w, h) = (camera.width as usize, camera.height as usize);
+    out.width = camera.width;
+    out.height = camera.height;
     out.rgb.resize(w * h * 3, 0);
     out.depth.resize(w * h, 0.0);
     out.mask.resize(w * h, 0);

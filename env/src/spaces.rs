@@ -3,8 +3,9 @@
 use rand::{Rng, RngExt};
 use serde::Serialize;
 
-use crate::env::{Action, Observation};
+use crate::action::Action;
 use crate::error::EnvError;
+use crate::observation::Observation;
 
 /// The pixels of a `width` x `height` image (Gymnasium's `MultiDiscrete([width, height])`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -2,9 +2,11 @@
 
 use rayon::prelude::*;
 
+use crate::action::Action;
 use crate::config::EnvConfig;
-use crate::env::{Action, GraspEnv, Info, Observation, Step};
+use crate::env::{GraspEnv, Info, Step};
 use crate::error::EnvError;
+use crate::observation::Observation;
 
 /// A batch of independent [`GraspEnv`]s. Results are in environment order and do not depend
 /// on the thread count.
@@ -41,8 +43,8 @@ impl VecEnv {
     }
 
     /// Resets environment i with `seeds[i]` (one seed per environment; `None` continues each
-    /// one's stream).
-    pub fn reset(&mut self, seeds: &[Option<u64>]) -> Result<Vec<(Observation, Info)>, EnvError> {
+    /// one's stream); each observation is lent by its environment, as in [`GraspEnv::reset`].
+    pub fn reset(&mut self, seeds: &[Option<u64>]) -> Result<Vec<(&Observation, Info)>, EnvError> {
         if seeds.len() != self.envs.len() {
             return Err(EnvError::InvalidArgument(format!(
                 "{} seeds for {} envs",

@@ -6,9 +6,9 @@ use rand_distr::{Distribution, Normal};
 use rapier3d::prelude::*;
 
 use crate::camera::Camera;
-use crate::config::EnvConfig;
+use crate::catalogue::ObjectSpec;
+use crate::config::ValidEnvConfig;
 use crate::math::{Pose, Rotation, Vec3, pose_of, vec3};
-use crate::objects::ObjectSpec;
 use crate::render::{Light, LocalShape, Solid, TABLE_HALF};
 
 /// Friction of the table top (laminated wood against the objects' materials).
@@ -103,7 +103,7 @@ pub(crate) struct Scene {
 impl Scene {
     /// A random scene of `objects` under `config`, drawn from `rng`.
     pub(crate) fn random(
-        config: &EnvConfig,
+        config: &ValidEnvConfig,
         objects: &[PreparedObject],
         seed: u64,
         rng: &mut impl Rng,
@@ -165,7 +165,7 @@ impl Scene {
         }
     }
 
-    pub(crate) fn light(&self, config: &EnvConfig) -> Light {
+    pub(crate) fn light(&self, config: &ValidEnvConfig) -> Light {
         Light {
             dir: self.light_dir,
             ambient: config.light.ambient as f32,
@@ -181,7 +181,7 @@ pub(crate) struct WorldHandles {
 
 /// A rapier world with the table and the object of `scene` at rest, nothing else.
 pub(crate) fn build_world(
-    config: &EnvConfig,
+    config: &ValidEnvConfig,
     object: &PreparedObject,
     pose: &Pose,
 ) -> (PhysicsWorld, WorldHandles) {

@@ -206,8 +206,8 @@ fn ground_truth_agrees_with_long_runs() {
 
 #[test]
 fn catalogue_lists_fifteen_objects() {
-    assert_eq!(catalogue().len(), 15);
-    for spec in catalogue() {
+    assert_eq!(catalogue().unwrap().len(), 15);
+    for spec in catalogue().unwrap() {
         assert!(spec.mass > 0.0 && spec.friction > 0.0, "{}", spec.name);
         assert!(
             spec.size.iter().all(|s| *s > 0.0 && *s < 0.4),

@@ -11,7 +11,7 @@ use common::{env_of, mask_pixels};
 fn scan(name: &str, seed: u64) -> (f64, f64, f64) {
     let mut env = env_of(name);
     let (obs, _) = env.reset(Some(seed));
-    let pixels = mask_pixels(&obs, 7);
+    let pixels = mask_pixels(obs, 7);
     assert!(!pixels.is_empty(), "{name}");
     let scanned: Vec<(f64, [u32; 2])> = pixels
         .iter()
@@ -29,7 +29,7 @@ fn scan(name: &str, seed: u64) -> (f64, f64, f64) {
 #[test]
 fn best_points_and_variation_follow_the_hand() {
     let mut varied = Vec::new();
-    for spec in catalogue() {
+    for spec in catalogue().unwrap() {
         let (best, high, low) = scan(&spec.name, 0);
         match spec.name.as_str() {
             "ball" | "tea_box_1" | "tea_box_2" => {
@@ -51,7 +51,7 @@ fn best_points_and_variation_follow_the_hand() {
         }
     }
     assert!(
-        varied.len() * 2 > catalogue().len(),
+        varied.len() * 2 > catalogue().unwrap().len(),
         "strong variation only on {varied:?}"
     );
 }

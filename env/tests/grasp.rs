@@ -75,13 +75,13 @@ fn outcomes_are_seeded() {
     let b = run(&mut env, 5);
     assert_eq!(a, b);
     assert!(a.info.steps > 0);
-    assert_eq!(a.info.pixel, Some(a.observation.mask_centre().unwrap()));
+    assert_eq!(a.info.pixel, Some(env.observation().mask_centre().unwrap()));
 }
 
 #[test]
 fn frames_show_the_hand() {
     let mut env = env_of("ball");
-    let (obs, _) = env.reset(Some(1));
+    let obs = env.reset(Some(1)).0.clone();
     let pixel = obs.mask_centre().unwrap();
     let (step, frames) = env.step_with_frames(&Action { pixel }, 10).unwrap();
     assert_eq!(frames.len() as u64, step.info.steps / 10);

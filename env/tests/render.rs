@@ -7,7 +7,7 @@ use common::{env_of, saturation};
 
 #[test]
 fn every_object_renders_saturated_against_the_table() {
-    for spec in catalogue() {
+    for spec in catalogue().unwrap() {
         let mut env = env_of(&spec.name);
         let (obs, info) = env.reset(Some(3));
         assert_eq!(info.object, spec.name);
@@ -41,13 +41,13 @@ fn every_object_renders_saturated_against_the_table() {
 #[test]
 fn images_are_seeded() {
     let mut env = GraspEnv::new(EnvConfig::default()).unwrap();
-    let (a, _) = env.reset(Some(11));
-    let (b, _) = env.reset(Some(12));
+    let a = env.reset(Some(11)).0.clone();
+    let b = env.reset(Some(12)).0.clone();
     let (c, _) = env.reset(Some(11));
-    assert_eq!(a, c);
+    assert_eq!(*c, a);
     assert_ne!(a.rgb, b.rgb);
     let mut other = GraspEnv::new(EnvConfig::default()).unwrap();
-    assert_eq!(other.reset(Some(11)).0, a);
+    assert_eq!(*other.reset(Some(11)).0, a);
 }
 
 #[test]
@@ -66,7 +66,8 @@ fn shadows_darken_the_table() {
 #[test]
 fn depth_agrees_with_the_camera_model() {
     let mut env = env_of("mug");
-    let (obs, _) = env.reset(Some(2));
+    env.reset(Some(2));
+    let obs = env.observation();
     for (u, v) in [(10u32, 100u32), (80, 60), (150, 20)] {
         let i = (v * obs.width + u) as usize;
         let Some(point) = env.point_at([u, v]) else {

@@ -143,9 +143,10 @@ pub fn parse_objects(spec: &str) -> Result<Vec<String>> {
         "test" => TEST_OBJECTS.iter().map(|s| s.to_string()).collect(),
         list => list.split(',').map(|s| s.trim().to_string()).collect(),
     };
+    let objects = catalogue()?;
     for name in &names {
-        if !catalogue().iter().any(|o| &o.name == name) {
-            let known: Vec<&str> = catalogue().iter().map(|o| o.name.as_str()).collect();
+        if !objects.iter().any(|o| &o.name == name) {
+            let known: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
             bail!(
                 "unknown object '{name}'; known objects: train, test, {}",
                 known.join(", ")

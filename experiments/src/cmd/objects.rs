@@ -17,7 +17,7 @@ pub struct Args {
 /// Runs `afford objects`.
 pub fn run(args: Args) -> Result<()> {
     if args.json {
-        return crate::io::print_json(&catalogue());
+        return crate::io::print_json(&catalogue()?);
     }
     let mut out = std::io::stdout().lock();
     writeln!(
@@ -25,9 +25,9 @@ pub fn run(args: Args) -> Result<()> {
         "| name | set | size (m) | mass (kg) | friction | material | poses |"
     )?;
     writeln!(out, "|---|---|---|---:|---:|---|---|")?;
-    for o in catalogue() {
+    for o in catalogue()? {
         let set = serde_json::to_value(o.set)?;
-        let rests: Vec<&str> = o.rests.iter().map(|r| r.name).collect();
+        let rests: Vec<&str> = o.rests.iter().map(|r| r.name.as_str()).collect();
         writeln!(
             out,
             "| {} | {} | {} x {} x {} | {} | {} | {} | {} |",
