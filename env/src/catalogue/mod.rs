@@ -5,8 +5,6 @@
 //! yields the typed [`ObjectSpec`]s the world is built from; their shapes are module `shapes`.
 
 mod file;
-#[cfg(test)]
-mod old;
 mod shapes;
 
 use std::sync::OnceLock;
@@ -194,37 +192,6 @@ pub fn object_index(name: &str) -> Result<usize, EnvError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_file_gives_the_old_catalogue_bit_for_bit() {
-        let old = old::build_catalogue();
-        let new = catalogue().unwrap();
-        assert_eq!(old.len(), new.len());
-        for (o, n) in old.iter().zip(new) {
-            // JSON floats are shortest round-trip forms: equal text is equal bits, signs of zero
-            // included.
-            assert_eq!(
-                serde_json::to_string(o).unwrap(),
-                serde_json::to_string(n).unwrap(),
-                "{}",
-                o.name
-            );
-            assert_eq!(format!("{o:?}"), format!("{n:?}"));
-            let bits = |s: &ObjectSpec| {
-                let mut v: Vec<u64> = s.size.iter().map(|x| x.to_bits()).collect();
-                v.extend([s.mass, s.friction, s.restitution].map(f64::to_bits));
-                for p in &s.parts {
-                    v.extend(p.offset.iter().chain(&p.rotation).map(|x| x.to_bits()));
-                }
-                for r in &s.rests {
-                    v.extend(r.rotation.iter().map(|x| x.to_bits()));
-                    v.push(r.weight.to_bits());
-                }
-                v
-            };
-            assert_eq!(bits(o), bits(n), "{}", o.name);
-        }
-    }
 
     #[test]
     fn the_embedded_file_parses_into_the_named_sets() {
