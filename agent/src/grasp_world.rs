@@ -8,12 +8,11 @@ use crate::perception::{Perception, View};
 use crate::world::{Outcome, World};
 
 /// The simulator with its camera image seen through [`Perception`]. Each reset keeps the
-/// observation and its [`View`]; descriptors are computed at the asked pixels only.
+/// [`View`] of the env's observation; descriptors are computed at the asked pixels only.
 #[derive(Debug, Clone)]
 pub struct GraspWorld {
     env: GraspEnv,
     perception: Perception,
-    observation: Observation,
     view: View,
 }
 
@@ -21,13 +20,12 @@ impl GraspWorld {
     /// The world of `config` (checked by the env), showing its first scene.
     pub fn new(config: EnvConfig) -> Result<Self> {
         let env = GraspEnv::new(config)?;
-        let observation = env.observation().clone();
+        let observation = env.observation();
         let perception = Perception::new(observation.width, observation.height)?;
-        let view = perception.look(&observation)?;
+        let view = perception.look(observation)?;
         Ok(Self {
             env,
             perception,
-            observation,
             view,
         })
     }
@@ -39,7 +37,7 @@ impl GraspWorld {
 
     /// The observation of the last reset.
     pub fn observation(&self) -> &Observation {
-        &self.observation
+        self.env.observation()
     }
 
     /// How the world's images are described.
@@ -56,13 +54,12 @@ impl GraspWorld {
 impl World for GraspWorld {
     fn reset(&mut self, scene_seed: u64) -> Result<String> {
         let (observation, info) = self.env.reset(Some(scene_seed));
-        self.view = self.perception.look(&observation)?;
-        self.observation = observation;
+        self.view = self.perception.look(observation)?;
         Ok(info.object)
     }
 
     fn size(&self) -> (u32, u32) {
-        (self.observation.width, self.observation.height)
+        self.view.size()
     }
 
     fn saturation(&self) -> &[f32] {
@@ -89,7 +86,7 @@ impl World for GraspWorld {
     /// and z (the table plane; y is up), and projects it back. A pixel with no depth (the ray
     /// meets nothing) stays where it is.
     fn offset_pixel(&self, pixel: [u32; 2], offset: [f64; 2]) -> [u32; 2] {
-        let obs = &self.observation;
+        let obs = self.env.observation();
         let index = pixel[1] as usize * obs.width as usize + pixel[0] as usize;
         let depth = f64::from(obs.depth.get(index).copied().unwrap_or(f32::INFINITY));
         if !depth.is_finite() {
