@@ -15,11 +15,12 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 /// What determines a battery, relative to the workspace root.
-const SOURCES: [&str; 5] = [
+const SOURCES: [&str; 6] = [
     "env/src",
     "learner/src/features",
     "agent/src/candidates.rs",
-    "experiments/src/battery.rs",
+    "experiments/src/compare/battery",
+    "experiments/src/compare/units.rs",
     "Cargo.lock",
 ];
 

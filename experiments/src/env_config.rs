@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use afford_env::{EnvConfig, GraspEnv};
 use anyhow::{Context, Result, anyhow, bail};
 
-use crate::config::load_toml;
+use crate::toml_config::load_toml;
 
 /// Reads `ENV.toml` at `path` into an [`EnvConfig`] (missing keys take their defaults) and
 /// checks its values; errors name the file.

@@ -25,6 +25,10 @@ use afford_agent::{Explorer, ExplorerConfig, GraspWorld, Reason, TrialRecord, Wo
 
 use crate::io::{AppendLog, write_atomic, write_json_atomic};
 use crate::learner_csv::training_csv;
+use crate::metrics::{
+    ACTIVE_FEATURES, FIT_ITERATIONS, INVALID, LOO_LOSS, MetricKind, POINTS, PREDICTED_P,
+    SUCCESS_RATE, SUCCESSES, success_rate,
+};
 use crate::run_folder::{CONFIG_FILE, RunFolder};
 
 /// The command name written into `meta.json`.
@@ -196,13 +200,7 @@ pub fn run_with_world<W: World>(
 }
 
 fn rate_message(trials: &[TrialRecord]) -> String {
-    let successes = trials.iter().filter(|r| r.success).count();
-    let rate = if trials.is_empty() {
-        0.0
-    } else {
-        successes as f64 / trials.len() as f64
-    };
-    format!("success {rate:.2}")
+    format!("success {:.2}", success_rate(trials))
 }
 
 fn summary<W: World>(
@@ -219,11 +217,7 @@ fn summary<W: World>(
         trials: trials.len(),
         replayed,
         successes,
-        success_rate: if trials.is_empty() {
-            0.0
-        } else {
-            successes as f64 / trials.len() as f64
-        },
+        success_rate: success_rate(trials),
         invalid: trials
             .iter()
             .filter(|r| r.reason == Reason::Invalid)
@@ -291,23 +285,23 @@ fn metrics_csv<W: World>(explorer: &Explorer<W>) -> String {
         points += usize::from(record.is_data());
         let fitted = fits.iter().rev().find(|f| f.points <= points);
         let active = fitted.map_or(unfitted_active, |f| f.active.len());
-        let rows: [(&str, f64); 6] = [
-            ("explore/success_rate", successes as f64 / t as f64),
-            ("explore/successes", successes as f64),
-            ("explore/invalid", invalid as f64),
-            ("explore/predicted_p", record.mean),
-            ("model/points", points as f64),
-            ("model/active_features", active as f64),
+        let mut rows: Vec<(MetricKind, f64)> = vec![
+            (SUCCESS_RATE, success_rate(&trials[..t])),
+            (SUCCESSES, successes as f64),
+            (INVALID, invalid as f64),
+            (PREDICTED_P, record.mean),
+            (POINTS, points as f64),
+            (ACTIVE_FEATURES, active as f64),
         ];
-        for (name, value) in rows {
-            let _ = writeln!(out, "{t},{name},{value}");
-        }
         for fit in fits
             .iter()
             .filter(|f| f.points == points && record.is_data())
         {
-            let _ = writeln!(out, "{t},model/loo_loss,{}", fit.loss);
-            let _ = writeln!(out, "{t},model/fit_iterations,{}", fit.iterations);
+            rows.push((LOO_LOSS, fit.loss));
+            rows.push((FIT_ITERATIONS, fit.iterations as f64));
+        }
+        for (kind, value) in rows {
+            let _ = writeln!(out, "{t},{},{value}", kind.name(None));
         }
     }
     out

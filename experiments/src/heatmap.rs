@@ -6,11 +6,13 @@
 //! and marks over them with the embedded font. The result is encoded as PNG bytes in memory, so
 //! a caller writes the file atomically or not at all.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use plotters::prelude::*;
+use plotters::style::colors::colormaps::ViridisRGB;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::plot::{FONT, init_fonts};
+use crate::png::encode_rgb;
 
 /// Displayed width an image is magnified towards (by a whole factor, at least 1).
 const TARGET_WIDTH: u32 = 480;
@@ -27,33 +29,15 @@ const LABELS_W: u32 = 120;
 /// Font size of titles and labels.
 const FONT_SIZE: f64 = 15.0;
 
-/// The colour stops of matplotlib's viridis (8 evenly spaced samples).
-const VIRIDIS: [[f64; 3]; 8] = [
-    [68.0, 1.0, 84.0],
-    [70.0, 50.0, 127.0],
-    [54.0, 92.0, 141.0],
-    [39.0, 127.0, 143.0],
-    [31.0, 162.0, 136.0],
-    [74.0, 194.0, 110.0],
-    [160.0, 219.0, 57.0],
-    [254.0, 232.0, 37.0],
-];
-
 /// Colour of the pixels highlighted over the saturation channel (p > 0.5).
 const HIGHLIGHT: [f64; 3] = [255.0, 140.0, 0.0];
 
-/// The viridis colour of `t` in [0, 1] (clamped), linearly interpolated between its stops.
+/// The viridis colour of `t` in [0, 1] (clamped; NaN maps to 0), from plotters' colour map.
 pub fn viridis(t: f64) -> [u8; 3] {
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let x = t * (VIRIDIS.len() - 1) as f64;
-    let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
-    let f = x - i as f64;
-    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
-    [0, 1, 2].map(|c| (a[c] + f * (b[c] - a[c])).round() as u8)
+    // plotters clamps to [0, 1] but cannot place NaN.
+    let t = if t.is_finite() { t } else { 0.0 };
+    let RGBColor(r, g, b) = ViridisRGB::get_color(t);
+    [r, g, b]
 }
 
 /// What a panel's raster shows.
@@ -227,15 +211,7 @@ pub fn render_png(panels: &[Panel], columns: usize) -> Result<Vec<u8>> {
         root.present()
             .map_err(|e| anyhow::anyhow!("drawing failed: {e}"))?;
     }
-    let image = image::RgbImage::from_raw(fig_w, fig_h, buffer).context("figure buffer size")?;
-    let mut bytes = Vec::new();
-    image
-        .write_to(
-            &mut std::io::Cursor::new(&mut bytes),
-            image::ImageFormat::Png,
-        )
-        .context("cannot encode PNG")?;
-    Ok(bytes)
+    encode_rgb(fig_w, fig_h, buffer)
 }
 
 /// Sets one figure pixel.

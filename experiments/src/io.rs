@@ -52,6 +52,26 @@ pub fn print_json<T: Serialize>(value: &T) -> Result<()> {
     Ok(())
 }
 
+/// Prints `text` as it is on standard output (a one-screen summary, a configuration): it is
+/// the result of the command.
+pub fn print_text(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()?;
+    Ok(())
+}
+
+/// Refuses an output path whose extension is not `ext`.
+pub fn require_extension(path: &Path, ext: &str, what: &str) -> Result<()> {
+    let ok = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext));
+    if !ok {
+        anyhow::bail!("{}: {what} must be a .{ext} file", path.display());
+    }
+    Ok(())
+}
+
 /// An append-only log of lines (JSON Lines, for example), flushed after every line so a killed
 /// run loses at most the line being written.
 pub struct AppendLog {

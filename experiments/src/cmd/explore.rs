@@ -6,9 +6,9 @@ use std::path::PathBuf;
 use afford_agent::{ExplorerConfig, StrategySpec};
 use afford_env::{TEST_OBJECTS, TRAIN_OBJECTS, catalogue};
 
-use crate::config::load_toml;
 use crate::explore_run;
 use crate::io::print_json;
+use crate::toml_config::load_toml;
 
 /// Arguments of `afford explore`.
 #[derive(clap::Args, Debug)]

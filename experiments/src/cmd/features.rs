@@ -268,11 +268,6 @@ fn draw_grid(path: &Path, cells: &[Cell], box_size: usize) -> Result<()> {
         root.present()
             .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
     }
-    let picture = image::RgbImage::from_raw(img_w as u32, img_h as u32, buffer)
-        .context("picture buffer has the wrong size")?;
-    let mut png = Vec::new();
-    picture
-        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-        .context("encoding PNG")?;
+    let png = crate::png::encode_rgb(img_w as u32, img_h as u32, buffer)?;
     crate::io::write_atomic(path, &png)
 }

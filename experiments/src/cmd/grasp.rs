@@ -7,8 +7,8 @@ use afford_env::Action;
 use anyhow::{Result, anyhow};
 use serde::Serialize;
 
-use crate::cmd::render::png_rgb;
 use crate::env_config::{SceneArgs, check_noise, parse_pixel};
+use crate::png::encode_rgb;
 
 /// Physics steps between two frames of `--frames` (4 steps = 30 frames per simulated second at
 /// the default 120 Hz).
@@ -56,7 +56,7 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(dir) = &args.frames {
         let encoded = frames
             .iter()
-            .map(|f| png_rgb(f.width, f.height, &f.rgb))
+            .map(|f| encode_rgb(f.width, f.height, f.rgb.clone()))
             .collect::<Result<Vec<_>>>()?;
         for (i, bytes) in encoded.iter().enumerate() {
             crate::io::write_atomic(&dir.join(format!("frame_{i:04}.png")), bytes)?;

@@ -1,12 +1,13 @@
 //! `afford render`: one scene as RGB PNG, and optionally its mask PNG, depth `.npy` and camera
 //! JSON.
 
-use std::io::Cursor;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 
 use crate::env_config::SceneArgs;
+use crate::io::require_extension;
+use crate::png::{encode_grey, encode_rgb};
 
 /// Arguments of `afford render`.
 #[derive(clap::Args, Debug)]
@@ -28,35 +29,6 @@ pub struct Args {
     camera: Option<PathBuf>,
 }
 
-/// PNG bytes of an RGB image.
-pub(crate) fn png_rgb(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>> {
-    let image = image::RgbImage::from_raw(width, height, rgb.to_vec())
-        .context("RGB buffer does not match the image size")?;
-    let mut bytes = Vec::new();
-    image.write_to(&mut Cursor::new(&mut bytes), image::ImageFormat::Png)?;
-    Ok(bytes)
-}
-
-/// PNG bytes of an 8-bit grey image.
-pub(crate) fn png_grey(width: u32, height: u32, grey: &[u8]) -> Result<Vec<u8>> {
-    let image = image::GrayImage::from_raw(width, height, grey.to_vec())
-        .context("grey buffer does not match the image size")?;
-    let mut bytes = Vec::new();
-    image.write_to(&mut Cursor::new(&mut bytes), image::ImageFormat::Png)?;
-    Ok(bytes)
-}
-
-/// Refuses an output path whose extension is not `ext`.
-pub(crate) fn require_extension(path: &Path, ext: &str, what: &str) -> Result<()> {
-    let ok = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case(ext));
-    if !ok {
-        bail!("{}: {what} must be a .{ext} file", path.display());
-    }
-    Ok(())
-}
-
 /// Runs `afford render`.
 pub fn run(args: Args) -> Result<()> {
     require_extension(&args.out, "png", "--out")?;
@@ -72,7 +44,7 @@ pub fn run(args: Args) -> Result<()> {
     let env = args.scene.env(None)?;
     let obs = env.observation();
     // Encode everything before writing anything.
-    let rgb = png_rgb(obs.width, obs.height, &obs.rgb)?;
+    let rgb = encode_rgb(obs.width, obs.height, obs.rgb.clone())?;
     let mask = match &args.mask {
         Some(_) => {
             let grey: Vec<u8> = obs
@@ -80,7 +52,7 @@ pub fn run(args: Args) -> Result<()> {
                 .iter()
                 .map(|m| if *m != 0 { 255 } else { 0 })
                 .collect();
-            Some(png_grey(obs.width, obs.height, &grey)?)
+            Some(encode_grey(obs.width, obs.height, grey)?)
         }
         None => None,
     };

@@ -3,9 +3,8 @@
 use anyhow::Result;
 use std::path::PathBuf;
 
-use crate::config::{load_toml, parse_toml};
 use crate::io::print_json;
-use crate::reproduce::config::{DEFAULT_TOML, ReproduceConfig};
+use crate::reproduce::config::{DEFAULT_TOML, load};
 use crate::run_folder::timestamp;
 
 /// Arguments of `afford reproduce`.
@@ -33,20 +32,7 @@ pub fn run(args: Args) -> Result<()> {
         std::io::stdout().write_all(DEFAULT_TOML.as_bytes())?;
         return Ok(());
     }
-    let mut config: ReproduceConfig = match &args.config {
-        Some(path) => load_toml(path)?,
-        None => parse_toml(DEFAULT_TOML, "default config")?,
-    };
-    if let Some(seed) = args.seed {
-        config.seed = seed;
-    }
-    if let Err(e) = config.check() {
-        let origin = args
-            .config
-            .as_ref()
-            .map_or("default config".to_string(), |p| p.display().to_string());
-        anyhow::bail!("{origin}: {e}");
-    }
+    let config = load(args.config.as_deref(), args.seed)?;
     let dir = args
         .out
         .unwrap_or_else(|| PathBuf::from(format!("runs/reproduce__{}", timestamp())));

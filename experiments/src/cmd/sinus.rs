@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 use crate::io::{print_json, write_atomic};
 use crate::plot::{FONT, init_fonts};
+use crate::png::encode_rgb;
 
 /// Arguments of `afford sinus`.
 #[derive(clap::Args, Debug)]
@@ -140,13 +141,7 @@ fn png(draw: impl Fn(DrawingArea<BitMapBackend, Shift>) -> Result<()>) -> Result
     let (w, h) = SIZE;
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     draw(BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area())?;
-    let image = image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| anyhow!("bad image size"))?;
-    let mut bytes = Vec::new();
-    image.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )?;
-    Ok(bytes)
+    encode_rgb(w, h, rgb)
 }
 
 /// Renders a figure into an SVG document.

@@ -7,8 +7,9 @@ use afford_env::Truth;
 use anyhow::{Result, anyhow, bail};
 use rayon::prelude::*;
 
-use crate::cmd::render::{png_rgb, require_extension};
 use crate::env_config::{SceneArgs, check_noise, parse_pixel};
+use crate::io::require_extension;
+use crate::png::encode_rgb;
 
 /// Arguments of `afford truth`.
 #[derive(clap::Args, Debug)]
@@ -78,7 +79,7 @@ pub fn run(args: Args) -> Result<()> {
     let p: Vec<f32> = truths.iter().map(|t| t.p as f32).collect();
     let npy = crate::npy::to_bytes(&[rows as usize, cols as usize], &p)?;
     let picture = map_picture(env.observation(), stride, cols, &p);
-    let png = png_rgb(w, h, &picture)?;
+    let png = encode_rgb(w, h, picture)?;
     crate::io::write_atomic(map_path, &png)?;
     crate::io::write_atomic(&map_path.with_extension("npy"), &npy)?;
     Ok(())

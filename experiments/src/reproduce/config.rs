@@ -6,8 +6,10 @@
 
 use afford_agent::CandidateParams;
 use afford_env::{EnvConfig, TEST_OBJECTS, find_object};
-use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+use crate::toml_config::{Invalid, at_least, invalid, locate, parse_toml};
 
 /// The embedded, commented default configuration.
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
@@ -144,29 +146,29 @@ const MIN_MAP_SAMPLES: usize = 16;
 
 impl ReproduceConfig {
     /// Checks every value, naming the key of the first bad one.
-    pub fn check(&self) -> Result<()> {
-        self.env.check().map_err(|e| anyhow::anyhow!("env: {e}"))?;
+    pub fn check(&self) -> Result<(), Invalid> {
+        self.env
+            .check()
+            .map_err(|e| invalid("env", "", e.to_string()))?;
         self.candidates
             .check()
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-        let at_least = |key: &str, value: usize, min: usize| -> Result<()> {
-            if value < min {
-                bail!("{key} = {value}: must be at least {min}");
-            }
-            Ok(())
-        };
+            .map_err(|e| invalid("candidates", "", e.to_string()))?;
         at_least("collect.trials", self.collect.trials, 2)?;
-        at_least(
-            "collect.candidate_stride",
-            self.collect.candidate_stride as usize,
-            1,
-        )?;
+        at_least("collect.candidate_stride", self.collect.candidate_stride, 1)?;
         at_least("fit.restarts", self.fit.restarts, 1)?;
         at_least("fit.max_iter", self.fit.max_iter, 1)?;
-        afford_learner::Prior::new(self.fit.prior_alpha, self.fit.prior_beta)
-            .map_err(|e| anyhow::anyhow!("fit.prior_alpha, fit.prior_beta: {e}"))?;
+        let (alpha, beta) = (self.fit.prior_alpha, self.fit.prior_beta);
+        afford_learner::Prior::new(alpha, beta).map_err(|e| {
+            let alpha_ok = alpha.is_finite() && alpha > 0.0;
+            let key = if alpha_ok {
+                "fit.prior_beta"
+            } else {
+                "fit.prior_alpha"
+            };
+            invalid(key, "", e.to_string())
+        })?;
         at_least("maps.images", self.maps.images, 1)?;
-        at_least("maps.truth_stride", self.maps.truth_stride as usize, 1)?;
+        at_least("maps.truth_stride", self.maps.truth_stride, 1)?;
         at_least(
             "maps.truth_samples",
             self.maps.truth_samples,
@@ -184,7 +186,11 @@ impl ReproduceConfig {
             .iter()
             .find(|o| !self.env.objects.contains(o))
         {
-            bail!("maps.objects: '{o}' is not among the training objects env.objects");
+            return Err(invalid(
+                "maps.objects",
+                "",
+                format!("'{o}' is not among the training objects env.objects"),
+            ));
         }
         if let Some(o) = self
             .table2
@@ -192,21 +198,53 @@ impl ReproduceConfig {
             .iter()
             .find(|o| !self.table2.objects.contains(o))
         {
-            bail!("table2.figures: '{o}' is not among table2.objects");
+            return Err(invalid(
+                "table2.figures",
+                "",
+                format!("'{o}' is not among table2.objects"),
+            ));
         }
         Ok(())
     }
 }
 
+/// The configuration in the file at `path` (the embedded default without one) with the run
+/// `seed` overriding its own, checked; a bad value is named with the file and line.
+pub fn load(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<ReproduceConfig> {
+    let file = match path {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+            Some((path.display().to_string(), text))
+        }
+        None => None,
+    };
+    let mut config: ReproduceConfig = match &file {
+        Some((name, text)) => parse_toml(text, name)?,
+        None => parse_toml(DEFAULT_TOML, DEFAULT_ORIGIN)?,
+    };
+    if let Some(seed) = seed {
+        config.seed = seed;
+    }
+    config.check().map_err(|e| {
+        let located = file.as_ref().map(|(n, t)| (n.as_str(), t.as_str()));
+        locate(located.or(Some((DEFAULT_ORIGIN, ""))), &e)
+    })?;
+    Ok(config)
+}
+
+/// The name of the embedded default in errors.
+const DEFAULT_ORIGIN: &str = "default config";
+
 /// Every name must be a catalogue object, with no repeats.
-fn check_objects(key: &str, names: &[String]) -> Result<()> {
+fn check_objects(key: &str, names: &[String]) -> Result<(), Invalid> {
     if names.is_empty() {
-        bail!("{key}: needs at least one object");
+        return Err(invalid(key, "", "needs at least one object"));
     }
     for (i, name) in names.iter().enumerate() {
-        find_object(name).map_err(|e| anyhow::anyhow!("{key}: {e}"))?;
+        find_object(name).map_err(|e| invalid(key, "", e.to_string()))?;
         if names[..i].contains(name) {
-            bail!("{key}: '{name}' is listed twice");
+            return Err(invalid(key, "", format!("'{name}' is listed twice")));
         }
     }
     Ok(())
@@ -215,7 +253,6 @@ fn check_objects(key: &str, names: &[String]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::parse_toml;
 
     #[test]
     fn the_embedded_default_is_the_default_and_valid() {

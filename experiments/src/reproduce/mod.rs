@@ -23,6 +23,7 @@ pub mod config;
 pub mod figures;
 pub mod report;
 pub mod table;
+pub mod table2;
 pub mod transfer;
 
 use afford_agent::seeds::{self, Stream};
@@ -38,6 +39,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::io::{AppendLog, write_atomic, write_json_atomic};
+use crate::metrics::success_rate;
 use crate::run_folder::RunFolder;
 use config::ReproduceConfig;
 
@@ -198,11 +200,10 @@ pub fn run(config: &ReproduceConfig, dir: &Path, progress: bool) -> Result<Summa
     let table = table::table2(config, &model, dir, progress)?;
     step_s.table2 = lap();
 
-    let train_successes = records.iter().filter(|r| r.success).count();
     let summary = Summary {
         dir: dir.to_path_buf(),
         trials: records.len(),
-        train_success_rate: train_successes as f64 / records.len() as f64,
+        train_success_rate: success_rate(&records),
         active_features: fit.active.len(),
         loss: fit.loss,
         active_set_jaccard: fit.active_set_jaccard,
@@ -250,16 +251,11 @@ pub fn collect(
     let mut log = AppendLog::open(log_path)?;
     let bar = bar(progress, config.collect.trials, "trials");
     bar.set_prefix("1 collect");
-    let mut successes = 0usize;
     while !explorer.is_done() {
         let record = explorer.step()?;
         log.append_json(&record)?;
-        successes += usize::from(record.success);
         bar.inc(1);
-        bar.set_message(format!(
-            "success {:.2}",
-            successes as f64 / explorer.trials().len() as f64
-        ));
+        bar.set_message(format!("success {:.2}", success_rate(explorer.trials())));
     }
     bar.finish();
     Ok(explorer.trials().to_vec())

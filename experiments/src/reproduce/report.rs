@@ -7,8 +7,8 @@ use std::fmt::Write as _;
 use super::config::ReproduceConfig;
 use super::figures::MapsReport;
 use super::table::Table2;
+use super::table2::{PAPER_TABLE2, paper_row, to_markdown};
 use super::{ActiveFeature, FitReport, Summary, mean};
-use crate::table2::{PAPER_TABLE2, paper_row, to_markdown};
 
 /// The paper's number of active features ("in average 12").
 const PAPER_ACTIVE: usize = 12;

@@ -5,9 +5,11 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
-use crate::aggregate::AggregateRow;
+use super::aggregate::AggregateRow;
 use crate::io::write_atomic;
+use crate::metrics::describe;
 use crate::plot::{FONT, init_fonts};
+use crate::png::encode_rgb;
 
 /// Figure size in pixels (PNG) and user units (SVG).
 const SIZE: (u32, u32) = (960, 600);
@@ -29,19 +31,6 @@ const PALETTE: [RGBColor; 10] = [
 /// The colour of the strategy at `index` in the legend order.
 pub fn colour(index: usize) -> RGBColor {
     PALETTE[index % PALETTE.len()]
-}
-
-/// What a metric measures, for titles.
-pub fn describe(metric: &str) -> &str {
-    match metric {
-        "eval/greedy_p" => "true success probability when exploiting the model (novel objects)",
-        "eval/regret" => "regret of exploiting the model: best p − p obtained (novel objects)",
-        "eval/mse" => "mean squared error of the posterior mean vs. true p (novel objects)",
-        "eval/ece" => "expected calibration error, 10 bins (novel objects)",
-        "explore/success_rate" => "the exploring agent's cumulative success rate",
-        "model/active_features" => "active features of the model",
-        other => other,
-    }
 }
 
 /// The file stem of a metric's figure (`eval/greedy_p` → `curve_eval_greedy_p`).
@@ -226,10 +215,7 @@ impl Curves<'_> {
             let root = BitMapBackend::with_buffer(&mut pixels, SIZE).into_drawing_area();
             self.draw(&root)?;
         }
-        let image = image::RgbImage::from_raw(w, h, pixels)
-            .ok_or_else(|| anyhow!("figure buffer has the wrong size"))?;
-        let mut png = Vec::new();
-        image.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
+        let png = encode_rgb(w, h, pixels)?;
         let png_path = dir.join(format!("{stem}.png"));
         write_atomic(&png_path, &png)?;
         let mut svg = String::new();
@@ -246,8 +232,8 @@ impl Curves<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::aggregate::{aggregate, strategy_order, tests::synthetic};
-    use crate::compare_config::AnalysisConfig;
+    use crate::compare::aggregate::{aggregate, strategy_order, tests::synthetic};
+    use crate::compare::config::AnalysisConfig;
 
     #[test]
     fn figures_are_valid_png_and_svg() {

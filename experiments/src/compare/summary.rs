@@ -2,28 +2,10 @@
 
 use std::fmt::Write as _;
 
-use crate::aggregate::{AggregateRow, HEADLINE_METRIC, improvement_statistic};
-use crate::battery::BatterySummary;
-use crate::curves::file_stem;
-
-/// Metrics in the order of the table's columns; others follow alphabetically.
-const COLUMN_ORDER: [&str; 6] = [
-    "eval/greedy_p",
-    "eval/regret",
-    "eval/mse",
-    "eval/ece",
-    "explore/success_rate",
-    "model/active_features",
-];
-
-/// Whether lower is better for a metric, for the arrow in the table header.
-fn lower_is_better(metric: &str) -> Option<bool> {
-    match metric {
-        "eval/greedy_p" | "explore/success_rate" => Some(false),
-        "eval/regret" | "eval/mse" | "eval/ece" => Some(true),
-        _ => None,
-    }
-}
+use super::aggregate::{AggregateRow, HEADLINE, improvement_statistic};
+use super::battery::evaluate::BatterySummary;
+use super::curves::file_stem;
+use crate::metrics::{self, MSE, lower_is_better};
 
 /// What the summary is about.
 pub struct SummaryInput<'a> {
@@ -104,24 +86,17 @@ impl SummaryInput<'_> {
 
     fn metrics(&self) -> Vec<&str> {
         let mut metrics: Vec<&str> = self.rows.iter().map(|r| r.metric.as_str()).collect();
-        metrics.sort_by_key(|m| {
-            (
-                COLUMN_ORDER
-                    .iter()
-                    .position(|c| c == m)
-                    .unwrap_or(usize::MAX),
-                *m,
-            )
-        });
+        metrics.sort_by_key(|m| (metrics::position(m).unwrap_or(usize::MAX), *m));
         metrics.dedup();
         metrics
     }
 
-    /// Strategies sorted by the ranking statistic of [`HEADLINE_METRIC`] at `last`, best first;
+    /// Strategies sorted by the ranking statistic of the [`HEADLINE`] metric at `last`, best first;
     /// strategies without it keep their order at the end.
     fn ranking(&self, last: u64) -> Vec<&String> {
+        let headline = HEADLINE.name(None);
         let score = |s: &str| {
-            self.find(s, last, HEADLINE_METRIC, self.statistic)
+            self.find(s, last, &headline, self.statistic)
                 .map_or(f64::NEG_INFINITY, |r| r.value)
         };
         let mut order: Vec<&String> = self.strategies.iter().collect();
@@ -132,12 +107,13 @@ impl SummaryInput<'_> {
     /// The two sentences: exploitation quality against the baseline, and model error against
     /// the battery's noise floor.
     fn sentences(&self, last: u64, first: u64, best: &str) -> String {
+        let (headline, mse) = (HEADLINE.name(None), MSE.name(None));
         let stat = self.statistic.to_uppercase();
         let mut text = String::new();
         let improvement = improvement_statistic(self.baseline);
         match (
-            self.find(best, last, HEADLINE_METRIC, self.statistic),
-            self.find(self.baseline, last, HEADLINE_METRIC, self.statistic),
+            self.find(best, last, &headline, self.statistic),
+            self.find(self.baseline, last, &headline, self.statistic),
         ) {
             (Some(b), Some(base)) if best != self.baseline => {
                 let _ = write!(
@@ -154,7 +130,7 @@ impl SummaryInput<'_> {
                     number(base.ci_high),
                     self.baseline
                 );
-                if let Some(p) = self.find(best, last, HEADLINE_METRIC, &improvement) {
+                if let Some(p) = self.find(best, last, &headline, &improvement) {
                     let _ = write!(
                         text,
                         ", and it beats `{}` on the same seed with probability {} ({}–{})",
@@ -178,23 +154,22 @@ impl SummaryInput<'_> {
                     number(b.ci_high)
                 );
             }
-            _ => text.push_str("No strategy has an `eval/greedy_p` value at the last checkpoint. "),
+            _ => text.push_str(&format!(
+                "No strategy has an `{headline}` value at the last checkpoint. "
+            )),
         }
         let mse_best = self
             .strategies
             .iter()
-            .filter_map(|s| {
-                self.find(s, last, "eval/mse", self.statistic)
-                    .map(|r| (s, r))
-            })
+            .filter_map(|s| self.find(s, last, &mse, self.statistic).map(|r| (s, r)))
             .min_by(|a, b| a.1.value.total_cmp(&b.1.value));
         if let Some((s, end)) = mse_best {
             let start = self
-                .find(s, first, "eval/mse", self.statistic)
+                .find(s, first, &mse, self.statistic)
                 .map_or("–".to_string(), |r| number(r.value));
             let _ = write!(
                 text,
-                "The lowest final model error is `{s}`'s: its eval/mse falls from {start} at \
+                "The lowest final model error is `{s}`'s: its {mse} falls from {start} at \
                  {first} trials to {} ({}–{}) after {last}",
                 number(end.value),
                 number(end.ci_low),
@@ -215,6 +190,7 @@ impl SummaryInput<'_> {
     /// The one-screen form printed at the end of a command: the ranking with the headline
     /// metric, the probability of improvement and the model error, and the folder `dir`.
     pub fn screen(&self, dir: &std::path::Path) -> String {
+        let (headline, mse) = (HEADLINE.name(None), MSE.name(None));
         let last = self.rows.iter().map(|r| r.trials).max().unwrap_or(0);
         let improvement = improvement_statistic(self.baseline);
         let cell = |s: &str, metric: &str, statistic: &str| {
@@ -224,7 +200,7 @@ impl SummaryInput<'_> {
         let mut text = String::new();
         let _ = writeln!(
             text,
-            "{} strategies × {} seeds × {last} trials, ranked by {HEADLINE_METRIC} ({}, {:.0}% CI):",
+            "{} strategies × {} seeds × {last} trials, ranked by {headline} ({}, {:.0}% CI):",
             self.strategies.len(),
             self.seeds.len(),
             self.statistic.to_uppercase(),
@@ -242,9 +218,9 @@ impl SummaryInput<'_> {
             "  {:>4}  {:<width$}  {:<24}  {:<24}  {:<24}",
             "rank",
             "strategy",
-            HEADLINE_METRIC,
+            headline,
             format!("P(beats {})", self.baseline),
-            "eval/mse"
+            mse
         );
         for (rank, s) in self.ranking(last).iter().enumerate() {
             let _ = writeln!(
@@ -252,15 +228,15 @@ impl SummaryInput<'_> {
                 "  {:>4}  {:<width$}  {:<24}  {:<24}  {:<24}",
                 rank + 1,
                 s,
-                cell(s, HEADLINE_METRIC, self.statistic),
-                cell(s, HEADLINE_METRIC, &improvement),
-                cell(s, "eval/mse", self.statistic)
+                cell(s, &headline, self.statistic),
+                cell(s, &headline, &improvement),
+                cell(s, &mse, self.statistic)
             );
         }
         if let Some(b) = self.battery {
             let _ = writeln!(
                 text,
-                "Battery: {} scenes, {} candidates; eval/mse noise floor {}.",
+                "Battery: {} scenes, {} candidates; {mse} noise floor {}.",
                 b.scenes,
                 b.candidates,
                 number(b.noise_floor)
@@ -276,6 +252,7 @@ impl SummaryInput<'_> {
 
     /// The Markdown text of `summary.md`.
     pub fn render(&self) -> String {
+        let (headline, mse) = (HEADLINE.name(None), MSE.name(None));
         let mut md = String::new();
         let last = self.rows.iter().map(|r| r.trials).max().unwrap_or(0);
         let first = self.rows.iter().map(|r| r.trials).min().unwrap_or(0);
@@ -293,7 +270,7 @@ impl SummaryInput<'_> {
             let _ = writeln!(
                 md,
                 "Battery: {} scenes of {} novel objects, {} candidates with {} Monte-Carlo grasps \
-                 each (mean true p {}, mean best p per scene {}); noise floor of eval/mse (mean \
+                 each (mean true p {}, mean best p per scene {}); noise floor of {mse} (mean \
                  variance of the truth estimates): {}.",
                 b.scenes,
                 b.objects,
@@ -308,8 +285,8 @@ impl SummaryInput<'_> {
         let _ = writeln!(
             md,
             "\n## Ranking after {last} trials\n\n{stat} across seeds with {:.0}% percentile-bootstrap \
-             intervals; ranked by {HEADLINE_METRIC}. P(beats {}) is the probability that the \
-             strategy's {HEADLINE_METRIC} exceeds `{}`'s on the same seed.\n",
+             intervals; ranked by {headline}. P(beats {}) is the probability that the \
+             strategy's {headline} exceeds `{}`'s on the same seed.\n",
             self.confidence * 100.0,
             self.baseline,
             self.baseline
@@ -324,7 +301,7 @@ impl SummaryInput<'_> {
                 None => "",
             };
             header.push(format!("{m}{arrow}"));
-            if *m == HEADLINE_METRIC {
+            if *m == headline {
                 header.push(format!("P(beats {})", self.baseline));
             }
         }
@@ -338,7 +315,7 @@ impl SummaryInput<'_> {
                     self.find(s, last, m, self.statistic)
                         .map_or("–".to_string(), with_interval),
                 );
-                if *m == HEADLINE_METRIC {
+                if *m == headline {
                     cells.push(
                         self.find(s, last, m, &improvement)
                             .map_or("–".to_string(), with_interval),
@@ -365,8 +342,8 @@ impl SummaryInput<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::aggregate::{aggregate, strategy_order, tests::synthetic};
-    use crate::compare_config::AnalysisConfig;
+    use crate::compare::aggregate::{aggregate, strategy_order, tests::synthetic};
+    use crate::compare::config::AnalysisConfig;
 
     #[test]
     fn summary_ranks_and_quotes_numbers() {

@@ -11,12 +11,14 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::compare_config::AnalysisConfig;
+use super::config::AnalysisConfig;
+use super::stats::{Bootstrap, Estimate, iqm, mean, stable_hash};
 use crate::io::write_atomic;
-use crate::stats::{Bootstrap, Estimate, iqm, mean, stable_hash};
+use crate::metrics::{GREEDY_P, MetricKind};
 
-/// The metric whose paired comparison with the baseline is reported.
-pub const HEADLINE_METRIC: &str = "eval/greedy_p";
+/// The metric whose paired comparison with the baseline is reported, and that ranks the
+/// strategies.
+pub const HEADLINE: MetricKind = GREEDY_P;
 
 /// One row of `metrics.csv`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -167,7 +169,7 @@ fn row(
 
 /// Aggregates `rows` across seeds: per strategy (in order of first appearance), checkpoint and
 /// metric, the mean and IQM with bootstrap intervals; at each strategy's last checkpoint, the
-/// probability that its [`HEADLINE_METRIC`] beats the baseline's on the same seed (strategies
+/// probability that its [`HEADLINE`] metric beats the baseline's on the same seed (strategies
 /// other than the baseline, when the baseline is present).
 pub fn aggregate(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<AggregateRow> {
     // strategy -> (trials, metric) -> seed -> value
@@ -182,11 +184,12 @@ pub fn aggregate(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<Aggregate
             .or_default()
             .insert(r.seed, r.value);
     }
+    let headline = HEADLINE.name(None);
     let last_trials = rows.iter().map(|r| r.trials).max();
     let baseline_cell = last_trials.and_then(|t| {
         by_strategy
             .get(analysis.baseline.as_str())
-            .and_then(|cells| cells.get(&(t, HEADLINE_METRIC)))
+            .and_then(|cells| cells.get(&(t, headline.as_str())))
     });
     let mut out = Vec::new();
     for strategy in &order {
@@ -200,7 +203,7 @@ pub fn aggregate(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<Aggregate
                 let e = boot.estimate(&values, statistic);
                 out.push(row(cell, name.to_string(), values.len(), e));
             }
-            let is_headline = metric == HEADLINE_METRIC && Some(trials) == last_trials;
+            let is_headline = metric == headline && Some(trials) == last_trials;
             if let (true, Some(base)) = (is_headline, baseline_cell) {
                 if *strategy == analysis.baseline {
                     continue;

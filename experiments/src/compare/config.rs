@@ -8,13 +8,16 @@ use afford_agent::{
     CandidateParams, ExplorerConfig, LearnerParams, RefitSchedule, StrategySpec,
     acquisition::{DEFAULT_EPSILON, DEFAULT_KAPPA},
 };
-use afford_env::{EnvConfig, TEST_OBJECTS};
+use afford_env::EnvConfig;
 use serde::{Deserialize, Serialize};
 
-use crate::battery::BatterySpec;
+use super::battery::{BatteryConfig, BatterySpec};
+use crate::toml_config::{Invalid, at_least, invalid, locate, parse_toml};
+use anyhow::{Result, bail};
+use std::path::Path;
 
 /// The embedded, commented default configuration.
-pub const DEFAULT_TOML: &str = include_str!("compare_default.toml");
+pub const DEFAULT_TOML: &str = include_str!("default.toml");
 
 /// Everything that determines the results of a comparison. Keys that do not change results
 /// (thread count, cache folder, output folder) are command-line options only, so a comparison
@@ -93,23 +96,6 @@ impl StrategyEntry {
     }
 }
 
-/// The fixed set of scenes of novel objects on which every model is evaluated.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct BatteryConfig {
-    /// Catalogue names of the battery's objects (default: the 9 test objects).
-    pub objects: Vec<String>,
-    /// Scenes (random stable poses) per object (at least 1).
-    pub poses: u64,
-    /// Candidate pixels kept per scene, drawn by a seeded shuffle from the agent's candidates
-    /// (at least 1).
-    pub candidates_per_scene: u64,
-    /// Monte-Carlo grasps per candidate for its ground-truth success probability (at least 2).
-    pub truth_samples: u64,
-    /// Seed of the battery's scenes, candidate draws and ground truth.
-    pub seed: u64,
-}
-
 /// How results are aggregated across seeds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -165,18 +151,6 @@ impl Default for CompareConfig {
     }
 }
 
-impl Default for BatteryConfig {
-    fn default() -> Self {
-        Self {
-            objects: TEST_OBJECTS.into_iter().map(String::from).collect(),
-            poses: 3,
-            candidates_per_scene: 24,
-            truth_samples: 24,
-            seed: 1_000_000,
-        }
-    }
-}
-
 impl Default for AnalysisConfig {
     fn default() -> Self {
         Self {
@@ -187,32 +161,6 @@ impl Default for AnalysisConfig {
             curve_statistic: CurveStatistic::Iqm,
         }
     }
-}
-
-/// A value out of range: the dotted key, the value and what is wrong with it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Invalid {
-    /// The dotted key (`battery.poses`, `strategies.name`).
-    pub key: String,
-    /// The value as written.
-    pub value: String,
-    /// What is wrong, in a few words.
-    pub problem: String,
-}
-
-fn invalid(key: &str, value: impl ToString, problem: impl Into<String>) -> Invalid {
-    Invalid {
-        key: key.to_string(),
-        value: value.to_string(),
-        problem: problem.into(),
-    }
-}
-
-fn at_least(key: &str, value: u64, min: u64) -> Result<(), Invalid> {
-    if value < min {
-        return Err(invalid(key, value, format!("must be at least {min}")));
-    }
-    Ok(())
 }
 
 impl CompareConfig {
@@ -365,43 +313,134 @@ impl CompareConfig {
     }
 }
 
-/// The 1-based line of dotted `key` in TOML `text` (a `strategies.*` key looks in the
-/// `[[strategies]]` tables), preferring the line where it is set to `value`; `None` when the
-/// key is not in the text.
-pub fn line_of_key(text: &str, key: &str, value: &str) -> Option<usize> {
-    let (table, leaf) = match key.rsplit_once('.') {
-        Some((t, l)) => (Some(t), l),
-        None => (None, key),
-    };
-    let mut current: Option<&str> = None;
-    let mut first = None;
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.starts_with('[') {
-            let header = line.trim_matches(|c| c == '[' || c == ']').trim();
-            current = Some(header);
-            if table.is_none() && header == leaf {
-                return Some(i + 1);
-            }
-            continue;
-        }
-        let Some((k, v)) = line.split_once('=') else {
-            continue;
-        };
-        if k.trim() == leaf && current == table {
-            if v.trim().trim_matches('"') == value {
-                return Some(i + 1);
-            }
-            first = first.or(Some(i + 1));
-        }
+/// The command-line flags that override keys of the configuration, as typed.
+#[derive(Debug, Clone, Default)]
+pub struct Overrides {
+    /// `--seeds`.
+    pub seeds: Option<i64>,
+    /// `--base-seed`.
+    pub base_seed: Option<i64>,
+    /// `--trials`.
+    pub trials: Option<i64>,
+    /// `--strategies`: entry names of the configuration or the agent's strategy names.
+    pub strategies: Option<Vec<String>>,
+}
+
+/// Where the configuration came from, for error lines.
+pub struct Origin {
+    /// The file's name and text, when a file was given.
+    pub file: Option<(String, String)>,
+    /// Keys set by flags, with the flag and its value as typed.
+    pub flags: Vec<(&'static str, String)>,
+}
+
+impl Origin {
+    /// Whether the configuration is the embedded default, untouched.
+    pub fn is_default(&self) -> bool {
+        self.file.is_none() && self.flags.is_empty()
     }
-    first
+
+    /// One line naming where `invalid` came from: the flag, or the file and line.
+    pub fn locate(&self, invalid: &Invalid) -> anyhow::Error {
+        let key = &invalid.key;
+        if let Some((flag, typed)) = self
+            .flags
+            .iter()
+            .find(|(k, _)| key == k || key.starts_with(&format!("{k}.")))
+        {
+            return anyhow::anyhow!("{} {typed}: {}", flag_of(flag), invalid.problem);
+        }
+        let file = self.file.as_ref().map(|(n, t)| (n.as_str(), t.as_str()));
+        locate(file, invalid)
+    }
+}
+
+/// The flag that sets `key` (`base_seed` → `--base-seed`).
+fn flag_of(key: &str) -> String {
+    format!("--{}", key.replace('_', "-"))
+}
+
+/// The entries named on the command line: entries of `entries`, or the agent's strategies with
+/// default parameters.
+fn select_strategies(entries: &[StrategyEntry], names: &[String]) -> Result<Vec<StrategyEntry>> {
+    let known = StrategySpec::KNOWN;
+    names
+        .iter()
+        .map(|name| {
+            if let Some(entry) = entries.iter().find(|e| e.name == *name) {
+                return Ok(entry.clone());
+            }
+            if known.contains(&name.as_str()) {
+                return Ok(StrategyEntry::named(name));
+            }
+            let own: Vec<&str> = entries
+                .iter()
+                .map(|e| e.name.as_str())
+                .filter(|n| !known.contains(n))
+                .collect();
+            let mut list = known.join(", ");
+            if !own.is_empty() {
+                list = format!("{list}; entries of the configuration: {}", own.join(", "));
+            }
+            bail!("--strategies: unknown strategy '{name}'; known: {list}")
+        })
+        .collect()
+}
+
+/// The configuration after the file at `path` (the embedded default without one) and the
+/// flags, checked, with where it came from.
+pub fn resolve(path: Option<&Path>, overrides: &Overrides) -> Result<(CompareConfig, Origin)> {
+    let (mut config, file) = match path {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+            let name = path.display().to_string();
+            (
+                parse_toml::<CompareConfig>(&text, &name)?,
+                Some((name, text)),
+            )
+        }
+        None => (parse_toml(DEFAULT_TOML, "embedded default")?, None),
+    };
+    let mut flags = Vec::new();
+    let mut count = |key: &'static str, value: Option<i64>| -> Result<Option<u64>> {
+        let Some(v) = value else { return Ok(None) };
+        flags.push((key, v.to_string()));
+        u64::try_from(v)
+            .map(Some)
+            .map_err(|_| anyhow::anyhow!("{} {v}: must not be negative", flag_of(key)))
+    };
+    if let Some(n) = count("seeds", overrides.seeds)? {
+        config.seeds = n;
+    }
+    if let Some(b) = count("base_seed", overrides.base_seed)? {
+        config.base_seed = b;
+    }
+    if let Some(t) = count("trials", overrides.trials)? {
+        config.trials = t;
+    }
+    if let Some(names) = &overrides.strategies {
+        config.strategies = select_strategies(&config.strategies, names)?;
+        flags.push(("strategies", names.join(",")));
+    }
+    let origin = Origin { file, flags };
+    config.check().map_err(|e| origin.locate(&e))?;
+    for entry in &config.strategies {
+        config.strategy_spec(entry).map_err(|problem| {
+            origin.locate(&Invalid {
+                key: "strategies.name".to_string(),
+                value: entry.name.clone(),
+                problem,
+            })
+        })?;
+    }
+    config.check_explore().map_err(|e| origin.locate(&e))?;
+    Ok((config, origin))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::parse_toml;
 
     #[test]
     fn embedded_default_parses_to_the_default() {
@@ -470,17 +509,5 @@ mod tests {
         };
         assert_eq!(c.effective_checkpoints(), vec![0, 10, 25, 30]);
         assert_eq!(CompareConfig::default().effective_checkpoints().len(), 7);
-    }
-
-    #[test]
-    fn keys_are_found_in_their_table() {
-        let text = "seeds = 0\n[battery]\nseed = 3\nposes = 0\n[analysis]\nconfidence = 2\n";
-        assert_eq!(line_of_key(text, "seeds", "0"), Some(1));
-        assert_eq!(line_of_key(text, "battery.poses", "0"), Some(4));
-        assert_eq!(line_of_key(text, "analysis.confidence", "2"), Some(6));
-        assert_eq!(line_of_key(text, "trials", "1"), None);
-        let text = "[[strategies]]\nname = \"a\"\n[[strategies]]\nname = \"b\"\n";
-        assert_eq!(line_of_key(text, "strategies.name", "b"), Some(4));
-        assert_eq!(line_of_key(text, "strategies.name", "c"), Some(2));
     }
 }

@@ -1,0 +1,162 @@
+//! Building a battery: each scene (a unit of work, see [`crate::compare::units`]) from its own
+//! seed, its candidates drawn by a seeded shuffle, their descriptors and Monte-Carlo truth.
+
+use anyhow::{Result, anyhow, bail};
+use indicatif::ProgressBar;
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+
+use afford_env::{EnvConfig, GraspEnv};
+use afford_learner::features::{FilterBank, NUM_FEATURES, saturation};
+
+use super::{Battery, BatterySpec, Candidate, Scene};
+use crate::compare::stats::stable_hash;
+use crate::compare::units::scene_units;
+
+impl BatterySpec {
+    /// The scene seed of `pose` of `object`: from the battery seed and the object's name, so
+    /// adding an object leaves the others' scenes as they were.
+    fn scene_seed(&self, object: &str, pose: u64) -> u64 {
+        stable_hash(format!("battery/{}/{object}/{pose}", self.battery.seed).as_bytes())
+    }
+
+    /// Computes the battery: scenes in parallel, ground truth at their candidates in parallel
+    /// (each with its own seed, so the result does not depend on the thread count).
+    pub fn build(&self, key: &str, material: &str, progress: &ProgressBar) -> Result<Battery> {
+        let scenes = scene_units(&self.battery, None)
+            .par_iter()
+            .map(|unit| self.build_scene(&unit.object, unit.pose, progress))
+            .collect::<Result<Vec<Scene>>>()?;
+        let scenes: Vec<Scene> = scenes
+            .into_iter()
+            .filter(|s| !s.candidates.is_empty())
+            .collect();
+        if scenes.is_empty() {
+            bail!("the battery has no candidate with a valid ground truth");
+        }
+        Ok(Battery {
+            key: key.to_string(),
+            key_material: material.to_string(),
+            truth_samples: self.battery.truth_samples,
+            scenes,
+        })
+    }
+
+    /// One scene: the object at its seeded pose, the agent's candidates on its image (a
+    /// seeded draw of `candidates_per_scene`), their raw descriptors and ground truth.
+    fn build_scene(&self, object: &str, pose: u64, progress: &ProgressBar) -> Result<Scene> {
+        let scene_error = |e: &dyn std::fmt::Display| anyhow!("battery scene of {object}: {e}");
+        let env = EnvConfig {
+            objects: vec![object.to_string()],
+            ..self.env.clone()
+        };
+        let mut env = GraspEnv::new(env).map_err(|e| scene_error(&e))?;
+        let seed = self.scene_seed(object, pose);
+        let (obs, _) = env.reset(Some(seed));
+        let (w, h) = (obs.width, obs.height);
+        let sat = saturation(&obs.rgb, w as usize, h as usize).map_err(|e| scene_error(&e))?;
+        let mask: Vec<bool> = obs.mask.iter().map(|&id| id != 0).collect();
+        let mut pixels = self
+            .candidates
+            .select(&sat, Some(&mask), w, h)
+            .map_err(|e| scene_error(&e))?;
+        // A seeded partial shuffle keeps `candidates_per_scene` of them, then image order.
+        let keep = (self.battery.candidates_per_scene as usize).min(pixels.len());
+        let mut rng = StdRng::seed_from_u64(stable_hash(format!("candidates/{seed}").as_bytes()));
+        for i in 0..keep {
+            let j = rng.random_range(i..pixels.len());
+            pixels.swap(i, j);
+        }
+        pixels.truncate(keep);
+        pixels.sort_by_key(|p| (p[1], p[0]));
+        let bank = FilterBank::new(w as usize, h as usize).map_err(|e| scene_error(&e))?;
+        let features: Vec<usize> = (0..NUM_FEATURES).collect();
+        let descriptors = bank
+            .descriptors(&sat, &pixels, &features)
+            .map_err(|e| scene_error(&e))?;
+        let samples = self.battery.truth_samples as usize;
+        let candidates = pixels
+            .par_iter()
+            .zip(descriptors.par_chunks(NUM_FEATURES))
+            .map(|(&pixel, descriptor)| {
+                let truth_seed =
+                    stable_hash(format!("truth/{seed}/{},{}", pixel[0], pixel[1]).as_bytes());
+                let truth = env
+                    .success_probability(pixel, samples, truth_seed)
+                    .map_err(|e| scene_error(&e))?;
+                progress.inc(1);
+                Ok(Candidate {
+                    pixel,
+                    p: truth.p,
+                    stderr: truth.stderr,
+                    samples: truth.samples as u64,
+                    invalid: truth.invalid as u64,
+                    descriptor: descriptor.to_vec(),
+                })
+            })
+            .collect::<Result<Vec<Candidate>>>()?;
+        Ok(Scene {
+            object: object.to_string(),
+            seed,
+            // A candidate whose every grasp was invalid has no truth to compare with.
+            candidates: candidates.into_iter().filter(|c| c.p.is_finite()).collect(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compare::battery::BatteryConfig;
+
+    fn tiny_spec() -> BatterySpec {
+        let config = crate::compare::config::CompareConfig {
+            battery: BatteryConfig {
+                objects: vec!["ball".into(), "can".into()],
+                poses: 1,
+                candidates_per_scene: 3,
+                truth_samples: 3,
+                seed: 5,
+            },
+            ..Default::default()
+        };
+        config.battery_spec()
+    }
+
+    #[test]
+    fn a_built_battery_is_seeded_and_keyed_by_its_settings() {
+        let spec = tiny_spec();
+        let (key, material) = spec.key().unwrap();
+        let bar = ProgressBar::hidden();
+        let a = spec.build(&key, &material, &bar).unwrap();
+        assert_eq!(a.scenes.len(), 2);
+        for scene in &a.scenes {
+            assert_eq!(scene.candidates.len(), 3);
+            for c in &scene.candidates {
+                assert_eq!(c.descriptor.len(), NUM_FEATURES);
+                assert!((0.0..=1.0).contains(&c.p));
+            }
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let b = pool.install(|| spec.build(&key, &material, &bar)).unwrap();
+        assert_eq!(a, b, "the thread count changed the battery");
+        let mut other = tiny_spec();
+        other.env.noise = 0.02;
+        assert_ne!(other.key().unwrap().0, key);
+        let mut other = tiny_spec();
+        other.battery.truth_samples = 4;
+        assert_ne!(other.key().unwrap().0, key);
+        // Other simulation code at the same version makes another battery.
+        assert_ne!(
+            spec.simulation_code, "unknown",
+            "the build script found no sources"
+        );
+        let mut other = tiny_spec();
+        other.simulation_code.push('x');
+        assert_ne!(other.key().unwrap().0, key);
+    }
+}

@@ -1,0 +1,196 @@
+//! Scoring a model on the battery: greedy choice, regret, squared error and calibration of its
+//! posterior means against the Monte-Carlo truth, and the battery's own headline facts.
+
+use anyhow::{Result, bail};
+use serde::{Deserialize, Serialize};
+
+use super::{Battery, Candidate};
+use crate::metrics::{ECE, GREEDY_P, MSE, REGRET};
+
+/// Bins of the expected calibration error.
+pub const ECE_BINS: usize = 10;
+
+/// The headline facts of a battery, written as `battery.json` into a comparison folder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BatterySummary {
+    /// The cache key.
+    pub key: String,
+    /// Distinct objects.
+    pub objects: usize,
+    /// Scenes.
+    pub scenes: usize,
+    /// Candidates over all scenes.
+    pub candidates: usize,
+    /// Monte-Carlo grasps per candidate.
+    pub truth_samples: u64,
+    /// Mean true p over all candidates.
+    pub mean_p: f64,
+    /// Mean over scenes of the best true p in the scene.
+    pub mean_best_p: f64,
+    /// Mean variance (squared standard error) of the truth estimates: the part of `eval/mse`
+    /// that no model can remove.
+    pub noise_floor: f64,
+}
+
+/// The metrics of one model on the battery.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation {
+    /// Mean over scenes of the true p at the candidate with the highest posterior mean (ties
+    /// share the choice equally).
+    pub greedy_p: f64,
+    /// Mean over scenes of (best true p − true p obtained).
+    pub regret: f64,
+    /// Mean over candidates of (posterior mean − true p)².
+    pub mse: f64,
+    /// Expected calibration error over [`ECE_BINS`] equal bins of the posterior mean:
+    /// Σ_b (n_b / N) |mean prediction in b − mean true p in b|.
+    pub ece: f64,
+}
+
+impl Evaluation {
+    /// The metrics as (name, value) pairs for `metrics.csv`, named for `battery` (`None`:
+    /// today's unnamed battery).
+    pub fn named(&self, battery: Option<&str>) -> [(String, f64); 4] {
+        [
+            (GREEDY_P, self.greedy_p),
+            (REGRET, self.regret),
+            (MSE, self.mse),
+            (ECE, self.ece),
+        ]
+        .map(|(kind, value)| (kind.name(battery), value))
+    }
+}
+
+impl Battery {
+    /// Evaluates posterior `means` (one per candidate, in [`Battery::descriptors`] order).
+    pub fn evaluate(&self, means: &[f64]) -> Result<Evaluation> {
+        if means.len() != self.len() || self.is_empty() {
+            bail!(
+                "{} predictions for a battery of {} candidates",
+                means.len(),
+                self.len()
+            );
+        }
+        let mut offset = 0;
+        let (mut greedy, mut regret) = (0.0, 0.0);
+        for scene in &self.scenes {
+            let m = &means[offset..offset + scene.candidates.len()];
+            offset += scene.candidates.len();
+            let top = m.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let chosen: Vec<f64> = scene
+                .candidates
+                .iter()
+                .zip(m)
+                .filter(|(_, mean)| **mean == top)
+                .map(|(c, _)| c.p)
+                .collect();
+            let obtained = chosen.iter().sum::<f64>() / chosen.len() as f64;
+            let best = scene
+                .candidates
+                .iter()
+                .map(|c| c.p)
+                .fold(f64::NEG_INFINITY, f64::max);
+            greedy += obtained;
+            regret += best - obtained;
+        }
+        let scenes = self.scenes.len() as f64;
+        let truths: Vec<f64> = self
+            .scenes
+            .iter()
+            .flat_map(|s| s.candidates.iter().map(|c| c.p))
+            .collect();
+        let n = truths.len() as f64;
+        let mse = means
+            .iter()
+            .zip(&truths)
+            .map(|(m, p)| (m - p).powi(2))
+            .sum::<f64>()
+            / n;
+        // Per bin: count, sum of predictions, sum of truths; (n_b / N)·|mean m − mean p| is
+        // |Σ m − Σ p| / N.
+        let mut bins = [(0usize, 0.0, 0.0); ECE_BINS];
+        for (m, p) in means.iter().zip(&truths) {
+            let b = ((m * ECE_BINS as f64).floor().max(0.0) as usize).min(ECE_BINS - 1);
+            bins[b].0 += 1;
+            bins[b].1 += m;
+            bins[b].2 += p;
+        }
+        let ece = bins
+            .iter()
+            .filter(|b| b.0 > 0)
+            .map(|&(_, sum_m, sum_p)| (sum_m - sum_p).abs() / n)
+            .sum();
+        Ok(Evaluation {
+            greedy_p: greedy / scenes,
+            regret: regret / scenes,
+            mse,
+            ece,
+        })
+    }
+
+    /// The battery's headline facts.
+    pub fn summary(&self) -> BatterySummary {
+        let candidates: Vec<&Candidate> = self
+            .scenes
+            .iter()
+            .flat_map(|s| s.candidates.iter())
+            .collect();
+        let n = candidates.len() as f64;
+        let mut objects: Vec<&str> = self.scenes.iter().map(|s| s.object.as_str()).collect();
+        objects.sort_unstable();
+        objects.dedup();
+        let best: f64 = self
+            .scenes
+            .iter()
+            .map(|s| s.candidates.iter().map(|c| c.p).fold(0.0, f64::max))
+            .sum();
+        BatterySummary {
+            key: self.key.clone(),
+            objects: objects.len(),
+            scenes: self.scenes.len(),
+            candidates: candidates.len(),
+            truth_samples: self.truth_samples,
+            mean_p: candidates.iter().map(|c| c.p).sum::<f64>() / n,
+            mean_best_p: best / self.scenes.len() as f64,
+            noise_floor: candidates.iter().map(|c| c.stderr * c.stderr).sum::<f64>() / n,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::compare::battery::tests::battery;
+
+    fn a_perfect_model_has_no_regret_nor_error() {
+        let b = battery();
+        let e = b.evaluate(&[0.9, 0.1, 0.2, 0.6]).unwrap();
+        assert!((e.greedy_p - 0.75).abs() < 1e-12);
+        assert!(e.regret.abs() < 1e-12);
+        assert!(e.mse.abs() < 1e-12 && e.ece.abs() < 1e-12);
+    }
+
+    #[test]
+    fn ties_share_the_choice_and_errors_add_up() {
+        let b = battery();
+        // The prior: every mean 0.5, so each scene's choice is uniform.
+        let e = b.evaluate(&[0.5; 4]).unwrap();
+        assert!((e.greedy_p - (0.5 + 0.4) / 2.0).abs() < 1e-12);
+        assert!((e.regret - ((0.9 - 0.5) + (0.6 - 0.4)) / 2.0).abs() < 1e-12);
+        let mse = (0.16 + 0.16 + 0.09 + 0.01) / 4.0;
+        assert!((e.mse - mse).abs() < 1e-12);
+        // One bin: |0.5 − mean p 0.45|.
+        assert!((e.ece - 0.05).abs() < 1e-12);
+        // A wrong model picks the worst candidates.
+        let e = b.evaluate(&[0.1, 0.9, 0.6, 0.2]).unwrap();
+        assert!((e.greedy_p - 0.15).abs() < 1e-12);
+        assert!(b.evaluate(&[0.5; 3]).is_err());
+    }
+
+    #[test]
+    fn summary_holds_the_noise_floor() {
+        let s = battery().summary();
+        assert_eq!((s.objects, s.scenes, s.candidates), (2, 2, 4));
+        assert!((s.noise_floor - (0.01 + 0.01 + 0.0 + 0.04) / 4.0).abs() < 1e-12);
+        assert!((s.mean_best_p - 0.75).abs() < 1e-12);
+    }
+}

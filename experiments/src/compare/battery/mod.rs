@@ -1,0 +1,228 @@
+//! The evaluation battery: fixed scenes of novel objects with Monte-Carlo ground truth and raw descriptors at candidate pixels, cached on disk.
+//!
+//! The battery is one of the two kinds of units of work of a comparison (see
+//! [`crate::compare::units`]): its scenes are built in [`build`], each from its own seed, and a
+//! model is scored on it in [`evaluate`]. Everything that determines it ([`BatterySpec`]) is
+//! hashed into the key it is cached under, so a cached battery is reused only by a comparison
+//! that would compute the same one.
+
+pub mod build;
+pub mod evaluate;
+
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+use afford_agent::CandidateParams;
+use afford_env::{EnvConfig, TEST_OBJECTS};
+
+use super::stats::stable_hash;
+use crate::io::write_atomic;
+
+/// One candidate pixel of a battery scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    /// `[u, v]`: column and row.
+    pub pixel: [u32; 2],
+    /// Monte-Carlo estimate of the success probability.
+    pub p: f64,
+    /// Its standard error.
+    pub stderr: f64,
+    /// Grasps drawn for the estimate.
+    pub samples: u64,
+    /// Grasps left out as invalid.
+    pub invalid: u64,
+    /// The raw descriptor at the pixel.
+    pub descriptor: Vec<f64>,
+}
+
+/// One battery scene: an object at a seeded pose, with its candidates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    /// Catalogue name of the object.
+    pub object: String,
+    /// The scene seed given to `reset`.
+    pub seed: u64,
+    /// The candidates kept, with their ground truth.
+    pub candidates: Vec<Candidate>,
+}
+
+/// The battery: every scene with its candidates, and the key it was cached under.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Battery {
+    /// The cache key (a hash of everything that determines the battery).
+    pub key: String,
+    /// What the key was computed from, checked on load so a hash collision cannot hand back
+    /// another battery.
+    pub key_material: String,
+    /// Monte-Carlo grasps asked per candidate.
+    pub truth_samples: u64,
+    /// The scenes, in a fixed order.
+    pub scenes: Vec<Scene>,
+}
+
+/// The fixed set of scenes of novel objects on which every model is evaluated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BatteryConfig {
+    /// Catalogue names of the battery's objects (default: the 9 test objects).
+    pub objects: Vec<String>,
+    /// Scenes (random stable poses) per object (at least 1).
+    pub poses: u64,
+    /// Candidate pixels kept per scene, drawn by a seeded shuffle from the agent's candidates
+    /// (at least 1).
+    pub candidates_per_scene: u64,
+    /// Monte-Carlo grasps per candidate for its ground-truth success probability (at least 2).
+    pub truth_samples: u64,
+    /// Seed of the battery's scenes, candidate draws and ground truth.
+    pub seed: u64,
+}
+
+impl Default for BatteryConfig {
+    fn default() -> Self {
+        Self {
+            objects: TEST_OBJECTS.into_iter().map(String::from).collect(),
+            poses: 3,
+            candidates_per_scene: 24,
+            truth_samples: 24,
+            seed: 1_000_000,
+        }
+    }
+}
+
+/// Everything that determines a battery: its own settings, the world's settings (with the
+/// battery's objects) and the agent's candidate rule.
+#[derive(Debug, Clone, Serialize)]
+pub struct BatterySpec {
+    /// The afford version: a new version may simulate differently.
+    pub afford_version: String,
+    /// A fingerprint of the code that simulates, renders and describes the scenes (see
+    /// `build.rs`): a change to it makes another battery, even at the same version.
+    pub simulation_code: String,
+    /// Objects, poses, candidates, truth samples, seed.
+    pub battery: BatteryConfig,
+    /// The candidate rule of the agent.
+    pub candidates: CandidateParams,
+    /// The world, with `objects` replaced by the battery's.
+    pub env: EnvConfig,
+}
+
+impl BatterySpec {
+    /// The cache key (16 hex digits of a stable hash) and the text it hashes.
+    pub fn key(&self) -> Result<(String, String)> {
+        let material = toml::to_string(self).context("battery settings do not serialise")?;
+        Ok((
+            format!("{:016x}", stable_hash(material.as_bytes())),
+            material,
+        ))
+    }
+
+    /// The number of candidates asked for (an upper bound: a scene may offer fewer).
+    pub fn total_candidates(&self) -> u64 {
+        self.battery.objects.len() as u64 * self.battery.poses * self.battery.candidates_per_scene
+    }
+}
+
+impl Battery {
+    /// Length of every descriptor (0 for an empty battery).
+    pub fn descriptor_len(&self) -> usize {
+        self.scenes
+            .iter()
+            .find_map(|s| s.candidates.first())
+            .map_or(0, |c| c.descriptor.len())
+    }
+
+    /// All candidates' raw descriptors, row by row in scene order: the query matrix of a
+    /// model's `posteriors`.
+    pub fn descriptors(&self) -> Vec<f64> {
+        self.scenes
+            .iter()
+            .flat_map(|s| s.candidates.iter())
+            .flat_map(|c| c.descriptor.iter().copied())
+            .collect()
+    }
+
+    /// Number of candidates over all scenes.
+    pub fn len(&self) -> usize {
+        self.scenes.iter().map(|s| s.candidates.len()).sum()
+    }
+
+    /// Whether the battery has no candidate.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The cache file of a battery with `key` in `dir`.
+pub fn cache_path(dir: &Path, key: &str) -> PathBuf {
+    dir.join(format!("battery-{key}.json"))
+}
+
+/// Loads the cached battery for `key` when present and made from the same `key_material`;
+/// `None` when absent or stale.
+pub fn load_cached(dir: &Path, key: &str, key_material: &str) -> Result<Option<Battery>> {
+    let path = cache_path(dir, key);
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    match serde_json::from_str::<Battery>(&text) {
+        Ok(b) if b.key_material == key_material => Ok(Some(b)),
+        _ => Ok(None),
+    }
+}
+
+/// Stores `battery` in `dir` atomically.
+pub fn store(dir: &Path, battery: &Battery) -> Result<PathBuf> {
+    let path = cache_path(dir, &battery.key);
+    let text = serde_json::to_string(battery)?;
+    write_atomic(&path, text.as_bytes())?;
+    Ok(path)
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    fn candidate(p: f64, stderr: f64) -> Candidate {
+        Candidate {
+            pixel: [1, 2],
+            p,
+            stderr,
+            samples: 10,
+            invalid: 0,
+            descriptor: vec![p, 1.0 - p],
+        }
+    }
+
+    pub(crate) fn battery() -> Battery {
+        Battery {
+            key: "k".into(),
+            key_material: "m".into(),
+            truth_samples: 10,
+            scenes: vec![
+                Scene {
+                    object: "ball".into(),
+                    seed: 1,
+                    candidates: vec![candidate(0.9, 0.1), candidate(0.1, 0.1)],
+                },
+                Scene {
+                    object: "can".into(),
+                    seed: 2,
+                    candidates: vec![candidate(0.2, 0.0), candidate(0.6, 0.2)],
+                },
+            ],
+        }
+    }
+
+    #[test]
+    fn cache_round_trips_and_refuses_other_material() {
+        let dir = tempfile::tempdir().unwrap();
+        let b = battery();
+        store(dir.path(), &b).unwrap();
+        assert_eq!(load_cached(dir.path(), "k", "m").unwrap(), Some(b));
+        assert_eq!(load_cached(dir.path(), "k", "other").unwrap(), None);
+        assert_eq!(load_cached(dir.path(), "absent", "m").unwrap(), None);
+    }
+}

@@ -1,0 +1,19 @@
+//! `afford compare`: strategies × seeds × trials of the explorer, each model evaluated on a battery of novel-object scenes at checkpoints, aggregated across seeds.
+//!
+//! A comparison is made of units of work ([`units`]): the battery's scenes ([`battery`], built
+//! once and cached) and the runs, one per strategy entry and seed, each an explorer in its own
+//! folder ([`runner`]). The runs' metrics (`metrics.csv`, names from [`crate::metrics`]) are
+//! aggregated across seeds ([`aggregate`], with the statistics of [`stats`]) into
+//! `aggregate.csv`, the ranking of `summary.md` ([`summary`]) and the learning curves
+//! ([`curves`]); [`report`] writes those and merges comparison folders (`afford report`). Its
+//! configuration, with the embedded default, is [`config`].
+
+pub mod aggregate;
+pub mod battery;
+pub mod config;
+pub mod curves;
+pub mod report;
+pub mod runner;
+pub mod stats;
+pub mod summary;
+pub mod units;

@@ -1,0 +1,244 @@
+//! The report of a comparison: `aggregate.csv`, `summary.md` and the learning curves from its `metrics.csv`, and the merge of several comparison folders whose configurations agree apart from seeds (`afford report`).
+
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+use super::aggregate::{
+    MetricRow, aggregate, check_unique, read_metrics, sort_rows, write_aggregate, write_metrics,
+};
+use super::battery::evaluate::BatterySummary;
+use super::config::CompareConfig;
+use super::curves::Curves;
+use super::summary::SummaryInput;
+use crate::io::{write_atomic, write_json_atomic};
+use crate::metrics::MSE;
+use crate::run_folder::{CONFIG_FILE, first_difference, timestamp};
+use crate::toml_config::load_toml;
+
+/// The name of the battery summary in a comparison folder.
+pub const BATTERY_FILE: &str = "battery.json";
+
+/// The long metrics table of a comparison folder (see [`super::aggregate`]).
+pub const METRICS_FILE: &str = "metrics.csv";
+
+/// The folder of the learning-curve figures inside a comparison or report folder.
+pub const FIGURES_DIR: &str = "figures";
+
+/// One comparison folder read back.
+struct Source {
+    dir: PathBuf,
+    config: CompareConfig,
+    rows: Vec<MetricRow>,
+    battery: Option<BatterySummary>,
+}
+
+fn read_source(dir: &Path) -> Result<Source> {
+    let config_path = dir.join(CONFIG_FILE);
+    if !config_path.exists() {
+        bail!(
+            "{}: not a comparison folder (no config.toml)",
+            dir.display()
+        );
+    }
+    let config: CompareConfig = load_toml(&config_path)?;
+    let metrics_path = dir.join(METRICS_FILE);
+    if !metrics_path.exists() {
+        bail!(
+            "{}: no metrics.csv (an unfinished comparison? finish it with `afford compare --resume --out {}`)",
+            dir.display(),
+            dir.display()
+        );
+    }
+    let rows = read_metrics(&metrics_path)?;
+    let battery_path = dir.join(BATTERY_FILE);
+    let battery = if battery_path.exists() {
+        let text = std::fs::read_to_string(&battery_path)
+            .with_context(|| format!("{}: cannot read", battery_path.display()))?;
+        Some(
+            serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a battery summary", battery_path.display()))?,
+        )
+    } else {
+        None
+    };
+    Ok(Source {
+        dir: dir.to_path_buf(),
+        config,
+        rows,
+        battery,
+    })
+}
+
+/// The configuration as TOML with the seed keys removed: what must agree for a merge.
+fn without_seeds(config: &CompareConfig) -> Result<toml::Value> {
+    let mut value = toml::Value::try_from(config)?;
+    if let Some(table) = value.as_table_mut() {
+        table.remove("seeds");
+        table.remove("base_seed");
+    }
+    Ok(value)
+}
+
+/// The files a report wrote.
+#[derive(Debug, Serialize)]
+pub struct ReportFiles {
+    /// `aggregate.csv`.
+    pub aggregate: PathBuf,
+    /// `summary.md`.
+    pub summary: PathBuf,
+    /// The learning curves, PNG and SVG.
+    pub figures: Vec<PathBuf>,
+}
+
+/// Aggregates `rows` (sorted) of a comparison with `config` and writes `aggregate.csv`,
+/// `summary.md` and one learning-curve figure per metric into `dir`; returns the summary's
+/// one-screen form and the files.
+pub fn write_report(
+    dir: &Path,
+    rows: &[MetricRow],
+    config: &CompareConfig,
+    battery: Option<&BatterySummary>,
+    sources: &[String],
+) -> Result<(String, ReportFiles)> {
+    let strategies: Vec<String> = config
+        .strategies
+        .iter()
+        .map(|s| s.name.clone())
+        .filter(|s| rows.iter().any(|r| r.strategy == *s))
+        .collect();
+    let mut seeds: Vec<u64> = rows.iter().map(|r| r.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let analysis = &config.analysis;
+    let agg = aggregate(rows, analysis);
+    let aggregate_path = dir.join("aggregate.csv");
+    write_aggregate(&aggregate_path, &agg)?;
+    let summary = SummaryInput {
+        strategies: &strategies,
+        seeds: &seeds,
+        rows: &agg,
+        statistic: analysis.curve_statistic.name(),
+        confidence: analysis.confidence,
+        baseline: &analysis.baseline,
+        battery,
+        sources,
+    };
+    let summary_path = dir.join("summary.md");
+    write_atomic(&summary_path, summary.render().as_bytes())?;
+    let mut metrics: Vec<&str> = agg.iter().map(|r| r.metric.as_str()).collect();
+    metrics.sort_unstable();
+    metrics.dedup();
+    let floor_label = "battery noise floor";
+    let mse = MSE.name(None);
+    let mut figures = Vec::new();
+    for metric in metrics {
+        let reference = match battery {
+            Some(b) if metric == mse => Some((b.noise_floor, floor_label)),
+            _ => None,
+        };
+        let curves = Curves {
+            metric,
+            statistic: analysis.curve_statistic.name(),
+            confidence: analysis.confidence,
+            strategies: &strategies,
+            rows: &agg,
+            reference,
+        };
+        figures.extend(curves.write(&dir.join(FIGURES_DIR))?);
+    }
+    let files = ReportFiles {
+        aggregate: aggregate_path,
+        summary: summary_path,
+        figures,
+    };
+    Ok((summary.screen(dir), files))
+}
+
+/// What `afford report` records about a merge in `report.json`.
+#[derive(Serialize)]
+struct MergeRecord<'a> {
+    sources: &'a [String],
+    seeds: Vec<u64>,
+}
+
+/// Merges the comparison folders `dirs` and writes their report into `out` (default: the folder
+/// itself when one is given, `runs/report__<timestamp>` for several); returns the one-screen
+/// summary.
+pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<String> {
+    let sources = dirs
+        .iter()
+        .map(|d| read_source(d))
+        .collect::<Result<Vec<_>>>()?;
+    let first = &sources[0];
+    let reference = without_seeds(&first.config)?;
+    for other in &sources[1..] {
+        if let Some(key) = first_difference(&reference, &without_seeds(&other.config)?, "") {
+            bail!(
+                "{}: cannot merge with {}: the configurations differ at key '{key}' (only seeds may differ)",
+                other.dir.display(),
+                first.dir.display()
+            );
+        }
+    }
+    let mut rows: Vec<MetricRow> = sources.iter().flat_map(|s| s.rows.clone()).collect();
+    let strategies: Vec<String> = first
+        .config
+        .strategies
+        .iter()
+        .map(|s| s.name.clone())
+        .collect();
+    sort_rows(&mut rows, &strategies);
+    rows.dedup();
+    check_unique(&rows).context("the folders disagree")?;
+    if rows.is_empty() {
+        bail!("{}: metrics.csv holds no rows", first.dir.display());
+    }
+    let names: Vec<String> = sources
+        .iter()
+        .map(|s| s.dir.display().to_string())
+        .collect();
+    let out = match (out, sources.len()) {
+        (Some(out), _) => out.to_path_buf(),
+        (None, 1) => first.dir.clone(),
+        (None, _) => PathBuf::from("runs").join(format!("report__{}", timestamp())),
+    };
+    let is_source = sources.iter().any(|s| same_folder(&s.dir, &out));
+    if is_source && sources.len() > 1 {
+        bail!(
+            "--out {}: is one of the merged folders; its metrics.csv would no longer match its aggregate, choose another --out",
+            out.display()
+        );
+    }
+    if !is_source && out.join(CONFIG_FILE).exists() {
+        bail!(
+            "{}: holds a comparison of its own; choose another --out",
+            out.display()
+        );
+    }
+    if !is_source {
+        write_metrics(&out.join(METRICS_FILE), &rows)?;
+        if let Some(b) = &first.battery {
+            write_json_atomic(&out.join(BATTERY_FILE), b)?;
+        }
+        let mut seeds: Vec<u64> = rows.iter().map(|r| r.seed).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        write_json_atomic(
+            &out.join("report.json"),
+            &MergeRecord {
+                sources: &names,
+                seeds,
+            },
+        )?;
+    }
+    let (screen, _) = write_report(&out, &rows, &first.config, first.battery.as_ref(), &names)?;
+    Ok(screen)
+}
+
+fn same_folder(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    }
+}

@@ -1,0 +1,218 @@
+//! Running a comparison: the battery from the cache or built, every run (entry × seed) in parallel, each model evaluated on the battery at checkpoints, then `metrics.csv` and the report.
+//!
+//! Order of work: open the comparison folder (config.toml first), obtain the battery (from the
+//! cache or computed in parallel), run every [`RunUnit`] in parallel, then write `metrics.csv`
+//! and the report. A run is finished when its `checkpoints.csv` exists; a resumed comparison
+//! reads finished runs back, resumes unfinished ones from their trial logs (the explorer replays
+//! the log and the evaluation sees the same models again), and starts the missing ones.
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use afford_agent::{ExplorerConfig, GraspWorld};
+
+use super::aggregate::{MetricRow, read_metrics, sort_rows, write_metrics};
+use super::battery::{self, Battery};
+use super::config::CompareConfig;
+use super::report::{BATTERY_FILE, METRICS_FILE, write_report};
+use super::units::{RunUnit, run_units};
+use crate::explore_run::{self, Checkpoint};
+use crate::io::write_json_atomic;
+use crate::metrics::{ACTIVE_FEATURES, SUCCESS_RATE, success_rate};
+use crate::run_folder::RunFolder;
+
+/// The command name written into `meta.json`.
+pub const COMMAND: &str = "compare";
+
+/// A finished run's metrics (`trials,metric,value`) inside its explorer folder.
+pub const CHECKPOINTS_FILE: &str = "checkpoints.csv";
+
+/// Where and how a comparison runs; none of it changes the results.
+pub struct Options<'a> {
+    /// The comparison folder.
+    pub out: &'a Path,
+    /// The folder of the battery cache.
+    pub cache: &'a Path,
+    /// Continue the comparison in `out`.
+    pub resume: bool,
+    /// Worker threads.
+    pub jobs: usize,
+}
+
+/// Runs (or resumes) the comparison `config` and returns the one-screen summary.
+pub fn run(config: &CompareConfig, options: &Options) -> Result<String> {
+    let folder = RunFolder::open(options.out, COMMAND, config, options.resume)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs)
+        .build()
+        .context("cannot start the worker threads")?;
+    let (battery, rows) = pool.install(|| -> Result<_> {
+        let battery = obtain_battery(config, options.cache)?;
+        write_json_atomic(&folder.path(BATTERY_FILE), &battery.summary())?;
+        let rows = run_all(config, &battery, folder.dir())?;
+        Ok((battery, rows))
+    })?;
+    write_metrics(&folder.path(METRICS_FILE), &rows)?;
+    let summary = battery.summary();
+    let (screen, _) = write_report(folder.dir(), &rows, config, Some(&summary), &[])?;
+    folder.write_meta(COMMAND, true)?;
+    Ok(screen)
+}
+
+/// A bar on standard error with the elapsed time and an estimate of the rest.
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    if let Ok(style) = ProgressStyle::with_template(&format!(
+        "{what} {{bar:30}} {{pos}}/{{len}} {{msg}}  {{elapsed}} elapsed, {{eta}} left"
+    )) {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// The battery from the cache, or computed (in the current rayon pool) and cached.
+fn obtain_battery(config: &CompareConfig, cache: &Path) -> Result<Battery> {
+    let spec = config.battery_spec();
+    let (key, material) = spec.key()?;
+    if let Some(b) = battery::load_cached(cache, &key, &material)? {
+        note(&format!(
+            "battery {key}: reused from {}",
+            battery::cache_path(cache, &key).display()
+        ));
+        return Ok(b);
+    }
+    let started = std::time::Instant::now();
+    let progress = bar(
+        spec.total_candidates(),
+        "battery: ground truth at candidates",
+    );
+    let built = spec.build(&key, &material, &progress)?;
+    progress.finish_and_clear();
+    let path = battery::store(cache, &built)?;
+    note(&format!(
+        "battery {key}: {} candidates computed in {:.1} s, cached in {}",
+        built.len(),
+        started.elapsed().as_secs_f64(),
+        path.display()
+    ));
+    Ok(built)
+}
+
+/// A line of progress information on standard error.
+fn note(text: &str) {
+    #[allow(clippy::print_stderr)]
+    {
+        eprintln!("afford: {text}");
+    }
+}
+
+/// The folder of run `id` inside the comparison folder.
+pub fn run_dir(root: &Path, id: &str) -> PathBuf {
+    root.join("runs").join(id)
+}
+
+/// Runs (or reads back) every explorer and returns all metric rows, sorted.
+fn run_all(config: &CompareConfig, battery: &Battery, root: &Path) -> Result<Vec<MetricRow>> {
+    let runs = run_units(config);
+    let total = runs.len() as u64 * config.trials;
+    let progress = bar(total, "runs");
+    let finished = AtomicUsize::new(0);
+    let message = |done: usize| format!("trials, {done}/{} runs done", runs.len());
+    progress.set_message(message(0));
+    let descriptors = battery.descriptors();
+    let per_run = runs
+        .par_iter()
+        .map(|unit| {
+            let dir = run_dir(root, &unit.id);
+            let rows = run_one(config, unit, &dir, battery, &descriptors, &progress)
+                .with_context(|| format!("run {}", unit.id))?;
+            let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
+            progress.set_message(message(done));
+            Ok(rows)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    progress.finish_and_clear();
+    let mut rows: Vec<MetricRow> = per_run.into_iter().flatten().collect();
+    let order: Vec<String> = config.strategies.iter().map(|s| s.name.clone()).collect();
+    sort_rows(&mut rows, &order);
+    Ok(rows)
+}
+
+/// One explorer: read back when finished, otherwise run or resumed with the battery
+/// evaluation at every checkpoint; its rows are saved as `checkpoints.csv` when it ends.
+fn run_one(
+    config: &CompareConfig,
+    unit: &RunUnit,
+    dir: &Path,
+    battery: &Battery,
+    descriptors: &[f64],
+    progress: &ProgressBar,
+) -> Result<Vec<MetricRow>> {
+    let (entry, seed) = (&config.strategies[unit.entry], unit.seed);
+    let name = entry.name.clone();
+    let finished = dir.join(CHECKPOINTS_FILE);
+    if finished.exists() {
+        progress.inc(config.trials);
+        return read_metrics(&finished);
+    }
+    let explorer_config: ExplorerConfig = config.explorer_config(entry, seed)?;
+    let checkpoints = config.effective_checkpoints();
+    let mut rows: Vec<MetricRow> = Vec::new();
+    let mut observe = |c: &Checkpoint<GraspWorld>| -> Result<()> {
+        let trials = c.explorer.trials();
+        let t = trials.len() as u64;
+        if c.record.is_some() {
+            progress.inc(1);
+        }
+        if !checkpoints.contains(&t) || rows.iter().any(|r| r.trials == t) {
+            return Ok(());
+        }
+        let model = c.explorer.model();
+        let d = battery.descriptor_len();
+        if model.d() != d {
+            bail!("the model has {} features, the battery {d}", model.d());
+        }
+        let means: Vec<f64> = model
+            .posteriors(descriptors)
+            .iter()
+            .map(|p| p.mean())
+            .collect();
+        let evaluation = battery.evaluate(&means)?;
+        let mut push = |metric: &str, value: f64| {
+            rows.push(MetricRow {
+                strategy: name.clone(),
+                seed,
+                trials: t,
+                metric: metric.to_string(),
+                value,
+            });
+        };
+        for (metric, value) in evaluation.named(None) {
+            push(&metric, value);
+        }
+        if t > 0 {
+            push(&SUCCESS_RATE.name(None), success_rate(trials));
+        }
+        push(
+            &ACTIVE_FEATURES.name(None),
+            model.active_features().len() as f64,
+        );
+        Ok(())
+    };
+    explore_run::run(
+        dir,
+        &explorer_config,
+        true,
+        explore_run::Bars {
+            trials: &ProgressBar::hidden(),
+            screen: progress,
+        },
+        &mut observe,
+    )?;
+    sort_rows(&mut rows, &[name]);
+    write_metrics(&finished, &rows)?;
+    Ok(rows)
+}

@@ -1,0 +1,122 @@
+//! The units of work of a comparison: battery scenes and runs (entry × seed), each with a stable id.
+//!
+//! A comparison is nothing but these units: the battery's scenes, each built from its own seed,
+//! and the runs, each an explorer in its own folder evaluated on the finished battery. A unit's
+//! id is derived from the resolved configuration alone (names, seeds, poses), never from the
+//! order in which units are scheduled, so the same id names the same work on one machine or on
+//! many (`afford compare` on one machine today; shards and Ray run the same units).
+
+use super::battery::BatteryConfig;
+use super::config::CompareConfig;
+
+/// One scene of a battery: an object at one of its poses.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SceneUnit {
+    /// `<object>/<pose>`, or `<battery>/<object>/<pose>` for a named battery.
+    pub id: String,
+    /// Catalogue name of the object.
+    pub object: String,
+    /// The pose's index among the object's `poses`.
+    pub pose: u64,
+}
+
+/// One run: a strategy entry with one seed, in its own folder `runs/<id>/`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunUnit {
+    /// `<entry>__<seed>`: the name of the run's folder.
+    pub id: String,
+    /// The entry's index in the configuration's `strategies`.
+    pub entry: usize,
+    /// The run seed.
+    pub seed: u64,
+}
+
+/// Every unit of a resolved comparison, in a fixed order.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Units {
+    /// The battery's scenes, object by object, pose by pose.
+    pub scenes: Vec<SceneUnit>,
+    /// The runs, entry by entry in configuration order, seed by seed.
+    pub runs: Vec<RunUnit>,
+}
+
+impl Units {
+    /// The units of `config`.
+    pub fn of(config: &CompareConfig) -> Self {
+        Self {
+            scenes: scene_units(&config.battery, None),
+            runs: run_units(config),
+        }
+    }
+}
+
+/// The id of the run of entry `name` with `seed`.
+pub fn run_id(name: &str, seed: u64) -> String {
+    format!("{name}__{seed}")
+}
+
+/// The scenes of the battery named `battery` (today's single battery has no name).
+pub fn scene_units(config: &BatteryConfig, battery: Option<&str>) -> Vec<SceneUnit> {
+    config
+        .objects
+        .iter()
+        .flat_map(|object| {
+            (0..config.poses).map(move |pose| {
+                let local = format!("{object}/{pose}");
+                SceneUnit {
+                    id: battery.map_or_else(|| local.clone(), |b| format!("{b}/{local}")),
+                    object: object.clone(),
+                    pose,
+                }
+            })
+        })
+        .collect()
+}
+
+/// The runs of `config`: every entry with every seed.
+pub fn run_units(config: &CompareConfig) -> Vec<RunUnit> {
+    let seeds = config.seed_list();
+    config
+        .strategies
+        .iter()
+        .enumerate()
+        .flat_map(|(entry, e)| {
+            seeds.iter().map(move |&seed| RunUnit {
+                id: run_id(&e.name, seed),
+                entry,
+                seed,
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units_have_stable_ids_from_the_config() {
+        let mut config = CompareConfig {
+            seeds: 2,
+            base_seed: 3,
+            ..CompareConfig::default()
+        };
+        config.battery.objects = vec!["ball".into(), "can".into()];
+        config.battery.poses = 2;
+        let units = Units::of(&config);
+        let ids: Vec<&str> = units.scenes.iter().map(|s| s.id.as_str()).collect();
+        assert_eq!(ids, ["ball/0", "ball/1", "can/0", "can/1"]);
+        assert_eq!(units.runs.len(), 7 * 2);
+        assert_eq!(
+            (
+                units.runs[1].id.as_str(),
+                units.runs[1].entry,
+                units.runs[1].seed
+            ),
+            ("random__4", 0, 4)
+        );
+        assert_eq!(units.runs[2].id, "greedy__3");
+        let named = scene_units(&config.battery, Some("novel"));
+        assert_eq!(named[3].id, "novel/can/1");
+    }
+}
