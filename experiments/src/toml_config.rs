@@ -13,9 +13,41 @@ use std::path::Path;
 /// Reads and parses the TOML file at `path` into `T` (whose serde attributes should include
 /// `deny_unknown_fields`), with errors of the form `FILE:LINE:COL: message`.
 pub fn load_toml<T: DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow!("{}: cannot read: {e}", path.display()))?;
-    parse_toml(&text, &path.display().to_string())
+    Source::read(path)?.parse()
+}
+
+/// A configuration's text and the name its errors carry, kept to locate a bad value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Source {
+    /// The file's path as shown, or the name of an embedded default.
+    pub name: String,
+    /// The TOML text.
+    pub text: String,
+}
+
+impl Source {
+    /// The file at `path`.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow!("{}: cannot read: {e}", path.display()))?;
+        Ok(Self {
+            name: path.display().to_string(),
+            text,
+        })
+    }
+
+    /// An embedded default named `name`.
+    pub fn embedded(name: &str, text: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            text: text.to_string(),
+        }
+    }
+
+    /// The text parsed into `T`.
+    pub fn parse<T: DeserializeOwned>(&self) -> Result<T> {
+        parse_toml(&self.text, &self.name)
+    }
 }
 
 /// Parses TOML `text` (named `origin` in errors) into `T`.
@@ -77,12 +109,12 @@ impl std::fmt::Display for Invalid {
     }
 }
 
-/// One error line for `invalid` in the configuration `file` (its name and text; `None` for an
-/// embedded default): `FILE:LINE: key = value: problem`, without the line when the key is not
-/// in the file.
-pub fn locate(file: Option<(&str, &str)>, invalid: &Invalid) -> anyhow::Error {
-    match file {
-        Some((name, text)) => match line_of_key(text, &invalid.key, &invalid.value) {
+/// One error line for `invalid` in the configuration `source` (`None`: a configuration that
+/// came from no text): `FILE:LINE: key = value: problem`, without the line when the key is not
+/// in the text.
+pub fn locate(source: Option<&Source>, invalid: &Invalid) -> anyhow::Error {
+    match source {
+        Some(Source { name, text }) => match line_of_key(text, &invalid.key, &invalid.value) {
             Some(line) => anyhow!("{name}:{line}: {invalid}"),
             None => anyhow!("{name}: {invalid}"),
         },
@@ -171,11 +203,11 @@ mod tests {
         let bad = at_least("battery.poses", 0u64, 1).unwrap_err();
         let text = "seeds = 2\n\n[battery]\nposes = 0\n";
         assert_eq!(
-            locate(Some(("b.toml", text)), &bad).to_string(),
+            locate(Some(&Source::embedded("b.toml", text)), &bad).to_string(),
             "b.toml:4: battery.poses = 0: must be at least 1"
         );
         assert_eq!(
-            locate(Some(("b.toml", "")), &bad).to_string(),
+            locate(Some(&Source::embedded("b.toml", "")), &bad).to_string(),
             "b.toml: battery.poses = 0: must be at least 1"
         );
         assert_eq!(

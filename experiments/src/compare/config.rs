@@ -12,7 +12,7 @@ use afford_env::EnvConfig;
 use serde::{Deserialize, Serialize};
 
 use super::battery::{BatteryConfig, BatterySpec};
-use crate::toml_config::{Invalid, at_least, invalid, locate, parse_toml};
+use crate::toml_config::{Invalid, Source, at_least, invalid, locate, parse_toml};
 use anyhow::{Result, bail};
 use std::path::Path;
 
@@ -328,8 +328,8 @@ pub struct Overrides {
 
 /// Where the configuration came from, for error lines.
 pub struct Origin {
-    /// The file's name and text, when a file was given.
-    pub file: Option<(String, String)>,
+    /// The file, when one was given.
+    pub file: Option<Source>,
     /// Keys set by flags, with the flag and its value as typed.
     pub flags: Vec<(&'static str, String)>,
 }
@@ -350,8 +350,7 @@ impl Origin {
         {
             return anyhow::anyhow!("{} {typed}: {}", flag_of(flag), invalid.problem);
         }
-        let file = self.file.as_ref().map(|(n, t)| (n.as_str(), t.as_str()));
-        locate(file, invalid)
+        locate(self.file.as_ref(), invalid)
     }
 }
 
@@ -390,17 +389,10 @@ fn select_strategies(entries: &[StrategyEntry], names: &[String]) -> Result<Vec<
 /// The configuration after the file at `path` (the embedded default without one) and the
 /// flags, checked, with where it came from.
 pub fn resolve(path: Option<&Path>, overrides: &Overrides) -> Result<(CompareConfig, Origin)> {
-    let (mut config, file) = match path {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
-            let name = path.display().to_string();
-            (
-                parse_toml::<CompareConfig>(&text, &name)?,
-                Some((name, text)),
-            )
-        }
-        None => (parse_toml(DEFAULT_TOML, "embedded default")?, None),
+    let file = path.map(Source::read).transpose()?;
+    let mut config: CompareConfig = match &file {
+        Some(source) => source.parse()?,
+        None => parse_toml(DEFAULT_TOML, "embedded default")?,
     };
     let mut flags = Vec::new();
     let mut count = |key: &'static str, value: Option<i64>| -> Result<Option<u64>> {

@@ -110,7 +110,7 @@ fn note(text: &str) {
 }
 
 /// The folder of run `id` inside the comparison folder.
-pub fn run_dir(root: &Path, id: &str) -> PathBuf {
+fn run_dir(root: &Path, id: &str) -> PathBuf {
     root.join("runs").join(id)
 }
 

@@ -9,7 +9,7 @@ use afford_env::{EnvConfig, TEST_OBJECTS, find_object};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-use crate::toml_config::{Invalid, at_least, invalid, locate, parse_toml};
+use crate::toml_config::{Invalid, Source, at_least, invalid, locate};
 
 /// The embedded, commented default configuration.
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
@@ -211,25 +211,15 @@ impl ReproduceConfig {
 /// The configuration in the file at `path` (the embedded default without one) with the run
 /// `seed` overriding its own, checked; a bad value is named with the file and line.
 pub fn load(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<ReproduceConfig> {
-    let file = match path {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
-            Some((path.display().to_string(), text))
-        }
-        None => None,
+    let source = match path {
+        Some(path) => Source::read(path)?,
+        None => Source::embedded(DEFAULT_ORIGIN, DEFAULT_TOML),
     };
-    let mut config: ReproduceConfig = match &file {
-        Some((name, text)) => parse_toml(text, name)?,
-        None => parse_toml(DEFAULT_TOML, DEFAULT_ORIGIN)?,
-    };
+    let mut config: ReproduceConfig = source.parse()?;
     if let Some(seed) = seed {
         config.seed = seed;
     }
-    config.check().map_err(|e| {
-        let located = file.as_ref().map(|(n, t)| (n.as_str(), t.as_str()));
-        locate(located.or(Some((DEFAULT_ORIGIN, ""))), &e)
-    })?;
+    config.check().map_err(|e| locate(Some(&source), &e))?;
     Ok(config)
 }
 
@@ -253,6 +243,7 @@ fn check_objects(key: &str, names: &[String]) -> Result<(), Invalid> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::toml_config::parse_toml;
 
     #[test]
     fn the_embedded_default_is_the_default_and_valid() {

@@ -161,6 +161,7 @@ impl Battery {
 mod tests {
     use crate::compare::battery::tests::battery;
 
+    #[test]
     fn a_perfect_model_has_no_regret_nor_error() {
         let b = battery();
         let e = b.evaluate(&[0.9, 0.1, 0.2, 0.6]).unwrap();
