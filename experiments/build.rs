@@ -17,14 +17,15 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 /// What determines a battery, relative to the workspace root.
-const SOURCES: [&str; 8] = [
+const SOURCES: [&str; 9] = [
     "seeds/src",
     "env/src",
     "learner/src/features",
     "agent/src/candidates.rs",
     "agent/src/perception.rs",
     "agent/src/grasp_world.rs",
-    "experiments/src/battery.rs",
+    "experiments/src/compare/battery",
+    "experiments/src/compare/units.rs",
     "Cargo.lock",
 ];
 
@@ -45,9 +46,8 @@ fn main() {
     files.sort();
     let mut material = Vec::new();
     for file in &files {
-        let contents = fs::read(file).unwrap_or_else(|e| {
-            panic!("cannot read {} for the fingerprint: {e}", file.display())
-        });
+        let contents = fs::read(file)
+            .unwrap_or_else(|e| panic!("cannot read {} for the fingerprint: {e}", file.display()));
         let name = file.strip_prefix(&root).unwrap_or(file);
         material.extend_from_slice(name.to_string_lossy().as_bytes());
         material.push(0);

@@ -3,7 +3,7 @@
 //! Every field has a documented default except the strategy; unknown keys are refused when
 //! deserialising (the config of a run is written to its folder as TOML and compared on resume).
 
-use afford_env::EnvConfig;
+use afford_env::{EnvConfig, ValidEnvConfig};
 use afford_learner::Prior;
 use serde::{Deserialize, Serialize};
 
@@ -69,26 +69,34 @@ impl ExplorerConfig {
         self.candidates.check()?;
         self.refit.check()?;
         self.learner.check()?;
-        self.env.check()?;
-        Ok(ValidExplorerConfig(self))
+        let env = self.env.clone().validate()?;
+        Ok(ValidExplorerConfig { config: self, env })
     }
 }
 
-/// An [`ExplorerConfig`] that passed [`ExplorerConfig::validate`]; it reads as the config it
-/// holds.
+/// An [`ExplorerConfig`] that passed [`ExplorerConfig::validate`], with its world's
+/// configuration checked too; it reads as the config it holds.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ValidExplorerConfig(ExplorerConfig);
+pub struct ValidExplorerConfig {
+    config: ExplorerConfig,
+    env: ValidEnvConfig,
+}
 
 impl ValidExplorerConfig {
     /// The same configuration with another run seed (every seed is valid).
     pub fn with_seed(mut self, seed: u64) -> Self {
-        self.0.seed = seed;
+        self.config.seed = seed;
         self
+    }
+
+    /// The physics world's configuration, checked.
+    pub fn env(&self) -> &ValidEnvConfig {
+        &self.env
     }
 
     /// The configuration.
     pub fn into_inner(self) -> ExplorerConfig {
-        self.0
+        self.config
     }
 }
 
@@ -96,7 +104,7 @@ impl std::ops::Deref for ValidExplorerConfig {
     type Target = ExplorerConfig;
 
     fn deref(&self) -> &ExplorerConfig {
-        &self.0
+        &self.config
     }
 }
 

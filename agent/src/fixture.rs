@@ -39,7 +39,7 @@ impl DecisionFixture {
         strategy: StrategySpec,
         seed: u64,
     ) -> Result<Self> {
-        let mut world = GraspWorld::new(EnvConfig::default())?;
+        let mut world = GraspWorld::new(EnvConfig::default().validate()?)?;
         world.reset(seed)?;
         let mut pool = world.candidates(&CandidateParams::default())?;
         if pool.len() < candidates {

@@ -1,7 +1,7 @@
 //! The physics world as a [`World`]: the env's `GraspEnv` seen through the agent's
 //! [`Perception`].
 
-use afford_env::{Action, EnvConfig, GraspEnv, Observation};
+use afford_env::{Action, GraspEnv, Observation, ValidEnvConfig};
 
 use crate::error::Result;
 use crate::perception::{Perception, View};
@@ -17,9 +17,9 @@ pub struct GraspWorld {
 }
 
 impl GraspWorld {
-    /// The world of `config` (checked by the env), showing its first scene.
-    pub fn new(config: EnvConfig) -> Result<Self> {
-        let env = GraspEnv::new(config)?;
+    /// The world of `config`, showing its first scene.
+    pub fn new(config: ValidEnvConfig) -> Result<Self> {
+        let env = GraspEnv::from_valid_config(config)?;
         let observation = env.observation();
         let perception = Perception::new(observation.width, observation.height)?;
         let view = perception.look(observation)?;

@@ -1,7 +1,6 @@
 //! A port of Gymnasium's environment checker (`gymnasium.utils.env_checker.check_env`).
 
-use rand::SeedableRng;
-use rand::rngs::StdRng;
+use afford_seeds::Seed;
 
 use crate::action::Action;
 use crate::env::GraspEnv;
@@ -50,7 +49,7 @@ pub fn check_env(env: &mut GraspEnv) -> Result<(), EnvError> {
     }
 
     // Actions: sampling and rejection.
-    let mut rng = StdRng::seed_from_u64(7);
+    let mut rng = Seed::new(7).rng();
     for _ in 0..16 {
         if !action_space.contains(&action_space.sample(&mut rng)) {
             return Err(fail("a sampled action is not in the action space"));

@@ -1,6 +1,5 @@
 //! The gym-style environment: `reset` draws a scene, `step` runs one grasp, plus ground truth.
 
-use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
@@ -12,13 +11,15 @@ use crate::config::{EnvConfig, ValidEnvConfig};
 use crate::error::EnvError;
 use crate::frames::FrameRecorder;
 use crate::grasp::{Reason, TrialOutcome, TrialView, run_trial};
-use crate::math::{Pose, arr3, derive_seed};
+use afford_seeds::Seed;
+
+use crate::math::{Pose, arr3};
 use crate::observation::{Frame, Observation};
 use crate::render::render;
 use crate::spaces::{ActionSpace, ObservationSpace};
 use crate::world::{PreparedObject, Scene};
 
-/// Stream ids of [`derive_seed`] within one scene seed.
+/// The counted branches ([`Seed::nth`]) of one scene seed.
 const SCENE_STREAM: u64 = 1;
 const CONTROL_STREAM: u64 = 2;
 
@@ -81,7 +82,7 @@ pub struct Truth {
 pub struct GraspEnv {
     config: ValidEnvConfig,
     objects: Vec<PreparedObject>,
-    /// The reset stream: scene seeds are `derive_seed(stream_seed, counter)`.
+    /// The reset stream: scene seeds are `Seed(stream_seed).nth(0).nth(counter)`.
     stream_seed: u64,
     stream_counter: u64,
     scene: Scene,
@@ -127,7 +128,7 @@ impl GraspEnv {
                 PreparedObject::new(spec, id)
             })
             .collect::<Vec<_>>();
-        let scene = Scene::random(&config, &objects, 0, &mut StdRng::seed_from_u64(0));
+        let scene = Scene::random(&config, &objects, 0, &mut Seed::new(0).rng());
         let mut env = Self {
             observation: Observation::empty(scene.camera.clone()),
             config,
@@ -155,10 +156,13 @@ impl GraspEnv {
             }
             None => {
                 self.stream_counter += 1;
-                derive_seed(derive_seed(self.stream_seed, 0), self.stream_counter)
+                Seed::new(self.stream_seed)
+                    .nth(0)
+                    .nth(self.stream_counter)
+                    .value()
             }
         };
-        let mut rng = StdRng::seed_from_u64(derive_seed(scene_seed, SCENE_STREAM));
+        let mut rng = Seed::new(scene_seed).nth(SCENE_STREAM).rng();
         self.scene = Scene::random(&self.config, &self.objects, scene_seed, &mut rng);
         self.done = false;
         let object = &self.objects[self.scene.object];
@@ -249,7 +253,7 @@ impl GraspEnv {
 
     /// The control noise of the scene's grasp, fixed by the scene seed.
     fn draw_noise_from_stream(&self) -> [f64; 2] {
-        let mut rng = StdRng::seed_from_u64(derive_seed(self.scene.seed, CONTROL_STREAM));
+        let mut rng = Seed::new(self.scene.seed).nth(CONTROL_STREAM).rng();
         draw_noise(&mut rng, self.config.noise)
     }
 
@@ -356,7 +360,7 @@ impl GraspEnv {
         let reasons: Vec<Reason> = (0..samples)
             .into_par_iter()
             .map(|i| {
-                let mut rng = StdRng::seed_from_u64(derive_seed(seed, i as u64));
+                let mut rng = Seed::new(seed).nth(i as u64).rng();
                 let noise = draw_noise(&mut rng, self.config.noise);
                 self.trial(pixel, noise, None).0.reason
             })

@@ -19,13 +19,3 @@ pub fn vec3(v: [f64; 3]) -> Vec3 {
 pub fn arr3(v: Vec3) -> [f64; 3] {
     [v.x as f64, v.y as f64, v.z as f64]
 }
-
-/// A 64-bit seed derived from `seed` for the independent stream `stream` (SplitMix64 of both),
-/// so that sub-streams of one scene seed never overlap.
-pub fn derive_seed(seed: u64, stream: u64) -> u64 {
-    let mut z = seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}

@@ -97,10 +97,13 @@ pub fn fig7(
             });
         }
         if trials.len() < config.maps.images {
-            let mut w = GraspWorld::new(EnvConfig {
-                objects: vec![object.clone()],
-                ..config.env.clone()
-            })?;
+            let mut w = GraspWorld::new(
+                EnvConfig {
+                    objects: vec![object.clone()],
+                    ..config.env.clone()
+                }
+                .validate()?,
+            )?;
             for k in trials.len()..config.maps.images {
                 let seed = derived_seed(config.seed, Purpose::MapScene, g, k);
                 w.reset(seed)?;

@@ -13,11 +13,11 @@ use serde::Serialize;
 use std::path::Path;
 
 use super::config::ReproduceConfig;
+use super::table2::{Table2Row, paper_row, to_csv, to_markdown};
 use super::{Purpose, bar, derived_seed, mean};
 use crate::heatmap::{Mark, MarkKind, render_png};
 use crate::io::write_atomic;
 use crate::pixel_maps::PixelMaps;
-use crate::table2::{Table2Row, paper_row, to_csv, to_markdown};
 
 /// One scene of a test object: the choices, the prediction, the truth and the outcome.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -79,10 +79,13 @@ pub fn table2(
     let mut episodes = Vec::new();
     let mut files = Vec::new();
     for (g, object) in t.objects.iter().enumerate() {
-        let world = GraspWorld::new(EnvConfig {
-            objects: vec![object.clone()],
-            ..config.env.clone()
-        })?;
+        let world = GraspWorld::new(
+            EnvConfig {
+                objects: vec![object.clone()],
+                ..config.env.clone()
+            }
+            .validate()?,
+        )?;
         let runs: Vec<Episode> = (0..t.repeats)
             .into_par_iter()
             .map_init(

@@ -126,14 +126,6 @@ impl Bootstrap {
     }
 }
 
-/// A stable 64-bit FNV-1a hash of `bytes`: the same on every machine and Rust version, for
-/// deriving seeds from names and keys of cached files.
-pub fn stable_hash(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -203,11 +195,5 @@ mod tests {
         assert_eq!(quantile_sorted(&sorted, 0.5), 2.0);
         assert_eq!(quantile_sorted(&sorted, 0.125), 0.5);
         assert_eq!(quantile_sorted(&sorted, 1.0), 4.0);
-    }
-
-    #[test]
-    fn stable_hash_is_fnv1a() {
-        assert_eq!(stable_hash(b""), 0xcbf2_9ce4_8422_2325);
-        assert_eq!(stable_hash(b"a"), 0xaf63_dc4c_8601_ec8c);
     }
 }
