@@ -40,7 +40,7 @@ struct ObjectEntry {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PartEntry {
-    geometry: GeometryEntry,
+    geometry: Geometry,
     #[serde(default)]
     offset: [f64; 3],
     #[serde(default)]
@@ -48,34 +48,6 @@ struct PartEntry {
     colour: [u8; 3],
     #[serde(default)]
     pattern: PatternEntry,
-}
-
-/// A part's `geometry`, tagged by `kind`.
-#[derive(Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-enum GeometryEntry {
-    Cuboid {
-        half_extents: [f64; 3],
-    },
-    Cylinder {
-        half_height: f64,
-        radius: f64,
-    },
-    Sphere {
-        radius: f64,
-    },
-    Frustum {
-        half_height: f64,
-        bottom_radius: f64,
-        top_radius: f64,
-    },
-    CutSphere {
-        radius: f64,
-        cut: f64,
-    },
-    Hull {
-        points: Vec<[f64; 3]>,
-    },
 }
 
 /// A part's `pattern`, tagged by `kind`.
@@ -218,28 +190,6 @@ impl ObjectEntry {
 
 impl PartEntry {
     fn into_part(self) -> Part {
-        let geometry = match self.geometry {
-            GeometryEntry::Cuboid { half_extents } => Geometry::Cuboid { half: half_extents },
-            GeometryEntry::Cylinder {
-                half_height,
-                radius,
-            } => Geometry::Cylinder {
-                half_height,
-                radius,
-            },
-            GeometryEntry::Sphere { radius } => Geometry::Sphere { radius },
-            GeometryEntry::Frustum {
-                half_height,
-                bottom_radius,
-                top_radius,
-            } => Geometry::Frustum {
-                half_height,
-                bottom_radius,
-                top_radius,
-            },
-            GeometryEntry::CutSphere { radius, cut } => Geometry::CutSphere { radius, cut },
-            GeometryEntry::Hull { points } => Geometry::Hull { points },
-        };
         let pattern = match self.pattern {
             PatternEntry::Plain => Pattern::Plain,
             PatternEntry::Stripes {
@@ -254,7 +204,7 @@ impl PartEntry {
             PatternEntry::Checks { period, colour } => Pattern::Checks { period, colour },
         };
         Part {
-            geometry,
+            geometry: self.geometry,
             offset: self.offset,
             rotation: radians(self.rotation_deg),
             colour: self.colour,

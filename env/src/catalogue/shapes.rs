@@ -3,17 +3,19 @@
 //! frustum as the exact cone and the hulls as the physics' own hulls.
 
 use rapier3d::prelude::SharedShape;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::math::{Vec3, pose_of};
 
-/// The shape of one part, in the part's own frame (y up), metres.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
+/// The shape of one part, in the part's own frame (y up), metres. A catalogue file names it
+/// by `kind` with these fields (a cuboid's `half` as `half_extents`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind", deny_unknown_fields)]
 pub enum Geometry {
     /// A box with the given half extents.
     Cuboid {
         /// Half extents along x, y, z.
+        #[serde(alias = "half_extents")]
         half: [f64; 3],
     },
     /// A cylinder along y.

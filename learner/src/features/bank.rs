@@ -9,6 +9,38 @@ use super::pixels::{ColumnJob, column_jobs};
 use super::scale_groups::{FOLD, ScaleGroups};
 use super::{FeatureError, MIN_WIDTH, NUM_FEATURES};
 
+/// The sample types of the passes: `f32` for the maps, `f64` for the pixel path.
+pub(super) trait Sample:
+    Copy + std::ops::Add<Output = Self> + std::ops::Mul<Output = Self> + 'static
+{
+    /// Zero.
+    const ZERO: Self;
+    /// The kernel's taps in this type.
+    fn taps(kernel: &PassKernel) -> &[Self];
+    /// `self · a + b` with one rounding.
+    fn mul_add(self, a: Self, b: Self) -> Self;
+}
+
+impl Sample for f32 {
+    const ZERO: Self = 0.0;
+    fn taps(kernel: &PassKernel) -> &[Self] {
+        &kernel.taps32
+    }
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f32::mul_add(self, a, b)
+    }
+}
+
+impl Sample for f64 {
+    const ZERO: Self = 0.0;
+    fn taps(kernel: &PassKernel) -> &[Self] {
+        &kernel.taps64
+    }
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f64::mul_add(self, a, b)
+    }
+}
+
 /// A kernel prepared for the passes: `f64` taps for the pixel path, `f32` for the maps.
 #[derive(Debug, Clone)]
 pub(super) struct PassKernel {
@@ -25,6 +57,40 @@ impl PassKernel {
             taps32: taps.iter().map(|&v| v as f32).collect(),
             symmetric: taps.iter().eq(taps.iter().rev()),
         }
+    }
+
+    /// One chunk of `N` outputs of the pass, accumulated in registers from the inputs
+    /// `chunk(t)` under tap `t`; symmetric kernels add the two mirrored inputs before
+    /// multiplying. The one inner loop of both paths (f32 maps, f64 pixels).
+    #[inline(always)]
+    pub(super) fn correlate_chunk<'a, T: Sample, const N: usize>(
+        &self,
+        chunk: impl Fn(usize) -> &'a [T; N],
+    ) -> [T; N] {
+        let taps = T::taps(self);
+        let last = taps.len() - 1;
+        let mut acc = [T::ZERO; N];
+        if self.symmetric {
+            let r = last / 2;
+            let centre = chunk(r);
+            for i in 0..N {
+                acc[i] = taps[r] * centre[i];
+            }
+            for (t, &k) in taps[..r].iter().enumerate() {
+                let (a, b) = (chunk(t), chunk(last - t));
+                for i in 0..N {
+                    acc[i] = k.mul_add(a[i] + b[i], acc[i]);
+                }
+            }
+        } else {
+            for (t, &k) in taps.iter().enumerate() {
+                let a = chunk(t);
+                for i in 0..N {
+                    acc[i] = k.mul_add(a[i], acc[i]);
+                }
+            }
+        }
+        acc
     }
 
     pub(super) fn radius(&self) -> usize {

@@ -294,40 +294,15 @@ fn store(out: &mut [f32], acc: &[f32], accumulate: bool) {
     }
 }
 
-/// One chunk of `N` columns, accumulated in registers; symmetric kernels add the two mirrored
-/// inputs before multiplying.
+/// One chunk of `N` columns of the pass of `kernel` over `line(t)`.
 #[inline(always)]
 fn correlate_chunk<'a, const N: usize>(
     kernel: &PassKernel,
     line: impl Fn(usize) -> &'a [f32],
 ) -> [f32; N] {
-    let taps = &kernel.taps32;
-    let last = taps.len() - 1;
-    let chunk = |t: usize| -> &'a [f32; N] {
+    kernel.correlate_chunk(|t| {
         line(t)
             .first_chunk::<N>()
             .expect("every line holds a whole chunk (stride and padding)")
-    };
-    let mut acc = [0f32; N];
-    if kernel.symmetric {
-        let r = last / 2;
-        let centre = chunk(r);
-        for i in 0..N {
-            acc[i] = taps[r] * centre[i];
-        }
-        for (t, &k) in taps[..r].iter().enumerate() {
-            let (a, b) = (chunk(t), chunk(last - t));
-            for i in 0..N {
-                acc[i] = k.mul_add(a[i] + b[i], acc[i]);
-            }
-        }
-    } else {
-        for (t, &k) in taps.iter().enumerate() {
-            let a = chunk(t);
-            for i in 0..N {
-                acc[i] = k.mul_add(a[i], acc[i]);
-            }
-        }
-    }
-    acc
+    })
 }

@@ -312,35 +312,11 @@ fn pair_chunk_of<const N: usize, const MIRRORED: bool>(
 /// `N` rows of [`x_pass_down_column`], accumulated in registers.
 #[inline(always)]
 fn x_pass_chunk<const N: usize>(kernel: &PassKernel, image: &[f64], column_len: usize) -> [f64; N] {
-    let taps = &kernel.taps64;
-    let last = taps.len() - 1;
-    let segment = |j: usize| -> &[f64; N] {
+    kernel.correlate_chunk(|j| {
         image[j * column_len..]
             .first_chunk()
             .expect("the transposed image carries a chunk of slack")
-    };
-    let mut acc = [0f64; N];
-    if kernel.symmetric {
-        let r = last / 2;
-        let centre = segment(r);
-        for i in 0..N {
-            acc[i] = taps[r] * centre[i];
-        }
-        for (j, &k) in taps[..r].iter().enumerate() {
-            let (a, b) = (segment(j), segment(last - j));
-            for i in 0..N {
-                acc[i] = k.mul_add(a[i] + b[i], acc[i]);
-            }
-        }
-    } else {
-        for (j, &k) in taps.iter().enumerate() {
-            let a = segment(j);
-            for i in 0..N {
-                acc[i] = k.mul_add(a[i], acc[i]);
-            }
-        }
-    }
-    acc
+    })
 }
 
 /// `Σ a[i]·b[i]` over equal-length slices, with eight independent partial sums so that it
