@@ -11,7 +11,11 @@ use super::{FeatureError, MIN_WIDTH, NUM_FEATURES};
 
 /// The sample types of the passes: `f32` for the maps, `f64` for the pixel path.
 pub(super) trait Sample:
-    Copy + std::ops::Add<Output = Self> + std::ops::Mul<Output = Self> + 'static
+    Copy
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + 'static
 {
     /// Zero.
     const ZERO: Self;
@@ -38,6 +42,40 @@ impl Sample for f64 {
     }
     fn mul_add(self, a: Self, b: Self) -> Self {
         f64::mul_add(self, a, b)
+    }
+}
+
+/// Two passes at once over the inputs `chunk(r ± t)`, with `folded` the taps for `t = 0..=r`
+/// of two symmetric kernels, or (`MIRRORED`) the even and odd halves of a kernel whose mirror
+/// image is the second: the sums `X[c+t] + X[c−t]` feed both, or the even half while the
+/// differences feed the odd half (then the outputs are `even + odd` and `even − odd`). The one
+/// paired inner loop of both paths (f32 maps, f64 pixels).
+#[inline(always)]
+pub(super) fn folded_pair_chunk<'a, T: Sample, const N: usize, const MIRRORED: bool>(
+    folded: [&[T]; 2],
+    chunk: impl Fn(usize) -> &'a [T; N],
+) -> [[T; N]; 2] {
+    let [first, second] = folded;
+    let r = first.len() - 1;
+    let centre = chunk(r);
+    let mut a: [T; N] = std::array::from_fn(|i| first[0] * centre[i]);
+    let mut b: [T; N] = std::array::from_fn(|i| second[0] * centre[i]);
+    for (t, (&k1, &k2)) in first.iter().zip(second).enumerate().skip(1) {
+        let (lo, hi) = (chunk(r - t), chunk(r + t));
+        for i in 0..N {
+            let sum = hi[i] + lo[i];
+            let other = if MIRRORED { hi[i] - lo[i] } else { sum };
+            a[i] = k1.mul_add(sum, a[i]);
+            b[i] = k2.mul_add(other, b[i]);
+        }
+    }
+    if MIRRORED {
+        [
+            std::array::from_fn(|i| a[i] + b[i]),
+            std::array::from_fn(|i| a[i] - b[i]),
+        ]
+    } else {
+        [a, b]
     }
 }
 

@@ -4,7 +4,7 @@
 //! (the folded per-scale passes live in [`super::scale_groups`]). Chunks of columns are
 //! accumulated in registers.
 
-use super::bank::{Filter, FilterBank, PassKernel};
+use super::bank::{Filter, FilterBank, PassKernel, folded_pair_chunk};
 use super::pixels::{ColumnJob, column_jobs};
 use super::scale_groups::{Frame, ScaleGroups};
 use super::{FeatureError, NUM_FEATURES};
@@ -253,8 +253,7 @@ fn correlate_pair(taps: &[Vec<f32>; 2], mirrored: bool, row: &[f32], outs: [&mut
     }
 }
 
-/// `N` columns of [`correlate_pair`], accumulated in registers: the sums `X[c+t] + X[c−t]` feed
-/// both kernels, or (`MIRRORED`) the even half while the differences feed the odd half.
+/// `N` columns of [`correlate_pair`], accumulated in registers (see [`folded_pair_chunk`]).
 #[inline(always)]
 fn pair_row_chunk<const N: usize, const MIRRORED: bool>(
     taps: &[Vec<f32>; 2],
@@ -262,28 +261,13 @@ fn pair_row_chunk<const N: usize, const MIRRORED: bool>(
     first: &mut [f32],
     second: &mut [f32],
 ) {
-    let [k1, k2] = taps;
-    let r = k1.len() - 1;
-    let chunk = |j: usize| -> &[f32; N] {
+    let [a, b] = folded_pair_chunk::<f32, N, MIRRORED>([&taps[0], &taps[1]], |j| {
         line[j..]
             .first_chunk()
             .expect("every line holds a whole chunk (stride and padding)")
-    };
-    let centre = chunk(r);
-    let mut a: [f32; N] = std::array::from_fn(|i| k1[0] * centre[i]);
-    let mut b: [f32; N] = std::array::from_fn(|i| k2[0] * centre[i]);
-    for (t, (&x, &y)) in k1.iter().zip(k2).enumerate().skip(1) {
-        let (lo, hi) = (chunk(r - t), chunk(r + t));
-        for i in 0..N {
-            let sum = hi[i] + lo[i];
-            let other = if MIRRORED { hi[i] - lo[i] } else { sum };
-            a[i] = x.mul_add(sum, a[i]);
-            b[i] = y.mul_add(other, b[i]);
-        }
-    }
-    for ((f, s), (x, y)) in first.iter_mut().zip(second).zip(a.iter().zip(&b)) {
-        (*f, *s) = if MIRRORED { (x + y, x - y) } else { (*x, *y) };
-    }
+    });
+    first.copy_from_slice(&a[..first.len()]);
+    second.copy_from_slice(&b[..second.len()]);
 }
 
 fn store(out: &mut [f32], acc: &[f32], accumulate: bool) {

@@ -3,7 +3,7 @@
 //! down the pixel's columns of a transposed, reflected copy of the image, two kernels at a
 //! time where they share their loads, and each filter ends with one dot product per term.
 
-use super::bank::{FilterBank, PassKernel};
+use super::bank::{FilterBank, PassKernel, folded_pair_chunk};
 use super::{FeatureError, NUM_FEATURES};
 
 /// One or two x passes of the pixel path that run down a column together.
@@ -280,33 +280,12 @@ fn pair_chunk_of<const N: usize, const MIRRORED: bool>(
     image: &[f64],
     column_len: usize,
 ) -> [[f64; N]; 2] {
-    let r = pair.radius();
-    let segment = |j: usize| -> &[f64; N] {
+    let [first, second] = &pair.folded;
+    folded_pair_chunk::<f64, N, MIRRORED>([first, second], |j| {
         image[j * column_len..]
             .first_chunk()
             .expect("the transposed image carries a chunk of slack")
-    };
-    let [first, second] = &pair.folded;
-    let centre = segment(r);
-    let mut a: [f64; N] = std::array::from_fn(|i| first[0] * centre[i]);
-    let mut b: [f64; N] = std::array::from_fn(|i| second[0] * centre[i]);
-    for (t, (&k1, &k2)) in first.iter().zip(second).enumerate().skip(1) {
-        let (lo, hi) = (segment(r - t), segment(r + t));
-        for i in 0..N {
-            let sum = hi[i] + lo[i];
-            let other = if MIRRORED { hi[i] - lo[i] } else { sum };
-            a[i] = k1.mul_add(sum, a[i]);
-            b[i] = k2.mul_add(other, b[i]);
-        }
-    }
-    if MIRRORED {
-        [
-            std::array::from_fn(|i| a[i] + b[i]),
-            std::array::from_fn(|i| a[i] - b[i]),
-        ]
-    } else {
-        [a, b]
-    }
+    })
 }
 
 /// `N` rows of [`x_pass_down_column`], accumulated in registers.
