@@ -9,7 +9,8 @@ pub fn run() -> anyhow::Result<Vec<Figure>> {
     let dir = std::env::temp_dir().join(format!("afford-bench-reproduce-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let start = Instant::now();
-    let result = crate::reproduce::run(&ReproduceConfig::default(), &dir, false);
+    let config = ReproduceConfig::default().validate()?;
+    let result = crate::reproduce::run(&config, &dir, false);
     let wall = start.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&dir);
     result?;

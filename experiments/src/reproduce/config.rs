@@ -5,7 +5,7 @@
 //! overrides it key by key; unknown keys are refused.
 
 use afford_agent::CandidateParams;
-use afford_env::{EnvConfig, TEST_OBJECTS, find_object};
+use afford_env::{EnvConfig, TEST_OBJECTS, ValidEnvConfig, find_object};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -145,10 +145,13 @@ impl Default for Table2Config {
 const MIN_MAP_SAMPLES: usize = 16;
 
 impl ReproduceConfig {
-    /// Checks every value, naming the key of the first bad one.
-    pub fn check(&self) -> Result<(), Invalid> {
-        self.env
-            .check()
+    /// Checks every value once, naming the key of the first bad one, into the
+    /// [`ValidReproduceConfig`] that [`crate::reproduce::run`] takes.
+    pub fn validate(self) -> Result<ValidReproduceConfig, Invalid> {
+        let env = self
+            .env
+            .clone()
+            .validate()
             .map_err(|e| invalid("env", "", e.to_string()))?;
         self.candidates
             .check()
@@ -204,13 +207,36 @@ impl ReproduceConfig {
                 format!("'{o}' is not among table2.objects"),
             ));
         }
-        Ok(())
+        Ok(ValidReproduceConfig { config: self, env })
+    }
+}
+
+/// A [`ReproduceConfig`] that passed [`ReproduceConfig::validate`], with its world's
+/// configuration checked too; it reads as the config it holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidReproduceConfig {
+    config: ReproduceConfig,
+    env: ValidEnvConfig,
+}
+
+impl ValidReproduceConfig {
+    /// The training world's configuration, checked.
+    pub fn env(&self) -> &ValidEnvConfig {
+        &self.env
+    }
+}
+
+impl std::ops::Deref for ValidReproduceConfig {
+    type Target = ReproduceConfig;
+
+    fn deref(&self) -> &ReproduceConfig {
+        &self.config
     }
 }
 
 /// The configuration in the file at `path` (the embedded default without one) with the run
 /// `seed` overriding its own, checked; a bad value is named with the file and line.
-pub fn load(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<ReproduceConfig> {
+pub fn load(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<ValidReproduceConfig> {
     let source = match path {
         Some(path) => Source::read(path)?,
         None => Source::embedded(DEFAULT_ORIGIN, DEFAULT_TOML),
@@ -219,8 +245,7 @@ pub fn load(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<ReproduceC
     if let Some(seed) = seed {
         config.seed = seed;
     }
-    config.check().map_err(|e| locate(Some(&source), &e))?;
-    Ok(config)
+    config.validate().map_err(|e| locate(Some(&source), &e))
 }
 
 /// The name of the embedded default in errors.
@@ -249,7 +274,7 @@ mod tests {
     fn the_embedded_default_is_the_default_and_valid() {
         let parsed: ReproduceConfig = parse_toml(DEFAULT_TOML, "default.toml").unwrap();
         assert_eq!(parsed, ReproduceConfig::default());
-        parsed.check().unwrap();
+        parsed.validate().unwrap();
     }
 
     #[test]
@@ -271,7 +296,7 @@ mod tests {
         let mut c = ReproduceConfig::default();
         c.maps.truth_samples = 8;
         assert!(
-            c.check()
+            c.validate()
                 .unwrap_err()
                 .to_string()
                 .contains("maps.truth_samples")
@@ -279,7 +304,7 @@ mod tests {
         let mut c = ReproduceConfig::default();
         c.table2.figures = vec!["mug".into()];
         assert!(
-            c.check()
+            c.validate()
                 .unwrap_err()
                 .to_string()
                 .contains("table2.figures")
@@ -287,7 +312,7 @@ mod tests {
         let mut c = ReproduceConfig::default();
         c.table2.objects.push("teapot".into());
         assert!(
-            c.check()
+            c.validate()
                 .unwrap_err()
                 .to_string()
                 .contains("table2.objects")
@@ -295,7 +320,7 @@ mod tests {
         let mut c = ReproduceConfig::default();
         c.table2.repeats = 3;
         assert!(
-            c.check()
+            c.validate()
                 .unwrap_err()
                 .to_string()
                 .contains("table2.repeats")

@@ -41,7 +41,7 @@ use std::time::Instant;
 use crate::io::{AppendLog, write_atomic, write_json_atomic};
 use crate::metrics::success_rate;
 use crate::run_folder::RunFolder;
-use config::ReproduceConfig;
+use config::{ReproduceConfig, ValidReproduceConfig};
 
 /// The command name written into `meta.json`.
 pub const COMMAND: &str = "reproduce";
@@ -173,11 +173,10 @@ pub struct StepTimes {
 
 /// Runs the whole protocol into `dir` (which must not hold a run), with progress bars on
 /// standard error when `progress`.
-pub fn run(config: &ReproduceConfig, dir: &Path, progress: bool) -> Result<Summary> {
+pub fn run(config: &ValidReproduceConfig, dir: &Path, progress: bool) -> Result<Summary> {
     let start = Instant::now();
-    config.check()?;
-    let folder = RunFolder::open(dir, COMMAND, config, false)?;
-    let world = GraspWorld::new(config.env.clone().validate()?)?;
+    let folder = RunFolder::open(dir, COMMAND, &**config, false)?;
+    let world = GraspWorld::new(config.env().clone())?;
 
     let mut clock = Instant::now();
     let mut lap = || {
