@@ -1,8 +1,9 @@
 //! Every metric afford writes, named in one place: a table of kinds and the names built from them.
 //!
 //! A metric's name is built from parts: `<namespace>/<kind>` (`explore/success_rate`,
-//! `model/active_features`), and for a battery metric `<namespace>/<battery>/<kind>` once
-//! batteries are named (today's single battery has no name: `eval/greedy_p`). The table
+//! `model/active_features`), and for a battery metric `<namespace>/<battery>/<kind>`
+//! (`eval/novel/greedy_p`, `eval/known/mse`; the unnamed form `eval/greedy_p` is what folders
+//! written before batteries were named hold). The table
 //! [`KINDS`] says what each kind measures, which direction is better and how its value at a
 //! checkpoint is formed; the battery's evaluation, the explorer's `metrics.csv`, the summary,
 //! the learning curves and `afford report` all take names and descriptions from it.
@@ -185,8 +186,21 @@ pub const KINDS: [MetricKind; 12] = [
     FIT_ITERATIONS,
 ];
 
-/// The objects of today's unnamed battery, for descriptions.
+/// The objects of an unnamed battery (a folder written before batteries were named), for
+/// descriptions.
 const UNNAMED_BATTERY: &str = "novel objects";
+
+/// The metric whose paired comparison with the baseline is reported, and that ranks the
+/// strategies: [`GREEDY_P`] on the battery [`HEADLINE_BATTERY`].
+pub const HEADLINE: MetricKind = GREEDY_P;
+
+/// The battery of the [`HEADLINE`] metric: the novel objects, the paper's question of transfer.
+pub const HEADLINE_BATTERY: &str = "novel";
+
+/// The name of the headline metric (`eval/novel/greedy_p`).
+pub fn headline() -> String {
+    HEADLINE.name(Some(HEADLINE_BATTERY))
+}
 
 impl MetricKind {
     /// The metric's name: `<namespace>/<kind>`, or `<namespace>/<battery>/<kind>` for a
@@ -258,6 +272,7 @@ mod tests {
         assert_eq!(parse("eval/novel/mse"), Some((&KINDS[2], Some("novel"))));
         assert_eq!(parse("model/x/points"), None);
         assert_eq!(parse("eval/bogus"), None);
+        assert_eq!(headline(), "eval/novel/greedy_p");
     }
 
     #[test]

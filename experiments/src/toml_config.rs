@@ -123,29 +123,36 @@ pub fn locate(source: Option<&Source>, invalid: &Invalid) -> anyhow::Error {
 }
 
 /// The 1-based line of dotted `key` in TOML `text` (a `strategies.*` key looks in the
-/// `[[strategies]]` tables), preferring the line where it is set to `value`; `None` when the
-/// key is not in the text.
+/// `[[strategies]]` tables, `battery[1].poses` in the second `[[battery]]` table), preferring
+/// the line where it is set to `value`; `None` when the key is not in the text.
 pub fn line_of_key(text: &str, key: &str, value: &str) -> Option<usize> {
     let (table, leaf) = match key.rsplit_once('.') {
         Some((t, l)) => (Some(t), l),
         None => (None, key),
     };
-    let mut current: Option<&str> = None;
+    let (table, index) = match table.and_then(|t| t.strip_suffix(']')?.split_once('[')) {
+        Some((base, i)) => (Some(base), Some(i.parse::<usize>().ok()?)),
+        None => (table, None),
+    };
+    let mut in_table = table.is_none();
+    let mut tables_seen = 0;
     let mut first = None;
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.starts_with('[') {
             let header = line.trim_matches(|c| c == '[' || c == ']').trim();
-            current = Some(header);
             if table.is_none() && header == leaf {
                 return Some(i + 1);
             }
+            let same_table = Some(header) == table;
+            in_table = same_table && index.is_none_or(|n| n == tables_seen);
+            tables_seen += usize::from(same_table);
             continue;
         }
         let Some((k, v)) = line.split_once('=') else {
             continue;
         };
-        if k.trim() == leaf && current == table {
+        if k.trim() == leaf && in_table {
             if v.trim().trim_matches('"') == value {
                 return Some(i + 1);
             }
@@ -196,6 +203,11 @@ mod tests {
         let text = "[[strategies]]\nname = \"a\"\n[[strategies]]\nname = \"b\"\n";
         assert_eq!(line_of_key(text, "strategies.name", "b"), Some(4));
         assert_eq!(line_of_key(text, "strategies.name", "c"), Some(2));
+        let text = "[[battery]]\nposes = 0\n[[battery]]\nname = \"k\"\nposes = 0\n";
+        assert_eq!(line_of_key(text, "battery[1].poses", "0"), Some(5));
+        assert_eq!(line_of_key(text, "battery[0].poses", "0"), Some(2));
+        assert_eq!(line_of_key(text, "battery[0].name", "novel"), None);
+        assert_eq!(line_of_key(text, "battery.poses", "0"), Some(2));
     }
 
     #[test]

@@ -6,7 +6,8 @@ use std::sync::OnceLock;
 
 use afford_tests::{afford, afford_ok, refused};
 
-/// 2 strategies × 2 seeds × 6 trials, a battery of 2 scenes × 4 candidates.
+/// 2 strategies × 2 seeds × 6 trials; a `novel` battery of 2 scenes and a `known` one of 1
+/// scene, 4 candidates each.
 const TINY: &str = r#"
 seeds = 2
 trials = 6
@@ -20,8 +21,16 @@ name = "ucb-k1"
 kind = "ucb"
 kappa = 1.0
 
-[battery]
+[[battery]]
+name = "novel"
 objects = ["ball", "tea_box_1"]
+poses = 1
+candidates_per_scene = 4
+truth_samples = 4
+
+[[battery]]
+name = "known"
+objects = ["mug"]
 poses = 1
 candidates_per_scene = 4
 truth_samples = 4
@@ -148,30 +157,43 @@ fn every_output_exists_and_parses() {
     assert!(config.contains("ucb-k1"), "{config}");
     let meta: serde_json::Value = serde_json::from_slice(&read(&dir.join("meta.json"))).unwrap();
     assert!(meta["wall_s"].as_f64().unwrap() > 0.0, "{meta}");
-    let battery: serde_json::Value =
+    let batteries: serde_json::Value =
         serde_json::from_slice(&read(&dir.join("battery.json"))).unwrap();
-    assert_eq!(battery["scenes"], 2);
-    assert!(battery["noise_floor"].as_f64().unwrap() >= 0.0);
+    assert_eq!(batteries[0]["name"], "novel");
+    assert_eq!(batteries[0]["scenes"], 2);
+    assert_eq!(batteries[1]["name"], "known");
+    assert_eq!(batteries[1]["scenes"], 1);
+    assert_ne!(
+        batteries[0]["key"], batteries[1]["key"],
+        "one cache key each"
+    );
+    for b in batteries.as_array().unwrap() {
+        assert!(b["noise_floor"].as_f64().unwrap() >= 0.0);
+    }
 
     let metrics = csv_rows(&dir.join("metrics.csv"));
     let metric_names: std::collections::BTreeSet<&str> =
         metrics.iter().map(|r| r["metric"].as_str()).collect();
     for name in [
-        "eval/greedy_p",
-        "eval/regret",
-        "eval/mse",
-        "eval/ece",
+        "eval/novel/greedy_p",
+        "eval/novel/regret",
+        "eval/novel/mse",
+        "eval/novel/ece",
+        "eval/known/greedy_p",
+        "eval/known/regret",
+        "eval/known/mse",
+        "eval/known/ece",
         "explore/success_rate",
         "model/active_features",
     ] {
         assert!(metric_names.contains(name), "{name} missing");
     }
-    // 2 strategies × 2 seeds × (3 checkpoints × 5 metrics + 2 success rates).
-    assert_eq!(metrics.len(), 2 * 2 * (3 * 5 + 2));
+    // 2 strategies × 2 seeds × (3 checkpoints × (2 × 4 battery metrics + 1) + 2 success rates).
+    assert_eq!(metrics.len(), 2 * 2 * (3 * 9 + 2));
     for r in &metrics {
         let v: f64 = r["value"].parse().unwrap();
         assert!(v.is_finite(), "{r:?}");
-        if r["metric"].starts_with("eval/") && r["metric"] != "eval/mse" {
+        if r["metric"].starts_with("eval/") && !r["metric"].ends_with("/mse") {
             assert!((0.0..=1.0).contains(&v), "{r:?}");
         }
     }
@@ -182,6 +204,11 @@ fn every_output_exists_and_parses() {
         "{summary}"
     );
     assert!(summary.contains("P(beats random)"), "{summary}");
+    assert!(
+        summary.contains("ranked by eval/novel/greedy_p")
+            && summary.contains("Battery `known`: 1 scenes of 1 objects"),
+        "{summary}"
+    );
 
     let figures = dir.join("figures");
     for metric in metric_names {
@@ -230,7 +257,7 @@ fn aggregates_equal_a_recomputation_from_metrics() {
                 checked += 1;
             }
             "p_beats_random" => {
-                assert_eq!(key.2, "eval/greedy_p");
+                assert_eq!(key.2, "eval/novel/greedy_p");
                 let base = (String::from("random"), key.1, key.2.clone());
                 let ours = &cells[&key];
                 let theirs = &cells[&base];
@@ -386,6 +413,29 @@ fn reports_merge_folders_that_differ_only_in_seeds() {
     assert_eq!(output.status.code(), Some(2));
     let err = String::from_utf8_lossy(&output.stderr);
     assert!(err.contains("'trials'"), "{err}");
+
+    // Folders whose metric names differ (here a battery renamed in one of them) are refused,
+    // naming the first difference.
+    let renamed = f.root.path().join("renamed");
+    copy_dir(&more, &renamed);
+    let metrics = std::fs::read_to_string(renamed.join("metrics.csv")).unwrap();
+    std::fs::write(
+        renamed.join("metrics.csv"),
+        metrics.replace("eval/known/", "eval/train/"),
+    )
+    .unwrap();
+    let merged = f.root.path().join("merged_renamed");
+    refused(
+        &[
+            "report",
+            f.base().to_str().unwrap(),
+            renamed.to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ],
+        &["the metric names differ: 'eval/known/ece' is in"],
+    );
+    assert!(!merged.exists(), "nothing written for a refused merge");
 }
 
 #[test]
@@ -414,8 +464,32 @@ fn bad_input_is_refused_in_one_line_and_overwrites_nothing() {
     std::fs::write(&bad, "seeds = 2\n\n[battery]\nposes = 0\n").unwrap();
     refused(
         &["compare", "--config", bad.to_str().unwrap(), "--out", out],
-        &["bad.toml:4: battery.poses"],
+        &["bad.toml:4: battery[0].poses"],
     );
+    for (text, expected) in [
+        (
+            "[[battery]]\nname = \"novel\"\n[[battery]]\nname = \"k\"\nobjects = []\n",
+            "bad.toml:5: battery[1].objects = []: the list is empty",
+        ),
+        (
+            "[[battery]]\nname = \"novel\"\n[[battery]]\nname = \"k\"\nobjects = [\"mugg\"]\n",
+            "bad.toml:5: battery[1].objects: ",
+        ),
+        (
+            "[[battery]]\nname = \"a\"\n[[battery]]\nname = \"a\"\n",
+            "bad.toml:4: battery[1].name = a: appears twice",
+        ),
+        (
+            "[[battery]]\nname = \"no vel\"\n",
+            "bad.toml:2: battery[0].name = no vel: must be",
+        ),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        refused(
+            &["compare", "--config", bad.to_str().unwrap(), "--out", out],
+            &[expected],
+        );
+    }
     std::fs::write(&bad, "[[strategies]]\nname = \"x\"\nkind = \"ucbb\"\n").unwrap();
     refused(
         &["compare", "--config", bad.to_str().unwrap(), "--out", out],

@@ -4,7 +4,7 @@
 //! strategy's position in the configuration, then seed, trials and metric name, so that the
 //! file does not depend on the order in which runs finished. `aggregate.csv` has one row per
 //! strategy, checkpoint, metric and statistic: `mean` and `iqm` across seeds with their
-//! bootstrap intervals, and at the last checkpoint `p_beats_<baseline>` of `eval/greedy_p`.
+//! bootstrap intervals, and at the last checkpoint `p_beats_<baseline>` of `eval/novel/greedy_p`.
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
@@ -14,11 +14,7 @@ use std::path::Path;
 use super::config::AnalysisConfig;
 use super::stats::{Bootstrap, Estimate, iqm, mean};
 use crate::io::write_atomic;
-use crate::metrics::{GREEDY_P, MetricKind};
-
-/// The metric whose paired comparison with the baseline is reported, and that ranks the
-/// strategies.
-pub const HEADLINE: MetricKind = GREEDY_P;
+use crate::metrics::headline;
 
 /// One row of `metrics.csv`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -29,7 +25,7 @@ pub struct MetricRow {
     pub seed: u64,
     /// Trials done when the value was measured.
     pub trials: u64,
-    /// Namespaced metric name (`eval/greedy_p`).
+    /// Namespaced metric name (`eval/novel/greedy_p`).
     pub metric: String,
     /// The value.
     pub value: f64,
@@ -169,7 +165,7 @@ fn row(
 
 /// Aggregates `rows` across seeds: per strategy (in order of first appearance), checkpoint and
 /// metric, the mean and IQM with bootstrap intervals; at each strategy's last checkpoint, the
-/// probability that its [`HEADLINE`] metric beats the baseline's on the same seed (strategies
+/// probability that its headline metric ([`headline`]) beats the baseline's on the same seed (strategies
 /// other than the baseline, when the baseline is present).
 pub fn aggregate(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<AggregateRow> {
     // strategy -> (trials, metric) -> seed -> value
@@ -184,7 +180,7 @@ pub fn aggregate(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<Aggregate
             .or_default()
             .insert(r.seed, r.value);
     }
-    let headline = HEADLINE.name(None);
+    let headline = headline();
     let last_trials = rows.iter().map(|r| r.trials).max();
     let baseline_cell = last_trials.and_then(|t| {
         by_strategy
@@ -253,8 +249,8 @@ pub(crate) mod tests {
                     let noise = ((seed * 7 + trials) % 5) as f64 * 0.01;
                     let gain = (i as f64 + 1.0) * trials as f64 / 100.0;
                     for (metric, value) in [
-                        ("eval/greedy_p", 0.3 + gain + noise),
-                        ("eval/mse", 0.1 / (1.0 + gain) + noise),
+                        ("eval/novel/greedy_p", 0.3 + gain + noise),
+                        ("eval/novel/mse", 0.1 / (1.0 + gain) + noise),
                         ("model/active_features", 151.0 - trials as f64),
                     ] {
                         rows.push(MetricRow {
@@ -284,17 +280,19 @@ pub(crate) mod tests {
         };
         let values: Vec<f64> = rows
             .iter()
-            .filter(|r| r.strategy == "greedy" && r.trials == 10 && r.metric == "eval/greedy_p")
+            .filter(|r| {
+                r.strategy == "greedy" && r.trials == 10 && r.metric == "eval/novel/greedy_p"
+            })
             .map(|r| r.value)
             .collect();
-        let m = find("greedy", 10, "eval/greedy_p", "mean");
+        let m = find("greedy", 10, "eval/novel/greedy_p", "mean");
         assert_eq!(m.value, mean(&values));
         assert!(m.ci_low <= m.value && m.value <= m.ci_high);
         assert_eq!(
-            find("greedy", 10, "eval/greedy_p", "iqm").value,
+            find("greedy", 10, "eval/novel/greedy_p", "iqm").value,
             iqm(&values)
         );
-        let p = find("greedy", 20, "eval/greedy_p", "p_beats_random");
+        let p = find("greedy", 20, "eval/novel/greedy_p", "p_beats_random");
         assert_eq!((p.value, p.n), (1.0, 4));
         assert_eq!(agg[0].strategy, "random");
     }

@@ -1,4 +1,4 @@
-//! The configuration of `afford compare`: strategies, seeds, trials, checkpoints, battery, analysis, and the explorer's own settings.
+//! The configuration of `afford compare`: strategies, seeds, trials, checkpoints, batteries, analysis, and the explorer's own settings.
 //!
 //! The embedded default ([`DEFAULT_TOML`], printed by `afford compare --print-config`) documents
 //! every key and runs without any file. A file given with `--config` overrides the default key
@@ -12,7 +12,7 @@ use afford_agent::{
 use afford_env::EnvConfig;
 use serde::{Deserialize, Serialize};
 
-use super::battery::{BatteryConfig, BatterySpec};
+use super::battery::{BatteryConfig, BatterySpec, one_or_many};
 use crate::toml_config::{Invalid, Source, at_least, invalid, locate, parse_toml};
 use anyhow::{Result, bail};
 use std::path::Path;
@@ -37,8 +37,10 @@ pub struct CompareConfig {
     pub checkpoints: Vec<u64>,
     /// The strategies compared, each a named entry.
     pub strategies: Vec<StrategyEntry>,
-    /// The evaluation battery.
-    pub battery: BatteryConfig,
+    /// The evaluation batteries (`[[battery]]`; an old single `[battery]` table is one
+    /// battery named `novel`).
+    #[serde(deserialize_with = "one_or_many")]
+    pub battery: Vec<BatteryConfig>,
     /// Aggregation across seeds.
     pub analysis: AnalysisConfig,
     /// The explorer's settings shared by every run (world, candidates, refits, learner).
@@ -58,7 +60,7 @@ pub struct ExploreSettings {
     pub refit: RefitSchedule,
     /// The learner's prior and fit effort.
     pub learner: LearnerParams,
-    /// The world of the training runs (the battery uses it with its own objects).
+    /// The world of the training runs (each battery uses it with its own objects).
     pub env: EnvConfig,
 }
 
@@ -145,7 +147,7 @@ impl Default for CompareConfig {
                 .into_iter()
                 .map(StrategyEntry::named)
                 .collect(),
-            battery: BatteryConfig::default(),
+            battery: BatteryConfig::defaults(),
             analysis: AnalysisConfig::default(),
             explore: ExploreSettings::default(),
         }
@@ -181,29 +183,27 @@ impl CompareConfig {
             return Err(invalid("strategies", "[]", "the list is empty"));
         }
         for (i, entry) in self.strategies.iter().enumerate() {
-            let ok = !entry.name.is_empty()
-                && entry
-                    .name
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-            if !ok {
-                return Err(invalid(
-                    "strategies.name",
-                    &entry.name,
-                    "must be non-empty letters, digits, '-' or '_'",
-                ));
-            }
+            check_name("strategies.name", &entry.name)?;
             if self.strategies[..i].iter().any(|e| e.name == entry.name) {
                 return Err(invalid("strategies.name", &entry.name, "appears twice"));
             }
         }
-        let b = &self.battery;
-        if b.objects.is_empty() {
-            return Err(invalid("battery.objects", "[]", "the list is empty"));
+        if self.battery.is_empty() {
+            return Err(invalid("battery", "[]", "the list is empty"));
         }
-        at_least("battery.poses", b.poses, 1)?;
-        at_least("battery.candidates_per_scene", b.candidates_per_scene, 1)?;
-        at_least("battery.truth_samples", b.truth_samples, 2)?;
+        for (i, b) in self.battery.iter().enumerate() {
+            let key = |leaf: &str| format!("battery[{i}].{leaf}");
+            check_name(&key("name"), &b.name)?;
+            if self.battery[..i].iter().any(|other| other.name == b.name) {
+                return Err(invalid(&key("name"), &b.name, "appears twice"));
+            }
+            if b.objects.is_empty() {
+                return Err(invalid(&key("objects"), "[]", "the list is empty"));
+            }
+            at_least(&key("poses"), b.poses, 1)?;
+            at_least(&key("candidates_per_scene"), b.candidates_per_scene, 1)?;
+            at_least(&key("truth_samples"), b.truth_samples, 2)?;
+        }
         let a = &self.analysis;
         at_least("analysis.bootstrap_resamples", a.bootstrap_resamples, 1)?;
         if !(a.confidence > 0.0 && a.confidence < 1.0) {
@@ -273,18 +273,22 @@ impl CompareConfig {
             .collect()
     }
 
-    /// Everything that determines the battery.
-    pub fn battery_spec(&self) -> BatterySpec {
-        BatterySpec {
-            afford_version: env!("CARGO_PKG_VERSION").to_string(),
-            simulation_code: env!("AFFORD_SIMULATION_FINGERPRINT").to_string(),
-            battery: self.battery.clone(),
-            candidates: self.explore.candidates,
-            env: EnvConfig {
-                objects: self.battery.objects.clone(),
-                ..self.explore.env.clone()
-            },
-        }
+    /// Everything that determines each battery, in configuration order: its settings, and the
+    /// explorer's world and candidate rule with the battery's objects.
+    pub fn battery_specs(&self) -> Vec<BatterySpec> {
+        self.battery
+            .iter()
+            .map(|battery| BatterySpec {
+                afford_version: env!("CARGO_PKG_VERSION").to_string(),
+                simulation_code: env!("AFFORD_SIMULATION_FINGERPRINT").to_string(),
+                battery: battery.clone(),
+                candidates: self.explore.candidates,
+                env: EnvConfig {
+                    objects: battery.objects.clone(),
+                    ..self.explore.env.clone()
+                },
+            })
+            .collect()
     }
 
     /// The seeds of the comparison, in order.
@@ -346,6 +350,24 @@ impl Origin {
             return anyhow::anyhow!("{} {typed}: {}", flag_of(flag), invalid.problem);
         }
         locate(self.file.as_ref(), invalid)
+    }
+}
+
+/// Refuses a `name` (of an entry or a battery) that is empty or holds other characters than
+/// letters, digits, `-` and `_`: names become folder names and parts of metric names.
+fn check_name(key: &str, name: &str) -> Result<(), Invalid> {
+    let ok = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if ok {
+        Ok(())
+    } else {
+        Err(invalid(
+            key,
+            name,
+            "must be non-empty letters, digits, '-' or '_'",
+        ))
     }
 }
 
@@ -424,16 +446,16 @@ pub struct Comparison {
 }
 
 impl Comparison {
-    /// Checks `config`: its own ranges and names, each entry's explorer with the agent, and the
-    /// battery's world with the env.
+    /// Checks `config`: its own ranges and names, each entry's explorer with the agent, and
+    /// each battery's world with the env.
     pub fn new(config: CompareConfig) -> Result<Self, Invalid> {
         config.check()?;
         let explorers = config.explorers()?;
-        config
-            .battery_spec()
-            .env
-            .check()
-            .map_err(|e| invalid("battery.objects", "", e.to_string()))?;
+        for (i, spec) in config.battery_specs().iter().enumerate() {
+            spec.env
+                .check()
+                .map_err(|e| invalid(&format!("battery[{i}].objects"), "", e.to_string()))?;
+        }
         Ok(Self { config, explorers })
     }
 
@@ -464,12 +486,67 @@ mod tests {
 
     #[test]
     fn a_partial_file_keeps_the_other_defaults() {
+        let parsed: CompareConfig = parse_toml("seeds = 2\n", "x.toml").unwrap();
+        assert_eq!(parsed.seeds, 2);
+        assert_eq!(parsed.battery, BatteryConfig::defaults());
+        let names: Vec<&str> = parsed.battery.iter().map(|b| b.name.as_str()).collect();
+        assert_eq!(names, ["novel", "known"]);
+        assert_eq!(parsed.strategies.len(), 7);
+    }
+
+    #[test]
+    fn an_old_single_battery_table_is_the_novel_battery() {
         let parsed: CompareConfig =
             parse_toml("seeds = 2\n[battery]\nposes = 1\n", "x.toml").unwrap();
-        assert_eq!(parsed.seeds, 2);
-        assert_eq!(parsed.battery.poses, 1);
-        assert_eq!(parsed.battery.truth_samples, 24);
-        assert_eq!(parsed.strategies.len(), 7);
+        let expected = BatteryConfig {
+            poses: 1,
+            ..BatteryConfig::default()
+        };
+        assert_eq!(parsed.battery, [expected]);
+        assert_eq!(parsed.battery[0].name, "novel");
+        // Written back, it is one [[battery]] entry that reads the same.
+        let text = toml::to_string(&parsed).unwrap();
+        assert!(text.contains("[[battery]]"), "{text}");
+        assert_eq!(parse_toml::<CompareConfig>(&text, "y").unwrap(), parsed);
+    }
+
+    #[test]
+    fn named_batteries_are_checked() {
+        let text = "[[battery]]\nname = \"a\"\nposes = 1\n[[battery]]\nname = \"b\"\nobjects = [\"mug\"]\n";
+        let parsed: CompareConfig = parse_toml(text, "x.toml").unwrap();
+        assert_eq!(parsed.battery.len(), 2);
+        assert_eq!(
+            (parsed.battery[1].objects.len(), parsed.battery[1].poses),
+            (1, 3)
+        );
+        Comparison::new(parsed.clone()).unwrap();
+        let refused = |edit: &dyn Fn(&mut CompareConfig)| {
+            let mut c = parsed.clone();
+            edit(&mut c);
+            let err = Comparison::new(c).unwrap_err();
+            (err.key, err.problem)
+        };
+        let (key, problem) = refused(&|c| c.battery[1].name = "a".into());
+        assert_eq!(
+            (key.as_str(), problem.as_str()),
+            ("battery[1].name", "appears twice")
+        );
+        assert_eq!(
+            refused(&|c| c.battery[0].name = "a/b".into()).0,
+            "battery[0].name"
+        );
+        assert_eq!(
+            refused(&|c| c.battery[1].objects.clear()).0,
+            "battery[1].objects"
+        );
+        let (key, problem) = refused(&|c| c.battery[1].objects = vec!["mugg".into()]);
+        assert_eq!(key, "battery[1].objects");
+        assert!(problem.contains("mugg"), "{problem}");
+        assert_eq!(refused(&|c| c.battery.clear()).0, "battery");
+        let err = parse_toml::<CompareConfig>("[[battery]]\nname = \"a\"\ncolour = 1\n", "z.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("z.toml:3:"), "{err}");
     }
 
     #[test]

@@ -33,7 +33,7 @@ pub fn colour(index: usize) -> RGBColor {
     PALETTE[index % PALETTE.len()]
 }
 
-/// The file stem of a metric's figure (`eval/greedy_p` → `curve_eval_greedy_p`).
+/// The file stem of a metric's figure (`eval/novel/greedy_p` → `curve_eval_novel_greedy_p`).
 pub fn file_stem(metric: &str) -> String {
     let safe: String = metric
         .chars()
@@ -54,7 +54,7 @@ pub struct Curves<'a> {
     pub strategies: &'a [String],
     /// The aggregate rows (all metrics; the figure picks its own).
     pub rows: &'a [AggregateRow],
-    /// A horizontal reference line with its label (the battery's noise floor on `eval/mse`).
+    /// A horizontal reference line with its label (a battery's noise floor on its `eval/<battery>/mse`).
     pub reference: Option<(f64, &'a str)>,
 }
 
@@ -242,7 +242,7 @@ mod tests {
         let agg = aggregate(&rows, &AnalysisConfig::default());
         let strategies = strategy_order(&rows);
         let curves = Curves {
-            metric: "eval/mse",
+            metric: "eval/novel/mse",
             statistic: "iqm",
             confidence: 0.95,
             strategies: &strategies,
@@ -266,6 +266,9 @@ mod tests {
 
     #[test]
     fn file_stems_are_safe() {
-        assert_eq!(file_stem("eval/greedy_p"), "curve_eval_greedy_p");
+        assert_eq!(
+            file_stem("eval/novel/greedy_p"),
+            "curve_eval_novel_greedy_p"
+        );
     }
 }

@@ -1,7 +1,7 @@
-//! The report of a comparison: `aggregate.csv`, `summary.md` and the learning curves from its `metrics.csv`, and the merge of several comparison folders whose configurations agree apart from seeds (`afford report`).
+//! The report of a comparison: `aggregate.csv`, `summary.md` and the learning curves from its `metrics.csv`, and the merge of several comparison folders whose configurations agree apart from seeds and whose metrics have the same names (`afford report`).
 
 use anyhow::{Context, Result, bail};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 use super::aggregate::{
@@ -12,11 +12,11 @@ use super::config::CompareConfig;
 use super::curves::Curves;
 use super::summary::SummaryInput;
 use crate::io::{write_atomic, write_json_atomic};
-use crate::metrics::MSE;
+use crate::metrics::{self, MSE};
 use crate::run_folder::{CONFIG_FILE, first_difference, timestamp};
 use crate::toml_config::load_toml;
 
-/// The name of the battery summary in a comparison folder.
+/// The name of the batteries' summaries in a comparison folder.
 pub const BATTERY_FILE: &str = "battery.json";
 
 /// The long metrics table of a comparison folder (see [`super::aggregate`]).
@@ -30,7 +30,7 @@ struct Source {
     dir: PathBuf,
     config: CompareConfig,
     rows: Vec<MetricRow>,
-    battery: Option<BatterySummary>,
+    batteries: Vec<BatterySummary>,
 }
 
 fn read_source(dir: &Path) -> Result<Source> {
@@ -52,22 +52,55 @@ fn read_source(dir: &Path) -> Result<Source> {
     }
     let rows = read_metrics(&metrics_path)?;
     let battery_path = dir.join(BATTERY_FILE);
-    let battery = if battery_path.exists() {
+    let batteries = if battery_path.exists() {
         let text = std::fs::read_to_string(&battery_path)
             .with_context(|| format!("{}: cannot read", battery_path.display()))?;
-        Some(
-            serde_json::from_str(&text)
-                .with_context(|| format!("{}: not a battery summary", battery_path.display()))?,
-        )
+        serde_json::from_str::<Summaries>(&text)
+            .with_context(|| format!("{}: not a battery summary", battery_path.display()))?
+            .into_list()
     } else {
-        None
+        Vec::new()
     };
     Ok(Source {
         dir: dir.to_path_buf(),
         config,
         rows,
-        battery,
+        batteries,
     })
+}
+
+/// `battery.json`: a list of battery summaries, or the one summary of a folder written before
+/// batteries were named.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum Summaries {
+    Named(Vec<BatterySummary>),
+    Unnamed(BatterySummary),
+}
+
+impl Summaries {
+    fn into_list(self) -> Vec<BatterySummary> {
+        match self {
+            Self::Named(list) => list,
+            Self::Unnamed(one) => vec![one],
+        }
+    }
+}
+
+/// The metric names of `rows`, sorted, without repeats.
+fn metric_names(rows: &[MetricRow]) -> std::collections::BTreeSet<&str> {
+    rows.iter().map(|r| r.metric.as_str()).collect()
+}
+
+/// The first metric name (in sorted order) that one of `a` and `b` has and the other lacks,
+/// with whether `a` is the one that has it.
+fn first_metric_difference<'a>(
+    a: &std::collections::BTreeSet<&'a str>,
+    b: &std::collections::BTreeSet<&'a str>,
+) -> Option<(&'a str, bool)> {
+    a.symmetric_difference(b)
+        .next()
+        .map(|name| (*name, a.contains(name)))
 }
 
 /// The configuration as TOML with the seed keys removed: what must agree for a merge.
@@ -98,7 +131,7 @@ pub fn write_report(
     dir: &Path,
     rows: &[MetricRow],
     config: &CompareConfig,
-    battery: Option<&BatterySummary>,
+    batteries: &[BatterySummary],
     sources: &[String],
 ) -> Result<(String, ReportFiles)> {
     let strategies: Vec<String> = config
@@ -121,7 +154,7 @@ pub fn write_report(
         statistic: analysis.curve_statistic.name(),
         confidence: analysis.confidence,
         baseline: &analysis.baseline,
-        battery,
+        batteries,
         sources,
     };
     let summary_path = dir.join("summary.md");
@@ -130,11 +163,14 @@ pub fn write_report(
     metrics.sort_unstable();
     metrics.dedup();
     let floor_label = "battery noise floor";
-    let mse = MSE.name(None);
     let mut figures = Vec::new();
     for metric in metrics {
-        let reference = match battery {
-            Some(b) if metric == mse => Some((b.noise_floor, floor_label)),
+        // The noise floor of `eval/<battery>/mse` is that battery's.
+        let reference = match metrics::parse(metric) {
+            Some((kind, Some(name))) if *kind == MSE => batteries
+                .iter()
+                .find(|b| b.name == name)
+                .map(|b| (b.noise_floor, floor_label)),
             _ => None,
         };
         let curves = Curves {
@@ -181,6 +217,25 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<String> {
             );
         }
     }
+    let first_metrics = metric_names(&first.rows);
+    for other in &sources[1..] {
+        if let Some((name, in_first)) =
+            first_metric_difference(&first_metrics, &metric_names(&other.rows))
+        {
+            let (has, lacks) = if in_first {
+                (first, other)
+            } else {
+                (other, first)
+            };
+            bail!(
+                "{}: cannot merge with {}: the metric names differ: '{name}' is in {} but not in {}",
+                other.dir.display(),
+                first.dir.display(),
+                has.dir.join(METRICS_FILE).display(),
+                lacks.dir.join(METRICS_FILE).display()
+            );
+        }
+    }
     let mut rows: Vec<MetricRow> = sources.iter().flat_map(|s| s.rows.clone()).collect();
     let strategies: Vec<String> = first
         .config
@@ -218,8 +273,8 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<String> {
     }
     if !is_source {
         write_metrics(&out.join(METRICS_FILE), &rows)?;
-        if let Some(b) = &first.battery {
-            write_json_atomic(&out.join(BATTERY_FILE), b)?;
+        if !first.batteries.is_empty() {
+            write_json_atomic(&out.join(BATTERY_FILE), &first.batteries)?;
         }
         let mut seeds: Vec<u64> = rows.iter().map(|r| r.seed).collect();
         seeds.sort_unstable();
@@ -232,7 +287,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<String> {
             },
         )?;
     }
-    let (screen, _) = write_report(&out, &rows, &first.config, first.battery.as_ref(), &names)?;
+    let (screen, _) = write_report(&out, &rows, &first.config, &first.batteries, &names)?;
     Ok(screen)
 }
 

@@ -1,7 +1,7 @@
-//! Running a comparison: the battery from the cache or built, every run (entry × seed) in parallel, each model evaluated on the battery at checkpoints, then `metrics.csv` and the report.
+//! Running a comparison: each battery from the cache or built, every run (entry × seed) in parallel, each model evaluated on every battery at checkpoints, then `metrics.csv` and the report.
 //!
-//! Order of work: open the comparison folder (config.toml first), obtain the battery (from the
-//! cache or computed in parallel), run every [`RunUnit`] in parallel, then write `metrics.csv`
+//! Order of work: open the comparison folder (config.toml first), obtain the batteries (each
+//! from the cache or computed in parallel), run every [`RunUnit`] in parallel, then write `metrics.csv`
 //! and the report. A run is finished when its `checkpoints.csv` exists; a resumed comparison
 //! reads finished runs back, resumes unfinished ones from their trial logs (the explorer replays
 //! the log and the evaluation sees the same models again), and starts the missing ones.
@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use afford_agent::GraspWorld;
 
 use super::aggregate::{MetricRow, read_metrics, sort_rows, write_metrics};
-use super::battery::{self, Battery};
+use super::battery::{self, Battery, BatterySpec};
 use super::config::Comparison;
 use super::report::{BATTERY_FILE, METRICS_FILE, write_report};
 use super::units::{RunUnit, run_units};
@@ -49,15 +49,19 @@ pub fn run(config: &Comparison, options: &Options) -> Result<String> {
         .num_threads(options.jobs)
         .build()
         .context("cannot start the worker threads")?;
-    let (battery, rows) = pool.install(|| -> Result<_> {
-        let battery = obtain_battery(config, options.cache)?;
-        write_json_atomic(&folder.path(BATTERY_FILE), &battery.summary())?;
-        let rows = run_all(config, &battery, folder.dir())?;
-        Ok((battery, rows))
+    let (summaries, rows) = pool.install(|| -> Result<_> {
+        let batteries = config
+            .battery_specs()
+            .iter()
+            .map(|spec| obtain_battery(spec, options.cache))
+            .collect::<Result<Vec<_>>>()?;
+        let summaries: Vec<_> = batteries.iter().map(Battery::summary).collect();
+        write_json_atomic(&folder.path(BATTERY_FILE), &summaries)?;
+        let rows = run_all(config, &batteries, folder.dir())?;
+        Ok((summaries, rows))
     })?;
     write_metrics(&folder.path(METRICS_FILE), &rows)?;
-    let summary = battery.summary();
-    let (screen, _) = write_report(folder.dir(), &rows, config, Some(&summary), &[])?;
+    let (screen, _) = write_report(folder.dir(), &rows, config, &summaries, &[])?;
     folder.write_meta(COMMAND, true)?;
     Ok(screen)
 }
@@ -73,13 +77,13 @@ fn bar(len: u64, what: &str) -> ProgressBar {
     bar
 }
 
-/// The battery from the cache, or computed (in the current rayon pool) and cached.
-fn obtain_battery(config: &Comparison, cache: &Path) -> Result<Battery> {
-    let spec = config.battery_spec();
+/// The battery of `spec` from the cache, or computed (in the current rayon pool) and cached.
+fn obtain_battery(spec: &BatterySpec, cache: &Path) -> Result<Battery> {
+    let name = &spec.battery.name;
     let (key, material) = spec.key()?;
     if let Some(b) = battery::load_cached(cache, &key, &material)? {
         note(&format!(
-            "battery {key}: reused from {}",
+            "battery {name} ({key}): reused from {}",
             battery::cache_path(cache, &key).display()
         ));
         return Ok(b);
@@ -87,13 +91,13 @@ fn obtain_battery(config: &Comparison, cache: &Path) -> Result<Battery> {
     let started = std::time::Instant::now();
     let progress = bar(
         spec.total_candidates(),
-        "battery: ground truth at candidates",
+        &format!("battery {name}: ground truth at candidates"),
     );
     let built = spec.build(&key, &material, &progress)?;
     progress.finish_and_clear();
     let path = battery::store(cache, &built)?;
     note(&format!(
-        "battery {key}: {} candidates computed in {:.1} s, cached in {}",
+        "battery {name} ({key}): {} candidates computed in {:.1} s, cached in {}",
         built.len(),
         started.elapsed().as_secs_f64(),
         path.display()
@@ -114,20 +118,32 @@ fn run_dir(root: &Path, id: &str) -> PathBuf {
     root.join("runs").join(id)
 }
 
+/// A battery with its query matrix, built once for every evaluation.
+struct Scored<'a> {
+    battery: &'a Battery,
+    descriptors: Vec<f64>,
+}
+
 /// Runs (or reads back) every explorer and returns all metric rows, sorted.
-fn run_all(config: &Comparison, battery: &Battery, root: &Path) -> Result<Vec<MetricRow>> {
+fn run_all(config: &Comparison, batteries: &[Battery], root: &Path) -> Result<Vec<MetricRow>> {
     let runs = run_units(config);
     let total = runs.len() as u64 * config.trials;
     let progress = bar(total, "runs");
     let finished = AtomicUsize::new(0);
     let message = |done: usize| format!("trials, {done}/{} runs done", runs.len());
     progress.set_message(message(0));
-    let descriptors = battery.descriptors();
+    let scored: Vec<Scored> = batteries
+        .iter()
+        .map(|battery| Scored {
+            battery,
+            descriptors: battery.descriptors(),
+        })
+        .collect();
     let per_run = runs
         .par_iter()
         .map(|unit| {
             let dir = run_dir(root, &unit.id);
-            let rows = run_one(config, unit, &dir, battery, &descriptors, &progress)
+            let rows = run_one(config, unit, &dir, &scored, &progress)
                 .with_context(|| format!("run {}", unit.id))?;
             let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
             progress.set_message(message(done));
@@ -141,14 +157,13 @@ fn run_all(config: &Comparison, battery: &Battery, root: &Path) -> Result<Vec<Me
     Ok(rows)
 }
 
-/// One explorer: read back when finished, otherwise run or resumed with the battery
-/// evaluation at every checkpoint; its rows are saved as `checkpoints.csv` when it ends.
+/// One explorer: read back when finished, otherwise run or resumed with the evaluation on
+/// every battery at every checkpoint; its rows are saved as `checkpoints.csv` when it ends.
 fn run_one(
     config: &Comparison,
     unit: &RunUnit,
     dir: &Path,
-    battery: &Battery,
-    descriptors: &[f64],
+    batteries: &[Scored],
     progress: &ProgressBar,
 ) -> Result<Vec<MetricRow>> {
     let (entry, seed) = (&config.strategies[unit.entry], unit.seed);
@@ -171,16 +186,6 @@ fn run_one(
             return Ok(());
         }
         let model = c.explorer.model();
-        let d = battery.descriptor_len();
-        if model.d() != d {
-            bail!("the model has {} features, the battery {d}", model.d());
-        }
-        let means: Vec<f64> = model
-            .posteriors(descriptors)
-            .iter()
-            .map(|p| p.mean())
-            .collect();
-        let evaluation = battery.evaluate(&means)?;
         let mut push = |metric: &str, value: f64| {
             rows.push(MetricRow {
                 strategy: name.clone(),
@@ -190,8 +195,27 @@ fn run_one(
                 value,
             });
         };
-        for (metric, value) in evaluation.named(None) {
-            push(&metric, value);
+        for Scored {
+            battery,
+            descriptors,
+        } in batteries
+        {
+            let d = battery.descriptor_len();
+            if model.d() != d {
+                bail!(
+                    "the model has {} features, the battery {} {d}",
+                    model.d(),
+                    battery.name
+                );
+            }
+            let means: Vec<f64> = model
+                .posteriors(descriptors)
+                .iter()
+                .map(|p| p.mean())
+                .collect();
+            for (metric, value) in battery.evaluate(&means)?.named(&battery.name) {
+                push(&metric, value);
+            }
         }
         if t > 0 {
             push(&SUCCESS_RATE.name(None), success_rate(trials));

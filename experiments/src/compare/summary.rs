@@ -2,10 +2,10 @@
 
 use std::fmt::Write as _;
 
-use super::aggregate::{AggregateRow, HEADLINE, improvement_statistic};
+use super::aggregate::{AggregateRow, improvement_statistic};
 use super::battery::evaluate::BatterySummary;
 use super::curves::file_stem;
-use crate::metrics::{self, MSE, lower_is_better};
+use crate::metrics::{self, HEADLINE_BATTERY, MSE, headline, lower_is_better};
 
 /// What the summary is about.
 pub struct SummaryInput<'a> {
@@ -21,8 +21,8 @@ pub struct SummaryInput<'a> {
     pub confidence: f64,
     /// The baseline of the probability of improvement.
     pub baseline: &'a str,
-    /// The battery, when known.
-    pub battery: Option<&'a BatterySummary>,
+    /// The batteries' summaries (none when unknown).
+    pub batteries: &'a [BatterySummary],
     /// The comparison folders the metrics came from (shown when more than one).
     pub sources: &'a [String],
 }
@@ -91,10 +91,15 @@ impl SummaryInput<'_> {
         metrics
     }
 
-    /// Strategies sorted by the ranking statistic of the [`HEADLINE`] metric at `last`, best first;
+    /// The headline battery's summary, when known.
+    fn headline_battery(&self) -> Option<&BatterySummary> {
+        self.batteries.iter().find(|b| b.name == HEADLINE_BATTERY)
+    }
+
+    /// Strategies sorted by the ranking statistic of the headline metric at `last`, best first;
     /// strategies without it keep their order at the end.
     fn ranking(&self, last: u64) -> Vec<&String> {
-        let headline = HEADLINE.name(None);
+        let headline = headline();
         let score = |s: &str| {
             self.find(s, last, &headline, self.statistic)
                 .map_or(f64::NEG_INFINITY, |r| r.value)
@@ -107,7 +112,7 @@ impl SummaryInput<'_> {
     /// The two sentences: exploitation quality against the baseline, and model error against
     /// the battery's noise floor.
     fn sentences(&self, last: u64, first: u64, best: &str) -> String {
-        let (headline, mse) = (HEADLINE.name(None), MSE.name(None));
+        let (headline, mse) = (headline(), MSE.name(Some(HEADLINE_BATTERY)));
         let stat = self.statistic.to_uppercase();
         let mut text = String::new();
         let improvement = improvement_statistic(self.baseline);
@@ -118,7 +123,7 @@ impl SummaryInput<'_> {
             (Some(b), Some(base)) if best != self.baseline => {
                 let _ = write!(
                     text,
-                    "After {last} trials, `{best}` exploits its model best on the novel objects: \
+                    "After {last} trials, `{best}` exploits its model best on the `{HEADLINE_BATTERY}` battery: \
                      the candidate its model ranks first succeeds with probability {} ({stat}, \
                      {:.0}% CI {}–{}), against {} ({}–{}) for `{}`",
                     number(b.value),
@@ -145,7 +150,7 @@ impl SummaryInput<'_> {
             (Some(b), _) => {
                 let _ = write!(
                     text,
-                    "After {last} trials, `{best}` exploits its model best on the novel objects: \
+                    "After {last} trials, `{best}` exploits its model best on the `{HEADLINE_BATTERY}` battery: \
                      the candidate its model ranks first succeeds with probability {} ({stat}, \
                      {:.0}% CI {}–{}). ",
                     number(b.value),
@@ -175,7 +180,7 @@ impl SummaryInput<'_> {
                 number(end.ci_low),
                 number(end.ci_high)
             );
-            if let Some(b) = self.battery {
+            if let Some(b) = self.headline_battery() {
                 let _ = write!(
                     text,
                     ", against a noise floor of {} from the battery's own truth estimates",
@@ -190,7 +195,7 @@ impl SummaryInput<'_> {
     /// The one-screen form printed at the end of a command: the ranking with the headline
     /// metric, the probability of improvement and the model error, and the folder `dir`.
     pub fn screen(&self, dir: &std::path::Path) -> String {
-        let (headline, mse) = (HEADLINE.name(None), MSE.name(None));
+        let (headline, mse) = (headline(), MSE.name(Some(HEADLINE_BATTERY)));
         let last = self.rows.iter().map(|r| r.trials).max().unwrap_or(0);
         let improvement = improvement_statistic(self.baseline);
         let cell = |s: &str, metric: &str, statistic: &str| {
@@ -233,12 +238,14 @@ impl SummaryInput<'_> {
                 cell(s, &mse, self.statistic)
             );
         }
-        if let Some(b) = self.battery {
+        for b in self.batteries {
             let _ = writeln!(
                 text,
-                "Battery: {} scenes, {} candidates; {mse} noise floor {}.",
+                "Battery {}: {} scenes, {} candidates; {} noise floor {}.",
+                b.name,
                 b.scenes,
                 b.candidates,
+                MSE.name(Some(&b.name)),
                 number(b.noise_floor)
             );
         }
@@ -252,7 +259,7 @@ impl SummaryInput<'_> {
 
     /// The Markdown text of `summary.md`.
     pub fn render(&self) -> String {
-        let (headline, mse) = (HEADLINE.name(None), MSE.name(None));
+        let headline = headline();
         let mut md = String::new();
         let last = self.rows.iter().map(|r| r.trials).max().unwrap_or(0);
         let first = self.rows.iter().map(|r| r.trials).min().unwrap_or(0);
@@ -266,18 +273,20 @@ impl SummaryInput<'_> {
         if self.sources.len() > 1 {
             let _ = writeln!(md, "Merged from: {}.", self.sources.join(", "));
         }
-        if let Some(b) = self.battery {
+        for b in self.batteries {
             let _ = writeln!(
                 md,
-                "Battery: {} scenes of {} novel objects, {} candidates with {} Monte-Carlo grasps \
-                 each (mean true p {}, mean best p per scene {}); noise floor of {mse} (mean \
-                 variance of the truth estimates): {}.",
+                "Battery `{}`: {} scenes of {} objects, {} candidates with {} Monte-Carlo grasps \
+                 each (mean true p {}, mean best p per scene {}); noise floor of {} \
+                 (mean variance of the truth estimates): {}.",
+                b.name,
                 b.scenes,
                 b.objects,
                 b.candidates,
                 b.truth_samples,
                 number(b.mean_p),
                 number(b.mean_best_p),
+                MSE.name(Some(&b.name)),
                 number(b.noise_floor)
             );
         }
@@ -351,6 +360,7 @@ mod tests {
         let agg = aggregate(&rows, &AnalysisConfig::default());
         let strategies = strategy_order(&rows);
         let battery = BatterySummary {
+            name: "novel".into(),
             key: "k".into(),
             objects: 9,
             scenes: 27,
@@ -367,7 +377,7 @@ mod tests {
             statistic: "iqm",
             confidence: 0.95,
             baseline: "random",
-            battery: Some(&battery),
+            batteries: std::slice::from_ref(&battery),
             sources: &[],
         }
         .render();
@@ -378,7 +388,7 @@ mod tests {
             .find(|r| {
                 r.strategy == "thompson"
                     && r.trials == 20
-                    && r.metric == "eval/greedy_p"
+                    && r.metric == "eval/novel/greedy_p"
                     && r.statistic == "iqm"
             })
             .unwrap();

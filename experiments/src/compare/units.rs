@@ -1,6 +1,6 @@
 //! The units of work of a comparison: battery scenes and runs (entry × seed), each with a stable id.
 //!
-//! A comparison is nothing but these units: the battery's scenes, each built from its own seed,
+//! A comparison is nothing but these units: its batteries' scenes, each built from its own seed,
 //! and the runs, each an explorer in its own folder evaluated on the finished battery. A unit's
 //! id is derived from the resolved configuration alone (names, seeds, poses), never from the
 //! order in which units are scheduled, so the same id names the same work on one machine or on
@@ -12,7 +12,7 @@ use super::config::CompareConfig;
 /// One scene of a battery: an object at one of its poses.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SceneUnit {
-    /// `<object>/<pose>`, or `<battery>/<object>/<pose>` for a named battery.
+    /// `<battery>/<object>/<pose>`.
     pub id: String,
     /// Catalogue name of the object.
     pub object: String,
@@ -34,7 +34,8 @@ pub struct RunUnit {
 /// Every unit of a resolved comparison, in a fixed order.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Units {
-    /// The battery's scenes, object by object, pose by pose.
+    /// The batteries' scenes, battery by battery in configuration order, then object by
+    /// object, pose by pose.
     pub scenes: Vec<SceneUnit>,
     /// The runs, entry by entry in configuration order, seed by seed.
     pub runs: Vec<RunUnit>,
@@ -44,7 +45,7 @@ impl Units {
     /// The units of `config`.
     pub fn of(config: &CompareConfig) -> Self {
         Self {
-            scenes: scene_units(&config.battery, None),
+            scenes: config.battery.iter().flat_map(scene_units).collect(),
             runs: run_units(config),
         }
     }
@@ -55,19 +56,17 @@ pub fn run_id(name: &str, seed: u64) -> String {
     format!("{name}__{seed}")
 }
 
-/// The scenes of the battery named `battery` (today's single battery has no name).
-pub fn scene_units(config: &BatteryConfig, battery: Option<&str>) -> Vec<SceneUnit> {
+/// The scenes of the battery `config`.
+pub fn scene_units(config: &BatteryConfig) -> Vec<SceneUnit> {
+    let battery = &config.name;
     config
         .objects
         .iter()
         .flat_map(|object| {
-            (0..config.poses).map(move |pose| {
-                let local = format!("{object}/{pose}");
-                SceneUnit {
-                    id: battery.map_or_else(|| local.clone(), |b| format!("{b}/{local}")),
-                    object: object.clone(),
-                    pose,
-                }
+            (0..config.poses).map(move |pose| SceneUnit {
+                id: format!("{battery}/{object}/{pose}"),
+                object: object.clone(),
+                pose,
             })
         })
         .collect()
@@ -101,11 +100,22 @@ mod tests {
             base_seed: 3,
             ..CompareConfig::default()
         };
-        config.battery.objects = vec!["ball".into(), "can".into()];
-        config.battery.poses = 2;
+        config.battery[0].objects = vec!["ball".into(), "can".into()];
+        config.battery[0].poses = 2;
+        config.battery[1].objects = vec!["mug".into()];
+        config.battery[1].poses = 1;
         let units = Units::of(&config);
         let ids: Vec<&str> = units.scenes.iter().map(|s| s.id.as_str()).collect();
-        assert_eq!(ids, ["ball/0", "ball/1", "can/0", "can/1"]);
+        assert_eq!(
+            ids,
+            [
+                "novel/ball/0",
+                "novel/ball/1",
+                "novel/can/0",
+                "novel/can/1",
+                "known/mug/0"
+            ]
+        );
         assert_eq!(units.runs.len(), 7 * 2);
         assert_eq!(
             (
@@ -116,7 +126,5 @@ mod tests {
             ("random__4", 0, 4)
         );
         assert_eq!(units.runs[2].id, "greedy__3");
-        let named = scene_units(&config.battery, Some("novel"));
-        assert_eq!(named[3].id, "novel/can/1");
     }
 }

@@ -13,17 +13,31 @@ use afford_seeds::Seed;
 use super::{Battery, BatterySpec, Candidate, Scene};
 use crate::compare::units::scene_units;
 
+/// The label namespace of the scene seeds of battery `name`: `battery` for `novel` (the label
+/// of the single battery before batteries were named, so its scenes stay as they were), and
+/// `battery-<name>` for every other battery: a branch of the seed tree of its own, beside the
+/// training runs' scene seeds (which `branch` from a run seed and are never labelled).
+pub fn scene_namespace(name: &str) -> String {
+    if name == super::NOVEL {
+        "battery".to_string()
+    } else {
+        format!("battery-{name}")
+    }
+}
+
 impl BatterySpec {
-    /// The scene seed of `pose` of `object`: from the battery seed and the object's name, so
-    /// adding an object leaves the others' scenes as they were.
-    fn scene_seed(&self, object: &str, pose: u64) -> u64 {
-        Seed::labelled(&format!("battery/{}/{object}/{pose}", self.battery.seed)).value()
+    /// The scene seed of `pose` of `object`: from the battery's namespace, seed and the
+    /// object's name, so adding an object leaves the others' scenes as they were.
+    pub fn scene_seed(&self, object: &str, pose: u64) -> u64 {
+        let b = &self.battery;
+        let namespace = scene_namespace(&b.name);
+        Seed::labelled(&format!("{namespace}/{}/{object}/{pose}", b.seed)).value()
     }
 
     /// Computes the battery: scenes in parallel, ground truth at their candidates in parallel
     /// (each with its own seed, so the result does not depend on the thread count).
     pub fn build(&self, key: &str, material: &str, progress: &ProgressBar) -> Result<Battery> {
-        let scenes = scene_units(&self.battery, None)
+        let scenes = scene_units(&self.battery)
             .par_iter()
             .map(|unit| self.build_scene(&unit.object, unit.pose, progress))
             .collect::<Result<Vec<Scene>>>()?;
@@ -35,6 +49,7 @@ impl BatterySpec {
             bail!("the battery has no candidate with a valid ground truth");
         }
         Ok(Battery {
+            name: self.battery.name.clone(),
             key: key.to_string(),
             key_material: material.to_string(),
             truth_samples: self.battery.truth_samples,
@@ -107,21 +122,43 @@ impl BatterySpec {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::compare::battery::BatteryConfig;
+    use crate::compare::battery::{BatteryConfig, NOVEL};
     use afford_learner::features::NUM_FEATURES;
 
     fn tiny_spec() -> BatterySpec {
         let config = crate::compare::config::CompareConfig {
-            battery: BatteryConfig {
+            battery: vec![BatteryConfig {
+                name: "novel".into(),
                 objects: vec!["ball".into(), "can".into()],
                 poses: 1,
                 candidates_per_scene: 3,
                 truth_samples: 3,
                 seed: 5,
-            },
+            }],
             ..Default::default()
         };
-        config.battery_spec()
+        config.battery_specs().remove(0)
+    }
+
+    #[test]
+    fn each_battery_draws_its_scenes_from_its_own_branch() {
+        let specs = crate::compare::config::CompareConfig::default().battery_specs();
+        let (novel, known) = (&specs[0], &specs[1]);
+        // `novel` keeps the label of the single battery before batteries were named.
+        assert_eq!(
+            novel.scene_seed("ball", 2),
+            Seed::labelled("battery/1000000/ball/2").value()
+        );
+        assert_eq!(scene_namespace("known"), "battery-known");
+        assert_eq!(
+            known.scene_seed("mug", 0),
+            Seed::labelled("battery-known/1000000/mug/0").value()
+        );
+        // Another name is another branch, even with the same objects and seed; the training
+        // runs' scene seeds `branch` from a run seed (the agent's `seeds`) and are never labelled.
+        let mut other = known.clone();
+        other.battery.name = NOVEL.into();
+        assert_ne!(other.scene_seed("mug", 0), known.scene_seed("mug", 0));
     }
 
     #[test]
@@ -130,6 +167,7 @@ mod tests {
         let (key, material) = spec.key().unwrap();
         let bar = ProgressBar::hidden();
         let a = spec.build(&key, &material, &bar).unwrap();
+        assert_eq!(a.name, "novel");
         assert_eq!(a.scenes.len(), 2);
         for scene in &a.scenes {
             assert_eq!(scene.candidates.len(), 3);

@@ -10,9 +10,14 @@ use crate::metrics::{ECE, GREEDY_P, MSE, REGRET};
 /// Bins of the expected calibration error.
 pub const ECE_BINS: usize = 10;
 
-/// The headline facts of a battery, written as `battery.json` into a comparison folder.
+/// The headline facts of a battery; `battery.json` of a comparison folder lists those of its
+/// batteries.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BatterySummary {
+    /// The battery's name (empty in the summary of a folder written before batteries were
+    /// named).
+    #[serde(default)]
+    pub name: String,
     /// The cache key.
     pub key: String,
     /// Distinct objects.
@@ -27,8 +32,8 @@ pub struct BatterySummary {
     pub mean_p: f64,
     /// Mean over scenes of the best true p in the scene.
     pub mean_best_p: f64,
-    /// Mean variance (squared standard error) of the truth estimates: the part of `eval/mse`
-    /// that no model can remove.
+    /// Mean variance (squared standard error) of the truth estimates: the part of
+    /// `eval/<battery>/mse` that no model can remove.
     pub noise_floor: f64,
 }
 
@@ -48,16 +53,16 @@ pub struct Evaluation {
 }
 
 impl Evaluation {
-    /// The metrics as (name, value) pairs for `metrics.csv`, named for `battery` (`None`:
-    /// today's unnamed battery).
-    pub fn named(&self, battery: Option<&str>) -> [(String, f64); 4] {
+    /// The metrics as (name, value) pairs for `metrics.csv`, named for `battery`
+    /// (`eval/<battery>/<kind>`).
+    pub fn named(&self, battery: &str) -> [(String, f64); 4] {
         [
             (GREEDY_P, self.greedy_p),
             (REGRET, self.regret),
             (MSE, self.mse),
             (ECE, self.ece),
         ]
-        .map(|(kind, value)| (kind.name(battery), value))
+        .map(|(kind, value)| (kind.name(Some(battery)), value))
     }
 }
 
@@ -145,6 +150,7 @@ impl Battery {
             .map(|s| s.candidates.iter().map(|c| c.p).fold(0.0, f64::max))
             .sum();
         BatterySummary {
+            name: self.name.clone(),
             key: self.key.clone(),
             objects: objects.len(),
             scenes: self.scenes.len(),
@@ -188,8 +194,24 @@ mod tests {
     }
 
     #[test]
+    fn metrics_are_named_for_their_battery() {
+        let e = battery().evaluate(&[0.5; 4]).unwrap();
+        let names: Vec<String> = e.named("known").into_iter().map(|(n, _)| n).collect();
+        assert_eq!(
+            names,
+            [
+                "eval/known/greedy_p",
+                "eval/known/regret",
+                "eval/known/mse",
+                "eval/known/ece"
+            ]
+        );
+    }
+
+    #[test]
     fn summary_holds_the_noise_floor() {
         let s = battery().summary();
+        assert_eq!(s.name, "novel");
         assert_eq!((s.objects, s.scenes, s.candidates), (2, 2, 4));
         assert!((s.noise_floor - (0.01 + 0.01 + 0.0 + 0.04) / 4.0).abs() < 1e-12);
         assert!((s.mean_best_p - 0.75).abs() < 1e-12);

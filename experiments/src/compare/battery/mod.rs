@@ -1,20 +1,23 @@
-//! The evaluation battery: fixed scenes of novel objects with Monte-Carlo ground truth and raw descriptors at candidate pixels, cached on disk.
+//! The evaluation batteries: named sets of fixed scenes with Monte-Carlo ground truth and raw descriptors at candidate pixels, each cached on disk.
 //!
-//! The battery is one of the two kinds of units of work of a comparison (see
-//! [`crate::compare::units`]): its scenes are built in [`build`], each from its own seed, and a
-//! model is scored on it in [`evaluate`]. Everything that determines it ([`BatterySpec`]) is
-//! hashed into the key it is cached under, so a cached battery is reused only by a comparison
-//! that would compute the same one.
+//! A comparison scores its models on every battery of its configuration (`[[battery]]`): by
+//! default `novel`, the paper's 9 test objects (does what was learned transfer?), and `known`,
+//! the 6 training objects in scenes of their own branch of the seed tree (was the explored
+//! world itself learned?). A battery's scenes are units of work (see
+//! [`crate::compare::units`]), built in [`build`], each from its own seed; a model is scored on
+//! it in [`evaluate`]. Everything that determines a battery ([`BatterySpec`]) is hashed into the
+//! key it is cached under, so a cached battery is reused only by a comparison that would compute
+//! the same one.
 
 pub mod build;
 pub mod evaluate;
 
 use anyhow::{Context, Result};
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 use std::path::{Path, PathBuf};
 
 use afford_agent::CandidateParams;
-use afford_env::{EnvConfig, TEST_OBJECTS};
+use afford_env::{EnvConfig, TEST_OBJECTS, TRAIN_OBJECTS};
 
 use crate::io::write_atomic;
 
@@ -49,6 +52,8 @@ pub struct Scene {
 /// The battery: every scene with its candidates, and the key it was cached under.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Battery {
+    /// The battery's name, the middle part of its metrics' names (`eval/<name>/mse`).
+    pub name: String,
     /// The cache key (a hash of everything that determines the battery).
     pub key: String,
     /// What the key was computed from, checked on load so a hash collision cannot hand back
@@ -60,10 +65,12 @@ pub struct Battery {
     pub scenes: Vec<Scene>,
 }
 
-/// The fixed set of scenes of novel objects on which every model is evaluated.
+/// One named battery: a fixed set of scenes on which every model is evaluated.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BatteryConfig {
+    /// The battery's name: letters, digits, `-` and `_` (default `novel`).
+    pub name: String,
     /// Catalogue names of the battery's objects (default: the 9 test objects).
     pub objects: Vec<String>,
     /// Scenes (random stable poses) per object (at least 1).
@@ -77,9 +84,18 @@ pub struct BatteryConfig {
     pub seed: u64,
 }
 
+/// The name of the default battery of novel objects, which an old configuration's single
+/// `[battery]` table is read as.
+pub const NOVEL: &str = "novel";
+
+/// The name of the default battery of the training objects.
+pub const KNOWN: &str = "known";
+
 impl Default for BatteryConfig {
+    /// The `novel` battery: 3 poses of each of the 9 test objects.
     fn default() -> Self {
         Self {
+            name: NOVEL.to_string(),
             objects: TEST_OBJECTS.into_iter().map(String::from).collect(),
             poses: 3,
             candidates_per_scene: 24,
@@ -87,6 +103,44 @@ impl Default for BatteryConfig {
             seed: 1_000_000,
         }
     }
+}
+
+impl BatteryConfig {
+    /// The `known` battery: 3 poses of each of the 6 training objects, in scenes of its own.
+    pub fn known() -> Self {
+        Self {
+            name: KNOWN.to_string(),
+            objects: TRAIN_OBJECTS.into_iter().map(String::from).collect(),
+            ..Self::default()
+        }
+    }
+
+    /// The default batteries of a comparison: `novel`, then `known`.
+    pub fn defaults() -> Vec<Self> {
+        vec![Self::default(), Self::known()]
+    }
+}
+
+/// Reads `battery` as either an array of tables (`[[battery]]`, the named batteries) or one
+/// table (`[battery]`, the single battery of a configuration written before batteries were
+/// named, whose name defaults to `novel`). Each form is handed to serde as such, so unknown
+/// keys and wrong types keep their file, line and column.
+pub fn one_or_many<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<BatteryConfig>, D::Error> {
+    struct Visitor;
+    impl<'de> serde::de::Visitor<'de> for Visitor {
+        type Value = Vec<BatteryConfig>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("[[battery]] tables or one [battery] table")
+        }
+        fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<Self::Value, A::Error> {
+            Vec::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+            BatteryConfig::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                .map(|one| vec![one])
+        }
+    }
+    d.deserialize_any(Visitor)
 }
 
 /// Everything that determines a battery: its own settings, the world's settings (with the
@@ -98,7 +152,7 @@ pub struct BatterySpec {
     /// A fingerprint of the code that simulates, renders and describes the scenes (see
     /// `build.rs`): a change to it makes another battery, even at the same version.
     pub simulation_code: String,
-    /// Objects, poses, candidates, truth samples, seed.
+    /// Name, objects, poses, candidates, truth samples, seed.
     pub battery: BatteryConfig,
     /// The candidate rule of the agent.
     pub candidates: CandidateParams,
@@ -197,6 +251,7 @@ pub(crate) mod tests {
 
     pub(crate) fn battery() -> Battery {
         Battery {
+            name: "novel".into(),
             key: "k".into(),
             key_material: "m".into(),
             truth_samples: 10,
