@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::acquisition::StrategySpec;
 use crate::candidates::CandidateParams;
 use crate::error::{AgentError, Result};
+use crate::perception::FeatureParams;
 
 /// Everything that shapes one exploration run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,6 +38,10 @@ pub struct ExplorerConfig {
     /// The learner's prior and fit effort.
     #[serde(default)]
     pub learner: LearnerParams,
+    /// The descriptor channels (default saturation alone, which is not written out, so a
+    /// default run's config reads as before channels existed).
+    #[serde(default, skip_serializing_if = "FeatureParams::is_default")]
+    pub features: FeatureParams,
     /// The physics world (objects, control noise, hand, camera, …), used by
     /// [`crate::Explorer::new`]; an explorer built on another world ignores it.
     #[serde(default)]
@@ -58,6 +63,7 @@ impl ExplorerConfig {
             candidates: CandidateParams::default(),
             refit: RefitSchedule::default(),
             learner: LearnerParams::default(),
+            features: FeatureParams::default(),
             env: EnvConfig::default(),
         }
     }
@@ -69,6 +75,7 @@ impl ExplorerConfig {
         self.candidates.check()?;
         self.refit.check()?;
         self.learner.check()?;
+        self.features.check()?;
         let env = self.env.clone().validate()?;
         Ok(ValidExplorerConfig { config: self, env })
     }

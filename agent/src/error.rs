@@ -22,6 +22,17 @@ pub enum AgentError {
         /// What is wrong with it.
         problem: String,
     },
+    /// A descriptor channel that is not one of [`crate::perception::Channel::ALL`].
+    #[error("unknown channel '{name}'; known channels: {known}")]
+    UnknownChannel {
+        /// The name asked for.
+        name: String,
+        /// The known names, comma-separated.
+        known: String,
+    },
+    /// The depth channel was asked of an image without a depth image and camera.
+    #[error("the depth channel needs a depth image and its camera")]
+    NoDepth,
     /// A strategy was asked to choose among no candidates.
     #[error("no candidates to choose from")]
     NoCandidates,

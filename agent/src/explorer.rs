@@ -169,7 +169,7 @@ pub struct Explorer<W: World = GraspWorld> {
 impl Explorer<GraspWorld> {
     /// An explorer of the physics world built from `config.env`, with no trials yet.
     pub fn new(config: ValidExplorerConfig) -> Result<Self> {
-        let world = GraspWorld::new(config.env().clone())?;
+        let world = GraspWorld::new(config.env().clone(), &config.features)?;
         Self::with_world(config, world)
     }
 
@@ -179,7 +179,7 @@ impl Explorer<GraspWorld> {
         config: ValidExplorerConfig,
         records: impl IntoIterator<Item = TrialRecord>,
     ) -> Result<Self> {
-        let world = GraspWorld::new(config.env().clone())?;
+        let world = GraspWorld::new(config.env().clone(), &config.features)?;
         Self::resume_with_world(config, world, records)
     }
 }

@@ -12,6 +12,7 @@ use crate::candidates::CandidateParams;
 use crate::error::Result;
 use crate::explorer::{Decision, decide};
 use crate::grasp_world::GraspWorld;
+use crate::perception::FeatureParams;
 use crate::world::World;
 
 /// One scene of the default env, `candidates` candidate pixels on it, and a model of `points`
@@ -39,7 +40,8 @@ impl DecisionFixture {
         strategy: StrategySpec,
         seed: u64,
     ) -> Result<Self> {
-        let mut world = GraspWorld::new(EnvConfig::default().validate()?)?;
+        let mut world =
+            GraspWorld::new(EnvConfig::default().validate()?, &FeatureParams::default())?;
         world.reset(seed)?;
         let mut pool = world.candidates(&CandidateParams::default())?;
         if pool.len() < candidates {

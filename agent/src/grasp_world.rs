@@ -4,7 +4,7 @@
 use afford_env::{Action, GraspEnv, Observation, ValidEnvConfig};
 
 use crate::error::Result;
-use crate::perception::{Perception, View};
+use crate::perception::{FeatureParams, Perception, View};
 use crate::world::{Outcome, World};
 
 /// The simulator with its camera image seen through [`Perception`]. Each reset keeps the
@@ -17,11 +17,12 @@ pub struct GraspWorld {
 }
 
 impl GraspWorld {
-    /// The world of `config`, showing its first scene.
-    pub fn new(config: ValidEnvConfig) -> Result<Self> {
+    /// The world of `config` described through the channels of `features`, showing its first
+    /// scene.
+    pub fn new(config: ValidEnvConfig, features: &FeatureParams) -> Result<Self> {
         let env = GraspEnv::from_valid_config(config)?;
         let observation = env.observation();
-        let perception = Perception::new(observation.width, observation.height)?;
+        let perception = Perception::new(observation.width, observation.height, features)?;
         let view = perception.look(observation)?;
         Ok(Self {
             env,

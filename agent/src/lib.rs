@@ -55,6 +55,6 @@ pub use error::AgentError;
 pub use explorer::{Decision, Explorer};
 pub use grasp_world::GraspWorld;
 pub use model::FitSummary;
-pub use perception::{Perception, View};
+pub use perception::{Channel, DepthImage, FeatureParams, Perception, View};
 pub use record::TrialRecord;
 pub use world::{Outcome, Reason, SyntheticParams, SyntheticWorld, World};

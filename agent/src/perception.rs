@@ -6,23 +6,188 @@
 //! the maps score" are the same code: a change of descriptors (another channel, another bank)
 //! is made here once.
 //!
-//! A [`View`] is one image as the descriptors need it: the saturation channel and, where the
-//! env provides it, the object mask (privileged information the candidate rule may use). The
-//! descriptors themselves come from the learner's 151-filter bank, either at a few pixels on a
-//! subset of features ([`Perception::describe`], exact f64) or as whole response maps
-//! ([`Perception::response_maps`], f32, for every pixel at once).
+//! A [`Perception`] runs the learner's 151-filter bank on each of its [`Channel`]s: the HSV
+//! saturation (the paper's, the default) and the depth image turned into height above the
+//! table (metres, misses at table height), which the camera model of the observation makes
+//! possible. A descriptor is 151 values per channel, concatenated in the channels' order; its
+//! names are the bank's (`log_s3`) for saturation alone and `<channel>/<filter>`
+//! (`depth/log_s3`) otherwise, so a saturation-only model keeps today's names and files.
+//!
+//! A [`View`] is one image as the descriptors need it: each channel's image and, where the env
+//! provides it, the object mask (privileged information the candidate rule may use). The
+//! saturation is always kept, because the candidate rule reads it whatever the channels.
+//! Descriptors come either at a few pixels on a subset of features ([`Perception::describe`],
+//! exact f64) or as whole response maps ([`Perception::response_maps`], f32, every pixel).
 
-use afford_env::Observation;
-use afford_learner::features::{FilterBank, NUM_FEATURES, saturation};
+use afford_env::{Camera, Observation};
+use afford_learner::features::{FeatureError, FilterBank, NUM_FEATURES, feature_names, saturation};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::error::Result;
+use crate::error::{AgentError, Result};
 
-/// One image, seen: its size, saturation channel and (from the env) object mask.
+/// An image the filter bank runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Channel {
+    /// The HSV saturation, in [0, 1] (the paper's channel).
+    Saturation,
+    /// Height above the table from the depth image, metres; 0 where the ray meets nothing.
+    Depth,
+}
+
+impl Channel {
+    /// Every channel, in the order of their names' list.
+    pub const ALL: [Channel; 2] = [Channel::Saturation, Channel::Depth];
+
+    /// The channel's name in configs, the command line and descriptor names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Channel::Saturation => "saturation",
+            Channel::Depth => "depth",
+        }
+    }
+
+    /// The channel of `name`, or an error listing the known ones.
+    pub fn from_name(name: &str) -> Result<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|c| c.name() == name)
+            .ok_or_else(|| AgentError::UnknownChannel {
+                name: name.to_string(),
+                known: Self::ALL.map(Channel::name).join(", "),
+            })
+    }
+}
+
+impl std::fmt::Display for Channel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for Channel {
+    fn serialize<S: Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Channel {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        // The key is named here because a TOML error gives only the value's position.
+        Channel::from_name(&name).map_err(|e| serde::de::Error::custom(format!("channels: {e}")))
+    }
+}
+
+/// Which channels the descriptors are made of (the `[features]` table of a config).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeatureParams {
+    /// The channels, in descriptor order: at least one, none twice (default `["saturation"]`).
+    pub channels: Vec<Channel>,
+}
+
+impl Default for FeatureParams {
+    fn default() -> Self {
+        Self {
+            channels: vec![Channel::Saturation],
+        }
+    }
+}
+
+impl FeatureParams {
+    /// Whether these are the default (saturation alone), which configs do not write out, so
+    /// the files of a default run stay as they were before channels existed.
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The channels of a comma-separated list of names (`saturation,depth`), checked.
+    pub fn from_list(list: &str) -> Result<Self> {
+        let channels = list
+            .split(',')
+            .map(|name| Channel::from_name(name.trim()))
+            .collect::<Result<Vec<_>>>()?;
+        let params = Self { channels };
+        params.check()?;
+        Ok(params)
+    }
+
+    /// Number of features in a full descriptor: 151 per channel.
+    pub fn num_features(&self) -> usize {
+        NUM_FEATURES * self.channels.len()
+    }
+
+    /// The names of the features in descriptor order: the bank's for saturation alone,
+    /// `<channel>/<filter>` otherwise.
+    pub fn feature_names(&self) -> Vec<String> {
+        let filters = feature_names();
+        if self.channels == [Channel::Saturation] {
+            return filters;
+        }
+        self.channels
+            .iter()
+            .flat_map(|c| filters.iter().map(move |f| format!("{c}/{f}")))
+            .collect()
+    }
+
+    /// Checks that there is at least one channel and none appears twice.
+    pub fn check(&self) -> Result<()> {
+        let problem = if self.channels.is_empty() {
+            Some("the list is empty".to_string())
+        } else {
+            self.channels
+                .iter()
+                .enumerate()
+                .find(|(i, c)| self.channels[..*i].contains(c))
+                .map(|(_, c)| format!("{c} appears twice"))
+        };
+        match problem {
+            Some(problem) => Err(AgentError::BadParameter {
+                name: "features.channels",
+                problem,
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+/// The height above the table (world y, table top at 0) of each pixel of a depth image taken
+/// by `camera` (depth along the optical axis, `+inf` where the ray meets nothing), metres; a
+/// miss, or a point a rounding error below the table, is at table height.
+pub fn height_map(depth: &[f32], camera: &Camera) -> Result<Vec<f32>> {
+    let (width, height) = (camera.width as usize, camera.height as usize);
+    if depth.len() != width * height {
+        return Err(FeatureError::WrongLength {
+            what: "depth image",
+            width,
+            height,
+            expected: width * height,
+            actual: depth.len(),
+        }
+        .into());
+    }
+    Ok(depth
+        .iter()
+        .enumerate()
+        .map(|(i, &d)| {
+            let d = f64::from(d);
+            if !d.is_finite() {
+                return 0.0;
+            }
+            let (u, v) = ((i % width) as f64 + 0.5, (i / width) as f64 + 0.5);
+            let (dir, cosine) = camera.ray_at(u, v);
+            (camera.position[1] + dir[1] * d / cosine).max(0.0) as f32
+        })
+        .collect())
+}
+
+/// One image, seen: its size, each channel's image and (from the env) the object mask.
 #[derive(Debug, Clone, PartialEq)]
 pub struct View {
     width: u32,
     height: u32,
     saturation: Vec<f32>,
+    heights: Option<Vec<f32>>,
     mask: Option<Vec<bool>>,
 }
 
@@ -37,6 +202,14 @@ impl View {
         &self.saturation
     }
 
+    /// The image of `channel`, row-major, if this view has it.
+    pub fn image(&self, channel: Channel) -> Option<&[f32]> {
+        match channel {
+            Channel::Saturation => Some(&self.saturation),
+            Channel::Depth => self.heights.as_deref(),
+        }
+    }
+
     /// The object mask, row-major, where the image came from the env.
     pub fn mask(&self) -> Option<&[bool]> {
         self.mask.as_deref()
@@ -48,17 +221,30 @@ impl View {
     }
 }
 
-/// The descriptors of images of one size: the filter bank and the channel it runs on.
+/// A depth image (metres along the optical axis, `+inf` for a miss) and the camera that took
+/// it, which turns depth into height.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthImage<'a> {
+    /// Row-major depth, one value per pixel.
+    pub depth: &'a [f32],
+    /// The camera.
+    pub camera: &'a Camera,
+}
+
+/// The descriptors of images of one size: the filter bank and the channels it runs on.
 #[derive(Debug, Clone)]
 pub struct Perception {
     bank: FilterBank,
+    features: FeatureParams,
 }
 
 impl Perception {
-    /// The perception of `width × height` images.
-    pub fn new(width: u32, height: u32) -> Result<Self> {
+    /// The perception of `width × height` images through the channels of `features`.
+    pub fn new(width: u32, height: u32, features: &FeatureParams) -> Result<Self> {
+        features.check()?;
         Ok(Self {
             bank: FilterBank::new(width as usize, height as usize)?,
+            features: features.clone(),
         })
     }
 
@@ -67,29 +253,62 @@ impl Perception {
         &self.bank
     }
 
-    /// Number of features in a full descriptor.
-    pub fn num_features(&self) -> usize {
-        NUM_FEATURES
+    /// The channels, in descriptor order.
+    pub fn channels(&self) -> &[Channel] {
+        &self.features.channels
     }
 
-    /// An observation of the env, with its object mask.
+    /// Number of features in a full descriptor: 151 per channel.
+    pub fn num_features(&self) -> usize {
+        self.features.num_features()
+    }
+
+    /// The names of the features in descriptor order (see [`FeatureParams::feature_names`]).
+    pub fn feature_names(&self) -> Vec<String> {
+        self.features.feature_names()
+    }
+
+    /// An observation of the env, with its depth, camera and object mask.
     pub fn look(&self, observation: &Observation) -> Result<View> {
-        let mask = observation.mask.iter().map(|&id| id != 0).collect();
-        let mut view = self.look_at(&observation.rgb)?;
-        view.mask = Some(mask);
+        let depth = DepthImage {
+            depth: &observation.depth,
+            camera: &observation.camera,
+        };
+        let mut view = self.look_at(&observation.rgb, Some(depth))?;
+        view.mask = Some(observation.mask.iter().map(|&id| id != 0).collect());
         Ok(view)
     }
 
-    /// A row-major RGB image of this perception's size (`width × height × 3` bytes), with no
-    /// mask (an image from a file).
-    pub fn look_at(&self, rgb: &[u8]) -> Result<View> {
+    /// A row-major RGB image of this perception's size (`width × height × 3` bytes), with its
+    /// depth image where there is one (needed for the depth channel), and no mask (an image
+    /// from a file).
+    pub fn look_at(&self, rgb: &[u8], depth: Option<DepthImage<'_>>) -> Result<View> {
         let (width, height) = (self.bank.width(), self.bank.height());
+        let heights = if self.channels().contains(&Channel::Depth) {
+            let depth = depth.ok_or(AgentError::NoDepth)?;
+            let (w, h) = (depth.camera.width as usize, depth.camera.height as usize);
+            if (w, h) != (width, height) {
+                return Err(AgentError::BadParameter {
+                    name: "camera",
+                    problem: format!("the camera is {w}×{h}, the image {width}×{height}"),
+                });
+            }
+            Some(height_map(depth.depth, depth.camera)?)
+        } else {
+            None
+        };
         Ok(View {
             width: width as u32,
             height: height as u32,
             saturation: saturation(rgb, width, height)?,
+            heights,
             mask: None,
         })
+    }
+
+    /// The image of `channel` in `view`, which must have been seen by this perception.
+    fn image<'v>(&self, view: &'v View, channel: Channel) -> Result<&'v [f32]> {
+        view.image(channel).ok_or(AgentError::NoDepth)
     }
 
     /// Raw descriptors of `view` at `pixels`, restricted to `features` (indices into the full
@@ -100,12 +319,45 @@ impl Perception {
         pixels: &[[u32; 2]],
         features: &[usize],
     ) -> Result<Vec<f64>> {
-        Ok(self.bank.descriptors(&view.saturation, pixels, features)?)
+        if let Some(&index) = features.iter().find(|&&f| f >= self.num_features()) {
+            return Err(FeatureError::UnknownFeature { index }.into());
+        }
+        if let [channel] = self.channels()[..] {
+            return Ok(self
+                .bank
+                .descriptors(self.image(view, channel)?, pixels, features)?);
+        }
+        // Each channel's bank runs on its own features, then the columns go back in order.
+        let mut out = vec![0.0; pixels.len() * features.len()];
+        for (c, &channel) in self.channels().iter().enumerate() {
+            let (columns, local): (Vec<usize>, Vec<usize>) = features
+                .iter()
+                .enumerate()
+                .filter(|(_, f)| *f / NUM_FEATURES == c)
+                .map(|(column, f)| (column, f % NUM_FEATURES))
+                .unzip();
+            if local.is_empty() {
+                continue;
+            }
+            let values = self
+                .bank
+                .descriptors(self.image(view, channel)?, pixels, &local)?;
+            for (p, row) in values.chunks_exact(local.len()).enumerate() {
+                for (&column, &value) in columns.iter().zip(row) {
+                    out[p * features.len() + column] = value;
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// Every feature's response map of `view`, feature-major: `num_features × height × width`
     /// values (f32; the maps of the bank, for pictures and per-pixel predictions).
     pub fn response_maps(&self, view: &View) -> Result<Vec<f32>> {
-        Ok(self.bank.response_maps(&view.saturation)?)
+        let mut maps = Vec::new();
+        for &channel in self.channels() {
+            maps.extend(self.bank.response_maps(self.image(view, channel)?)?);
+        }
+        Ok(maps)
     }
 }

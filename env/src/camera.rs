@@ -2,7 +2,7 @@
 
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::config::CameraConfig;
 
@@ -10,7 +10,7 @@ use crate::config::CameraConfig;
 /// axis (OpenCV convention). `rotation` is row-major and maps camera to world coordinates:
 /// `world = rotation * camera + position`; its columns are the camera axes in the world (y up,
 /// table top at y = 0). Pixel (u, v) covers [u, u+1) x [v, v+1) and its centre is (u+0.5, v+0.5).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Camera {
     /// Focal length along x, pixels.
     pub fx: f64,

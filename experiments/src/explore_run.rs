@@ -105,7 +105,7 @@ pub fn run(
     bars: Bars,
     observer: &mut dyn FnMut(&Checkpoint<GraspWorld>) -> Result<()>,
 ) -> Result<ExploreSummary> {
-    let world = GraspWorld::new(config.env().clone())?;
+    let world = GraspWorld::new(config.env().clone(), &config.features)?;
     run_with_world(dir, config, world, resume, bars, observer)
 }
 

@@ -12,6 +12,7 @@ pub mod bench;
 pub mod cli;
 pub mod cmd;
 pub mod compare;
+pub mod depth_input;
 pub mod env_config;
 pub mod explore_run;
 pub mod heatmap;

@@ -1,6 +1,6 @@
 //! A fitted model over every pixel of an image: posterior mean and variance maps from the agent's perception (the filter bank's response maps).
 
-use afford_agent::{Perception, View};
+use afford_agent::{DepthImage, FeatureParams, Perception, View};
 use afford_learner::SmoothedBeta;
 use anyhow::{Result, bail};
 
@@ -23,10 +23,18 @@ pub struct PixelMaps {
 
 impl PixelMaps {
     /// The maps of the row-major RGB image `rgb` (`width × height × 3` bytes, from a file: no
-    /// mask) under `model`, seen by the agent's [`Perception`].
-    pub fn of_image(model: &SmoothedBeta, rgb: &[u8], width: u32, height: u32) -> Result<Self> {
-        let perception = Perception::new(width, height)?;
-        let view = perception.look_at(rgb)?;
+    /// mask, with its depth image where the channels need it) under `model`, seen by the
+    /// agent's [`Perception`] through the channels of `features`.
+    pub fn of_image(
+        model: &SmoothedBeta,
+        features: &FeatureParams,
+        rgb: &[u8],
+        depth: Option<DepthImage<'_>>,
+        width: u32,
+        height: u32,
+    ) -> Result<Self> {
+        let perception = Perception::new(width, height, features)?;
+        let view = perception.look_at(rgb, depth)?;
         Self::predict(model, &perception, &view)
     }
 
@@ -166,8 +174,8 @@ mod tests {
     #[test]
     fn maps_follow_the_training_points_and_agree_with_exact_descriptors() {
         let (rgb, w, h) = square_image();
-        let perception = Perception::new(w, h).unwrap();
-        let view = perception.look_at(&rgb).unwrap();
+        let perception = Perception::new(w, h, &FeatureParams::default()).unwrap();
+        let view = perception.look_at(&rgb, None).unwrap();
         let all: Vec<usize> = (0..NUM_FEATURES).collect();
         // Successes on the square, failures on the table.
         let on = [[40, 35], [45, 45], [50, 40]];
@@ -199,13 +207,24 @@ mod tests {
         let data = Dataset::from_parts(2, vec![0.0, 1.0], vec![1.0], vec![0.0]).unwrap();
         let model = SmoothedBeta::new(data, vec![1.0, 1.0], Prior::default(), None).unwrap();
         let (rgb, w, h) = square_image();
-        assert!(PixelMaps::of_image(&model, &rgb, w, h).is_err());
+        assert!(PixelMaps::of_image(&model, &FeatureParams::default(), &rgb, None, w, h).is_err());
         let data = Dataset::from_parts(NUM_FEATURES, vec![0.0; NUM_FEATURES], vec![1.0], vec![0.0])
             .unwrap();
         let model =
             SmoothedBeta::new(data, vec![0.0; NUM_FEATURES], Prior::default(), None).unwrap();
-        assert!(PixelMaps::of_image(&model, &vec![0; 40 * 40 * 3], 40, 40).is_err());
-        let flat = PixelMaps::of_image(&model, &rgb, w, h).unwrap();
+        assert!(
+            PixelMaps::of_image(
+                &model,
+                &FeatureParams::default(),
+                &vec![0; 40 * 40 * 3],
+                None,
+                40,
+                40
+            )
+            .is_err()
+        );
+        let flat =
+            PixelMaps::of_image(&model, &FeatureParams::default(), &rgb, None, w, h).unwrap();
         assert!(flat.mean.iter().all(|&p| (p - 2.0 / 3.0).abs() < 1e-12));
     }
 }

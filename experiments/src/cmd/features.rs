@@ -1,7 +1,8 @@
-//! `afford features`: the 151-filter bank on the command line (list, maps, descriptors, pictures).
+//! `afford features`: the 151-filter bank on the command line (list, maps, descriptors, pictures),
+//! on the saturation and depth channels of the agent's perception.
 
-use afford_agent::Perception;
-use afford_learner::features::{FilterBank, NUM_FEATURES, feature_names};
+use afford_agent::{Channel, DepthImage, FeatureParams, Perception};
+use afford_learner::features::{FilterBank, feature_names};
 use anyhow::{Context, Result, bail};
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -20,10 +21,23 @@ pub struct Args {
     /// Pixels to describe (CSV with header `u,v`); with --out, writes descriptors as CSV.
     #[arg(long, value_name = "P.csv")]
     pixels: Option<PathBuf>,
-    /// Output: the 151 response maps as .npy (float32, shape (151, H, W)), or with --pixels the
-    /// descriptors as CSV (header u,v,<151 names>).
+    /// Output: the response maps as .npy (float32, shape (151·channels, H, W)), or with
+    /// --pixels the descriptors as CSV (header u,v,<names>).
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
+    /// The channels the bank runs on, comma-separated, in descriptor order: `saturation` (HSV
+    /// saturation) and `depth` (height above the table, metres; needs --depth and --camera).
+    /// Names are `<channel>/<filter>` unless the channel is saturation alone.
+    #[arg(long, default_value = "saturation", value_name = "LIST")]
+    channels: String,
+    /// The image's depth along the optical axis (float32 .npy, shape (H, W), as `afford render
+    /// --depth` writes); read for the depth channel only.
+    #[arg(long, value_name = "D.npy")]
+    depth: Option<PathBuf>,
+    /// The camera of the image (JSON, as `afford render --camera` writes), which turns depth
+    /// into height; read for the depth channel only.
+    #[arg(long, value_name = "C.json")]
+    camera: Option<PathBuf>,
     /// Draw the bank's kernels as a labelled grid (PNG).
     #[arg(long, value_name = "OUT.png")]
     kernels: Option<PathBuf>,
@@ -54,10 +68,23 @@ pub fn run(args: Args) -> Result<()> {
     if args.pixels.is_some() && args.out.is_none() {
         bail!("afford features: --pixels needs --out F.csv");
     }
+    let features = FeatureParams::from_list(&args.channels).context("--channels")?;
     let (rgb, width, height) = load_rgb(image_path)?;
-    let perception = Perception::new(width as u32, height as u32)
+    let perception = Perception::new(width as u32, height as u32, &features)
         .with_context(|| format!("{}", image_path.display()))?;
-    let view = perception.look_at(&rgb)?;
+    let depth = if features.channels.contains(&Channel::Depth) {
+        let (Some(depth), Some(camera)) = (&args.depth, &args.camera) else {
+            bail!("--channels: the depth channel needs --depth D.npy and --camera C.json");
+        };
+        Some(crate::depth_input::read(depth, camera, width, height)?)
+    } else {
+        None
+    };
+    let depth_image = depth
+        .as_ref()
+        .map(|(depth, camera)| DepthImage { depth, camera });
+    let view = perception.look_at(&rgb, depth_image)?;
+    let names = perception.feature_names();
     let pixels = match &args.pixels {
         Some(path) => Some(read_pixels(path, width, height)?),
         None => None,
@@ -69,14 +96,13 @@ pub fn run(args: Args) -> Result<()> {
         None
     };
     if let (Some(out), Some(pixels)) = (&args.out, &pixels) {
-        let all: Vec<usize> = (0..NUM_FEATURES).collect();
+        let all: Vec<usize> = (0..names.len()).collect();
         let values = perception.describe(&view, pixels, &all)?;
-        crate::io::write_atomic(out, descriptor_csv(pixels, &values).as_bytes())?;
+        crate::io::write_atomic(out, descriptor_csv(&names, pixels, &values).as_bytes())?;
     } else if let (Some(out), Some(maps)) = (&args.out, &maps) {
-        crate::npy::write(out, &[NUM_FEATURES, height, width], maps)?;
+        crate::npy::write(out, &[names.len(), height, width], maps)?;
     }
     if let (Some(path), Some(maps)) = (&args.maps, &maps) {
-        let names = feature_names();
         let cells: Vec<Cell> = maps
             .chunks_exact(width * height)
             .zip(&names)
@@ -148,9 +174,9 @@ fn read_pixels(path: &Path, width: usize, height: usize) -> Result<Vec<[u32; 2]>
 }
 
 /// The descriptors as CSV: header `u,v,<names>`, numbers in shortest round-trip form.
-fn descriptor_csv(pixels: &[[u32; 2]], values: &[f64]) -> String {
-    let mut text = format!("u,v,{}\n", feature_names().join(","));
-    for (pixel, row) in pixels.iter().zip(values.chunks_exact(NUM_FEATURES)) {
+fn descriptor_csv(names: &[String], pixels: &[[u32; 2]], values: &[f64]) -> String {
+    let mut text = format!("u,v,{}\n", names.join(","));
+    for (pixel, row) in pixels.iter().zip(values.chunks_exact(names.len())) {
         let _ = write!(text, "{},{}", pixel[0], pixel[1]);
         for v in row {
             let _ = write!(text, ",{v}");

@@ -1,5 +1,6 @@
 //! `afford map`: the predicted grasp probability and its posterior variance over every pixel of an image.
 
+use afford_agent::FeatureParams;
 use afford_learner::SmoothedBeta;
 use anyhow::{Context, Result, anyhow};
 use serde::Serialize;
@@ -59,8 +60,15 @@ pub fn run(args: Args) -> Result<()> {
         .map_err(|e| anyhow!("{}: cannot read image: {e}", args.image.display()))?
         .to_rgb8();
     let (width, height) = image.dimensions();
-    let maps = PixelMaps::of_image(&model, image.as_raw(), width, height)
-        .with_context(|| args.image.display().to_string())?;
+    let maps = PixelMaps::of_image(
+        &model,
+        &FeatureParams::default(),
+        image.as_raw(),
+        None,
+        width,
+        height,
+    )
+    .with_context(|| args.image.display().to_string())?;
     let shape = [height as usize, width as usize];
     let as_f32 = |values: &[f64]| values.iter().map(|&v| v as f32).collect::<Vec<f32>>();
     let files = [

@@ -5,7 +5,7 @@
 //! by key (a missing key keeps its default); command-line flags override both.
 
 use afford_agent::{
-    CandidateParams, ExplorerConfig, LearnerParams, RefitSchedule, StrategySpec,
+    CandidateParams, ExplorerConfig, FeatureParams, LearnerParams, RefitSchedule, StrategySpec,
     ValidExplorerConfig,
     acquisition::{DEFAULT_EPSILON, DEFAULT_KAPPA},
 };
@@ -58,6 +58,9 @@ pub struct ExploreSettings {
     pub refit: RefitSchedule,
     /// The learner's prior and fit effort.
     pub learner: LearnerParams,
+    /// The descriptor channels (also the battery's; not written out when the default).
+    #[serde(skip_serializing_if = "FeatureParams::is_default")]
+    pub features: FeatureParams,
     /// The world of the training runs (the battery uses it with its own objects).
     pub env: EnvConfig,
 }
@@ -265,6 +268,7 @@ impl CompareConfig {
                     candidates: e.candidates,
                     refit: e.refit,
                     learner: e.learner,
+                    features: e.features.clone(),
                     env: e.env.clone(),
                 }
                 .validate()
@@ -280,6 +284,7 @@ impl CompareConfig {
             simulation_code: env!("AFFORD_SIMULATION_FINGERPRINT").to_string(),
             battery: self.battery.clone(),
             candidates: self.explore.candidates,
+            features: self.explore.features.clone(),
             env: EnvConfig {
                 objects: self.battery.objects.clone(),
                 ..self.explore.env.clone()

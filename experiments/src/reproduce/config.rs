@@ -4,7 +4,7 @@
 //! documents every key and equals [`ReproduceConfig::default`]. A file given with `--config`
 //! overrides it key by key; unknown keys are refused.
 
-use afford_agent::CandidateParams;
+use afford_agent::{CandidateParams, FeatureParams};
 use afford_env::{EnvConfig, TEST_OBJECTS, ValidEnvConfig, find_object};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -24,6 +24,9 @@ pub struct ReproduceConfig {
     pub env: EnvConfig,
     /// How candidate pixels are picked.
     pub candidates: CandidateParams,
+    /// The descriptor channels (default saturation alone, the paper's, not written out).
+    #[serde(skip_serializing_if = "FeatureParams::is_default")]
+    pub features: FeatureParams,
     /// Step 1: the training trials.
     pub collect: CollectConfig,
     /// Step 2: the bandwidth fit.
@@ -156,6 +159,9 @@ impl ReproduceConfig {
         self.candidates
             .check()
             .map_err(|e| invalid("candidates", "", e.to_string()))?;
+        self.features
+            .check()
+            .map_err(|e| invalid("features.channels", "", e.to_string()))?;
         at_least("collect.trials", self.collect.trials, 2)?;
         at_least("collect.candidate_stride", self.collect.candidate_stride, 1)?;
         at_least("fit.restarts", self.fit.restarts, 1)?;

@@ -103,6 +103,7 @@ pub fn fig7(
                     ..config.env.clone()
                 }
                 .validate()?,
+                &config.features,
             )?;
             for k in trials.len()..config.maps.images {
                 let seed = derived_seed(config.seed, Purpose::MapScene, g, k);

@@ -30,7 +30,6 @@ use afford_agent::seeds::{self, Stream};
 use afford_agent::{
     CandidateParams, Explorer, ExplorerConfig, GraspWorld, RefitSchedule, StrategySpec, TrialRecord,
 };
-use afford_learner::features::feature_names;
 use afford_learner::{Dataset, Fit, FitParams, Prior, SmoothedBeta, Stop};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -176,7 +175,7 @@ pub struct StepTimes {
 pub fn run(config: &ValidReproduceConfig, dir: &Path, progress: bool) -> Result<Summary> {
     let start = Instant::now();
     let folder = RunFolder::open(dir, COMMAND, &**config, false)?;
-    let world = GraspWorld::new(config.env().clone())?;
+    let world = GraspWorld::new(config.env().clone(), &config.features)?;
 
     let mut clock = Instant::now();
     let mut lap = || {
@@ -241,6 +240,7 @@ pub fn collect(
         stride: config.collect.candidate_stride,
         ..config.candidates
     };
+    explorer_config.features = config.features.clone();
     explorer_config.refit = RefitSchedule {
         first: usize::MAX,
         factor: 2,
@@ -260,9 +260,9 @@ pub fn collect(
     Ok(explorer.trials().to_vec())
 }
 
-/// The training set of the trial records: one point per valid trial with a descriptor.
-pub fn dataset(records: &[TrialRecord]) -> Result<Dataset> {
-    let d = afford_learner::features::NUM_FEATURES;
+/// The training set of the trial records: one point per valid trial with a descriptor of `d`
+/// features.
+pub fn dataset(records: &[TrialRecord], d: usize) -> Result<Dataset> {
     let mut data = Dataset::new(d);
     for record in records.iter().filter(|r| r.is_data()) {
         if let Some(x) = &record.descriptor {
@@ -280,7 +280,7 @@ pub fn fit_weights(
     records: &[TrialRecord],
 ) -> Result<(SmoothedBeta, FitReport)> {
     let start = Instant::now();
-    let data = dataset(records)?;
+    let data = dataset(records, config.features.num_features())?;
     if data.n() < 2 {
         anyhow::bail!(
             "only {} valid training trials: a leave-one-out fit needs at least 2",
@@ -294,13 +294,13 @@ pub fn fit_weights(
         .standardize(true)
         .max_iter(config.fit.max_iter);
     let fit = params.fit(&data)?;
-    let report = fit_report(&fit, data.n(), start.elapsed().as_secs_f64());
+    let names = config.features.feature_names();
+    let report = fit_report(&fit, &names, data.n(), start.elapsed().as_secs_f64());
     Ok((fit.model, report))
 }
 
 /// The report of a fit: active features by name, starts, overlap of their active sets.
-fn fit_report(fit: &Fit, points: usize, wall_s: f64) -> FitReport {
-    let names = feature_names();
+fn fit_report(fit: &Fit, names: &[String], points: usize, wall_s: f64) -> FitReport {
     let weights = fit.model.weights();
     let starts = fit
         .starts

@@ -85,6 +85,7 @@ pub fn table2(
                 ..config.env.clone()
             }
             .validate()?,
+            &config.features,
         )?;
         let runs: Vec<Episode> = (0..t.repeats)
             .into_par_iter()

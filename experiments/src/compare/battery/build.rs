@@ -53,7 +53,7 @@ impl BatterySpec {
         }
         .validate()
         .map_err(|e| scene_error(&e))?;
-        let mut world = GraspWorld::new(env).map_err(|e| scene_error(&e))?;
+        let mut world = GraspWorld::new(env, &self.features).map_err(|e| scene_error(&e))?;
         let seed = self.scene_seed(object, pose);
         world.reset(seed).map_err(|e| scene_error(&e))?;
         let mut pixels = world

@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-use afford_agent::CandidateParams;
+use afford_agent::{CandidateParams, FeatureParams};
 use afford_env::{EnvConfig, TEST_OBJECTS};
 
 use crate::io::write_atomic;
@@ -102,6 +102,10 @@ pub struct BatterySpec {
     pub battery: BatteryConfig,
     /// The candidate rule of the agent.
     pub candidates: CandidateParams,
+    /// The descriptor channels (not in the key's text when the default, so a saturation
+    /// battery keeps its key).
+    #[serde(skip_serializing_if = "FeatureParams::is_default")]
+    pub features: FeatureParams,
     /// The world, with `objects` replaced by the battery's.
     pub env: EnvConfig,
 }

@@ -1,0 +1,45 @@
+//! A depth image and its camera read from the files `afford render --depth --camera` writes
+//! (float32 `.npy` of shape (H, W), metres along the optical axis, and the camera's JSON), for
+//! the descriptor channels that need depth (`afford features`, `afford map`).
+
+use afford_env::Camera;
+use anyhow::{Result, anyhow, bail};
+use std::path::Path;
+
+use crate::npy;
+
+/// The depth image at `depth` and the camera at `camera`, checked against a `width × height`
+/// image: the depth's shape and the camera's size must both be the image's.
+pub fn read(
+    depth: &Path,
+    camera: &Path,
+    width: usize,
+    height: usize,
+) -> Result<(Vec<f32>, Camera)> {
+    let (shape, values) = npy::read(depth)?;
+    if shape != [height, width] {
+        bail!(
+            "{}: the depth image has shape {shape:?}, the image is {height}×{width} (H×W)",
+            depth.display()
+        );
+    }
+    let text = std::fs::read_to_string(camera)
+        .map_err(|e| anyhow!("{}: cannot read: {e}", camera.display()))?;
+    let model: Camera = serde_json::from_str(&text).map_err(|e| {
+        anyhow!(
+            "{}:{}:{}: not a camera file: {e}",
+            camera.display(),
+            e.line(),
+            e.column()
+        )
+    })?;
+    if (model.width as usize, model.height as usize) != (width, height) {
+        bail!(
+            "{}: the camera is {}×{}, the image {width}×{height}",
+            camera.display(),
+            model.width,
+            model.height
+        );
+    }
+    Ok((values, model))
+}
