@@ -130,18 +130,21 @@ impl FeatureParams {
             .collect()
     }
 
+    /// What is wrong with the list, if anything: no channel, or one channel twice.
+    pub fn problem(&self) -> Option<String> {
+        if self.channels.is_empty() {
+            return Some("the list is empty".to_string());
+        }
+        self.channels
+            .iter()
+            .enumerate()
+            .find(|(i, c)| self.channels[..*i].contains(c))
+            .map(|(_, c)| format!("{c} appears twice"))
+    }
+
     /// Checks that there is at least one channel and none appears twice.
     pub fn check(&self) -> Result<()> {
-        let problem = if self.channels.is_empty() {
-            Some("the list is empty".to_string())
-        } else {
-            self.channels
-                .iter()
-                .enumerate()
-                .find(|(i, c)| self.channels[..*i].contains(c))
-                .map(|(_, c)| format!("{c} appears twice"))
-        };
-        match problem {
+        match self.problem() {
             Some(problem) => Err(AgentError::BadParameter {
                 name: "features.channels",
                 problem,

@@ -200,6 +200,9 @@ impl CompareConfig {
                 return Err(invalid("strategies.name", &entry.name, "appears twice"));
             }
         }
+        if let Some(problem) = self.explore.features.problem() {
+            return Err(invalid("explore.features.channels", "", problem));
+        }
         let b = &self.battery;
         if b.objects.is_empty() {
             return Err(invalid("battery.objects", "[]", "the list is empty"));

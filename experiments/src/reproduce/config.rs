@@ -159,9 +159,9 @@ impl ReproduceConfig {
         self.candidates
             .check()
             .map_err(|e| invalid("candidates", "", e.to_string()))?;
-        self.features
-            .check()
-            .map_err(|e| invalid("features.channels", "", e.to_string()))?;
+        if let Some(problem) = self.features.problem() {
+            return Err(invalid("features.channels", "", problem));
+        }
         at_least("collect.trials", self.collect.trials, 2)?;
         at_least("collect.candidate_stride", self.collect.candidate_stride, 1)?;
         at_least("fit.restarts", self.fit.restarts, 1)?;
