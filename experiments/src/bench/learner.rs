@@ -1,4 +1,4 @@
-//! The `learner` section of `afford bench`: the 5-start fit at n = 2000, d = 151, whether fits
+//! The `learner` section of `afford bench`: the 5-start fit at n = 2000, d = 151 and 302, whether fits
 //! at n = 550 find the three relevant features, and 20,000 posterior queries against 2000
 //! points with 12 active features, on the synthetic data (x ~ N(0, I_d), three
 //! relevant features, one trial per point).
@@ -40,30 +40,34 @@ fn relevant_features_figure() -> Result<Figure> {
     ))
 }
 
-/// The fit time (median of 3 after a warm-up) with the fit's loss, iterations and number of
-/// active features, so that a faster fit is seen to be the same fit.
+/// The fit time at n = 2000 (median of 3 after a warm-up) with the fit's loss, iterations and
+/// number of active features, so that a faster fit is seen to be the same fit: at d = 151 (one
+/// descriptor channel) and d = 302 (saturation and depth).
 fn fit_figures() -> Result<Vec<Figure>> {
-    let data = three_feature(2000, 151, DATA_SEED);
+    let mut figures = fit_figures_at(151, "<= 2")?;
+    figures.extend(fit_figures_at(302, "<= 4")?);
+    Ok(figures)
+}
+
+/// The fit figures at n = 2000 and `d` features, the time against `target`.
+fn fit_figures_at(d: usize, target: &'static str) -> Result<Vec<Figure>> {
+    let data = three_feature(2000, d, DATA_SEED);
     let params = FitParams::default();
     let fit = params.fit(&data)?;
     let seconds = median_seconds(3, || {
         black_box(params.fit(&data).ok());
     });
+    let name = |what: &str| format!("learner.fit_{what}_n2000_d{d}");
     Ok(vec![
-        Figure::new("learner.fit_s_n2000_d151", seconds, "s", Some("<= 2")),
-        Figure::new("learner.fit_loss_n2000_d151", fit.loss, "loss", None),
+        Figure::new(&name("s"), seconds, "s", Some(target)),
+        Figure::new(&name("loss"), fit.loss, "loss", None),
         Figure::new(
-            "learner.fit_iterations_n2000_d151",
+            &name("iterations"),
             fit.iterations as f64,
             "iterations",
             None,
         ),
-        Figure::new(
-            "learner.fit_active_n2000_d151",
-            fit.active.len() as f64,
-            "features",
-            None,
-        ),
+        Figure::new(&name("active"), fit.active.len() as f64, "features", None),
     ])
 }
 
