@@ -5,7 +5,7 @@
 //! by key (a missing key keeps its default); command-line flags override both.
 
 use afford_agent::{
-    CandidateParams, ExplorerConfig, LearnerParams, RefitSchedule, StrategySpec,
+    CandidateParams, ExplorerConfig, FeatureParams, LearnerParams, RefitSchedule, StrategySpec,
     ValidExplorerConfig,
     acquisition::{DEFAULT_EPSILON, DEFAULT_KAPPA},
 };
@@ -60,6 +60,9 @@ pub struct ExploreSettings {
     pub refit: RefitSchedule,
     /// The learner's prior and fit effort.
     pub learner: LearnerParams,
+    /// The descriptor channels (also the batteries'; not written out when the default).
+    #[serde(skip_serializing_if = "FeatureParams::is_default")]
+    pub features: FeatureParams,
     /// The world of the training runs (each battery uses it with its own objects).
     pub env: EnvConfig,
 }
@@ -188,6 +191,9 @@ impl CompareConfig {
                 return Err(invalid("strategies.name", &entry.name, "appears twice"));
             }
         }
+        if let Some(problem) = self.explore.features.problem() {
+            return Err(invalid("explore.features.channels", "", problem));
+        }
         if self.battery.is_empty() {
             return Err(invalid("battery", "[]", "the list is empty"));
         }
@@ -265,6 +271,7 @@ impl CompareConfig {
                     candidates: e.candidates,
                     refit: e.refit,
                     learner: e.learner,
+                    features: e.features.clone(),
                     env: e.env.clone(),
                 }
                 .validate()
@@ -283,6 +290,7 @@ impl CompareConfig {
                 simulation_code: env!("AFFORD_SIMULATION_FINGERPRINT").to_string(),
                 battery: battery.clone(),
                 candidates: self.explore.candidates,
+                features: self.explore.features.clone(),
                 env: EnvConfig {
                     objects: battery.objects.clone(),
                     ..self.explore.env.clone()
