@@ -14,6 +14,7 @@ pub mod cmd;
 pub mod compare;
 pub mod env_config;
 pub mod explore_run;
+pub mod folder_lock;
 pub mod heatmap;
 pub mod io;
 pub mod learner_csv;

@@ -1,4 +1,5 @@
-//! Run folders: the resolved config written first, `meta.json`, and the resume/overwrite rules.
+//! Run folders: locked for one writer, the resolved config written first, `meta.json`, and the
+//! resume/overwrite rules.
 
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
@@ -8,11 +9,14 @@ use std::time::{SystemTime, UNIX_EPOCH};
 /// The file every run folder starts with: the fully resolved configuration.
 pub const CONFIG_FILE: &str = "config.toml";
 
+use crate::folder_lock::{FolderLock, LOCK_FILE};
 use crate::io::{write_atomic, write_json_atomic};
 
-/// A run folder whose `config.toml` holds the fully resolved configuration of its run.
+/// A run folder whose `config.toml` holds the fully resolved configuration of its run, locked
+/// against other writers while this value lives.
 pub struct RunFolder {
     dir: PathBuf,
+    _lock: FolderLock,
     started: SystemTime,
     resumed: bool,
 }
@@ -32,12 +36,17 @@ struct Meta<'a> {
 impl RunFolder {
     /// Opens `dir` for a run of `command` with `config`.
     ///
+    /// The folder is locked first: while another process writes into it, the open is refused
+    /// naming that process, and nothing in the folder is read or changed.
     /// A new or empty folder gets `config.toml` at once. A folder that already holds a run is
     /// reopened only with `resume`, and only if its `config.toml` equals `config`; otherwise the
     /// first differing key is named. Without `resume`, a folder holding a run is refused and
     /// nothing in it is touched.
     pub fn open<C: Serialize>(dir: &Path, command: &str, config: &C, resume: bool) -> Result<Self> {
         let wanted = toml::Value::try_from(config).context("config does not serialise to TOML")?;
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+        let lock = FolderLock::acquire(dir)?;
         let path = dir.join(CONFIG_FILE);
         let resumed = if path.exists() {
             let text = std::fs::read_to_string(&path)
@@ -58,17 +67,17 @@ impl RunFolder {
             }
             true
         } else {
-            if resume && dir.exists() && std::fs::read_dir(dir)?.next().is_some() {
+            let mut entries = std::fs::read_dir(dir)?;
+            if resume && entries.any(|e| !e.is_ok_and(|e| e.file_name() == LOCK_FILE)) {
                 bail!("{}: cannot resume: no config.toml in it", dir.display());
             }
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("{}: cannot create folder", dir.display()))?;
             let text = toml::to_string_pretty(config).context("config does not serialise")?;
             write_atomic(&path, text.as_bytes())?;
             false
         };
         let folder = Self {
             dir: dir.to_path_buf(),
+            _lock: lock,
             started: SystemTime::now(),
             resumed,
         };
