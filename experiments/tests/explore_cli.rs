@@ -166,6 +166,21 @@ fn bad_input_gets_one_line_and_exit_code_2() {
 }
 
 #[test]
+fn unknown_strategy_keys_in_a_config_are_refused_with_their_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.toml");
+    for (table, key) in [
+        ("name = \"thompson\"\nkappa = 1.0", "kappa"),
+        ("name = \"random\"\nfoo = \"bar\"", "foo"),
+        ("name = \"ucb\"\nkapa = 1.0", "kapa"),
+    ] {
+        std::fs::write(&path, format!("trials = 2\n\n[strategy]\n{table}\n")).unwrap();
+        let text = format!("unknown field `{key}`");
+        refused(&["--config", path.to_str().unwrap()], &text);
+    }
+}
+
+#[test]
 fn noise_aware_runs_record_the_noise_averaged_posterior() {
     let dir = tempfile::tempdir().unwrap();
     let out = explore(

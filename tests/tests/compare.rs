@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use afford_tests::{afford, afford_ok, refused};
+use afford_tests::{afford, afford_ok, arg, refused};
 
 /// 2 strategies × 2 seeds × 6 trials, a battery of 2 scenes × 4 candidates.
 const TINY: &str = r#"
@@ -434,6 +434,62 @@ fn bad_input_is_refused_in_one_line_and_overwrites_nothing() {
     refused(&other, &["'trials'"]);
     let after: Vec<Vec<u8>> = deterministic_files(&base).iter().map(|p| read(p)).collect();
     assert!(before == after, "a refused command changed the folder");
+}
+
+#[test]
+fn a_baseline_naming_no_strategy_is_refused_with_its_line() {
+    let scratch = fixture().root.path().join("bad_baseline");
+    std::fs::create_dir_all(&scratch).unwrap();
+    let bad = scratch.join("bad.toml");
+    std::fs::write(&bad, "seeds = 2\n[analysis]\nbaseline = \"randon\"\n").unwrap();
+    let out = scratch.join("out");
+    refused(
+        &["compare", "--config", arg(&bad), "--out", arg(&out)],
+        &["bad.toml:3: analysis.baseline = randon: names no strategy"],
+    );
+    assert!(!out.exists(), "nothing written for bad input");
+}
+
+#[test]
+fn a_report_refuses_a_truncated_or_non_finite_metrics_csv() {
+    let base = fixture().base();
+    let text = String::from_utf8(read(&base.join("metrics.csv"))).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let last_value = lines[lines.len() - 1].rsplit_once(',').unwrap().0;
+    let cases = [
+        (
+            "cut",
+            text[..text.len() - 2].to_string(),
+            format!("metrics.csv:{}: truncated", lines.len()),
+        ),
+        (
+            "short",
+            format!("{}\n", lines[..lines.len() - 1].join("\n")),
+            "incomplete".to_string(),
+        ),
+        (
+            "nan",
+            format!(
+                "{}\n{last_value},NaN\n",
+                lines[..lines.len() - 1].join("\n")
+            ),
+            format!(
+                "metrics.csv:{}: value = NaN: not a finite number",
+                lines.len()
+            ),
+        ),
+    ];
+    for (name, metrics, expected) in cases {
+        let dir = fixture().root.path().join(format!("report_{name}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::copy(base.join("config.toml"), dir.join("config.toml")).unwrap();
+        std::fs::write(dir.join("metrics.csv"), metrics).unwrap();
+        refused(&["report", arg(&dir)], &[&expected]);
+        assert!(
+            !dir.join("aggregate.csv").exists(),
+            "{name}: a refused report wrote"
+        );
+    }
 }
 
 #[test]

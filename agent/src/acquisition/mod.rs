@@ -53,8 +53,9 @@ fn default_epsilon() -> f64 {
 }
 
 /// A strategy by name with its parameters, as written in a config (`[strategy]`, key `name`).
+/// Unknown keys are refused, for every strategy (see [`StrategySpecFile`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(tag = "name", rename_all = "kebab-case", from = "StrategySpecFile")]
 pub enum StrategySpec {
     /// [`Random`].
     Random,
@@ -78,6 +79,41 @@ pub enum StrategySpec {
         #[serde(default = "default_epsilon")]
         epsilon: f64,
     },
+}
+
+/// [`StrategySpec`] as read from a file. serde ignores `deny_unknown_fields` on the unit
+/// variants of an internally tagged enum (`kappa` on thompson would be dropped), so every
+/// variant here is a struct variant, which refuses keys it does not know.
+#[derive(Deserialize)]
+#[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
+enum StrategySpecFile {
+    Random {},
+    Greedy {},
+    Thompson {},
+    Ucb {
+        #[serde(default = "default_kappa")]
+        kappa: f64,
+    },
+    BayesUcb {},
+    MaxVariance {},
+    EpsilonGreedy {
+        #[serde(default = "default_epsilon")]
+        epsilon: f64,
+    },
+}
+
+impl From<StrategySpecFile> for StrategySpec {
+    fn from(file: StrategySpecFile) -> Self {
+        match file {
+            StrategySpecFile::Random {} => Self::Random,
+            StrategySpecFile::Greedy {} => Self::Greedy,
+            StrategySpecFile::Thompson {} => Self::Thompson,
+            StrategySpecFile::Ucb { kappa } => Self::Ucb { kappa },
+            StrategySpecFile::BayesUcb {} => Self::BayesUcb,
+            StrategySpecFile::MaxVariance {} => Self::MaxVariance,
+            StrategySpecFile::EpsilonGreedy { epsilon } => Self::EpsilonGreedy { epsilon },
+        }
+    }
 }
 
 impl StrategySpec {
@@ -240,6 +276,19 @@ mod tests {
         let back: StrategySpec = serde_json::from_str(r#"{"name":"ucb"}"#).unwrap();
         assert_eq!(back, StrategySpec::Ucb { kappa: 2.0 });
         assert!(serde_json::from_str::<StrategySpec>(r#"{"name":"ucb","kapa":1}"#).is_err());
+        for text in [
+            r#"{"name":"thompson","kappa":1}"#,
+            r#"{"name":"random","foo":"bar"}"#,
+        ] {
+            let err = serde_json::from_str::<StrategySpec>(text).unwrap_err();
+            assert!(err.to_string().contains("unknown field"), "{text}: {err}");
+        }
+        for name in StrategySpec::KNOWN {
+            let spec = StrategySpec::from_name(name).unwrap();
+            let back: StrategySpec =
+                serde_json::from_str(&serde_json::to_string(&spec).unwrap()).unwrap();
+            assert_eq!(back, spec);
+        }
     }
 
     #[test]

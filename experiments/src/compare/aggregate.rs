@@ -98,19 +98,44 @@ fn to_csv<T: Serialize>(rows: &[T]) -> Result<Vec<u8>> {
     writer.into_inner().context("cannot render CSV")
 }
 
-/// Parses CSV with a header into rows, naming `path` and the line of a bad record.
+/// Parses CSV with a header into rows, each with its line, naming `path` and the line of a bad
+/// record. afford ends every CSV file with a newline, so a file that does not is refused as
+/// truncated (its last record may be cut inside a number and still parse).
+fn from_csv_lines<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<(u64, T)>> {
+    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    if bytes.last().is_some_and(|&b| b != b'\n') {
+        let line = bytes.iter().filter(|&&b| b == b'\n').count() + 1;
+        bail!(
+            "{}:{line}: truncated: the file does not end with a newline",
+            path.display()
+        );
+    }
+    let mut reader = csv::Reader::from_reader(bytes.as_slice());
+    let mut rows = Vec::new();
+    let mut record = csv::StringRecord::new();
+    let headers = reader
+        .headers()
+        .with_context(|| format!("{}:1: no header", path.display()))?
+        .clone();
+    loop {
+        let at = |e: &csv::Error| {
+            let line = e
+                .position()
+                .map_or(String::new(), |p| format!(":{}", p.line()));
+            anyhow::anyhow!("{}{line}: {e}", path.display())
+        };
+        if !reader.read_record(&mut record).map_err(|e| at(&e))? {
+            return Ok(rows);
+        }
+        let line = record.position().map_or(0, |p| p.line());
+        let row = record.deserialize(Some(&headers)).map_err(|e| at(&e))?;
+        rows.push((line, row));
+    }
+}
+
+/// Parses CSV with a header into rows (see [`from_csv_lines`]).
 fn from_csv<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<T>> {
-    let mut reader =
-        csv::Reader::from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    reader
-        .deserialize()
-        .map(|r| {
-            r.map_err(|e| {
-                let line = e.position().map_or(0, |p| p.line());
-                anyhow::anyhow!("{}:{line}: {e}", path.display())
-            })
-        })
-        .collect()
+    Ok(from_csv_lines(path)?.into_iter().map(|(_, r)| r).collect())
 }
 
 /// Writes `metrics.csv` atomically (rows as given: sort them first).
@@ -118,9 +143,72 @@ pub fn write_metrics(path: &Path, rows: &[MetricRow]) -> Result<()> {
     write_atomic(path, &to_csv(rows)?)
 }
 
-/// Reads a `metrics.csv`.
+/// Reads a `metrics.csv` (or a run's `checkpoints.csv`), refusing a truncated file and a value
+/// that is not a finite number, naming the line.
 pub fn read_metrics(path: &Path) -> Result<Vec<MetricRow>> {
-    from_csv(path)
+    from_csv_lines::<MetricRow>(path)?
+        .into_iter()
+        .map(|(line, row)| {
+            if !row.value.is_finite() {
+                bail!(
+                    "{}:{line}: value = {}: not a finite number",
+                    path.display(),
+                    row.value
+                );
+            }
+            Ok(row)
+        })
+        .collect()
+}
+
+/// Refuses `rows` (read from `path`) unless they hold exactly the runs `strategies` × `seeds`,
+/// each with the same checkpoints and metrics: what a finished comparison writes, so a file
+/// cut at a line boundary or with runs missing is found.
+pub fn check_complete(
+    rows: &[MetricRow],
+    strategies: &[String],
+    seeds: &[u64],
+    path: &Path,
+) -> Result<()> {
+    let mut runs: BTreeMap<(&str, u64), Vec<(u64, &str)>> = BTreeMap::new();
+    for r in rows {
+        if !strategies.contains(&r.strategy) || !seeds.contains(&r.seed) {
+            bail!(
+                "{}: holds strategy {} seed {}, which its config.toml does not name",
+                path.display(),
+                r.strategy,
+                r.seed
+            );
+        }
+        runs.entry((r.strategy.as_str(), r.seed))
+            .or_default()
+            .push((r.trials, r.metric.as_str()));
+    }
+    let mut reference: Option<Vec<(u64, &str)>> = None;
+    for strategy in strategies {
+        for &seed in seeds {
+            let Some(cells) = runs.get_mut(&(strategy.as_str(), seed)) else {
+                bail!(
+                    "{}: incomplete: no rows of strategy {strategy} seed {seed}",
+                    path.display()
+                );
+            };
+            cells.sort_unstable();
+            match &reference {
+                None => reference = Some(cells.clone()),
+                Some(cells0) if cells0 != cells => bail!(
+                    "{}: incomplete: strategy {strategy} seed {seed} has {} rows where strategy {} seed {} has {}",
+                    path.display(),
+                    cells.len(),
+                    strategies[0],
+                    seeds[0],
+                    cells0.len()
+                ),
+                Some(_) => {}
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Writes `aggregate.csv` atomically.
@@ -320,6 +408,49 @@ pub(crate) mod tests {
         let path = dir.path().join("aggregate.csv");
         write_aggregate(&path, &agg).unwrap();
         assert_eq!(read_aggregate(&path).unwrap(), agg);
+    }
+
+    #[test]
+    fn truncated_or_non_finite_metrics_are_refused_naming_the_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows = synthetic(&["random", "greedy"], 2);
+        let path = dir.path().join("metrics.csv");
+        write_metrics(&path, &rows).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let lines = text.lines().count();
+        std::fs::write(&path, &text[..text.len() - 3]).unwrap();
+        let err = read_metrics(&path).unwrap_err().to_string();
+        assert!(
+            err.contains(&format!("metrics.csv:{lines}: truncated")),
+            "{err}"
+        );
+        let with_nan: String = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| match i {
+                2 => format!("{}NaN\n", &l[..l.rfind(',').unwrap() + 1]),
+                _ => format!("{l}\n"),
+            })
+            .collect();
+        std::fs::write(&path, with_nan).unwrap();
+        let err = read_metrics(&path).unwrap_err().to_string();
+        assert!(err.contains("metrics.csv:3: value = NaN"), "{err}");
+    }
+
+    #[test]
+    fn a_missing_run_or_row_is_found() {
+        let rows = synthetic(&["random", "greedy"], 2);
+        let names = ["random".to_string(), "greedy".to_string()];
+        let path = Path::new("metrics.csv");
+        check_complete(&rows, &names, &[0, 1], path).unwrap();
+        let err = check_complete(&rows, &names, &[0, 1, 2], path).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("no rows of strategy random seed 2"),
+            "{err}"
+        );
+        let err = check_complete(&rows[..rows.len() - 1], &names, &[0, 1], path).unwrap_err();
+        assert!(err.to_string().contains("incomplete"), "{err}");
     }
 
     #[test]

@@ -216,6 +216,28 @@ impl CompareConfig {
         Ok(())
     }
 
+    /// Refuses an `analysis.baseline` that names nothing: neither an entry of the
+    /// configuration nor one of the agent's strategies (which `--strategies` may select). A
+    /// baseline that names something left out of the comparison computes no improvement.
+    pub fn check_baseline(&self) -> Result<(), Invalid> {
+        let baseline = &self.analysis.baseline;
+        let named = StrategySpec::KNOWN.contains(&baseline.as_str())
+            || self.strategies.iter().any(|e| e.name == *baseline);
+        if named {
+            return Ok(());
+        }
+        let entries: Vec<&str> = self.strategies.iter().map(|e| e.name.as_str()).collect();
+        Err(invalid(
+            "analysis.baseline",
+            baseline,
+            format!(
+                "names no strategy; known: {}; entries of the configuration: {}",
+                StrategySpec::KNOWN.join(", "),
+                entries.join(", ")
+            ),
+        ))
+    }
+
     /// The agent's strategy of `entry`: its kind with its parameters (the agent's defaults
     /// where absent); a parameter that the kind does not take is refused.
     pub fn strategy_spec(&self, entry: &StrategyEntry) -> Result<StrategySpec, String> {
@@ -389,6 +411,9 @@ pub fn resolve(path: Option<&Path>, overrides: &Overrides) -> Result<(Comparison
         Some(source) => source.parse()?,
         None => parse_toml(DEFAULT_TOML, "embedded default")?,
     };
+    config
+        .check_baseline()
+        .map_err(|e| locate(file.as_ref(), &e))?;
     let mut flags = Vec::new();
     let mut count = |key: &'static str, value: Option<i64>| -> Result<Option<u64>> {
         let Some(v) = value else { return Ok(None) };
@@ -511,6 +536,22 @@ mod tests {
         c.strategies.pop();
         c.analysis.confidence = 1.0;
         assert_eq!(c.check().unwrap_err().key, "analysis.confidence");
+    }
+
+    #[test]
+    fn a_baseline_naming_no_strategy_is_refused_with_its_line() {
+        let text = "[[strategies]]\nname = \"ucb-k3\"\nkind = \"ucb\"\n\n[analysis]\nbaseline = \"randon\"\n";
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.toml");
+        std::fs::write(&path, text).unwrap();
+        let err = resolve(Some(&path), &Overrides::default()).err().unwrap();
+        let expected = format!("{}:6: analysis.baseline", path.display());
+        assert!(err.to_string().starts_with(&expected), "{err}");
+        for baseline in ["ucb-k3", "greedy"] {
+            let mut c: CompareConfig = parse_toml(text, "c.toml").unwrap();
+            c.analysis.baseline = baseline.to_string();
+            assert!(c.check_baseline().is_ok(), "{baseline}");
+        }
     }
 
     #[test]

@@ -5,7 +5,8 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 use super::aggregate::{
-    MetricRow, aggregate, check_unique, read_metrics, sort_rows, write_aggregate, write_metrics,
+    MetricRow, aggregate, check_complete, check_unique, read_metrics, sort_rows, write_aggregate,
+    write_metrics,
 };
 use super::battery::evaluate::BatterySummary;
 use super::config::CompareConfig;
@@ -51,6 +52,8 @@ fn read_source(dir: &Path) -> Result<Source> {
         );
     }
     let rows = read_metrics(&metrics_path)?;
+    let strategies: Vec<String> = config.strategies.iter().map(|s| s.name.clone()).collect();
+    check_complete(&rows, &strategies, &config.seed_list(), &metrics_path)?;
     let battery_path = dir.join(BATTERY_FILE);
     let battery = if battery_path.exists() {
         let text = std::fs::read_to_string(&battery_path)
