@@ -51,6 +51,17 @@ pub enum AgentError {
 /// Shorthand for results of this crate.
 pub type Result<T, E = AgentError> = std::result::Result<T, E>;
 
+/// `x` as a person reads it: plain, or in exponent form where plain would run to many digits
+/// (`f64::MAX` is `1.7976931348623157e308`, not 309 digits).
+fn readable(x: f64) -> String {
+    let magnitude = x.abs();
+    if magnitude != 0.0 && !(1e-6..1e16).contains(&magnitude) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// Checks that a parameter is finite and within `[lo, hi]`.
 pub(crate) fn check_range(name: &'static str, value: f64, lo: f64, hi: f64) -> Result<()> {
     if value.is_finite() && (lo..=hi).contains(&value) {
@@ -58,7 +69,12 @@ pub(crate) fn check_range(name: &'static str, value: f64, lo: f64, hi: f64) -> R
     } else {
         Err(AgentError::BadParameter {
             name,
-            problem: format!("{value} is not a finite number in [{lo}, {hi}]"),
+            problem: format!(
+                "{} is not a finite number in [{}, {}]",
+                readable(value),
+                readable(lo),
+                readable(hi)
+            ),
         })
     }
 }

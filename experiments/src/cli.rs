@@ -43,8 +43,9 @@ enum Command {
     Bench(cmd::bench::Args),
 }
 
-/// Parses `args`, runs the subcommand and returns the process exit code: 0 on success, 2 on
-/// bad input or any other failure, after one line on standard error.
+/// Parses `args`, runs the subcommand and returns the process exit code: 0 on success (or when
+/// the reader of standard output closed it early), 2 on bad input or any other failure, after
+/// one line on standard error.
 pub fn run<I, T>(args: I) -> i32
 where
     I: IntoIterator<Item = T>,
@@ -75,6 +76,9 @@ where
     };
     match result {
         Ok(()) => 0,
+        // The reader of standard output has gone (`afford objects | head -1`): nothing is
+        // wrong, so end quietly as ripgrep does.
+        Err(e) if is_broken_pipe(&e) => 0,
         Err(e) => {
             #[allow(clippy::print_stderr)]
             {
@@ -83,4 +87,13 @@ where
             2
         }
     }
+}
+
+/// Whether `error` comes from writing into a pipe whose reader has closed it.
+fn is_broken_pipe(error: &anyhow::Error) -> bool {
+    error.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }

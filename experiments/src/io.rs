@@ -3,6 +3,7 @@
 
 use anyhow::{Context, Result};
 use serde::Serialize;
+use serde::de::DeserializeOwned;
 use std::fs::{self, File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -41,6 +42,29 @@ pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     let mut text = serde_json::to_string_pretty(value)?;
     text.push('\n');
     write_atomic(path, text.as_bytes())
+}
+
+/// Reads the JSON file at `path` as a `what`. A bad file is named with the line and column
+/// where serde_json found the problem, or without any when it knows none (a check that runs
+/// after the whole value is read, such as the model's own, has no position).
+pub fn read_json<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
+    let text = fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+    serde_json::from_str(&text).map_err(|e| {
+        let message = e.to_string();
+        match e.line() {
+            0 => anyhow::anyhow!("{}: not a valid {what}: {message}", path.display()),
+            line => {
+                let suffix = format!(" at line {line} column {}", e.column());
+                let message = message.strip_suffix(&suffix).unwrap_or(&message);
+                anyhow::anyhow!(
+                    "{}:{line}:{}: not a valid {what}: {message}",
+                    path.display(),
+                    e.column()
+                )
+            }
+        }
+    })
 }
 
 /// Prints `value` as one JSON object on standard output: the result of a command.

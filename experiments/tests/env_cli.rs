@@ -1,6 +1,6 @@
 //! The world's subcommands end to end: objects, render, grasp, truth, and their bad input.
 
-use afford_tests::{afford, afford_ok, refused, stdout_json};
+use afford_tests::{afford, afford_bin, afford_ok, refused, stderr, stdout_json};
 
 #[test]
 fn objects_lists_the_catalogue() {
@@ -11,6 +11,21 @@ fn objects_lists_the_catalogue() {
     assert_eq!(list[0]["set"], "train");
     assert_eq!(list[14]["set"], "test");
     assert!(list.iter().all(|o| o["mass"].as_f64().unwrap() > 0.0));
+}
+
+#[test]
+fn a_reader_that_closes_standard_output_early_ends_the_command_quietly() {
+    // As `afford objects | head -0`: the pipe's reader is gone before the first write.
+    let mut child = std::process::Command::new(afford_bin())
+        .arg("objects")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(out.stderr.is_empty(), "{}", stderr(&out));
 }
 
 #[test]

@@ -105,6 +105,51 @@ fn fit_model_predict_round_trip() {
 }
 
 #[test]
+fn a_model_failing_its_own_check_is_named_without_a_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = write_file(dir.path(), "train.csv", &training_text());
+    let model = dir.path().join("model.json");
+    afford_ok(&[
+        "learner",
+        "fit",
+        "--train",
+        arg(&train),
+        "--out",
+        arg(&model),
+    ]);
+    let text = std::fs::read_to_string(&model).unwrap();
+    let edited = text.replacen("\"afford-smoothed-beta/1\"", "\"bogus\"", 1);
+    assert_ne!(edited, text, "the model's format tag moved");
+    std::fs::write(&model, edited).unwrap();
+    let query = write_file(dir.path(), "query.csv", "x0,x1\n0.5,1\n");
+    let out = dir.path().join("p.csv");
+    let args = [
+        "learner",
+        "predict",
+        "--model",
+        arg(&model),
+        "--query",
+        arg(&query),
+        "--out",
+        arg(&out),
+    ];
+    let expected = format!("{}: not a valid model: ", model.display());
+    let line = assert_refusal(&afford(&args), &[&expected, "bogus"], "predict");
+    assert!(!line.contains(":0:"), "{line}");
+    let image = dir.path().join("i.png");
+    let maps = [
+        "map",
+        "--model",
+        arg(&model),
+        "--image",
+        arg(&image),
+        "--out",
+        arg(&out),
+    ];
+    assert_refusal(&afford(&maps), &[&expected], "map");
+}
+
+#[test]
 fn spreadsheet_and_r_files_give_the_same_numbers() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();

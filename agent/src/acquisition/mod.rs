@@ -269,6 +269,13 @@ mod tests {
     }
 
     #[test]
+    fn a_bound_of_f64_max_is_printed_readably() {
+        let err = StrategySpec::Ucb { kappa: -1.0 }.check().unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains("[0, 1.7976931348623157e308]"), "{text}");
+    }
+
+    #[test]
     fn spec_serialises_with_its_name_tag() {
         let spec = StrategySpec::Ucb { kappa: 3.0 };
         let json = serde_json::to_string(&spec).unwrap();

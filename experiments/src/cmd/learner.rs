@@ -6,7 +6,7 @@ use clap::Subcommand;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-use crate::io::{print_json, write_atomic, write_json_atomic};
+use crate::io::{print_json, read_json, write_atomic, write_json_atomic};
 use crate::learner_csv::{parse_prior, predictions_csv, read_queries, read_training, read_weights};
 
 /// Arguments of `afford learner`.
@@ -108,17 +108,6 @@ pub fn run(args: Args) -> Result<()> {
     }
 }
 
-fn load_model(path: &Path) -> Result<SmoothedBeta> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(text) => text,
-        Err(e) => bail!("{}: cannot read: {e}", path.display()),
-    };
-    match serde_json::from_str(&text) {
-        Ok(model) => Ok(model),
-        Err(e) => bail!("{}:{}: not a valid model: {e}", path.display(), e.line()),
-    }
-}
-
 /// Builds a model from training data and weights, naming the file on an error.
 fn model_from_files(train: &Path, weights: &Path, prior: Prior) -> Result<SmoothedBeta> {
     let data = read_training(train)?;
@@ -131,7 +120,7 @@ fn model_from_files(train: &Path, weights: &Path, prior: Prior) -> Result<Smooth
 
 fn predict(args: PredictArgs) -> Result<()> {
     let model = match (&args.model, &args.train, &args.weights) {
-        (Some(path), _, _) => load_model(path)?,
+        (Some(path), _, _) => read_json::<SmoothedBeta>(path, "model")?,
         (None, Some(train), Some(weights)) => {
             let prior = parse_prior(args.prior.as_deref().unwrap_or("1,1"))?;
             model_from_files(train, weights, prior)?

@@ -3,10 +3,10 @@
 use afford_learner::SmoothedBeta;
 use anyhow::{Context, Result, anyhow};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use crate::heatmap::render_png;
-use crate::io::{print_json, write_atomic};
+use crate::io::{print_json, read_json, write_atomic};
 use crate::npy;
 use crate::pixel_maps::PixelMaps;
 
@@ -38,23 +38,9 @@ struct Summary {
     files: Vec<String>,
 }
 
-/// Reads a model file.
-pub fn load_model(path: &Path) -> Result<SmoothedBeta> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow!("{}: cannot read: {e}", path.display()))?;
-    serde_json::from_str(&text).map_err(|e| {
-        anyhow!(
-            "{}:{}:{}: not a model file: {e}",
-            path.display(),
-            e.line(),
-            e.column()
-        )
-    })
-}
-
 /// Runs `afford map`.
 pub fn run(args: Args) -> Result<()> {
-    let model = load_model(&args.model)?;
+    let model: SmoothedBeta = read_json(&args.model, "model")?;
     let image = image::open(&args.image)
         .map_err(|e| anyhow!("{}: cannot read image: {e}", args.image.display()))?
         .to_rgb8();
