@@ -15,6 +15,7 @@ pub mod compare;
 pub mod depth_input;
 pub mod env_config;
 pub mod explore_run;
+pub mod folder_lock;
 pub mod heatmap;
 pub mod io;
 pub mod learner_csv;
