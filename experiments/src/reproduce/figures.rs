@@ -1,7 +1,6 @@
 //! Step 3, the paper's Fig. 7: predicted p, posterior variance, p > 0.5 over the saturation channel, and the ground truth the paper lacked.
 
 use afford_agent::{CandidateParams, GraspWorld, TrialRecord, World};
-use afford_env::EnvConfig;
 use afford_learner::SmoothedBeta;
 use anyhow::Result;
 use rayon::prelude::*;
@@ -11,7 +10,7 @@ use std::path::Path;
 
 use super::config::ReproduceConfig;
 use super::transfer::{marks_in_scene, object_points};
-use super::{Purpose, bar, derived_seed};
+use super::{Purpose, bar, derived_seed, world_of};
 use crate::heatmap::render_png;
 use crate::io::write_atomic;
 use crate::pixel_maps::PixelMaps;
@@ -97,14 +96,7 @@ pub fn fig7(
             });
         }
         if trials.len() < config.maps.images {
-            let mut w = GraspWorld::new(
-                EnvConfig {
-                    objects: vec![object.clone()],
-                    ..config.env.clone()
-                }
-                .validate()?,
-                &config.features,
-            )?;
+            let mut w = world_of(config, object)?;
             for k in trials.len()..config.maps.images {
                 let seed = derived_seed(config.seed, Purpose::MapScene, g, k);
                 w.reset(seed)?;

@@ -30,6 +30,7 @@ use afford_agent::seeds::{self, Stream};
 use afford_agent::{
     CandidateParams, Explorer, ExplorerConfig, GraspWorld, RefitSchedule, StrategySpec, TrialRecord,
 };
+use afford_env::EnvConfig;
 use afford_learner::{Dataset, Fit, FitParams, Prior, SmoothedBeta, Stop};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -71,6 +72,16 @@ pub fn derived_seed(seed: u64, purpose: Purpose, group: usize, index: usize) -> 
         index,
         Stream::Fit,
     )
+}
+
+/// The training world with `object` alone in it, seen through the configuration's channels
+/// (the scenes of Fig. 7 and Table II).
+pub fn world_of(config: &ReproduceConfig, object: &str) -> Result<GraspWorld> {
+    let env = EnvConfig {
+        objects: vec![object.to_string()],
+        ..config.env.clone()
+    };
+    Ok(GraspWorld::new(env.validate()?, &config.features)?)
 }
 
 /// A progress bar of `len` steps on standard error (hidden when `show` is false).

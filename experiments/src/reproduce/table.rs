@@ -3,7 +3,6 @@
 use afford_agent::acquisition::{Acquisition, Greedy};
 use afford_agent::explorer::{noisy_posteriors, posteriors_at};
 use afford_agent::{GraspWorld, Reason, World};
-use afford_env::EnvConfig;
 use afford_learner::SmoothedBeta;
 use anyhow::Result;
 use rand::SeedableRng;
@@ -14,7 +13,7 @@ use std::path::Path;
 
 use super::config::ReproduceConfig;
 use super::table2::{Table2Row, paper_row, to_csv, to_markdown};
-use super::{Purpose, bar, derived_seed, mean};
+use super::{Purpose, bar, derived_seed, mean, world_of};
 use crate::heatmap::{Mark, MarkKind, render_png};
 use crate::io::write_atomic;
 use crate::pixel_maps::PixelMaps;
@@ -79,14 +78,7 @@ pub fn table2(
     let mut episodes = Vec::new();
     let mut files = Vec::new();
     for (g, object) in t.objects.iter().enumerate() {
-        let world = GraspWorld::new(
-            EnvConfig {
-                objects: vec![object.clone()],
-                ..config.env.clone()
-            }
-            .validate()?,
-            &config.features,
-        )?;
+        let world = world_of(config, object)?;
         let runs: Vec<Episode> = (0..t.repeats)
             .into_par_iter()
             .map_init(
