@@ -33,6 +33,10 @@ enum Command {
     Explore(cmd::explore::Args),
     /// The main job: compare acquisition strategies across seeds, with learning curves.
     Compare(cmd::compare::Args),
+    /// A comparison's batteries as NumPy and CSV files, to score a learner of your own on.
+    Battery(cmd::battery::Args),
+    /// A model's metrics on every battery of a comparison's configuration, as JSON.
+    Eval(cmd::eval::Args),
     /// Rebuild aggregates, tables and plots from one or more comparison folders.
     Report(cmd::report::Args),
     /// The paper's experiment end to end.
@@ -69,6 +73,8 @@ where
         Command::Truth(a) => cmd::truth::run(a),
         Command::Explore(a) => cmd::explore::run(a),
         Command::Compare(a) => cmd::compare::run(a),
+        Command::Battery(a) => cmd::battery::run(a),
+        Command::Eval(a) => cmd::eval::run(a),
         Command::Report(a) => cmd::report::run(a),
         Command::Reproduce(a) => cmd::reproduce::run(a),
         Command::Map(a) => cmd::map::run(a),

@@ -1,12 +1,34 @@
-//! NumPy `.npy` files of little-endian `float32` in C order: write and read.
+//! NumPy `.npy` files in C order: written as little-endian `float32` or `float64`, read as `float32`.
 
 use anyhow::{Context, Result, bail, ensure};
 use std::path::Path;
 
 const MAGIC: &[u8] = b"\x93NUMPY";
 
-/// The bytes of a version-1.0 `.npy` file holding `data` with `shape` (C order, `<f4`).
-pub fn to_bytes(shape: &[usize], data: &[f32]) -> Result<Vec<u8>> {
+/// A value type `.npy` files are written in.
+pub trait Element: Copy {
+    /// The NumPy type string (`<f4`, `<f8`).
+    const DESCR: &'static str;
+    /// Appends the value's little-endian bytes.
+    fn push_le(self, bytes: &mut Vec<u8>);
+}
+
+impl Element for f32 {
+    const DESCR: &'static str = "<f4";
+    fn push_le(self, bytes: &mut Vec<u8>) {
+        bytes.extend_from_slice(&self.to_le_bytes());
+    }
+}
+
+impl Element for f64 {
+    const DESCR: &'static str = "<f8";
+    fn push_le(self, bytes: &mut Vec<u8>) {
+        bytes.extend_from_slice(&self.to_le_bytes());
+    }
+}
+
+/// The bytes of a version-1.0 `.npy` file holding `data` with `shape` (C order).
+pub fn to_bytes<T: Element>(shape: &[usize], data: &[T]) -> Result<Vec<u8>> {
     let count: usize = shape.iter().product();
     ensure!(
         count == data.len(),
@@ -24,26 +46,28 @@ pub fn to_bytes(shape: &[usize], data: &[f32]) -> Result<Vec<u8>> {
                 .join(", ")
         ),
     };
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {dims}, }}");
+    let descr = T::DESCR;
+    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {dims}, }}");
     // Magic, version and length take 10 bytes; the header ends in '\n' and the data starts on
     // a 64-byte boundary.
     let unpadded = MAGIC.len() + 4 + header.len() + 1;
     header.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
     header.push('\n');
     let header_len = u16::try_from(header.len()).context("npy: header too long")?;
-    let mut bytes = Vec::with_capacity(MAGIC.len() + 4 + header.len() + 4 * data.len());
+    let mut bytes =
+        Vec::with_capacity(MAGIC.len() + 4 + header.len() + size_of::<T>() * data.len());
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&[1, 0]);
     bytes.extend_from_slice(&header_len.to_le_bytes());
     bytes.extend_from_slice(header.as_bytes());
-    for v in data {
-        bytes.extend_from_slice(&v.to_le_bytes());
+    for &v in data {
+        v.push_le(&mut bytes);
     }
     Ok(bytes)
 }
 
 /// Writes `data` with `shape` to `path` as `.npy`, atomically.
-pub fn write(path: &Path, shape: &[usize], data: &[f32]) -> Result<()> {
+pub fn write<T: Element>(path: &Path, shape: &[usize], data: &[T]) -> Result<()> {
     crate::io::write_atomic(path, &to_bytes(shape, data)?)
 }
 
@@ -125,7 +149,16 @@ mod tests {
             assert_eq!(bytes[10 + header_len - 1], b'\n');
             assert_eq!(from_bytes(&bytes).unwrap(), (shape, data));
         }
-        assert!(to_bytes(&[2, 2], &[1.0]).is_err());
+        assert!(to_bytes(&[2, 2], &[1.0f32]).is_err());
+        let wide = to_bytes(&[2], &[1.0f64, -2.5]).unwrap();
+        let header_len = usize::from(u16::from_le_bytes([wide[8], wide[9]]));
+        assert!(
+            std::str::from_utf8(&wide[10..10 + header_len])
+                .unwrap()
+                .contains("'<f8'")
+        );
+        assert_eq!(wide.len(), 10 + header_len + 16);
+        assert_eq!(wide[10 + header_len..18 + header_len], 1.0f64.to_le_bytes());
         assert!(from_bytes(b"not numpy").is_err());
     }
 }

@@ -1,10 +1,10 @@
-//! End to end: a tiny `afford compare` and `afford report`, their outputs, determinism across thread counts, kill-and-resume, merging, and bad input.
+//! End to end: a tiny `afford compare` and `afford report`, their outputs, determinism across thread counts, kill-and-resume, merging, bad input, and the batteries exported and scored (`afford battery export`, `afford eval`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use afford_tests::{afford, afford_ok, arg, refused};
+use afford_tests::{afford, afford_ok, arg, refused, stdout_json, write_file};
 
 /// 2 strategies × 2 seeds × 6 trials; a `novel` battery of 2 scenes and a `known` one of 1
 /// scene, 4 candidates each.
@@ -584,6 +584,107 @@ fn the_embedded_default_is_printed_and_loads_back() {
     ]);
     let resolved = String::from_utf8(output.stdout).unwrap();
     assert!(resolved.contains("seeds = 3"), "{resolved}");
+}
+
+/// The shape in a `.npy` header and the `float64` values after it.
+fn npy_f64(path: &Path) -> (String, Vec<f64>) {
+    let bytes = read(path);
+    let header_len = usize::from(u16::from_le_bytes([bytes[8], bytes[9]]));
+    let header = std::str::from_utf8(&bytes[10..10 + header_len]).unwrap();
+    assert!(header.contains("'descr': '<f8'"), "{header}");
+    let shape = header.split("'shape': ").nth(1).unwrap();
+    let shape = shape[..=shape.find(')').unwrap()].to_string();
+    let values = bytes[10 + header_len..]
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    (shape, values)
+}
+
+#[test]
+fn batteries_export_with_consistent_shapes_and_a_run_model_scores_its_last_checkpoint() {
+    let f = fixture();
+    let scratch = tempfile::tempdir().unwrap();
+    let out = scratch.path().join("export");
+    let (config, cache) = (f.config(), f.cache());
+    let common = ["--config", arg(&config), "--cache", arg(&cache)];
+    let export = [&["battery", "export"][..], &common, &["--out", arg(&out)]].concat();
+    stdout_json(&afford_ok(&export));
+    for name in ["novel", "known"] {
+        let dir = out.join(name);
+        let rows = csv_rows(&dir.join("candidates.csv"));
+        assert_eq!(csv_rows(&dir.join("features.csv")).len(), 151);
+        let (shape, _) = npy_f64(&dir.join("descriptors.npy"));
+        assert_eq!(shape, format!("({}, 151)", rows.len()));
+        let (shape, truth) = npy_f64(&dir.join("truth.npy"));
+        assert_eq!(shape, format!("({},)", rows.len()));
+        let p: Vec<f64> = rows.iter().map(|r| r["p"].parse().unwrap()).collect();
+        assert_eq!(p, truth);
+    }
+    // A run's model.json is its model after the final refit; without one (as in the default,
+    // whose last scheduled fit sees every trial) it is the model of the last checkpoint.
+    let no_final_fit = write_file(
+        scratch.path(),
+        "no-final-fit.toml",
+        &TINY.replace("first = 4", "first = 4\nfinal_fit = false"),
+    );
+    let compared = scratch.path().join("compare");
+    let [config_arg, out_arg] = [&no_final_fit, &compared].map(|p| arg(p));
+    let run_args = [
+        "compare",
+        "--config",
+        config_arg,
+        "--cache",
+        arg(&cache),
+        "--seeds",
+        "1",
+    ];
+    afford_ok(&[&run_args[..], &["--out", out_arg]].concat());
+    for run in ["random__0", "ucb-k1__0"] {
+        let dir = compared.join("runs").join(run);
+        let model = dir.join("model.json");
+        let scored = stdout_json(&afford_ok(
+            &[&["eval", "--model", arg(&model)][..], &run_args[1..5]].concat(),
+        ));
+        let rows = csv_rows(&dir.join("checkpoints.csv"));
+        let last = rows
+            .iter()
+            .map(|r| r["trials"].parse::<u64>().unwrap())
+            .max();
+        let expected: BTreeMap<&str, f64> = rows
+            .iter()
+            .filter(|r| r["trials"].parse::<u64>().ok() == last && r["metric"].starts_with("eval/"))
+            .map(|r| (r["metric"].as_str(), r["value"].parse().unwrap()))
+            .collect();
+        assert_eq!(expected.len(), 8);
+        let got: BTreeMap<&str, f64> = scored
+            .as_object()
+            .unwrap()
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.as_f64().unwrap()))
+            .collect();
+        assert_eq!(got, expected, "{run}");
+    }
+    refused(&export, &["exists and is not empty"]);
+    let missing = scratch.path().join("missing.json");
+    refused(
+        &[&["eval", "--model", arg(&missing)][..], &common].concat(),
+        &["missing.json"],
+    );
+    let depth = scratch.path().join("depth.toml");
+    let text = format!("{TINY}\n[explore.features]\nchannels = [\"saturation\", \"depth\"]\n");
+    std::fs::write(&depth, text).unwrap();
+    let model = f.base().join("runs").join("random__0").join("model.json");
+    let wrong = [
+        "eval",
+        "--model",
+        arg(&model),
+        "--config",
+        arg(&depth),
+        "--cache",
+        arg(&cache),
+    ];
+    refused(&wrong, &["model.json", "has 151 features", "novel 302"]);
 }
 
 fn copy_dir(from: &Path, to: &Path) {

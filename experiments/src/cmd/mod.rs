@@ -1,7 +1,9 @@
 //! One module per `afford` subcommand: its clap `Args` and its `run`.
 
+pub mod battery;
 pub mod bench;
 pub mod compare;
+pub mod eval;
 pub mod explore;
 pub mod features;
 pub mod grasp;

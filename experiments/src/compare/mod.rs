@@ -6,12 +6,14 @@
 //! aggregated across seeds ([`aggregate`], with the statistics of [`stats`]) into
 //! `aggregate.csv`, the ranking of `summary.md` ([`summary`]) and the learning curves
 //! ([`curves`]); [`report`] writes those and merges comparison folders (`afford report`). Its
-//! configuration, with the embedded default, is [`config`].
+//! configuration, with the embedded default, is [`config`]; [`export`] writes the batteries as
+//! plain files and scores any model on them.
 
 pub mod aggregate;
 pub mod battery;
 pub mod config;
 pub mod curves;
+pub mod export;
 pub mod report;
 pub mod runner;
 pub mod stats;

@@ -6,7 +6,7 @@
 //! reads finished runs back, resumes unfinished ones from their trial logs (the explorer replays
 //! the log and the evaluation sees the same models again), and starts the missing ones.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -78,7 +78,7 @@ fn bar(len: u64, what: &str) -> ProgressBar {
 }
 
 /// The battery of `spec` from the cache, or computed (in the current rayon pool) and cached.
-fn obtain_battery(spec: &BatterySpec, cache: &Path) -> Result<Battery> {
+pub(crate) fn obtain_battery(spec: &BatterySpec, cache: &Path) -> Result<Battery> {
     let name = &spec.battery.name;
     let (key, material) = spec.key()?;
     if let Some(b) = battery::load_cached(cache, &key, &material)? {
@@ -200,20 +200,7 @@ fn run_one(
             descriptors,
         } in batteries
         {
-            let d = battery.descriptor_len();
-            if model.d() != d {
-                bail!(
-                    "the model has {} features, the battery {} {d}",
-                    model.d(),
-                    battery.name
-                );
-            }
-            let means: Vec<f64> = model
-                .posteriors(descriptors)
-                .iter()
-                .map(|p| p.mean())
-                .collect();
-            for (metric, value) in battery.evaluate(&means)?.named(&battery.name) {
+            for (metric, value) in battery.score(model, descriptors)? {
                 push(&metric, value);
             }
         }

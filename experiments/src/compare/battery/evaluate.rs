@@ -1,6 +1,7 @@
 //! Scoring a model on the battery: greedy choice, regret, squared error and calibration of its
 //! posterior means against the Monte-Carlo truth, and the battery's own headline facts.
 
+use afford_learner::SmoothedBeta;
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 
@@ -64,6 +65,17 @@ impl Evaluation {
         ]
         .map(|(kind, value)| (kind.name(Some(battery)), value))
     }
+}
+
+/// Refuses `model` unless it takes descriptors of `features` features, those of battery `name`.
+pub fn check_feature_count(model: &SmoothedBeta, name: &str, features: usize) -> Result<()> {
+    if model.d() != features {
+        bail!(
+            "the model has {} features, the battery {name} {features}",
+            model.d()
+        );
+    }
+    Ok(())
 }
 
 impl Battery {
@@ -131,6 +143,20 @@ impl Battery {
             mse,
             ece,
         })
+    }
+
+    /// The metrics of `model`'s posterior means on the battery, named for it
+    /// (`eval/<battery>/<kind>`): what a comparison records at a checkpoint and `afford eval`
+    /// prints. `descriptors` is [`Battery::descriptors`], built once by a caller that scores
+    /// many models. Refuses a model whose feature count differs from the battery's.
+    pub fn score(&self, model: &SmoothedBeta, descriptors: &[f64]) -> Result<[(String, f64); 4]> {
+        check_feature_count(model, &self.name, self.descriptor_len())?;
+        let means: Vec<f64> = model
+            .posteriors(descriptors)
+            .iter()
+            .map(|p| p.mean())
+            .collect();
+        Ok(self.evaluate(&means)?.named(&self.name))
     }
 
     /// The battery's headline facts.

@@ -1,0 +1,35 @@
+//! `afford eval`: a model's metrics on every battery of a comparison's configuration, as a comparison records them (see [`crate::compare::export`]).
+
+use afford_learner::SmoothedBeta;
+use anyhow::Result;
+use std::path::PathBuf;
+
+use crate::compare::config::{Overrides, resolve};
+use crate::compare::export;
+use crate::io::{print_json, read_json};
+
+/// Arguments of `afford eval`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// A fitted model (`model.json` of a run folder, or of `afford learner fit`). A run's
+    /// `model.json` is its model after the final refit (`[explore.refit] final_fit`), so it
+    /// scores the run's last checkpoint exactly when no final refit happened: when the last
+    /// scheduled fit saw every trial (as in the default comparison) or `final_fit = false`.
+    #[arg(long, value_name = "FILE")]
+    model: PathBuf,
+    /// Comparison configuration whose batteries to score on (default: the embedded one of
+    /// `afford compare`).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Folder of the battery cache: batteries are reused from it or built and cached there, as
+    /// `afford compare` does.
+    #[arg(long, value_name = "DIR", default_value = "runs/.cache")]
+    cache: PathBuf,
+}
+
+/// Runs `afford eval`: prints `{"eval/<battery>/<metric>": value, ...}`.
+pub fn run(args: Args) -> Result<()> {
+    let model: SmoothedBeta = read_json(&args.model, "model")?;
+    let (config, _) = resolve(args.config.as_deref(), &Overrides::default())?;
+    print_json(&export::eval(&model, &args.model, &config, &args.cache)?)
+}
