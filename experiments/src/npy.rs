@@ -54,8 +54,7 @@ pub fn to_bytes<T: Element>(shape: &[usize], data: &[T]) -> Result<Vec<u8>> {
     header.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
     header.push('\n');
     let header_len = u16::try_from(header.len()).context("npy: header too long")?;
-    let mut bytes =
-        Vec::with_capacity(MAGIC.len() + 4 + header.len() + size_of::<T>() * data.len());
+    let mut bytes = Vec::with_capacity(MAGIC.len() + 4 + header.len() + size_of_val(data));
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&[1, 0]);
     bytes.extend_from_slice(&header_len.to_le_bytes());
