@@ -6,7 +6,7 @@ use std::path::Path;
 const MAGIC: &[u8] = b"\x93NUMPY";
 
 /// A value type `.npy` files are written in.
-pub trait Element: Copy {
+trait Element: Copy {
     /// The NumPy type string (`<f4`, `<f8`).
     const DESCR: &'static str;
     /// Appends the value's little-endian bytes.
@@ -27,8 +27,20 @@ impl Element for f64 {
     }
 }
 
-/// The bytes of a version-1.0 `.npy` file holding `data` with `shape` (C order).
-pub fn to_bytes<T: Element>(shape: &[usize], data: &[T]) -> Result<Vec<u8>> {
+/// The bytes of a version-1.0 `.npy` file holding `data` with `shape` (C order, `<f4`).
+pub fn to_bytes(shape: &[usize], data: &[f32]) -> Result<Vec<u8>> {
+    encode(shape, data)
+}
+
+/// The bytes of a version-1.0 `.npy` file holding `data` with `shape` (C order, `<f8`): for
+/// values that must reach the reader bit for bit.
+pub fn to_bytes_f64(shape: &[usize], data: &[f64]) -> Result<Vec<u8>> {
+    encode(shape, data)
+}
+
+/// The one encoder behind [`to_bytes`] and [`to_bytes_f64`]; typed entry points keep a float
+/// literal from silently choosing the wider type.
+fn encode<T: Element>(shape: &[usize], data: &[T]) -> Result<Vec<u8>> {
     let count: usize = shape.iter().product();
     ensure!(
         count == data.len(),
@@ -66,7 +78,7 @@ pub fn to_bytes<T: Element>(shape: &[usize], data: &[T]) -> Result<Vec<u8>> {
 }
 
 /// Writes `data` with `shape` to `path` as `.npy`, atomically.
-pub fn write<T: Element>(path: &Path, shape: &[usize], data: &[T]) -> Result<()> {
+pub fn write(path: &Path, shape: &[usize], data: &[f32]) -> Result<()> {
     crate::io::write_atomic(path, &to_bytes(shape, data)?)
 }
 
@@ -148,8 +160,8 @@ mod tests {
             assert_eq!(bytes[10 + header_len - 1], b'\n');
             assert_eq!(from_bytes(&bytes).unwrap(), (shape, data));
         }
-        assert!(to_bytes(&[2, 2], &[1.0f32]).is_err());
-        let wide = to_bytes(&[2], &[1.0f64, -2.5]).unwrap();
+        assert!(to_bytes(&[2, 2], &[1.0]).is_err());
+        let wide = to_bytes_f64(&[2], &[1.0, -2.5]).unwrap();
         let header_len = usize::from(u16::from_le_bytes([wide[8], wide[9]]));
         assert!(
             std::str::from_utf8(&wide[10..10 + header_len])

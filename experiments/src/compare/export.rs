@@ -134,9 +134,9 @@ fn write_battery(battery: &Battery, feature_names: &[String], dir: &Path) -> Res
     let files = [
         (
             "descriptors.npy",
-            npy::to_bytes(&[rows, feature_names.len()], &battery.descriptors())?,
+            npy::to_bytes_f64(&[rows, feature_names.len()], &battery.descriptors())?,
         ),
-        ("truth.npy", npy::to_bytes(&[rows], &truth)?),
+        ("truth.npy", npy::to_bytes_f64(&[rows], &truth)?),
         ("candidates.csv", candidates.into_inner()?),
         ("features.csv", features.into_inner()?),
     ];
