@@ -1,12 +1,46 @@
-//! NumPy `.npy` files of little-endian `float32` in C order: write and read.
+//! NumPy `.npy` files in C order: written as little-endian `float32` or `float64`, read as `float32`.
 
 use anyhow::{Context, Result, bail, ensure};
 use std::path::Path;
 
 const MAGIC: &[u8] = b"\x93NUMPY";
 
+/// A value type `.npy` files are written in.
+trait Element: Copy {
+    /// The NumPy type string (`<f4`, `<f8`).
+    const DESCR: &'static str;
+    /// Appends the value's little-endian bytes.
+    fn push_le(self, bytes: &mut Vec<u8>);
+}
+
+impl Element for f32 {
+    const DESCR: &'static str = "<f4";
+    fn push_le(self, bytes: &mut Vec<u8>) {
+        bytes.extend_from_slice(&self.to_le_bytes());
+    }
+}
+
+impl Element for f64 {
+    const DESCR: &'static str = "<f8";
+    fn push_le(self, bytes: &mut Vec<u8>) {
+        bytes.extend_from_slice(&self.to_le_bytes());
+    }
+}
+
 /// The bytes of a version-1.0 `.npy` file holding `data` with `shape` (C order, `<f4`).
 pub fn to_bytes(shape: &[usize], data: &[f32]) -> Result<Vec<u8>> {
+    encode(shape, data)
+}
+
+/// The bytes of a version-1.0 `.npy` file holding `data` with `shape` (C order, `<f8`): for
+/// values that must reach the reader bit for bit.
+pub fn to_bytes_f64(shape: &[usize], data: &[f64]) -> Result<Vec<u8>> {
+    encode(shape, data)
+}
+
+/// The one encoder behind [`to_bytes`] and [`to_bytes_f64`]; typed entry points keep a float
+/// literal from silently choosing the wider type.
+fn encode<T: Element>(shape: &[usize], data: &[T]) -> Result<Vec<u8>> {
     let count: usize = shape.iter().product();
     ensure!(
         count == data.len(),
@@ -24,20 +58,21 @@ pub fn to_bytes(shape: &[usize], data: &[f32]) -> Result<Vec<u8>> {
                 .join(", ")
         ),
     };
-    let mut header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {dims}, }}");
+    let descr = T::DESCR;
+    let mut header = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {dims}, }}");
     // Magic, version and length take 10 bytes; the header ends in '\n' and the data starts on
     // a 64-byte boundary.
     let unpadded = MAGIC.len() + 4 + header.len() + 1;
     header.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
     header.push('\n');
     let header_len = u16::try_from(header.len()).context("npy: header too long")?;
-    let mut bytes = Vec::with_capacity(MAGIC.len() + 4 + header.len() + 4 * data.len());
+    let mut bytes = Vec::with_capacity(MAGIC.len() + 4 + header.len() + size_of_val(data));
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&[1, 0]);
     bytes.extend_from_slice(&header_len.to_le_bytes());
     bytes.extend_from_slice(header.as_bytes());
-    for v in data {
-        bytes.extend_from_slice(&v.to_le_bytes());
+    for &v in data {
+        v.push_le(&mut bytes);
     }
     Ok(bytes)
 }
@@ -126,6 +161,15 @@ mod tests {
             assert_eq!(from_bytes(&bytes).unwrap(), (shape, data));
         }
         assert!(to_bytes(&[2, 2], &[1.0]).is_err());
+        let wide = to_bytes_f64(&[2], &[1.0, -2.5]).unwrap();
+        let header_len = usize::from(u16::from_le_bytes([wide[8], wide[9]]));
+        assert!(
+            std::str::from_utf8(&wide[10..10 + header_len])
+                .unwrap()
+                .contains("'<f8'")
+        );
+        assert_eq!(wide.len(), 10 + header_len + 16);
+        assert_eq!(wide[10 + header_len..18 + header_len], 1.0f64.to_le_bytes());
         assert!(from_bytes(b"not numpy").is_err());
     }
 }
