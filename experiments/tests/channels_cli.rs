@@ -24,25 +24,31 @@ fn render(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
     (rgb, depth, camera)
 }
 
+/// `afford features` on the rendered image with its depth and camera, and `extra` arguments.
+fn features_with_depth((rgb, depth, camera): (&Path, &Path, &Path), extra: &[&str]) {
+    let mut args = vec![
+        "features",
+        "--image",
+        arg(rgb),
+        "--depth",
+        arg(depth),
+        "--camera",
+        arg(camera),
+    ];
+    args.extend_from_slice(extra);
+    afford_ok(&args);
+}
+
 #[test]
 fn depth_maps_follow_the_saturation_maps() {
     let dir = tempfile::tempdir().unwrap();
     let (rgb, depth, camera) = render(dir.path());
     let (alone, both) = (dir.path().join("s.npy"), dir.path().join("sd.npy"));
     afford_ok(&["features", "--image", arg(&rgb), "--out", arg(&alone)]);
-    afford_ok(&[
-        "features",
-        "--image",
-        arg(&rgb),
-        "--depth",
-        arg(&depth),
-        "--camera",
-        arg(&camera),
-        "--channels",
-        "saturation,depth",
-        "--out",
-        arg(&both),
-    ]);
+    features_with_depth(
+        (&rgb, &depth, &camera),
+        &["--channels", "saturation,depth", "--out", arg(&both)],
+    );
     let (shape_s, maps_s) = npy::read(&alone).unwrap();
     let (shape, maps) = npy::read(&both).unwrap();
     assert_eq!(shape_s, [151, 120, 160]);
@@ -59,21 +65,17 @@ fn depth_maps_follow_the_saturation_maps() {
 
     let pixels = write_file(dir.path(), "p.csv", "u,v\n80,60\n3,4\n");
     let csv = dir.path().join("f.csv");
-    afford_ok(&[
-        "features",
-        "--image",
-        arg(&rgb),
-        "--depth",
-        arg(&depth),
-        "--camera",
-        arg(&camera),
-        "--channels",
-        "depth",
-        "--pixels",
-        arg(&pixels),
-        "--out",
-        arg(&csv),
-    ]);
+    features_with_depth(
+        (&rgb, &depth, &camera),
+        &[
+            "--channels",
+            "depth",
+            "--pixels",
+            arg(&pixels),
+            "--out",
+            arg(&csv),
+        ],
+    );
     let text = std::fs::read_to_string(&csv).unwrap();
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
     assert_eq!(header.len(), 2 + 151);
