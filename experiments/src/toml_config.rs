@@ -122,44 +122,76 @@ pub fn locate(source: Option<&Source>, invalid: &Invalid) -> anyhow::Error {
     }
 }
 
-/// The 1-based line of dotted `key` in TOML `text` (a `strategies.*` key looks in the
-/// `[[strategies]]` tables, `battery[1].poses` in the second `[[battery]]` table), preferring
-/// the line where it is set to `value`; `None` when the key is not in the text.
+/// The 1-based line of dotted `key` in TOML `text`, preferring the line where it is set to
+/// `value`; `None` when the key is not in the text. A segment `name[i]` is the i-th table of
+/// the array `name` (`battery[1].poses`: the second `[[battery]]` table); a segment naming an
+/// array without an index looks in each of its tables (`strategies.name`). Keys are found in
+/// the parsed document, so subtables (`[strategies.env.hand]`) and dotted keys
+/// (`env.hand.opening = 0.16`) are found alike.
 pub fn line_of_key(text: &str, key: &str, value: &str) -> Option<usize> {
-    let (table, leaf) = match key.rsplit_once('.') {
-        Some((t, l)) => (Some(t), l),
-        None => (None, key),
-    };
-    let (table, index) = match table.and_then(|t| t.strip_suffix(']')?.split_once('[')) {
-        Some((base, i)) => (Some(base), Some(i.parse::<usize>().ok()?)),
-        None => (table, None),
-    };
-    let mut in_table = table.is_none();
-    let mut tables_seen = 0;
-    let mut first = None;
-    for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.starts_with('[') {
-            let header = line.trim_matches(|c| c == '[' || c == ']').trim();
-            if table.is_none() && header == leaf {
-                return Some(i + 1);
+    let document = toml::de::DeTable::parse(text).ok()?;
+    let path = key
+        .split('.')
+        .map(|segment| match segment.strip_suffix(']') {
+            Some(indexed) => {
+                let (name, index) = indexed.split_once('[')?;
+                Some((name, Some(index.parse::<usize>().ok()?)))
             }
-            let same_table = Some(header) == table;
-            in_table = same_table && index.is_none_or(|n| n == tables_seen);
-            tables_seen += usize::from(same_table);
-            continue;
+            None => Some((segment, None)),
+        })
+        .collect::<Option<Vec<_>>>()?;
+    let mut found = Vec::new();
+    find_key(text, document.get_ref(), &path, value, &mut found);
+    let (offset, _) = found
+        .iter()
+        .find(|(_, has_value)| *has_value)
+        .or(found.first())?;
+    Some(line_col(text, *offset).0)
+}
+
+/// A path segment: a key, and the index of a table in the array it names.
+type Segment<'a> = (&'a str, Option<usize>);
+
+/// Pushes onto `found` the offset of every place `path` leads to in `table`, and whether the
+/// value there reads as `value`.
+fn find_key(
+    text: &str,
+    table: &toml::de::DeTable,
+    path: &[Segment],
+    value: &str,
+    found: &mut Vec<(usize, bool)>,
+) {
+    let Some((&(name, index), rest)) = path.split_first() else {
+        return;
+    };
+    let Some((key, entry)) = table.iter().find(|(k, _)| k.get_ref().as_ref() == name) else {
+        return;
+    };
+    let mut visit = |offset: usize, item: &toml::Spanned<toml::de::DeValue>| match item.get_ref() {
+        toml::de::DeValue::Table(inner) if !rest.is_empty() => {
+            find_key(text, inner, rest, value, found)
         }
-        let Some((k, v)) = line.split_once('=') else {
-            continue;
-        };
-        if k.trim() == leaf && in_table {
-            if v.trim().trim_matches('"') == value {
-                return Some(i + 1);
+        _ if rest.is_empty() => {
+            let written = text.get(item.span()).unwrap_or("").trim().trim_matches('"');
+            found.push((offset, written == value));
+        }
+        _ => {}
+    };
+    match (entry.get_ref(), index) {
+        (toml::de::DeValue::Array(items), Some(i)) => {
+            if let Some(item) = items.get(i) {
+                visit(item.span().start, item);
             }
-            first = first.or(Some(i + 1));
         }
+        (toml::de::DeValue::Array(items), None) if !rest.is_empty() => {
+            for item in items.iter() {
+                visit(item.span().start, item);
+            }
+        }
+        // An old configuration's single `[battery]` table is the first of its kind.
+        (_, None) | (toml::de::DeValue::Table(_), Some(0)) => visit(key.span().start, entry),
+        (_, Some(_)) => {}
     }
-    first
 }
 
 /// 1-based line and column of byte `offset` in `text`.
@@ -208,6 +240,20 @@ mod tests {
         assert_eq!(line_of_key(text, "battery[0].poses", "0"), Some(2));
         assert_eq!(line_of_key(text, "battery[0].name", "novel"), None);
         assert_eq!(line_of_key(text, "battery.poses", "0"), Some(2));
+        let text = "[[strategies]]\nname = \"a\"\n[[strategies]]\nname = \"b\"\nenv.hand.opening = 0.16\n[strategies.learner]\nrestarts = -1\n";
+        assert_eq!(
+            line_of_key(text, "strategies[1].env.hand.opening", ""),
+            Some(5)
+        );
+        assert_eq!(
+            line_of_key(text, "strategies[1].learner.restarts", ""),
+            Some(7)
+        );
+        assert_eq!(line_of_key(text, "strategies[1]", ""), Some(3));
+        assert_eq!(
+            line_of_key(text, "strategies[0].env.hand.opening", ""),
+            None
+        );
     }
 
     #[test]

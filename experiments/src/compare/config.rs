@@ -83,6 +83,11 @@ pub struct StrategyEntry {
     /// ε of `epsilon-greedy`; the agent's default when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub epsilon: Option<f64>,
+    /// `[explore]` keys set for this entry alone, merged key by key over the shared ones
+    /// (`explore.env.hand.opening = 0.16`: the same table layout as `[explore]`). An entry
+    /// whose world (env, candidates, channels) differs is scored on batteries built in it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub explore: Option<toml::Table>,
 }
 
 impl StrategyEntry {
@@ -93,6 +98,7 @@ impl StrategyEntry {
             kind: None,
             kappa: None,
             epsilon: None,
+            explore: None,
         }
     }
 
@@ -266,10 +272,42 @@ impl CompareConfig {
         Ok(spec)
     }
 
+    /// The `[explore]` settings of entry `index`: the shared ones with the entry's overrides
+    /// merged in, key by key, and read as `[explore]` is (unknown keys and wrong types are
+    /// refused, named `strategies[index].explore.<key>`).
+    pub fn explore_of(&self, index: usize) -> Result<ExploreSettings, Invalid> {
+        let Some(overrides) = &self.strategies[index].explore else {
+            return Ok(self.explore.clone());
+        };
+        let key = |path: &str| format!("strategies[{index}].explore.{path}");
+        let mut merged = toml::Table::try_from(&self.explore)
+            .map_err(|e| invalid(&key(""), "", e.to_string()))?;
+        merge_tables(&mut merged, overrides);
+        serde_path_to_error::deserialize(toml::Value::Table(merged)).map_err(|e| {
+            let path = e.path().to_string();
+            let problem = e.into_inner().message().trim().to_string();
+            invalid(&key(&path), "", problem)
+        })
+    }
+
     /// The explorer configuration of every entry (run seed `base_seed`; each run sets its
-    /// own), checked once by the agent and the env: an entry's strategy errors name it, the
-    /// shared settings' errors name `explore`.
+    /// own), checked once by the agent and the env: an entry's strategy and overrides' errors
+    /// name it, the shared settings' errors name `explore`.
     fn explorers(&self) -> Result<Vec<ValidExplorerConfig>, Invalid> {
+        let explorer = |strategy: StrategySpec, e: &ExploreSettings| {
+            ExplorerConfig {
+                trials: self.trials as usize,
+                seed: self.base_seed,
+                noise_aware: e.noise_aware,
+                strategy,
+                candidates: e.candidates,
+                refit: e.refit,
+                learner: e.learner,
+                features: e.features.clone(),
+                env: e.env.clone(),
+            }
+            .validate()
+        };
         let strategies = self
             .strategies
             .iter()
@@ -281,44 +319,41 @@ impl CompareConfig {
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let e = &self.explore;
+        explorer(strategies[0], &self.explore).map_err(|e| refused("explore", e))?;
         strategies
             .into_iter()
-            .map(|strategy| {
-                ExplorerConfig {
-                    trials: self.trials as usize,
-                    seed: self.base_seed,
-                    noise_aware: e.noise_aware,
-                    strategy,
-                    candidates: e.candidates,
-                    refit: e.refit,
-                    learner: e.learner,
-                    features: e.features.clone(),
-                    env: e.env.clone(),
-                }
-                .validate()
-                .map_err(|e| invalid("explore", "", e.to_string()))
+            .enumerate()
+            .map(|(index, strategy)| {
+                let settings = self.explore_of(index)?;
+                explorer(strategy, &settings)
+                    .map_err(|e| refused(&format!("strategies[{index}].explore"), e))
             })
             .collect()
     }
 
-    /// Everything that determines each battery, in configuration order: its settings, and the
-    /// explorer's world and candidate rule with the battery's objects.
-    pub fn battery_specs(&self) -> Vec<BatterySpec> {
+    /// Everything that determines each battery in the world of `explore`, in configuration
+    /// order: its settings, and the world and candidate rule with the battery's objects.
+    pub fn battery_specs_in(&self, explore: &ExploreSettings) -> Vec<BatterySpec> {
         self.battery
             .iter()
             .map(|battery| BatterySpec {
                 afford_version: env!("CARGO_PKG_VERSION").to_string(),
                 simulation_code: env!("AFFORD_SIMULATION_FINGERPRINT").to_string(),
                 battery: battery.clone(),
-                candidates: self.explore.candidates,
-                features: self.explore.features.clone(),
+                candidates: explore.candidates,
+                features: explore.features.clone(),
                 env: EnvConfig {
                     objects: battery.objects.clone(),
-                    ..self.explore.env.clone()
+                    ..explore.env.clone()
                 },
             })
             .collect()
+    }
+
+    /// The batteries of the shared `[explore]` world (those of an entry without overrides of
+    /// its world).
+    pub fn battery_specs(&self) -> Vec<BatterySpec> {
+        self.battery_specs_in(&self.explore)
     }
 
     /// The seeds of the comparison, in order.
@@ -406,6 +441,37 @@ fn flag_of(key: &str) -> String {
     format!("--{}", key.replace('_', "-"))
 }
 
+/// The [`Invalid`] of an explorer refused by the agent, its key under `table` (`explore`, or
+/// an entry's `strategies[i].explore`) where the agent names the parameter.
+fn refused(table: &str, error: afford_agent::AgentError) -> Invalid {
+    use afford_agent::AgentError;
+    match error {
+        AgentError::BadParameter { name, problem } => {
+            invalid(&format!("{table}.{name}"), "", problem)
+        }
+        AgentError::Env(afford_env::EnvError::InvalidConfig {
+            field,
+            value,
+            problem,
+        }) => invalid(&format!("{table}.env.{field}"), value, problem),
+        other => invalid(table, "", other.to_string()),
+    }
+}
+
+/// Merges `overrides` into `base`: tables key by key, any other value replaced whole.
+fn merge_tables(base: &mut toml::Table, overrides: &toml::Table) {
+    for (key, value) in overrides {
+        match (base.get_mut(key), value) {
+            (Some(toml::Value::Table(inner)), toml::Value::Table(over)) => {
+                merge_tables(inner, over)
+            }
+            _ => {
+                base.insert(key.clone(), value.clone());
+            }
+        }
+    }
+}
+
 /// The entries named on the command line: entries of `entries`, or the agent's strategies with
 /// default parameters.
 fn select_strategies(entries: &[StrategyEntry], names: &[String]) -> Result<Vec<StrategyEntry>> {
@@ -471,11 +537,24 @@ pub fn resolve(path: Option<&Path>, overrides: &Overrides) -> Result<(Comparison
 }
 
 /// A comparison's configuration that passed every check, with the explorer configuration of
-/// each entry validated once; it reads as the [`CompareConfig`] it holds.
+/// each entry validated once and the worlds its batteries are built in; it reads as the
+/// [`CompareConfig`] it holds.
 #[derive(Debug, Clone)]
 pub struct Comparison {
     config: CompareConfig,
     explorers: Vec<ValidExplorerConfig>,
+    worlds: Vec<World>,
+}
+
+/// The batteries of one world (hand, control noise, camera, channels, candidate rule) and the
+/// entries scored on them: a battery's ground truth depends on the world, so entries whose
+/// overrides change it are scored on batteries of their own.
+#[derive(Debug, Clone, PartialEq)]
+pub struct World {
+    /// Each battery of the configuration, built in this world.
+    pub specs: Vec<BatterySpec>,
+    /// Indices into `strategies` of the entries scored here, ascending.
+    pub entries: Vec<usize>,
 }
 
 impl Comparison {
@@ -484,17 +563,40 @@ impl Comparison {
     pub fn new(config: CompareConfig) -> Result<Self, Invalid> {
         config.check()?;
         let explorers = config.explorers()?;
-        for (i, spec) in config.battery_specs().iter().enumerate() {
-            spec.env
-                .check()
-                .map_err(|e| invalid(&format!("battery[{i}].objects"), "", e.to_string()))?;
+        let mut worlds: Vec<World> = Vec::new();
+        for index in 0..config.strategies.len() {
+            let specs = config.battery_specs_in(&config.explore_of(index)?);
+            match worlds.iter_mut().find(|w| w.specs == specs) {
+                Some(world) => world.entries.push(index),
+                None => worlds.push(World {
+                    specs,
+                    entries: vec![index],
+                }),
+            }
         }
-        Ok(Self { config, explorers })
+        for world in &worlds {
+            for (i, spec) in world.specs.iter().enumerate() {
+                spec.env
+                    .check()
+                    .map_err(|e| invalid(&format!("battery[{i}].objects"), "", e.to_string()))?;
+            }
+        }
+        Ok(Self {
+            config,
+            explorers,
+            worlds,
+        })
     }
 
     /// The explorer configuration of run `seed` of entry `entry` (an index into `strategies`).
     pub fn explorer(&self, entry: usize, seed: u64) -> ValidExplorerConfig {
         self.explorers[entry].clone().with_seed(seed)
+    }
+
+    /// The worlds of the comparison's batteries, in order of their first entry; one unless
+    /// an entry's overrides change the world.
+    pub fn worlds(&self) -> &[World] {
+        &self.worlds
     }
 }
 
@@ -637,6 +739,72 @@ mod tests {
             c.analysis.baseline = baseline.to_string();
             assert!(c.check_baseline().is_ok(), "{baseline}");
         }
+    }
+
+    /// The comparison of `text` written to a file, or its one error line.
+    fn resolved(text: &str) -> Result<Comparison, String> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.toml");
+        std::fs::write(&path, text).unwrap();
+        resolve(Some(&path), &Overrides::default())
+            .map(|(c, _)| c)
+            .map_err(|e| e.to_string().replace(&path.display().to_string(), "c.toml"))
+    }
+
+    #[test]
+    fn an_entry_overrides_explore_keys_and_gets_a_world_of_its_own() {
+        let base = "[[strategies]]\nname = \"thompson\"\n[[strategies]]\nname = \"thompson-wide\"\nkind = \"thompson\"\n";
+        let c = resolved(&format!("{base}explore.env.hand.opening = 0.16\n")).unwrap();
+        assert_eq!(c.explorer(0, 0).env().hand.opening, 0.11);
+        assert_eq!(c.explorer(1, 0).env().hand.opening, 0.16);
+        assert_eq!(c.explorer(1, 0).env().noise, c.explorer(0, 0).env().noise);
+        let entries: Vec<&[usize]> = c.worlds().iter().map(|w| &w.entries[..]).collect();
+        assert_eq!(entries, [&[0][..], &[1][..]]);
+        assert_eq!(c.worlds()[1].specs[0].env.hand.opening, 0.16);
+        assert_ne!(
+            c.worlds()[0].specs[0].key().unwrap().0,
+            c.worlds()[1].specs[0].key().unwrap().0
+        );
+        // Overrides of the learner leave the world, and so the batteries, shared.
+        let c = resolved(&format!(
+            "{base}[strategies.explore.learner]\nrestarts = 0\n"
+        ))
+        .unwrap();
+        assert_eq!(c.worlds().len(), 1);
+        assert_eq!(c.explorer(1, 0).learner.restarts, 0);
+        // The resolved configuration writes the overrides back, and reads the same.
+        let text = toml::to_string(&*c).unwrap();
+        assert_eq!(parse_toml::<CompareConfig>(&text, "t").unwrap(), *c);
+    }
+
+    #[test]
+    fn bad_overrides_name_the_entry_key_and_line() {
+        let head = "seeds = 1\n[[strategies]]\nname = \"wide\"\nkind = \"random\"\n";
+        let err = resolved(&format!("{head}explore.env.hand.opening = \"wide\"\n")).unwrap_err();
+        assert!(
+            err.starts_with("c.toml:5: strategies[0].explore.env.hand.opening: invalid type"),
+            "{err}"
+        );
+        let err = resolved(&format!("{head}explore.env.hand.openning = 0.2\n")).unwrap_err();
+        assert!(
+            err.starts_with("c.toml:5: strategies[0].explore.env.hand"),
+            "{err}"
+        );
+        assert!(err.contains("openning"), "{err}");
+        let err = resolved(&format!("{head}explore.env.hand.opening = -0.2\n")).unwrap_err();
+        assert!(
+            err.starts_with("c.toml:5: strategies[0].explore.env.hand.opening"),
+            "{err}"
+        );
+        let err = resolved(&format!(
+            "{head}[strategies.explore.features]\nchannels = [\"colour\"]\n"
+        ))
+        .unwrap_err();
+        assert!(
+            err.starts_with("c.toml:6: strategies[0].explore.features"),
+            "{err}"
+        );
+        assert!(err.contains("colour"), "{err}");
     }
 
     #[test]

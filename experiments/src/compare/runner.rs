@@ -15,6 +15,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use afford_agent::GraspWorld;
 
 use super::aggregate::{MetricRow, read_metrics, sort_rows, write_metrics};
+use super::battery::evaluate::BatterySummary;
 use super::battery::{self, Battery, BatterySpec};
 use super::config::Comparison;
 use super::report::{BATTERY_FILE, METRICS_FILE, write_report};
@@ -50,20 +51,50 @@ pub fn run(config: &Comparison, options: &Options) -> Result<String> {
         .build()
         .context("cannot start the worker threads")?;
     let (summaries, rows) = pool.install(|| -> Result<_> {
-        let batteries = config
-            .battery_specs()
+        let worlds = config
+            .worlds()
             .iter()
-            .map(|spec| obtain_battery(spec, options.cache))
+            .map(|world| {
+                world
+                    .specs
+                    .iter()
+                    .map(|spec| obtain_battery(spec, options.cache))
+                    .collect::<Result<Vec<_>>>()
+            })
             .collect::<Result<Vec<_>>>()?;
-        let summaries: Vec<_> = batteries.iter().map(Battery::summary).collect();
+        let summaries = world_summaries(config, &worlds);
         write_json_atomic(&folder.path(BATTERY_FILE), &summaries)?;
-        let rows = run_all(config, &batteries, folder.dir())?;
+        let rows = run_all(config, &worlds, folder.dir())?;
         Ok((summaries, rows))
     })?;
     write_metrics(&folder.path(METRICS_FILE), &rows)?;
     let (screen, _) = write_report(folder.dir(), &rows, config, &summaries, &[])?;
     folder.write_meta(COMMAND, true)?;
     Ok(screen)
+}
+
+/// The summaries of every battery of every world; with more than one world, each names the
+/// entries scored on it.
+fn world_summaries(config: &Comparison, worlds: &[Vec<Battery>]) -> Vec<BatterySummary> {
+    let several = worlds.len() > 1;
+    config
+        .worlds()
+        .iter()
+        .zip(worlds)
+        .flat_map(|(world, batteries)| {
+            batteries.iter().map(move |battery| {
+                let mut summary = battery.summary();
+                if several {
+                    summary.entries = world
+                        .entries
+                        .iter()
+                        .map(|&e| config.strategies[e].name.clone())
+                        .collect();
+                }
+                summary
+            })
+        })
+        .collect()
 }
 
 /// A bar on standard error with the elapsed time and an estimate of the rest.
@@ -124,26 +155,40 @@ struct Scored<'a> {
     descriptors: Vec<f64>,
 }
 
-/// Runs (or reads back) every explorer and returns all metric rows, sorted.
-fn run_all(config: &Comparison, batteries: &[Battery], root: &Path) -> Result<Vec<MetricRow>> {
+/// Runs (or reads back) every explorer, each scored on the batteries of its world, and
+/// returns all metric rows, sorted.
+fn run_all(config: &Comparison, worlds: &[Vec<Battery>], root: &Path) -> Result<Vec<MetricRow>> {
     let runs = run_units(config);
     let total = runs.len() as u64 * config.trials;
     let progress = bar(total, "runs");
     let finished = AtomicUsize::new(0);
     let message = |done: usize| format!("trials, {done}/{} runs done", runs.len());
     progress.set_message(message(0));
-    let scored: Vec<Scored> = batteries
+    let scored: Vec<Vec<Scored>> = worlds
         .iter()
-        .map(|battery| Scored {
-            battery,
-            descriptors: battery.descriptors(),
+        .map(|batteries| {
+            batteries
+                .iter()
+                .map(|battery| Scored {
+                    battery,
+                    descriptors: battery.descriptors(),
+                })
+                .collect()
         })
         .collect();
+    let world_of = |entry: usize| {
+        config
+            .worlds()
+            .iter()
+            .position(|w| w.entries.contains(&entry))
+            .unwrap_or(0)
+    };
     let per_run = runs
         .par_iter()
         .map(|unit| {
             let dir = run_dir(root, &unit.id);
-            let rows = run_one(config, unit, &dir, &scored, &progress)
+            let batteries = &scored[world_of(unit.entry)];
+            let rows = run_one(config, unit, &dir, batteries, &progress)
                 .with_context(|| format!("run {}", unit.id))?;
             let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
             progress.set_message(message(done));

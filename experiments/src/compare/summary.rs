@@ -369,6 +369,7 @@ mod tests {
             mean_p: 0.3,
             mean_best_p: 0.7,
             noise_floor: 0.0071,
+            entries: Vec::new(),
         };
         let md = SummaryInput {
             strategies: &strategies,

@@ -7,13 +7,16 @@
 //! many (`afford compare` on one machine today; shards and Ray run the same units).
 
 use super::battery::BatteryConfig;
-use super::config::CompareConfig;
+use super::config::{CompareConfig, Comparison};
 
-/// One scene of a battery: an object at one of its poses.
+/// One scene of a battery: an object at one of its poses, in one of the comparison's worlds.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SceneUnit {
-    /// `<battery>/<object>/<pose>`.
+    /// `<battery>/<object>/<pose>` in the first world, `<battery>@<world>/<object>/<pose>` in
+    /// the others (entries whose overrides change the world).
     pub id: String,
+    /// The index of the scene's world among the comparison's worlds.
+    pub world: usize,
     /// Catalogue name of the object.
     pub object: String,
     /// The pose's index among the object's `poses`.
@@ -34,19 +37,31 @@ pub struct RunUnit {
 /// Every unit of a resolved comparison, in a fixed order.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Units {
-    /// The batteries' scenes, battery by battery in configuration order, then object by
-    /// object, pose by pose.
+    /// The batteries' scenes, world by world, battery by battery in configuration order, then
+    /// object by object, pose by pose.
     pub scenes: Vec<SceneUnit>,
     /// The runs, entry by entry in configuration order, seed by seed.
     pub runs: Vec<RunUnit>,
 }
 
 impl Units {
-    /// The units of `config`.
-    pub fn of(config: &CompareConfig) -> Self {
+    /// The units of `comparison`.
+    pub fn of(comparison: &Comparison) -> Self {
+        let scenes = (0..comparison.worlds().len())
+            .flat_map(|world| {
+                comparison.battery.iter().flat_map(move |battery| {
+                    scene_units(battery).into_iter().map(move |mut unit| {
+                        if world > 0 {
+                            unit.id = unit.id.replacen('/', &format!("@{world}/"), 1);
+                        }
+                        SceneUnit { world, ..unit }
+                    })
+                })
+            })
+            .collect();
         Self {
-            scenes: config.battery.iter().flat_map(scene_units).collect(),
-            runs: run_units(config),
+            scenes,
+            runs: run_units(comparison),
         }
     }
 }
@@ -65,6 +80,7 @@ pub fn scene_units(config: &BatteryConfig) -> Vec<SceneUnit> {
         .flat_map(|object| {
             (0..config.poses).map(move |pose| SceneUnit {
                 id: format!("{battery}/{object}/{pose}"),
+                world: 0,
                 object: object.clone(),
                 pose,
             })
@@ -92,6 +108,7 @@ pub fn run_units(config: &CompareConfig) -> Vec<RunUnit> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::compare::config::StrategyEntry;
 
     #[test]
     fn units_have_stable_ids_from_the_config() {
@@ -104,7 +121,7 @@ mod tests {
         config.battery[0].poses = 2;
         config.battery[1].objects = vec!["mug".into()];
         config.battery[1].poses = 1;
-        let units = Units::of(&config);
+        let units = Units::of(&Comparison::new(config.clone()).unwrap());
         let ids: Vec<&str> = units.scenes.iter().map(|s| s.id.as_str()).collect();
         assert_eq!(
             ids,
@@ -126,5 +143,16 @@ mod tests {
             ("random__4", 0, 4)
         );
         assert_eq!(units.runs[2].id, "greedy__3");
+        // An entry in another world adds that world's scenes under ids of their own.
+        let mut wide = StrategyEntry::named("random-wide");
+        wide.kind = Some("random".into());
+        wide.explore = Some(toml::from_str("env.hand.opening = 0.16").unwrap());
+        config.strategies.push(wide);
+        let units = Units::of(&Comparison::new(config).unwrap());
+        assert_eq!(units.scenes.len(), 10);
+        assert_eq!(
+            (units.scenes[5].id.as_str(), units.scenes[5].world),
+            ("novel@1/ball/0", 1)
+        );
     }
 }

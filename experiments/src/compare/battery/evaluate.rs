@@ -36,6 +36,10 @@ pub struct BatterySummary {
     /// Mean variance (squared standard error) of the truth estimates: the part of
     /// `eval/<battery>/mse` that no model can remove.
     pub noise_floor: f64,
+    /// The entries scored on this battery, when a comparison builds it in more than one world
+    /// (entries whose overrides change the hand, noise, camera or channels); empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub entries: Vec<String>,
 }
 
 /// The metrics of one model on the battery.
@@ -185,6 +189,7 @@ impl Battery {
             mean_p: candidates.iter().map(|c| c.p).sum::<f64>() / n,
             mean_best_p: best / self.scenes.len() as f64,
             noise_floor: candidates.iter().map(|c| c.stderr * c.stderr).sum::<f64>() / n,
+            entries: Vec::new(),
         }
     }
 }

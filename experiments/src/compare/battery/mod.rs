@@ -145,7 +145,7 @@ pub fn one_or_many<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<BatteryConfig>
 
 /// Everything that determines a battery: its own settings, the world's settings (with the
 /// battery's objects) and the agent's candidate rule.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BatterySpec {
     /// The afford version: a new version may simulate differently.
     pub afford_version: String,
