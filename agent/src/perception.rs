@@ -130,6 +130,30 @@ impl FeatureParams {
             .collect()
     }
 
+    /// The channel names a model file records: none for the default (saturation alone), so
+    /// a default model's file stays as it was before channels existed.
+    pub fn recorded(&self) -> Vec<String> {
+        if self.is_default() {
+            return Vec::new();
+        }
+        self.channels.iter().map(|c| c.name().to_string()).collect()
+    }
+
+    /// The channels a model file recorded (see [`FeatureParams::recorded`]; none: saturation
+    /// alone), checked.
+    pub fn from_recorded(names: &[String]) -> Result<Self> {
+        if names.is_empty() {
+            return Ok(Self::default());
+        }
+        let channels = names
+            .iter()
+            .map(|name| Channel::from_name(name))
+            .collect::<Result<Vec<_>>>()?;
+        let params = Self { channels };
+        params.check()?;
+        Ok(params)
+    }
+
     /// What is wrong with the list, if anything: no channel, or one channel twice.
     pub fn problem(&self) -> Option<String> {
         if self.channels.is_empty() {

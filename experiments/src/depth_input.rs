@@ -2,11 +2,31 @@
 //! (float32 `.npy` of shape (H, W), metres along the optical axis, and the camera's JSON), for
 //! the descriptor channels that need depth (`afford features`, `afford map`).
 
+use afford_agent::{Channel, FeatureParams};
 use afford_env::Camera;
 use anyhow::{Result, anyhow, bail};
 use std::path::Path;
 
 use crate::npy;
+
+/// The depth image and camera that `features` need for a `width × height` image: read from
+/// `depth` and `camera` when the channels include depth (refused, naming `needed_by`, when
+/// either file is not given), `None` otherwise.
+pub fn for_channels(
+    features: &FeatureParams,
+    depth: Option<&Path>,
+    camera: Option<&Path>,
+    (width, height): (usize, usize),
+    needed_by: &str,
+) -> Result<Option<(Vec<f32>, Camera)>> {
+    if !features.channels.contains(&Channel::Depth) {
+        return Ok(None);
+    }
+    let (Some(depth), Some(camera)) = (depth, camera) else {
+        bail!("{needed_by}: the depth channel needs --depth D.npy and --camera C.json");
+    };
+    read(depth, camera, width, height).map(Some)
+}
 
 /// The depth image at `depth` and the camera at `camera`, checked against a `width × height`
 /// image: the depth's shape and the camera's size must both be the image's.

@@ -266,7 +266,11 @@ fn write_results<W: World>(folder: &RunFolder, explorer: &Explorer<W>) -> Result
     let metrics = metrics_csv(explorer);
     write_atomic(&folder.path(TRAIN_FILE), train.as_bytes())?;
     write_atomic(&folder.path(METRICS_FILE), metrics.as_bytes())?;
-    write_json_atomic(&folder.path(MODEL_FILE), explorer.model())
+    let channels = explorer.config().features.recorded();
+    write_json_atomic(
+        &folder.path(MODEL_FILE),
+        &explorer.model().clone().with_channels(channels),
+    )
 }
 
 /// The long metrics table `trials,metric,value`, one group of rows per trial count.

@@ -151,3 +151,61 @@ fn bad_channel_input_is_refused_cleanly() {
     );
     assert!(!folder.exists());
 }
+
+#[test]
+fn a_depth_model_records_its_channels_and_maps_with_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rgb, depth, camera) = render(dir.path());
+    let config = write_file(
+        dir.path(),
+        "e.toml",
+        "[strategy]\nname = \"random\"\n[features]\nchannels = [\"saturation\", \"depth\"]\n",
+    );
+    let run = dir.path().join("run");
+    afford_ok(&[
+        "explore",
+        "--config",
+        arg(&config),
+        "--trials",
+        "3",
+        "--quiet",
+        "--out",
+        arg(&run),
+    ]);
+    let model_file = run.join("model.json");
+    let model: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model_file).unwrap()).unwrap();
+    assert_eq!(
+        model["channels"],
+        serde_json::json!(["saturation", "depth"])
+    );
+
+    let maps = dir.path().join("maps");
+    let map = [
+        "map",
+        "--model",
+        arg(&model_file),
+        "--image",
+        arg(&rgb),
+        "--out",
+        arg(&maps),
+    ];
+    refused(&map, &["model.json", "depth", "--depth", "--camera"]);
+    assert!(!maps.exists());
+    let with_depth = ["--depth", arg(&depth), "--camera", arg(&camera)];
+    afford_ok(&[&map[..], &with_depth[..]].concat());
+    let (shape, _) = npy::read(&maps.join("probability.npy")).unwrap();
+    assert_eq!(shape, [120, 160]);
+
+    // Scored on saturation batteries, the model is refused by its channels, before any build.
+    refused(
+        &[
+            "eval",
+            "--model",
+            arg(&model_file),
+            "--cache",
+            arg(dir.path()),
+        ],
+        &["model.json", "channels saturation,depth", "saturation"],
+    );
+}

@@ -45,6 +45,9 @@ pub struct SmoothedBeta {
     centre: Vec<f64>,
     /// The training points centred and scaled by the roots, over the active features.
     points: ScaledPoints,
+    /// The names of the descriptor channels the features come from, in order; empty when not
+    /// recorded (the saturation channel alone). A label the learner keeps and does not read.
+    channels: Vec<String>,
 }
 
 /// The serialised form of [`SmoothedBeta`].
@@ -56,6 +59,8 @@ struct ModelFile {
     weights: Vec<f64>,
     standardizer: Option<Standardizer>,
     data: Dataset,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    channels: Vec<String>,
 }
 
 impl From<SmoothedBeta> for ModelFile {
@@ -66,6 +71,7 @@ impl From<SmoothedBeta> for ModelFile {
             weights: model.weights,
             standardizer: model.standardizer,
             data: model.data,
+            channels: model.channels,
         }
     }
 }
@@ -80,7 +86,10 @@ impl TryFrom<ModelFile> for SmoothedBeta {
                 problem: format!("expected \"{MODEL_FORMAT}\", found \"{}\"", file.format),
             });
         }
-        Self::new(file.data, file.weights, file.prior, file.standardizer)
+        Ok(
+            Self::new(file.data, file.weights, file.prior, file.standardizer)?
+                .with_channels(file.channels),
+        )
     }
 }
 
@@ -124,6 +133,7 @@ impl SmoothedBeta {
             active,
             roots,
             centre,
+            channels: Vec::new(),
         };
         let mut z = vec![0.0; model.active.len()];
         for i in 0..model.n() {
@@ -264,6 +274,18 @@ impl SmoothedBeta {
     /// The kernel weights (z-score units when standardised).
     pub fn weights(&self) -> &[f64] {
         &self.weights
+    }
+
+    /// The same model labelled with the descriptor channels its features come from
+    /// (`model.json` records them; empty: the saturation channel alone).
+    pub fn with_channels(mut self, channels: Vec<String>) -> Self {
+        self.channels = channels;
+        self
+    }
+
+    /// The descriptor channels recorded with the model (empty when none were).
+    pub fn channels(&self) -> &[String] {
+        &self.channels
     }
 
     /// The prior.

@@ -96,6 +96,40 @@ fn map_round_trip_on_a_synthetic_image() {
             .collect();
         assert!(values.iter().all(|v| (0.0..=1.0).contains(v)), "{name}");
     }
+
+    // Two models side by side: one panel each, the maps stacked, one summary per model.
+    let both = dir.path().join("both");
+    let run = afford_ok(&[
+        "map",
+        "--model",
+        model_path.to_str().unwrap(),
+        "--model",
+        model_path.to_str().unwrap(),
+        "--label",
+        "left",
+        "--label",
+        "right",
+        "--image",
+        image_path.to_str().unwrap(),
+        "--out",
+        both.to_str().unwrap(),
+    ]);
+    let summaries: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(summaries[1]["best_pixel"], summary["best_pixel"]);
+    let (one, two) = (
+        decode_png(&out.join("probability.png")),
+        decode_png(&both.join("probability.png")),
+    );
+    assert!(
+        two.width() > one.width() * 3 / 2,
+        "{} vs {}",
+        two.width(),
+        one.width()
+    );
+    let stacked = std::fs::read(both.join("probability.npy")).unwrap();
+    let single = std::fs::read(out.join("probability.npy")).unwrap();
+    let body = |b: &[u8]| b[10 + usize::from(u16::from_le_bytes([b[8], b[9]]))..].to_vec();
+    assert_eq!(body(&stacked), [body(&single), body(&single)].concat());
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! `afford features`: the 151-filter bank on the command line (list, maps, descriptors, pictures),
 //! on the saturation and depth channels of the agent's perception.
 
-use afford_agent::{Channel, DepthImage, FeatureParams, Perception};
+use afford_agent::{DepthImage, FeatureParams, Perception};
 use afford_learner::features::{FilterBank, feature_names};
 use anyhow::{Context, Result, bail};
 use plotters::prelude::*;
@@ -72,14 +72,13 @@ pub fn run(args: Args) -> Result<()> {
     let (rgb, width, height) = load_rgb(image_path)?;
     let perception = Perception::new(width as u32, height as u32, &features)
         .with_context(|| format!("{}", image_path.display()))?;
-    let depth = if features.channels.contains(&Channel::Depth) {
-        let (Some(depth), Some(camera)) = (&args.depth, &args.camera) else {
-            bail!("--channels: the depth channel needs --depth D.npy and --camera C.json");
-        };
-        Some(crate::depth_input::read(depth, camera, width, height)?)
-    } else {
-        None
-    };
+    let depth = crate::depth_input::for_channels(
+        &features,
+        args.depth.as_deref(),
+        args.camera.as_deref(),
+        (width, height),
+        "--channels",
+    )?;
     let depth_image = depth
         .as_ref()
         .map(|(depth, camera)| DepthImage { depth, camera });

@@ -13,14 +13,15 @@
 //! `afford eval` scores a model with [`Battery::score`], the function a comparison records its
 //! checkpoints with, so a run's `model.json` gives that run's last checkpoint exactly.
 
+use afford_agent::FeatureParams;
 use afford_learner::SmoothedBeta;
 use anyhow::{Context, Result, bail, ensure};
 use serde::Serialize;
 use serde::ser::SerializeMap;
 use std::path::{Path, PathBuf};
 
-use super::battery::Battery;
 use super::battery::evaluate::check_feature_count;
+use super::battery::{Battery, BatterySpec};
 use super::config::CompareConfig;
 use super::runner::obtain_battery;
 use crate::io::write_atomic;
@@ -159,6 +160,7 @@ pub fn eval(
     let specs = config.battery_specs();
     // Before any battery is built: a model that fits none is refused at once.
     for spec in &specs {
+        check_channels(model, spec).with_context(|| model_file.display().to_string())?;
         check_feature_count(model, &spec.battery.name, spec.features.num_features())
             .with_context(|| model_file.display().to_string())?;
     }
@@ -168,6 +170,31 @@ pub fn eval(
         values.extend(battery.score(model, &battery.descriptors())?);
     }
     Ok(Metrics(values))
+}
+
+/// Refuses a model whose file records descriptor channels other than the battery's (a model
+/// that records none is checked by its feature count alone).
+fn check_channels(model: &SmoothedBeta, spec: &BatterySpec) -> Result<()> {
+    if model.channels().is_empty() {
+        return Ok(());
+    }
+    let recorded = FeatureParams::from_recorded(model.channels())?;
+    if recorded != spec.features {
+        let list = |f: &FeatureParams| {
+            f.channels
+                .iter()
+                .map(|c| c.name())
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        bail!(
+            "the model's descriptors are of channels {}, the battery {}'s of {}",
+            list(&recorded),
+            spec.battery.name,
+            list(&spec.features)
+        );
+    }
+    Ok(())
 }
 
 #[cfg(test)]

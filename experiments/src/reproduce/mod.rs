@@ -307,7 +307,7 @@ pub fn fit_weights(
     let fit = params.fit(&data)?;
     let names = config.features.feature_names();
     let report = fit_report(&fit, &names, data.n(), start.elapsed().as_secs_f64());
-    Ok((fit.model, report))
+    Ok((fit.model.with_channels(config.features.recorded()), report))
 }
 
 /// The report of a fit: active features by name, starts, overlap of their active sets.
