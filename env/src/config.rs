@@ -4,10 +4,12 @@
 //! [`ValidEnvConfig`], the only form the world is built from and passes inward.
 
 use std::ops::Deref;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::catalogue::{TRAIN_OBJECTS, find_object};
+use crate::catalogue::{Catalogue, TRAIN_OBJECTS};
 use crate::error::EnvError;
 
 /// Everything that shapes the world and the grasp trial. Every field has a documented default
@@ -15,6 +17,13 @@ use crate::error::EnvError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnvConfig {
+    /// A catalogue file laid over the built-in catalogue (objects added, or built-in ones
+    /// replaced by name; see [`Catalogue::resolve`]); none by default. A relative path is
+    /// relative to the file that names it once [`EnvConfig::resolve_paths`] has run, and to
+    /// the working folder before. Not written out when absent, so a default configuration
+    /// reads as before catalogues were files.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub catalogue: Option<PathBuf>,
     /// Catalogue names the scenes are drawn from, uniformly (default: the 6 training objects).
     pub objects: Vec<String>,
     /// Standard deviation of the control noise, metres, Gaussian on the table plane and
@@ -44,6 +53,7 @@ pub struct EnvConfig {
 impl Default for EnvConfig {
     fn default() -> Self {
         Self {
+            catalogue: None,
             objects: TRAIN_OBJECTS.iter().map(|s| s.to_string()).collect(),
             noise: 0.01,
             hand: HandConfig::default(),
@@ -172,37 +182,69 @@ fn require(field: &str, value: f64, ok: bool, problem: &str) -> Result<(), EnvEr
     }
 }
 
-/// An [`EnvConfig`] whose every value has passed [`EnvConfig::check`]; only
-/// [`EnvConfig::validate`] makes one. Reads as the configuration it holds.
+/// An [`EnvConfig`] whose every value has passed [`EnvConfig::check`], with the catalogue it
+/// names resolved; only [`EnvConfig::validate`] makes one. Reads as the configuration it holds.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ValidEnvConfig(EnvConfig);
+pub struct ValidEnvConfig {
+    config: EnvConfig,
+    catalogue: Arc<Catalogue>,
+}
 
 impl Deref for ValidEnvConfig {
     type Target = EnvConfig;
 
     fn deref(&self) -> &EnvConfig {
-        &self.0
+        &self.config
     }
 }
 
 impl ValidEnvConfig {
     /// The configuration, to change and validate again.
     pub fn into_inner(self) -> EnvConfig {
-        self.0
+        self.config
+    }
+
+    /// The catalogue in use: the built-in one, or with the configuration's file laid over it.
+    pub fn catalogue(&self) -> &Arc<Catalogue> {
+        &self.catalogue
     }
 }
 
 impl EnvConfig {
-    /// This configuration, checked ([`EnvConfig::check`]).
+    /// This configuration, checked ([`EnvConfig::check`]), with its catalogue resolved.
     pub fn validate(self) -> Result<ValidEnvConfig, EnvError> {
-        self.check()?;
-        Ok(ValidEnvConfig(self))
+        let catalogue = self.checked_catalogue()?;
+        Ok(ValidEnvConfig {
+            config: self,
+            catalogue,
+        })
     }
 
-    /// Checks every value: known object names, non-negative noise, positive sizes and forces,
-    /// the trial timing limits of the design (dt at most 1/120 s, lift speed at most 0.3 m/s,
-    /// hold at least 0.5 s).
+    /// Makes a relative `catalogue` path relative to `base_dir`, the folder of the file this
+    /// configuration was read from.
+    pub fn resolve_paths(&mut self, base_dir: &Path) {
+        if let Some(path) = &mut self.catalogue
+            && path.is_relative()
+        {
+            *path = base_dir.join(&*path);
+        }
+    }
+
+    /// Checks every value: the catalogue file, known object names, non-negative noise, positive
+    /// sizes and forces, the trial timing limits of the design (dt at most 1/120 s, lift speed
+    /// at most 0.3 m/s, hold at least 0.5 s).
     pub fn check(&self) -> Result<(), EnvError> {
+        self.checked_catalogue().map(drop)
+    }
+
+    /// The catalogue in use, once every value has been checked against it.
+    fn checked_catalogue(&self) -> Result<Arc<Catalogue>, EnvError> {
+        let catalogue = Catalogue::resolve(self.catalogue.as_deref())?;
+        self.check_values(&catalogue)?;
+        Ok(catalogue)
+    }
+
+    fn check_values(&self, catalogue: &Catalogue) -> Result<(), EnvError> {
         if self.objects.is_empty() {
             return Err(EnvError::config(
                 "objects",
@@ -211,7 +253,7 @@ impl EnvConfig {
             ));
         }
         for name in &self.objects {
-            find_object(name)?;
+            catalogue.find(name)?;
         }
         require(
             "noise",

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::action::Action;
-use crate::catalogue::{ObjectSpec, catalogue, find_object};
+use crate::catalogue::ObjectSpec;
 use crate::config::{EnvConfig, ValidEnvConfig};
 use crate::error::EnvError;
 use crate::frames::FrameRecorder;
@@ -92,17 +92,19 @@ pub struct GraspEnv {
 }
 
 impl GraspEnv {
-    /// A world drawing its scenes from `config.objects` (catalogue names), reset with seed 0.
+    /// A world drawing its scenes from `config.objects` (names in the configuration's
+    /// catalogue), reset with seed 0.
     pub fn new(config: EnvConfig) -> Result<Self, EnvError> {
         Self::from_valid_config(config.validate()?)
     }
 
     /// [`GraspEnv::new`] for a configuration checked already.
     pub fn from_valid_config(config: ValidEnvConfig) -> Result<Self, EnvError> {
+        let catalogue = config.catalogue();
         let specs = config
             .objects
             .iter()
-            .map(|name| find_object(name).cloned())
+            .map(|name| catalogue.find(name).cloned())
             .collect::<Result<Vec<_>, _>>()?;
         Self::build(config, specs)
     }
@@ -117,14 +119,10 @@ impl GraspEnv {
         if specs.is_empty() {
             return Err(EnvError::InvalidArgument("no objects given".into()));
         }
-        let known = catalogue()?;
         let objects = specs
             .into_iter()
             .map(|spec| {
-                let id = known
-                    .iter()
-                    .position(|o| o.name == spec.name)
-                    .map_or(255, |i| i as u8 + 1);
+                let id = config.catalogue().mask_label(&spec.name);
                 PreparedObject::new(spec, id)
             })
             .collect::<Vec<_>>();

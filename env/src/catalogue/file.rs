@@ -1,16 +1,30 @@
-//! The catalogue file format (TOML, documented in `README.md` beside this module) and its
-//! loader: typed entries that refuse unknown keys, checked and turned into [`ObjectSpec`]s.
+//! The catalogue file formats (documented in `README.md` beside this module) and their loader:
+//! typed entries that refuse unknown keys, checked and turned into [`ObjectSpec`]s.
 //!
-//! The file is written for people, so it differs from the in-memory (and JSON) form where a
-//! person is helped: rotations in degrees, stripe axes as letters, a cuboid's `half_extents`,
-//! and defaults for what most parts and objects share. Conversions are exact: the object's
-//! `size` is computed from its parts as before, and degrees become radians by `to_radians`.
+//! The TOML file is written for people, so it differs from the in-memory form where a person is
+//! helped: rotations in degrees, stripe axes as letters, a cuboid's `half_extents`, and defaults
+//! for what most parts and objects share. The JSON file is the in-memory form itself, as
+//! `afford objects --json` prints it, so that output reads back exactly (no degree round trip).
+//! Both are checked by one function, and the object's `size` is always computed from its parts.
 
+use std::path::Path;
+
+use rapier3d::prelude::SharedShape;
 use serde::Deserialize;
 
 use super::shapes::{Geometry, Part, Pattern};
 use super::{ObjectSet, ObjectSpec, Rest, bounding_size};
 use crate::error::EnvError;
+use crate::math::Vec3;
+
+/// How a catalogue file is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Format {
+    /// `[[object]]` tables, documented in `README.md`.
+    Toml,
+    /// An array of objects in the form `afford objects --json` prints.
+    Json,
+}
 
 /// A whole catalogue file: its objects, in order.
 #[derive(Debug, Deserialize)]
@@ -91,24 +105,57 @@ fn unit_weight() -> f64 {
     1.0
 }
 
-/// The objects of the catalogue file `text`; `origin` names the file in errors.
-pub(super) fn parse(origin: &str, text: &str) -> Result<Vec<ObjectSpec>, EnvError> {
+/// The objects of the catalogue file `origin` whose text is `text`. `origin` names the file in
+/// errors, and its folder is where relative paths inside the file are resolved.
+pub(super) fn parse(
+    origin: &Path,
+    text: &str,
+    format: Format,
+) -> Result<Vec<ObjectSpec>, EnvError> {
     let error = |problem: String| EnvError::InvalidCatalogue {
-        origin: origin.to_string(),
+        origin: origin.display().to_string(),
         problem,
     };
-    let file: CatalogueFile = toml::from_str(text).map_err(|e| error(e.to_string()))?;
-    let mut objects: Vec<ObjectSpec> = Vec::with_capacity(file.objects.len());
-    for entry in file.objects {
-        if objects.iter().any(|o| o.name == entry.name) {
-            return Err(error(format!("object `{}` is defined twice", entry.name)));
+    let objects: Vec<ObjectSpec> = match format {
+        Format::Toml => {
+            let file: CatalogueFile = toml::from_str(text).map_err(|e| {
+                let message = e.message().trim().to_string();
+                error(match e.span() {
+                    Some(span) => {
+                        let (line, column) = line_column(text, span.start);
+                        format!("line {line}, column {column}: {message}")
+                    }
+                    None => message,
+                })
+            })?;
+            file.objects
+                .into_iter()
+                .map(ObjectEntry::into_spec)
+                .collect()
         }
-        objects.push(entry.into_spec().map_err(error)?);
+        // serde_json's message ends with the line and column.
+        Format::Json => serde_json::from_str(text).map_err(|e| error(e.to_string()))?,
+    };
+    for (i, spec) in objects.iter().enumerate() {
+        if objects[..i].iter().any(|o| o.name == spec.name) {
+            return Err(error(format!("object `{}` is defined twice", spec.name)));
+        }
     }
     if objects.is_empty() {
-        return Err(error("no [[object]] in the file".into()));
+        return Err(error("the file holds no object".into()));
     }
-    Ok(objects)
+    objects
+        .into_iter()
+        .map(|spec| checked(spec).map_err(error))
+        .collect()
+}
+
+/// The 1-based line and column of byte `offset` of `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+    (line, column)
 }
 
 /// `Err` naming `object`'s `key` unless `value` is finite and `ok` holds.
@@ -120,44 +167,156 @@ fn require(object: &str, key: &str, value: f64, ok: bool, problem: &str) -> Resu
     }
 }
 
+/// `Err` naming `object`'s `key` unless every component of `values` is finite.
+fn require_finite(object: &str, key: &str, values: &[f64]) -> Result<(), String> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(format!("object `{object}`: {key} = {v}: must be finite")),
+        None => Ok(()),
+    }
+}
+
 /// Degrees to radians, per component.
 fn radians(degrees: [f64; 3]) -> [f64; 3] {
     degrees.map(f64::to_radians)
 }
 
-impl ObjectEntry {
-    fn into_spec(self) -> Result<ObjectSpec, String> {
-        let name = self.name;
-        require(&name, "mass", self.mass, self.mass > 0.0, "must be > 0 kg")?;
+/// `spec` with its values checked and its `size` computed from its parts.
+fn checked(mut spec: ObjectSpec) -> Result<ObjectSpec, String> {
+    let name = spec.name.as_str();
+    if name.is_empty() {
+        return Err("an object's name = \"\": must not be empty".into());
+    }
+    require(name, "mass", spec.mass, spec.mass > 0.0, "must be > 0 kg")?;
+    require(
+        name,
+        "friction",
+        spec.friction,
+        spec.friction >= 0.0,
+        "must be >= 0",
+    )?;
+    require(
+        name,
+        "restitution",
+        spec.restitution,
+        (0.0..=1.0).contains(&spec.restitution),
+        "must be in [0, 1]",
+    )?;
+    if spec.parts.is_empty() {
+        return Err(format!("object `{name}`: needs at least one part"));
+    }
+    for (i, part) in spec.parts.iter().enumerate() {
+        check_part(name, &format!("part[{i}]"), part)?;
+    }
+    if spec.rests.is_empty() {
+        return Err(format!("object `{name}`: needs at least one rest"));
+    }
+    for rest in &spec.rests {
+        let key = format!("rest `{}`", rest.name);
         require(
-            &name,
-            "friction",
-            self.friction,
-            self.friction >= 0.0,
-            "must be >= 0",
+            name,
+            &format!("{key} weight"),
+            rest.weight,
+            rest.weight > 0.0,
+            "must be > 0",
         )?;
+        require_finite(name, &format!("{key} rotation"), &rest.rotation)?;
+    }
+    spec.size = bounding_size(&spec.parts);
+    Ok(spec)
+}
+
+/// Checks one part of `object`, named `key` in errors: a finite pose, a shape of positive
+/// finite size, a pattern of positive period.
+fn check_part(object: &str, key: &str, part: &Part) -> Result<(), String> {
+    require_finite(object, &format!("{key}.offset"), &part.offset)?;
+    require_finite(object, &format!("{key}.rotation"), &part.rotation)?;
+    let positive = |leaf: &str, value: f64| {
         require(
-            &name,
-            "restitution",
-            self.restitution,
-            (0.0..=1.0).contains(&self.restitution),
-            "must be in [0, 1]",
-        )?;
-        if self.parts.is_empty() {
-            return Err(format!(
-                "object `{name}`: needs at least one [[object.part]]"
-            ));
+            object,
+            &format!("{key}.geometry.{leaf}"),
+            value,
+            value > 0.0,
+            "must be > 0 metres",
+        )
+    };
+    match &part.geometry {
+        Geometry::Cuboid { half } => {
+            for h in half {
+                positive("half_extents", *h)?;
+            }
         }
-        for rest in &self.rests {
+        Geometry::Cylinder {
+            half_height,
+            radius,
+        } => {
+            positive("half_height", *half_height)?;
+            positive("radius", *radius)?;
+        }
+        Geometry::Sphere { radius } => positive("radius", *radius)?,
+        Geometry::Frustum {
+            half_height,
+            bottom_radius,
+            top_radius,
+        } => {
+            positive("half_height", *half_height)?;
+            positive("bottom_radius", *bottom_radius)?;
+            positive("top_radius", *top_radius)?;
+        }
+        Geometry::CutSphere { radius, cut } => {
+            positive("radius", *radius)?;
             require(
-                &name,
-                &format!("rest `{}` weight", rest.name),
-                rest.weight,
-                rest.weight > 0.0,
-                "must be > 0",
+                object,
+                &format!("{key}.geometry.cut"),
+                *cut,
+                *cut >= 0.0 && cut < radius,
+                "must be in [0, radius) metres",
             )?;
         }
-        let parts: Vec<Part> = self.parts.into_iter().map(PartEntry::into_part).collect();
+        Geometry::Hull { points } => {
+            let flat: Vec<f64> = points.iter().flatten().copied().collect();
+            require_finite(object, &format!("{key}.geometry.points"), &flat)?;
+            let points: Vec<Vec3> = points
+                .iter()
+                .map(|p| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32))
+                .collect();
+            let volume = SharedShape::convex_hull(&points).map(|h| h.mass_properties(1.0).mass());
+            if points.len() < 4 || !volume.is_some_and(|v| v > 0.0) {
+                return Err(format!(
+                    "object `{object}`: {key}.geometry.points: needs at least 4 points not all \
+                     in a plane"
+                ));
+            }
+        }
+    }
+    match part.pattern {
+        Pattern::Plain => Ok(()),
+        Pattern::Stripes { axis, period, .. } => {
+            if axis > 2 {
+                return Err(format!(
+                    "object `{object}`: {key}.pattern.axis = {axis}: must be 0, 1 or 2 (x, y, z)"
+                ));
+            }
+            require(
+                object,
+                &format!("{key}.pattern.period"),
+                period,
+                period > 0.0,
+                "must be > 0 metres",
+            )
+        }
+        Pattern::Checks { period, .. } => require(
+            object,
+            &format!("{key}.pattern.period"),
+            period,
+            period > 0.0,
+            "must be > 0 metres",
+        ),
+    }
+}
+
+impl ObjectEntry {
+    /// The object this entry describes, with the documented defaults; [`checked`] checks it.
+    fn into_spec(self) -> ObjectSpec {
         let rests = if self.rests.is_empty() {
             vec![Rest {
                 name: "upright".into(),
@@ -174,17 +333,17 @@ impl ObjectEntry {
                 })
                 .collect()
         };
-        Ok(ObjectSpec {
-            size: bounding_size(&parts),
-            name,
+        ObjectSpec {
+            size: [0.0; 3],
+            name: self.name,
             set: self.set,
             material: self.material,
             mass: self.mass,
             friction: self.friction,
             restitution: self.restitution,
-            parts,
+            parts: self.parts.into_iter().map(PartEntry::into_part).collect(),
             rests,
-        })
+        }
     }
 }
 
@@ -233,7 +392,7 @@ colour = [240, 120, 20]
 
     #[test]
     fn a_minimal_object_gets_the_documented_defaults() {
-        let objects = parse("ball.toml", BALL).unwrap();
+        let objects = parse(Path::new("ball.toml"), BALL, Format::Toml).unwrap();
         let ball = &objects[0];
         assert_eq!(ball.rests.len(), 1);
         assert_eq!(ball.rests[0].name, "upright");
@@ -260,7 +419,7 @@ colour = [240, 120, 20]
             String::new(),
         ];
         for text in bad {
-            match parse("user.toml", &text) {
+            match parse(Path::new("user.toml"), &text, Format::Toml) {
                 Err(EnvError::InvalidCatalogue { origin, .. }) => assert_eq!(origin, "user.toml"),
                 other => panic!("{text}: expected an error, got {other:?}"),
             }

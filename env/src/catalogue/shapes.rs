@@ -54,8 +54,8 @@ pub enum Geometry {
 }
 
 /// A printed pattern on a part: a second colour laid over the base colour.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case", tag = "kind")]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind", deny_unknown_fields)]
 pub enum Pattern {
     /// Only the base colour.
     Plain,
@@ -103,7 +103,8 @@ impl Pattern {
 }
 
 /// One rigid part of an object.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Part {
     /// The shape.
     pub geometry: Geometry,
