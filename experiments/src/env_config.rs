@@ -1,5 +1,7 @@
 //! The world's configuration for the CLI: `ENV.toml` (unknown keys refused with file, line and
-//! key) plus the command-line overrides shared by `render`, `grasp` and `truth`.
+//! key; its `catalogue` path relative to it) plus the command-line overrides shared by
+//! `render`, `grasp` and `truth`, and the `--catalogue` option of every command that builds a
+//! world.
 
 use std::path::{Path, PathBuf};
 
@@ -8,20 +10,45 @@ use anyhow::{Context, Result, anyhow, bail};
 
 use crate::toml_config::load_toml;
 
-/// Reads `ENV.toml` at `path` into an [`EnvConfig`] (missing keys take their defaults) and
-/// checks its values; errors name the file.
+/// Reads `ENV.toml` at `path` into an [`EnvConfig`] (missing keys take their defaults, a
+/// relative `catalogue` is relative to the file) and checks its values; errors name the file.
 pub fn load_env_config(path: &Path) -> Result<EnvConfig> {
-    let config: EnvConfig = load_toml(path)?;
+    let mut config: EnvConfig = load_toml(path)?;
+    config.resolve_paths(base_dir(path));
     config
         .check()
         .map_err(|e| anyhow!("{}: {e}", path.display()))?;
     Ok(config)
 }
 
+/// The folder relative paths in the config file at `path` are relative to.
+pub fn base_dir(path: &Path) -> &Path {
+    path.parent().unwrap_or(Path::new(""))
+}
+
+/// The `--catalogue` option of every command that builds a world.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct CatalogueArg {
+    /// A catalogue file (TOML or JSON, see env/src/catalogue/README.md) laid over the built-in
+    /// catalogue: its objects are added, or replace built-in ones of the same name. Overrides
+    /// a config file's `catalogue`.
+    #[arg(long, value_name = "FILE")]
+    pub catalogue: Option<PathBuf>,
+}
+
+impl CatalogueArg {
+    /// `config` with this option's catalogue, when given, in place of its own.
+    pub fn apply(&self, config: &mut EnvConfig) {
+        if let Some(path) = &self.catalogue {
+            config.catalogue = Some(path.clone());
+        }
+    }
+}
+
 /// The scene options shared by `render`, `grasp` and `truth`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SceneArgs {
-    /// Catalogue name of the object (see `afford objects`).
+    /// Name of the object in the catalogue in use (see `afford objects`).
     #[arg(long)]
     pub object: String,
     /// Scene seed: fixes the pose, the light and camera jitter, and the grasp's control noise.
@@ -33,6 +60,9 @@ pub struct SceneArgs {
     /// The world's configuration file.
     #[arg(long, value_name = "ENV.toml")]
     pub config: Option<PathBuf>,
+    /// The catalogue file (`--catalogue`).
+    #[command(flatten)]
+    pub catalogue: CatalogueArg,
 }
 
 impl SceneArgs {
@@ -42,6 +72,7 @@ impl SceneArgs {
             Some(path) => load_env_config(path)?,
             None => EnvConfig::default(),
         };
+        self.catalogue.apply(&mut config);
         config.objects = vec![self.object.clone()];
         if let Some(size) = &self.size {
             let (w, h) = parse_size(size)?;

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 
 use crate::compare::config::{DEFAULT_TOML, Overrides, resolve};
 use crate::compare::runner::{self, Options};
+use crate::env_config::CatalogueArg;
 use crate::io::print_text;
 use crate::run_folder::timestamp;
 
@@ -32,6 +33,8 @@ pub struct Args {
     /// Trials per run.
     #[arg(long, value_name = "T", allow_negative_numbers = true)]
     trials: Option<i64>,
+    #[command(flatten)]
+    catalogue: CatalogueArg,
     /// Worker threads (default: the number of cores). Results do not depend on it.
     #[arg(long, value_name = "J", allow_negative_numbers = true)]
     jobs: Option<i64>,
@@ -57,6 +60,7 @@ pub fn run(args: Args) -> Result<()> {
         base_seed: args.base_seed,
         trials: args.trials,
         strategies: args.strategies.clone(),
+        catalogue: args.catalogue.catalogue.clone(),
     };
     let (config, origin) = resolve(args.config.as_deref(), &overrides)?;
     if args.print_config {

@@ -4,8 +4,9 @@ use anyhow::{Result, bail};
 use std::path::PathBuf;
 
 use afford_agent::{ExplorerConfig, StrategySpec, ValidExplorerConfig};
-use afford_env::{TEST_OBJECTS, TRAIN_OBJECTS, catalogue};
+use afford_env::{Catalogue, ObjectSet};
 
+use crate::env_config::{CatalogueArg, base_dir};
 use crate::explore_run;
 use crate::io::print_json;
 use crate::toml_config::load_toml;
@@ -23,9 +24,12 @@ pub struct Args {
     /// Run seed (default 0): the same seed shows every strategy the same scenes.
     #[arg(long)]
     seed: Option<u64>,
-    /// Objects of the scenes: `train`, `test`, or catalogue names separated by commas.
+    /// Objects of the scenes: `train` or `test` (the catalogue's objects of that set), or
+    /// names in the catalogue in use separated by commas.
     #[arg(long)]
     objects: Option<String>,
+    #[command(flatten)]
+    catalogue: CatalogueArg,
     /// κ of `ucb` (default 2).
     #[arg(long)]
     kappa: Option<f64>,
@@ -87,7 +91,11 @@ pub fn run(args: Args) -> Result<()> {
 /// The full configuration: the config file (or the defaults), then every flag given.
 fn resolve(args: &Args) -> Result<ValidExplorerConfig> {
     let mut config = match (&args.config, &args.strategy) {
-        (Some(path), _) => load_toml::<ExplorerConfig>(path)?,
+        (Some(path), _) => {
+            let mut config = load_toml::<ExplorerConfig>(path)?;
+            config.env.resolve_paths(base_dir(path));
+            config
+        }
         (None, Some(name)) => ExplorerConfig::new(StrategySpec::from_name(name)?),
         (None, None) => bail!(
             "--strategy is required (one of {})",
@@ -118,8 +126,10 @@ fn resolve(args: &Args) -> Result<ValidExplorerConfig> {
     if let Some(seed) = args.seed {
         config.seed = seed;
     }
+    args.catalogue.apply(&mut config.env);
     if let Some(objects) = &args.objects {
-        config.env.objects = parse_objects(objects)?;
+        let catalogue = Catalogue::resolve(config.env.catalogue.as_deref())?;
+        config.env.objects = parse_objects(objects, &catalogue)?;
     }
     if let Some(noise) = args.noise {
         config.env.noise = noise;
@@ -135,17 +145,29 @@ fn resolve(args: &Args) -> Result<ValidExplorerConfig> {
     Ok(config.validate()?)
 }
 
-/// `train`, `test`, or a comma-separated list of catalogue names.
-pub fn parse_objects(spec: &str) -> Result<Vec<String>> {
+/// `train`, `test` (the objects of that set, in catalogue order), or a comma-separated list of
+/// names in `catalogue`.
+pub fn parse_objects(spec: &str, catalogue: &Catalogue) -> Result<Vec<String>> {
+    let of_set = |set: ObjectSet| {
+        catalogue
+            .objects()
+            .iter()
+            .filter(|o| o.set == set)
+            .map(|o| o.name.clone())
+            .collect()
+    };
     let names: Vec<String> = match spec {
-        "train" => TRAIN_OBJECTS.iter().map(|s| s.to_string()).collect(),
-        "test" => TEST_OBJECTS.iter().map(|s| s.to_string()).collect(),
+        "train" => of_set(ObjectSet::Train),
+        "test" => of_set(ObjectSet::Test),
         list => list.split(',').map(|s| s.trim().to_string()).collect(),
     };
-    let objects = catalogue()?;
     for name in &names {
-        if !objects.iter().any(|o| &o.name == name) {
-            let known: Vec<&str> = objects.iter().map(|o| o.name.as_str()).collect();
+        if catalogue.find(name).is_err() {
+            let known: Vec<&str> = catalogue
+                .objects()
+                .iter()
+                .map(|o| o.name.as_str())
+                .collect();
             bail!(
                 "unknown object '{name}'; known objects: train, test, {}",
                 known.join(", ")

@@ -1,23 +1,30 @@
-//! `afford objects`: the object catalogue, as a table or as JSON.
+//! `afford objects`: the object catalogue in use, as a table or as JSON (itself a catalogue
+//! file, which `--catalogue` reads back).
 
 use std::io::Write;
 
-use afford_env::catalogue;
+use afford_env::Catalogue;
 use anyhow::Result;
+
+use crate::env_config::CatalogueArg;
 
 /// Arguments of `afford objects`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Print a JSON array of the objects (name, set, size, mass, friction, material, parts,
-    /// rests) instead of a table.
+    /// rests) instead of a table; saved as a `.json` file it is a catalogue (`size` is ignored
+    /// on input).
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    catalogue: CatalogueArg,
 }
 
 /// Runs `afford objects`.
 pub fn run(args: Args) -> Result<()> {
+    let catalogue = Catalogue::resolve(args.catalogue.catalogue.as_deref())?;
     if args.json {
-        return crate::io::print_json(&catalogue()?);
+        return crate::io::print_json(&catalogue.objects());
     }
     let mut out = std::io::stdout().lock();
     writeln!(
@@ -25,7 +32,7 @@ pub fn run(args: Args) -> Result<()> {
         "| name | set | size (m) | mass (kg) | friction | material | poses |"
     )?;
     writeln!(out, "|---|---|---|---:|---:|---|---|")?;
-    for o in catalogue()? {
+    for o in catalogue.objects() {
         let set = serde_json::to_value(o.set)?;
         let rests: Vec<&str> = o.rests.iter().map(|r| r.name.as_str()).collect();
         writeln!(

@@ -3,6 +3,7 @@
 use anyhow::Result;
 use std::path::PathBuf;
 
+use crate::env_config::CatalogueArg;
 use crate::io::print_json;
 use crate::reproduce::config::{DEFAULT_TOML, load};
 use crate::run_folder::timestamp;
@@ -20,6 +21,9 @@ pub struct Args {
     /// The run seed, overriding the configuration's `seed`.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// The catalogue file (`--catalogue`).
+    #[command(flatten)]
+    pub catalogue: CatalogueArg,
     /// Print the embedded default configuration, with every key documented, and exit.
     #[arg(long)]
     pub print_config: bool,
@@ -32,7 +36,11 @@ pub fn run(args: Args) -> Result<()> {
         std::io::stdout().write_all(DEFAULT_TOML.as_bytes())?;
         return Ok(());
     }
-    let config = load(args.config.as_deref(), args.seed)?;
+    let config = load(
+        args.config.as_deref(),
+        args.seed,
+        args.catalogue.catalogue.as_deref(),
+    )?;
     let dir = args
         .out
         .unwrap_or_else(|| PathBuf::from(format!("runs/reproduce__{}", timestamp())));

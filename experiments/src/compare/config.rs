@@ -13,9 +13,10 @@ use afford_env::EnvConfig;
 use serde::{Deserialize, Serialize};
 
 use super::battery::{BatteryConfig, BatterySpec, one_or_many};
+use crate::env_config::base_dir;
 use crate::toml_config::{Invalid, Source, at_least, invalid, locate, parse_toml};
 use anyhow::{Result, bail};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The embedded, commented default configuration.
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
@@ -353,6 +354,8 @@ pub struct Overrides {
     pub trials: Option<i64>,
     /// `--strategies`: entry names of the configuration or the agent's strategy names.
     pub strategies: Option<Vec<String>>,
+    /// `--catalogue`: the catalogue file, in place of `explore.env.catalogue`.
+    pub catalogue: Option<PathBuf>,
 }
 
 /// Where the configuration came from, for error lines.
@@ -441,6 +444,9 @@ pub fn resolve(path: Option<&Path>, overrides: &Overrides) -> Result<(Comparison
         Some(source) => source.parse()?,
         None => parse_toml(DEFAULT_TOML, "embedded default")?,
     };
+    if let Some(path) = path {
+        config.explore.env.resolve_paths(base_dir(path));
+    }
     config
         .check_baseline()
         .map_err(|e| locate(file.as_ref(), &e))?;
@@ -464,6 +470,10 @@ pub fn resolve(path: Option<&Path>, overrides: &Overrides) -> Result<(Comparison
     if let Some(names) = &overrides.strategies {
         config.strategies = select_strategies(&config.strategies, names)?;
         flags.push(("strategies", names.join(",")));
+    }
+    if let Some(catalogue) = &overrides.catalogue {
+        config.explore.env.catalogue = Some(catalogue.clone());
+        flags.push(("catalogue", catalogue.display().to_string()));
     }
     let origin = Origin { file, flags };
     let comparison = Comparison::new(config).map_err(|e| origin.locate(&e))?;

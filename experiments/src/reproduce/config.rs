@@ -5,10 +5,11 @@
 //! overrides it key by key; unknown keys are refused.
 
 use afford_agent::{CandidateParams, FeatureParams};
-use afford_env::{EnvConfig, TEST_OBJECTS, ValidEnvConfig, find_object};
+use afford_env::{Catalogue, EnvConfig, TEST_OBJECTS, ValidEnvConfig};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+use crate::env_config::base_dir;
 use crate::toml_config::{Invalid, Source, at_least, invalid, locate};
 
 /// The embedded, commented default configuration.
@@ -186,9 +187,10 @@ impl ReproduceConfig {
         at_least("table2.grasps", self.table2.grasps, 1)?;
         at_least("table2.repeats", self.table2.repeats, self.table2.grasps)?;
         at_least("table2.truth_samples", self.table2.truth_samples, 1)?;
-        check_objects("env.objects", &self.env.objects)?;
-        check_objects("maps.objects", &self.maps.objects)?;
-        check_objects("table2.objects", &self.table2.objects)?;
+        let catalogue = env.catalogue();
+        check_objects("env.objects", &self.env.objects, catalogue)?;
+        check_objects("maps.objects", &self.maps.objects, catalogue)?;
+        check_objects("table2.objects", &self.table2.objects, catalogue)?;
         if let Some(o) = self
             .maps
             .objects
@@ -240,16 +242,27 @@ impl std::ops::Deref for ValidReproduceConfig {
     }
 }
 
-/// The configuration in the file at `path` (the embedded default without one) with the run
-/// `seed` overriding its own, checked; a bad value is named with the file and line.
-pub fn load(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<ValidReproduceConfig> {
+/// The configuration in the file at `path` (the embedded default without one; its
+/// `env.catalogue` relative to it) with the run `seed` and the `catalogue` file overriding its
+/// own, checked; a bad value is named with the file and line.
+pub fn load(
+    path: Option<&Path>,
+    seed: Option<u64>,
+    catalogue: Option<&Path>,
+) -> anyhow::Result<ValidReproduceConfig> {
     let source = match path {
         Some(path) => Source::read(path)?,
         None => Source::embedded(DEFAULT_ORIGIN, DEFAULT_TOML),
     };
     let mut config: ReproduceConfig = source.parse()?;
+    if let Some(path) = path {
+        config.env.resolve_paths(base_dir(path));
+    }
     if let Some(seed) = seed {
         config.seed = seed;
+    }
+    if let Some(catalogue) = catalogue {
+        config.env.catalogue = Some(catalogue.to_path_buf());
     }
     config.validate().map_err(|e| locate(Some(&source), &e))
 }
@@ -257,13 +270,15 @@ pub fn load(path: Option<&Path>, seed: Option<u64>) -> anyhow::Result<ValidRepro
 /// The name of the embedded default in errors.
 const DEFAULT_ORIGIN: &str = "default config";
 
-/// Every name must be a catalogue object, with no repeats.
-fn check_objects(key: &str, names: &[String]) -> Result<(), Invalid> {
+/// Every name must be an object of `catalogue`, with no repeats.
+fn check_objects(key: &str, names: &[String], catalogue: &Catalogue) -> Result<(), Invalid> {
     if names.is_empty() {
         return Err(invalid(key, "", "needs at least one object"));
     }
     for (i, name) in names.iter().enumerate() {
-        find_object(name).map_err(|e| invalid(key, "", e.to_string()))?;
+        catalogue
+            .find(name)
+            .map_err(|e| invalid(key, "", e.to_string()))?;
         if names[..i].contains(name) {
             return Err(invalid(key, "", format!("'{name}' is listed twice")));
         }

@@ -17,7 +17,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 use std::path::{Path, PathBuf};
 
 use afford_agent::{CandidateParams, FeatureParams};
-use afford_env::{EnvConfig, TEST_OBJECTS, TRAIN_OBJECTS};
+use afford_env::{Catalogue, EnvConfig, ObjectSpec, TEST_OBJECTS, TRAIN_OBJECTS};
 
 use crate::io::write_atomic;
 
@@ -164,10 +164,38 @@ pub struct BatterySpec {
     pub env: EnvConfig,
 }
 
+/// The resolved catalogue entries of a battery's objects, in its key when the world names a
+/// catalogue file.
+#[derive(Serialize)]
+struct CatalogueEntries {
+    catalogue_entries: Vec<ObjectSpec>,
+}
+
 impl BatterySpec {
-    /// The cache key (16 hex digits of a stable hash) and the text it hashes.
+    /// The cache key (16 hex digits of a stable hash) and the text it hashes. With a user
+    /// catalogue the text holds the battery's objects as resolved, not the file's path, so an
+    /// edited file makes another battery and a moved one the same; with the built-in catalogue
+    /// the text is as before catalogues were files.
     pub fn key(&self) -> Result<(String, String)> {
-        let material = toml::to_string(self).context("battery settings do not serialise")?;
+        let material = match &self.env.catalogue {
+            None => toml::to_string(self).context("battery settings do not serialise")?,
+            Some(path) => {
+                let catalogue = Catalogue::resolve(Some(path))?;
+                let catalogue_entries = self
+                    .battery
+                    .objects
+                    .iter()
+                    .map(|name| catalogue.find(name).cloned())
+                    .collect::<Result<_, _>>()?;
+                let mut pathless = self.clone();
+                pathless.env.catalogue = None;
+                let settings =
+                    toml::to_string(&pathless).context("battery settings do not serialise")?;
+                let entries = toml::to_string(&CatalogueEntries { catalogue_entries })
+                    .context("catalogue entries do not serialise")?;
+                format!("{settings}{entries}")
+            }
+        };
         Ok((
             format!("{:016x}", afford_seeds::fnv1a(material.as_bytes())),
             material,
