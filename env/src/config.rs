@@ -221,12 +221,12 @@ impl EnvConfig {
     }
 
     /// Makes a relative `catalogue` path relative to `base_dir`, the folder of the file this
-    /// configuration was read from.
+    /// configuration was read from, and absolute, so the configuration can be written
+    /// anywhere (a run folder's `config.toml`) and still name the same file.
     pub fn resolve_paths(&mut self, base_dir: &Path) {
-        if let Some(path) = &mut self.catalogue
-            && path.is_relative()
-        {
-            *path = base_dir.join(&*path);
+        if let Some(path) = &mut self.catalogue {
+            let joined = base_dir.join(&*path);
+            *path = std::path::absolute(&joined).unwrap_or(joined);
         }
     }
 

@@ -37,10 +37,12 @@ pub struct CatalogueArg {
 }
 
 impl CatalogueArg {
-    /// `config` with this option's catalogue, when given, in place of its own.
+    /// `config` with this option's catalogue, when given, in place of its own (relative to
+    /// the working folder, made absolute as a config file's is).
     pub fn apply(&self, config: &mut EnvConfig) {
         if let Some(path) = &self.catalogue {
             config.catalogue = Some(path.clone());
+            config.resolve_paths(Path::new(""));
         }
     }
 }

@@ -473,6 +473,7 @@ pub fn resolve(path: Option<&Path>, overrides: &Overrides) -> Result<(Comparison
     }
     if let Some(catalogue) = &overrides.catalogue {
         config.explore.env.catalogue = Some(catalogue.clone());
+        config.explore.env.resolve_paths(Path::new(""));
         flags.push(("catalogue", catalogue.display().to_string()));
     }
     let origin = Origin { file, flags };

@@ -263,6 +263,7 @@ pub fn load(
     }
     if let Some(catalogue) = catalogue {
         config.env.catalogue = Some(catalogue.to_path_buf());
+        config.env.resolve_paths(Path::new(""));
     }
     config.validate().map_err(|e| locate(Some(&source), &e))
 }

@@ -1,0 +1,345 @@
+//! User catalogues end to end: `--catalogue` and config files naming one, the JSON round trip,
+//! the worked example, the battery key, and every refusal of a bad catalogue.
+
+use std::path::{Path, PathBuf};
+
+use afford_experiments::compare::config::CompareConfig;
+use afford_tests::{afford, afford_ok, arg, assert_refusal, refused, stdout_json, write_file};
+
+/// The worked example of `experiments/examples/objects/`.
+fn example() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/objects/catalogue.toml")
+}
+
+fn example_text() -> String {
+    std::fs::read_to_string(example()).unwrap()
+}
+
+/// The bytes of `afford render` (RGB, mask, depth) of `object` at `seed`, with `extra` options.
+fn render(dir: &Path, object: &str, seed: &str, extra: &[&str]) -> Vec<Vec<u8>> {
+    let files = ["rgb.png", "mask.png", "depth.npy"].map(|f| dir.join(f));
+    let mut args = vec!["render", "--object", object, "--seed", seed];
+    args.extend(extra);
+    for (flag, file) in ["--out", "--mask", "--depth"].iter().zip(&files) {
+        args.extend([*flag, arg(file)]);
+    }
+    afford_ok(&args);
+    files.iter().map(|f| std::fs::read(f).unwrap()).collect()
+}
+
+#[test]
+fn objects_json_is_a_catalogue_that_reads_back_to_the_same_objects_and_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let builtin = afford_ok(&["objects", "--json"]).stdout;
+    let file = dir.path().join("objects.json");
+    std::fs::write(&file, &builtin).unwrap();
+    let again = afford_ok(&["objects", "--catalogue", arg(&file), "--json"]).stdout;
+    assert_eq!(
+        again, builtin,
+        "the built-in catalogue through its own JSON"
+    );
+    for (object, seed) in [("mug", "3"), ("steam_iron", "1"), ("basket", "5")] {
+        assert_eq!(
+            render(dir.path(), object, seed, &["--catalogue", arg(&file)]),
+            render(dir.path(), object, seed, &[]),
+            "{object}"
+        );
+    }
+    // A user object (degrees in TOML) survives the trip through JSON (radians) exactly.
+    let with_user = afford_ok(&["objects", "--catalogue", arg(&example()), "--json"]).stdout;
+    let file = dir.path().join("with_user.json");
+    std::fs::write(&file, &with_user).unwrap();
+    let again = afford_ok(&["objects", "--catalogue", arg(&file), "--json"]).stdout;
+    assert_eq!(again, with_user);
+    assert_eq!(
+        render(dir.path(), "pill_bottle", "0", &["--catalogue", arg(&file)]),
+        render(
+            dir.path(),
+            "pill_bottle",
+            "0",
+            &["--catalogue", arg(&example())]
+        ),
+    );
+}
+
+#[test]
+fn the_example_catalogue_adds_a_pill_bottle_after_the_built_in_objects() {
+    let list = stdout_json(&afford(&[
+        "objects",
+        "--catalogue",
+        arg(&example()),
+        "--json",
+    ]));
+    let list = list.as_array().unwrap();
+    assert_eq!(list.len(), 16);
+    assert_eq!(list[15]["name"], "pill_bottle");
+    assert_eq!(list[15]["size"], serde_json::json!([0.048, 0.104, 0.048]));
+    let dir = tempfile::tempdir().unwrap();
+    let [_, mask, _] = render(
+        dir.path(),
+        "pill_bottle",
+        "1",
+        &["--catalogue", arg(&example())],
+    )
+    .try_into()
+    .unwrap();
+    let mask = image::load_from_memory(&mask).unwrap().to_luma8();
+    assert!(mask.pixels().filter(|p| p.0[0] == 255).count() > 50);
+    // Without the catalogue the name is unknown.
+    refused(
+        &["render", "--object", "pill_bottle", "--out", "x.png"],
+        &["pill_bottle", "known objects"],
+    );
+}
+
+#[test]
+fn a_catalogue_replaces_a_built_in_object_in_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let heavy = example_text()
+        .replace("name = \"pill_bottle\"", "name = \"mug\"")
+        .replace("mass = 0.06", "mass = 0.6");
+    let file = write_file(dir.path(), "mug.toml", &heavy);
+    let list = stdout_json(&afford(&["objects", "--catalogue", arg(&file), "--json"]));
+    let list = list.as_array().unwrap();
+    assert_eq!(list.len(), 15);
+    assert_eq!(list[3]["name"], "mug");
+    assert_eq!(list[3]["mass"], 0.6);
+}
+
+#[test]
+fn config_files_name_a_catalogue_relative_to_themselves() {
+    let dir = tempfile::tempdir().unwrap();
+    let sub = dir.path().join("configs");
+    std::fs::create_dir_all(sub.join("objects")).unwrap();
+    write_file(&sub.join("objects"), "mine.toml", &example_text());
+    let env = write_file(&sub, "ENV.toml", "catalogue = \"objects/mine.toml\"\n");
+    let by_config = render(dir.path(), "pill_bottle", "2", &["--config", arg(&env)]);
+    let by_flag = render(
+        dir.path(),
+        "pill_bottle",
+        "2",
+        &["--catalogue", arg(&example())],
+    );
+    assert_eq!(by_config, by_flag);
+    // An explorer's config: `[env] catalogue`, and the run folder's config names it absolutely.
+    let explore = write_file(
+        &sub,
+        "explore.toml",
+        "trials = 3\n[strategy]\nname = \"random\"\n[env]\ncatalogue = \"objects/mine.toml\"\n\
+         objects = [\"pill_bottle\"]\n",
+    );
+    let out = dir.path().join("run");
+    afford_ok(&[
+        "explore",
+        "--config",
+        arg(&explore),
+        "--quiet",
+        "--out",
+        arg(&out),
+    ]);
+    let written = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    let named = sub.join("objects/mine.toml");
+    assert!(written.contains(&named.display().to_string()), "{written}");
+    let trials = std::fs::read_to_string(out.join("trials.jsonl")).unwrap();
+    assert!(trials.contains("\"pill_bottle\""));
+}
+
+#[test]
+fn the_battery_key_holds_a_user_catalogues_entries_not_its_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let default_keys: Vec<(String, String)> = CompareConfig::default()
+        .battery_specs()
+        .iter()
+        .map(|s| s.key().unwrap())
+        .collect();
+    assert!(default_keys.iter().all(|(_, m)| !m.contains("catalogue")));
+    let key_with = |path: &Path| {
+        let mut config = CompareConfig::default();
+        config.explore.env.catalogue = Some(path.to_path_buf());
+        config.battery_specs()[0].key().unwrap()
+    };
+    let here = write_file(dir.path(), "a.toml", &example_text());
+    let moved = write_file(dir.path(), "b.toml", &example_text());
+    let (key, material) = key_with(&here);
+    assert!(material.contains("catalogue_entries"), "{material}");
+    assert!(!material.contains("a.toml"), "{material}");
+    assert_ne!(key, default_keys[0].0);
+    assert_eq!(
+        key_with(&moved).0,
+        key,
+        "a moved file is the same catalogue"
+    );
+    // A user catalogue that changes a battery object makes another battery.
+    let heavier_can = example_text().replace("name = \"pill_bottle\"", "name = \"can\"");
+    let can = write_file(dir.path(), "can.toml", &heavier_can);
+    assert_ne!(key_with(&can).0, key);
+}
+
+/// A catalogue file named `name` holding `text`, refused by `render` with every one of
+/// `needles` (the file's name always) and no image written.
+fn refuses(name: &str, text: Option<&str>, needles: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join(name);
+    if let Some(text) = text {
+        std::fs::write(&file, text).unwrap();
+    }
+    let out = dir.path().join("out.png");
+    let args = [
+        "render",
+        "--catalogue",
+        arg(&file),
+        "--object",
+        "pill_bottle",
+        "--out",
+        arg(&out),
+    ];
+    let mut needles = needles.to_vec();
+    needles.push(name);
+    assert_refusal(&afford(&args), &needles, name);
+    assert!(!out.exists(), "{name}: a refused render wrote its image");
+}
+
+#[test]
+fn bad_catalogues_are_refused_in_one_line_naming_the_file_line_and_key() {
+    let pill = example_text();
+    refuses("missing.toml", None, &["cannot read"]);
+    refuses("objects.yaml", Some(&pill), &[".toml or .json"]);
+    refuses("broken.toml", Some("[[object]\n"), &["line 1"]);
+    refuses("broken.json", Some("[{\"name\": "), &["line 1"]);
+    let line = pill.lines().position(|l| l.starts_with("mass")).unwrap() + 1;
+    refuses(
+        "unknown_key.toml",
+        Some(&pill.replace("mass = 0.06", "mass = 0.06\ncolr = 1")),
+        &[&format!("line {}", line + 1), "colr"],
+    );
+    refuses(
+        "bad_mass.toml",
+        Some(&pill.replace("mass = 0.06", "mass = -1.0")),
+        &["pill_bottle", "mass = -1"],
+    );
+    refuses(
+        "bad_radius.toml",
+        Some(&pill.replace("radius = 0.022", "radius = 0.0")),
+        &["pill_bottle", "part[0].geometry.radius"],
+    );
+    refuses(
+        "bad_colour.toml",
+        Some(&pill.replace("[190, 100, 25]", "[190, 100, 256]")),
+        &["line"],
+    );
+    refuses(
+        "twice.toml",
+        Some(&format!(
+            "{pill}\n[[object]]{}",
+            pill.split_once("[[object]]").unwrap().1
+        )),
+        &["pill_bottle", "defined twice"],
+    );
+    let one: serde_json::Value = serde_json::from_slice(
+        &afford_ok(&["objects", "--catalogue", arg(&example()), "--json"]).stdout,
+    )
+    .unwrap();
+    let many: Vec<serde_json::Value> = (0..240)
+        .map(|i| {
+            let mut o = one[15].clone();
+            o["name"] = format!("pill_{i}").into();
+            o
+        })
+        .collect();
+    refuses(
+        "many.json",
+        Some(&serde_json::to_string(&many).unwrap()),
+        &["255 objects", "at most 254"],
+    );
+}
+
+#[test]
+fn every_command_that_builds_a_world_refuses_a_bad_catalogue_before_writing() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.toml");
+    let out = dir.path().join("out");
+    let m = arg(&missing);
+    let o = arg(&out);
+    let commands: [&[&str]; 6] = [
+        &["objects", "--catalogue", m],
+        &[
+            "grasp",
+            "--catalogue",
+            m,
+            "--object",
+            "mug",
+            "--pixel",
+            "80,60",
+        ],
+        &[
+            "truth",
+            "--catalogue",
+            m,
+            "--object",
+            "mug",
+            "--pixel",
+            "80,60",
+        ],
+        &[
+            "explore",
+            "--catalogue",
+            m,
+            "--strategy",
+            "random",
+            "--out",
+            o,
+        ],
+        &["compare", "--catalogue", m, "--out", o, "--cache", o],
+        &["reproduce", "--catalogue", m, "--out", o],
+    ];
+    for args in commands {
+        refused(args, &["missing.toml", "cannot read"]);
+        assert!(!out.exists(), "{args:?} wrote its folder");
+    }
+    // Named in a comparison's config, relative to it.
+    let config = write_file(
+        dir.path(),
+        "compare.toml",
+        "[explore.env]\ncatalogue = \"missing.toml\"\n",
+    );
+    refused(
+        &[
+            "compare",
+            "--config",
+            arg(&config),
+            "--out",
+            o,
+            "--cache",
+            o,
+        ],
+        &["compare.toml", "missing.toml"],
+    );
+    assert!(!out.exists());
+    // A battery object the catalogue in use does not know.
+    let config = write_file(
+        dir.path(),
+        "battery.toml",
+        "[[battery]]\nname = \"pills\"\nobjects = [\"pill_bottle\"]\n",
+    );
+    refused(
+        &[
+            "compare",
+            "--config",
+            arg(&config),
+            "--out",
+            o,
+            "--cache",
+            o,
+        ],
+        &["battery.toml", "pill_bottle"],
+    );
+    let ok = afford_ok(&[
+        "compare",
+        "--config",
+        arg(&config),
+        "--catalogue",
+        arg(&example()),
+        "--print-config",
+    ]);
+    assert!(String::from_utf8_lossy(&ok.stdout).contains("catalogue = "));
+}
