@@ -127,7 +127,7 @@ impl GraspEnv {
                     .map_or(255, |i| i as u8 + 1);
                 PreparedObject::new(spec, id)
             })
-            .collect::<Vec<_>>();
+            .collect::<Result<Vec<_>, _>>()?;
         let scene = Scene::random(&config, &objects, 0, &mut Seed::new(0).rng());
         let mut env = Self {
             observation: Observation::empty(scene.camera.clone()),

@@ -22,6 +22,17 @@ pub enum EnvError {
         /// What is wrong, with the line and column when the TOML parser knows them.
         problem: String,
     },
+    /// A mesh file that cannot be a part: missing, empty, unparsable, non-finite, degenerate,
+    /// open, without volume, or of a size outside 1-50 cm.
+    #[error("invalid mesh {file}{}: {problem}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    InvalidMesh {
+        /// The mesh file, as the catalogue resolved it.
+        file: String,
+        /// The line of the file, where the parser knows it.
+        line: Option<usize>,
+        /// What is wrong.
+        problem: String,
+    },
     /// A configuration value outside its allowed range.
     #[error("invalid configuration: {field} = {value}: {problem}")]
     InvalidConfig {

@@ -31,6 +31,7 @@ mod error;
 mod frames;
 mod grasp;
 mod math;
+mod mesh;
 mod observation;
 mod render;
 mod spaces;
@@ -41,13 +42,16 @@ pub use action::Action;
 pub use camera::Camera;
 pub use catalogue::{
     Geometry, ObjectSet, ObjectSpec, Part, Pattern, Rest, TEST_OBJECTS, TRAIN_OBJECTS, catalogue,
-    find_object, object_index,
+    find_object, object_index, parse_catalogue,
 };
 pub use check::check_env;
 pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig, ValidEnvConfig};
 pub use env::{GraspEnv, Info, Step, Truth};
 pub use error::EnvError;
 pub use grasp::Reason;
+pub use mesh::{
+    Decomposition, MeshGeometry, MeshSummary, Normals, box_obj, mug_obj, summary as mesh_summary,
+};
 pub use observation::{Frame, Observation};
 pub use spaces::{ActionSpace, ObservationSpace};
 pub use vec_env::VecEnv;

@@ -16,6 +16,7 @@ use rapier3d::prelude::SharedShape;
 use crate::camera::Camera;
 use crate::catalogue::{Geometry, Part, Pattern};
 use crate::math::Vec3;
+use crate::mesh::MeshModel;
 use crate::observation::Observation;
 
 type Mat3 = rapier3d::glamx::Mat3;
@@ -55,10 +56,15 @@ pub(crate) enum LocalShape {
     Convex {
         planes: Arc<[(Vec3, f32)]>,
     },
+    /// The exact triangles of a mesh part, through their BVH.
+    Mesh {
+        model: Arc<MeshModel>,
+    },
 }
 
 impl LocalShape {
-    /// The closed form of `part`, whose physics shape is `shape`.
+    /// The closed form of `part`, whose physics shape is `shape` (a mesh part's is
+    /// [`LocalShape::Mesh`], built from its model).
     pub(crate) fn of(part: &Part, shape: &SharedShape) -> Self {
         let f = |x: f64| x as f32;
         match &part.geometry {
@@ -104,6 +110,9 @@ impl LocalShape {
                     planes: planes.into(),
                 }
             }
+            // As its physics shape, an unloadable mesh (refused earlier) falls back to a dot.
+            Geometry::Mesh(geometry) => crate::mesh::model(geometry)
+                .map_or(Self::Sphere { radius: 1e-3 }, |model| Self::Mesh { model }),
         }
     }
 
@@ -311,6 +320,7 @@ impl LocalShape {
                 }
                 finish(t0, n0, t1, n1, t_min, t_max)
             }
+            Self::Mesh { model } => model.intersect(o, d, t_min, t_max),
         }
     }
 }
@@ -359,7 +369,10 @@ impl Solid {
         id: u8,
     ) -> Self {
         let rot = Mat3::from_quat(pose.rotation);
-        let aabb = shape.compute_aabb(pose);
+        let aabb = match &local {
+            LocalShape::Mesh { model } => model.aabb(pose),
+            _ => shape.compute_aabb(pose),
+        };
         Self {
             shape: local,
             rot,

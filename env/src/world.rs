@@ -1,14 +1,19 @@
 //! Scenes: an object at a random stable pose, a jittered camera and light; and the rapier world
 //! (table and object) built from a scene.
 
+use std::sync::Arc;
+
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, Normal};
+use rapier3d::parry::mass_properties::MassProperties;
 use rapier3d::prelude::*;
 
 use crate::camera::Camera;
-use crate::catalogue::ObjectSpec;
+use crate::catalogue::{Geometry, ObjectSpec};
 use crate::config::ValidEnvConfig;
+use crate::error::EnvError;
 use crate::math::{Pose, Rotation, Vec3, pose_of, vec3};
+use crate::mesh::{self, MeshModel};
 use crate::render::{Light, LocalShape, Solid, TABLE_HALF};
 
 /// Friction of the table top (laminated wood against the objects' materials).
@@ -22,46 +27,85 @@ pub(crate) struct PreparedObject {
     pub(crate) spec: ObjectSpec,
     /// Mask id of the object.
     pub(crate) id: u8,
+    /// Per part, the contact shape.
     pub(crate) shapes: Vec<SharedShape>,
+    /// Per part, the mesh model of a mesh part.
+    meshes: Vec<Option<Arc<MeshModel>>>,
     pub(crate) locals: Vec<LocalShape>,
     /// Uniform effective density, kg/m³: mass over the parts' volume.
     pub(crate) density: f32,
+    /// The mass properties of the mesh parts, whose colliders carry none (hulls overlap).
+    mesh_mass: Option<MassProperties>,
     /// Per rest pose: height of the object's origin above the table when resting so.
     pub(crate) rest_heights: Vec<f32>,
 }
 
 impl PreparedObject {
-    pub(crate) fn new(spec: ObjectSpec, id: u8) -> Self {
-        let shapes: Vec<SharedShape> = spec.parts.iter().map(|p| p.shape()).collect();
+    /// The object `spec` with mask id `id`; an error if one of its meshes cannot be loaded.
+    pub(crate) fn new(spec: ObjectSpec, id: u8) -> Result<Self, EnvError> {
+        let meshes = spec
+            .parts
+            .iter()
+            .map(|p| match &p.geometry {
+                Geometry::Mesh(geometry) => mesh::model(geometry).map(Some),
+                _ => Ok(None),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let shapes: Vec<SharedShape> = spec
+            .parts
+            .iter()
+            .zip(&meshes)
+            .map(|(p, m)| {
+                m.as_ref()
+                    .map_or_else(|| p.shape(), |m| m.collision.clone())
+            })
+            .collect();
         let locals = spec
             .parts
             .iter()
             .zip(&shapes)
-            .map(|(p, s)| LocalShape::of(p, s))
+            .zip(&meshes)
+            .map(|((p, s), m)| match m {
+                Some(model) => LocalShape::Mesh {
+                    model: model.clone(),
+                },
+                None => LocalShape::of(p, s),
+            })
             .collect();
-        let volume: f32 = shapes.iter().map(|s| s.mass_properties(1.0).mass()).sum();
+        let volume: f32 = shapes
+            .iter()
+            .zip(&meshes)
+            .map(|(s, m)| {
+                m.as_ref()
+                    .map_or_else(|| s.mass_properties(1.0).mass(), |m| m.volume as f32)
+            })
+            .sum();
+        let density = spec.mass as f32 / volume.max(1e-9);
+        let mesh_mass = spec
+            .parts
+            .iter()
+            .zip(&meshes)
+            .filter_map(|(p, m)| {
+                m.as_ref()
+                    .map(|m| m.mass_properties(density).transform_by(&p.local_pose()))
+            })
+            .reduce(|a, b| a + b);
         let rest_heights = spec
             .rests
             .iter()
-            .map(|rest| {
-                let rot = pose_of([0.0; 3], rest.rotation);
-                let lowest = spec
-                    .parts
-                    .iter()
-                    .zip(&shapes)
-                    .map(|(p, s)| s.compute_aabb(&(rot * p.local_pose())).mins.y)
-                    .fold(f32::INFINITY, f32::min);
-                -lowest
-            })
+            .map(|rest| lowest_point(&spec, &shapes, &pose_of([0.0; 3], rest.rotation)))
+            .map(|lowest| -lowest)
             .collect();
-        Self {
-            density: spec.mass as f32 / volume.max(1e-9),
+        Ok(Self {
+            density,
             spec,
             id,
             shapes,
+            meshes,
             locals,
+            mesh_mass,
             rest_heights,
-        }
+        })
     }
 
     /// The world pose of each part when the object is at `pose`.
@@ -87,6 +131,15 @@ impl PreparedObject {
             })
             .collect()
     }
+}
+
+/// The lowest world height of the contact shapes of `spec`'s parts when its frame is at `pose`.
+pub(crate) fn lowest_point(spec: &ObjectSpec, shapes: &[SharedShape], pose: &Pose) -> f32 {
+    spec.parts
+        .iter()
+        .zip(shapes)
+        .map(|(p, s)| s.compute_aabb(&(*pose * p.local_pose())).mins.y)
+        .fold(f32::INFINITY, f32::min)
 }
 
 /// One scene: which object, where, and how it is seen.
@@ -197,11 +250,22 @@ pub(crate) fn build_world(
             .friction(TABLE_FRICTION)
             .friction_combine_rule(CoefficientCombineRule::Min),
     );
-    let body = world.insert_body(RigidBodyBuilder::dynamic().pose(*pose));
-    for (part, shape) in object.spec.parts.iter().zip(&object.shapes) {
+    let mut body = RigidBodyBuilder::dynamic().pose(*pose);
+    if let Some(mass) = object.mesh_mass {
+        body = body.additional_mass_properties(mass);
+    }
+    let body = world.insert_body(body);
+    for ((part, shape), mesh) in object
+        .spec
+        .parts
+        .iter()
+        .zip(&object.shapes)
+        .zip(&object.meshes)
+    {
+        let density = if mesh.is_some() { 0.0 } else { object.density };
         let collider = ColliderBuilder::new(shape.clone())
             .position(part.local_pose())
-            .density(object.density)
+            .density(density)
             .friction(object.spec.friction as f32)
             .friction_combine_rule(CoefficientCombineRule::Min)
             .restitution(object.spec.restitution as f32)

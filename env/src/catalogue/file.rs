@@ -6,6 +6,8 @@
 //! and defaults for what most parts and objects share. Conversions are exact: the object's
 //! `size` is computed from its parts as before, and degrees become radians by `to_radians`.
 
+use std::path::Path;
+
 use serde::Deserialize;
 
 use super::shapes::{Geometry, Part, Pattern};
@@ -27,7 +29,10 @@ struct ObjectEntry {
     name: String,
     set: ObjectSet,
     material: String,
-    mass: f64,
+    #[serde(default)]
+    mass: Option<f64>,
+    #[serde(default)]
+    density: Option<f64>,
     friction: f64,
     restitution: f64,
     #[serde(rename = "part", default)]
@@ -91,17 +96,29 @@ fn unit_weight() -> f64 {
     1.0
 }
 
-/// The objects of the catalogue file `text`; `origin` names the file in errors.
-pub(super) fn parse(origin: &str, text: &str) -> Result<Vec<ObjectSpec>, EnvError> {
+/// The objects of the catalogue file `text`; `origin` names the file in errors, and relative
+/// mesh paths are relative to `base_dir`. Every mesh is loaded and checked here, so a bad one
+/// is refused with the catalogue (as an [`EnvError::InvalidMesh`]).
+pub(super) fn parse(
+    origin: &str,
+    text: &str,
+    base_dir: &Path,
+) -> Result<Vec<ObjectSpec>, EnvError> {
     let error = |problem: String| EnvError::InvalidCatalogue {
         origin: origin.to_string(),
         problem,
     };
     let file: CatalogueFile = toml::from_str(text).map_err(|e| error(e.to_string()))?;
     let mut objects: Vec<ObjectSpec> = Vec::with_capacity(file.objects.len());
-    for entry in file.objects {
+    for mut entry in file.objects {
         if objects.iter().any(|o| o.name == entry.name) {
             return Err(error(format!("object `{}` is defined twice", entry.name)));
+        }
+        for part in &mut entry.parts {
+            if let Geometry::Mesh(mesh) = &mut part.geometry {
+                mesh.file = base_dir.join(&mesh.file);
+                crate::mesh::model(mesh)?;
+            }
         }
         objects.push(entry.into_spec().map_err(error)?);
     }
@@ -128,7 +145,6 @@ fn radians(degrees: [f64; 3]) -> [f64; 3] {
 impl ObjectEntry {
     fn into_spec(self) -> Result<ObjectSpec, String> {
         let name = self.name;
-        require(&name, "mass", self.mass, self.mass > 0.0, "must be > 0 kg")?;
         require(
             &name,
             "friction",
@@ -158,6 +174,30 @@ impl ObjectEntry {
             )?;
         }
         let parts: Vec<Part> = self.parts.into_iter().map(PartEntry::into_part).collect();
+        let mass = match (self.mass, self.density) {
+            (Some(mass), None) => {
+                require(&name, "mass", mass, mass > 0.0, "must be > 0 kg")?;
+                mass
+            }
+            (None, Some(density)) => {
+                require(
+                    &name,
+                    "density",
+                    density,
+                    density > 0.0,
+                    "must be > 0 kg/m³",
+                )?;
+                density * parts.iter().map(|p| p.volume() as f64).sum::<f64>()
+            }
+            (Some(_), Some(_)) => {
+                return Err(format!("object `{name}`: give mass or density, not both"));
+            }
+            (None, None) => {
+                return Err(format!(
+                    "object `{name}`: needs mass (kg) or density (kg/m³)"
+                ));
+            }
+        };
         let rests = if self.rests.is_empty() {
             vec![Rest {
                 name: "upright".into(),
@@ -179,7 +219,7 @@ impl ObjectEntry {
             name,
             set: self.set,
             material: self.material,
-            mass: self.mass,
+            mass,
             friction: self.friction,
             restitution: self.restitution,
             parts,
@@ -233,7 +273,7 @@ colour = [240, 120, 20]
 
     #[test]
     fn a_minimal_object_gets_the_documented_defaults() {
-        let objects = parse("ball.toml", BALL).unwrap();
+        let objects = parse("ball.toml", BALL, Path::new("")).unwrap();
         let ball = &objects[0];
         assert_eq!(ball.rests.len(), 1);
         assert_eq!(ball.rests[0].name, "upright");
@@ -260,7 +300,7 @@ colour = [240, 120, 20]
             String::new(),
         ];
         for text in bad {
-            match parse("user.toml", &text) {
+            match parse("user.toml", &text, Path::new("")) {
                 Err(EnvError::InvalidCatalogue { origin, .. }) => assert_eq!(origin, "user.toml"),
                 other => panic!("{text}: expected an error, got {other:?}"),
             }

@@ -7,6 +7,7 @@
 mod file;
 mod shapes;
 
+use std::path::Path;
 use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
@@ -129,6 +130,12 @@ impl ObjectSpec {
                         self.name
                     )));
                 }
+                Geometry::Mesh(_) => {
+                    return Err(EnvError::InvalidArgument(format!(
+                        "{}: a mesh cannot be narrowed",
+                        self.name
+                    )));
+                }
             }
         }
         spec.size = bounding_size(&spec.parts);
@@ -141,13 +148,23 @@ pub(crate) fn bounding_size(parts: &[Part]) -> [f64; 3] {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for part in parts {
-        let aabb = part.shape().compute_aabb(&part.local_pose());
+        let aabb = part.aabb(&part.local_pose());
         for k in 0..3 {
             lo[k] = lo[k].min(aabb.mins[k] as f64);
             hi[k] = hi[k].max(aabb.maxs[k] as f64);
         }
     }
     std::array::from_fn(|k| ((hi[k] - lo[k]) * 1e4).round() / 1e4)
+}
+
+/// The objects of the catalogue file `text`, named `origin` in errors, with relative mesh paths
+/// taken from `base_dir` (the catalogue file's directory). Each mesh is loaded and checked.
+pub fn parse_catalogue(
+    origin: &str,
+    text: &str,
+    base_dir: &Path,
+) -> Result<Vec<ObjectSpec>, EnvError> {
+    file::parse(origin, text, base_dir)
 }
 
 /// The embedded built-in catalogue file.
@@ -159,7 +176,7 @@ const BUILTIN: &str = include_str!("builtin.toml");
 pub fn catalogue() -> Result<&'static [ObjectSpec], EnvError> {
     static CATALOGUE: OnceLock<Result<Vec<ObjectSpec>, EnvError>> = OnceLock::new();
     CATALOGUE
-        .get_or_init(|| file::parse("builtin.toml", BUILTIN))
+        .get_or_init(|| file::parse("builtin.toml", BUILTIN, Path::new("")))
         .as_deref()
         .map_err(Clone::clone)
 }

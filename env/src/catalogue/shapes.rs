@@ -6,6 +6,7 @@ use rapier3d::prelude::SharedShape;
 use serde::{Deserialize, Serialize};
 
 use crate::math::{Vec3, pose_of};
+use crate::mesh::{self, MeshGeometry};
 
 /// The shape of one part, in the part's own frame (y up), metres. A catalogue file names it
 /// by `kind` with these fields (a cuboid's `half` as `half_extents`).
@@ -51,6 +52,8 @@ pub enum Geometry {
         /// The points.
         points: Vec<[f64; 3]>,
     },
+    /// A closed triangle mesh from a file (module `mesh`).
+    Mesh(MeshGeometry),
 }
 
 /// A printed pattern on a part: a second colour laid over the base colour.
@@ -145,6 +148,34 @@ impl Part {
                     .collect();
                 hull(&points)
             }
+            // A mesh that cannot be loaded was refused when its catalogue or world was built;
+            // here it falls back like a degenerate hull.
+            Geometry::Mesh(geometry) => mesh::model(geometry)
+                .map(|m| m.collision.clone())
+                .unwrap_or_else(|_| SharedShape::ball(1e-3)),
+        }
+    }
+
+    /// The bounding box of the part at `pose`: of the exact surface for a mesh, of the physics
+    /// shape otherwise.
+    pub(crate) fn aabb(
+        &self,
+        pose: &rapier3d::math::Pose,
+    ) -> rapier3d::parry::bounding_volume::Aabb {
+        match &self.geometry {
+            Geometry::Mesh(geometry) => match mesh::model(geometry) {
+                Ok(model) => model.aabb(pose),
+                Err(_) => self.shape().compute_aabb(pose),
+            },
+            _ => self.shape().compute_aabb(pose),
+        }
+    }
+
+    /// The part's volume, m³: the enclosed volume of a mesh, the physics shape's otherwise.
+    pub(crate) fn volume(&self) -> f32 {
+        match &self.geometry {
+            Geometry::Mesh(geometry) => mesh::model(geometry).map_or(0.0, |m| m.volume as f32),
+            _ => self.shape().mass_properties(1.0).mass(),
         }
     }
 

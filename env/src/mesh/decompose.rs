@@ -1,0 +1,79 @@
+//! The contact shape of a mesh: the mesh itself as a convex polyhedron when it is convex (no
+//! vertex in front of any triangle's plane), else parry's VHACD approximate convex
+//! decomposition with the hulls computed from the mesh's own triangles inside each voxel part
+//! (`compute_exact_convex_hulls`), so no hull reaches past the surface by a voxel. Convexity is
+//! tested on the planes rather than by comparing with a recomputed hull: parry's quickhull can
+//! lose faces on rings of many coplanar points (a 256-sided cap), which would call a mug convex.
+
+use std::path::Path;
+
+use rapier3d::math::Pose;
+use rapier3d::parry::transformation::vhacd::{VHACD, VHACDParameters};
+use rapier3d::prelude::SharedShape;
+
+use super::{Decomposition, Surface, error};
+use crate::error::EnvError;
+use crate::math::Vec3;
+
+/// How far a vertex may stand in front of a triangle's plane in a convex mesh, as a share of
+/// the mesh's largest extent (f32 rounding of the vertices).
+const CONVEX_TOLERANCE: f32 = 1e-5;
+
+/// The contact shape of `surface` and its number of convex hulls.
+pub(crate) fn collision_shape(
+    file: &Path,
+    surface: &Surface,
+    params: &Decomposition,
+) -> Result<(SharedShape, usize), EnvError> {
+    if is_convex(surface) {
+        let hull = convex(&surface.vertices, &surface.triangles)
+            .ok_or_else(|| error(file, None, "the mesh is flat: its points span no volume"))?;
+        return Ok((hull, 1));
+    }
+    let vhacd = VHACDParameters {
+        resolution: params.resolution,
+        max_convex_hulls: params.max_hulls,
+        concavity: params.concavity as f32,
+        ..VHACDParameters::default()
+    };
+    let decomposition = VHACD::decompose(&vhacd, &surface.vertices, &surface.triangles, true);
+    let parts: Vec<(Pose, SharedShape)> = decomposition
+        .compute_exact_convex_hulls(&surface.vertices, &surface.triangles)
+        .into_iter()
+        .filter_map(|(points, triangles)| convex(&points, &triangles))
+        .map(|shape| (Pose::IDENTITY, shape))
+        .collect();
+    if parts.is_empty() {
+        return Err(error(
+            file,
+            None,
+            "the convex decomposition found no hull (is the mesh too thin for its resolution?)",
+        ));
+    }
+    let count = parts.len();
+    Ok((SharedShape::compound(parts), count))
+}
+
+/// Whether no vertex of `surface` stands in front of the plane of any of its triangles.
+fn is_convex(surface: &Surface) -> bool {
+    let (lo, hi) = surface.vertices.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), v| (lo.min(*v), hi.max(*v)),
+    );
+    let tolerance = CONVEX_TOLERANCE * (hi - lo).max_element();
+    surface.triangles.iter().all(|t| {
+        let [a, b, c] = t.map(|i| surface.vertices[i as usize]);
+        let normal = (b - a).cross(c - a).normalize();
+        surface
+            .vertices
+            .iter()
+            .all(|v| normal.dot(*v - a) <= tolerance)
+    })
+}
+
+/// The convex polyhedron of a convex triangle mesh, or the hull of its points where parry
+/// does not accept the mesh as it is.
+fn convex(points: &[Vec3], triangles: &[[u32; 3]]) -> Option<SharedShape> {
+    SharedShape::convex_mesh(points.to_vec(), triangles)
+        .or_else(|| SharedShape::convex_hull(points))
+}
