@@ -215,3 +215,47 @@ fn an_stl_mesh_loads_like_its_obj() {
     assert_eq!(a[0].mass, b[0].mass);
     assert_eq!(a[0].size, b[0].size);
 }
+
+#[test]
+fn a_mesh_object_without_rests_gets_them_by_dropping() {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "box.obj", &box_obj([0.05, 0.02, 0.03]));
+    let objects = parse_with(dir.path(), "box.obj").unwrap();
+    let rests = &objects[0].rests;
+    let total: f64 = rests.iter().map(|r| r.weight).sum();
+    assert!((total - 1.0).abs() < 1e-9, "{rests:?}");
+    assert!(
+        rests.windows(2).all(|w| w[0].weight >= w[1].weight),
+        "{rests:?}"
+    );
+    // A box rests on a face: each rest turns a face normal of the box to world up.
+    for rest in rests {
+        let r = rest.rotation;
+        let angle = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+        let axis = if angle > 0.0 {
+            r.map(|c| c / angle)
+        } else {
+            [1.0, 0.0, 0.0]
+        };
+        // Rodrigues: the object-frame direction that this rotation sends to +y is R^T y.
+        let (s, c) = angle.sin_cos();
+        let y = [0.0, 1.0, 0.0];
+        let dot = axis[1];
+        let cross = [
+            axis[1] * y[2] - axis[2] * y[1],
+            axis[2] * y[0] - axis[0] * y[2],
+            axis[0] * y[1] - axis[1] * y[0],
+        ];
+        let up: Vec<f64> = (0..3)
+            .map(|k| y[k] * c - cross[k] * s + axis[k] * dot * (1.0 - c))
+            .collect();
+        let largest = up.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            largest > 10f64.to_radians().cos(),
+            "{}: up {up:?}",
+            rest.name
+        );
+    }
+    // Same file, same rests: the drops are seeded.
+    assert_eq!(&parse_with(dir.path(), "box.obj").unwrap()[0].rests, rests);
+}

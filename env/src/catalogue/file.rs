@@ -120,7 +120,16 @@ pub(super) fn parse(
                 crate::mesh::model(mesh)?;
             }
         }
-        objects.push(entry.into_spec().map_err(error)?);
+        let drop_for_rests = entry.rests.is_empty()
+            && entry
+                .parts
+                .iter()
+                .any(|p| matches!(p.geometry, Geometry::Mesh(_)));
+        let mut spec = entry.into_spec().map_err(error)?;
+        if drop_for_rests {
+            spec.rests = crate::mesh::computed_rests(&spec)?;
+        }
+        objects.push(spec);
     }
     if objects.is_empty() {
         return Err(error("no [[object]] in the file".into()));

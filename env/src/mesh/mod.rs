@@ -23,6 +23,7 @@ mod generate;
 mod load;
 mod mass;
 mod ray;
+mod rest;
 mod validate;
 
 use std::collections::HashMap;
@@ -39,6 +40,7 @@ use crate::error::EnvError;
 use crate::math::Vec3;
 
 pub use generate::{box_obj, mug_obj};
+pub(crate) use rest::computed_rests;
 
 /// A mesh part's geometry as a catalogue file gives it: `{ kind = "mesh", file = "mug.obj" }`
 /// plus optional keys.

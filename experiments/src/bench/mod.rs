@@ -5,6 +5,7 @@ pub mod agent;
 pub mod env;
 pub mod features;
 pub mod learner;
+pub mod mesh;
 pub mod reproduce;
 
 use serde::Serialize;

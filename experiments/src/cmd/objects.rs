@@ -27,7 +27,13 @@ pub fn run(args: Args) -> Result<()> {
     writeln!(out, "|---|---|---|---:|---:|---|---|")?;
     for o in catalogue()? {
         let set = serde_json::to_value(o.set)?;
-        let rests: Vec<&str> = o.rests.iter().map(|r| r.name.as_str()).collect();
+        // Each pose with its share of the resets (for dropped rests, of the drops).
+        let total: f64 = o.rests.iter().map(|r| r.weight).sum();
+        let rests: Vec<String> = o
+            .rests
+            .iter()
+            .map(|r| format!("{} ({:.0} %)", r.name, 100.0 * r.weight / total))
+            .collect();
         writeln!(
             out,
             "| {} | {} | {} x {} x {} | {} | {} | {} | {} |",
