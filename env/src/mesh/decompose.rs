@@ -4,6 +4,11 @@
 //! (`compute_exact_convex_hulls`), so no hull reaches past the surface by a voxel. Convexity is
 //! tested on the planes rather than by comparing with a recomputed hull: parry's quickhull can
 //! lose faces on rings of many coplanar points (a 256-sided cap), which would call a mug convex.
+//!
+//! A hull of more than [`MAX_HULL_VERTICES`] vertices (a slice of a finely lathed cup has
+//! hundreds) is replaced by the hull of that many of its vertices chosen by farthest-point
+//! sampling: contacts against a polyhedron cost in its vertices, and the smaller hull lies
+//! inside the exact one (on a 620-sided cup it is within a fraction of a millimetre).
 
 use std::path::Path;
 
@@ -18,6 +23,9 @@ use crate::math::Vec3;
 /// How far a vertex may stand in front of a triangle's plane in a convex mesh, as a share of
 /// the mesh's largest extent (f32 rounding of the vertices).
 const CONVEX_TOLERANCE: f32 = 1e-5;
+
+/// Most vertices of one contact hull.
+pub(crate) const MAX_HULL_VERTICES: usize = 32;
 
 /// The contact shape of `surface` and its number of convex hulls.
 pub(crate) fn collision_shape(
@@ -71,9 +79,40 @@ fn is_convex(surface: &Surface) -> bool {
     })
 }
 
-/// The convex polyhedron of a convex triangle mesh, or the hull of its points where parry
-/// does not accept the mesh as it is.
+/// The convex polyhedron of a convex triangle mesh (or the hull of its points where parry does
+/// not accept the mesh as it is), reduced to [`MAX_HULL_VERTICES`] vertices.
 fn convex(points: &[Vec3], triangles: &[[u32; 3]]) -> Option<SharedShape> {
+    if points.len() > MAX_HULL_VERTICES {
+        return SharedShape::convex_hull(&farthest_points(points, MAX_HULL_VERTICES));
+    }
     SharedShape::convex_mesh(points.to_vec(), triangles)
         .or_else(|| SharedShape::convex_hull(points))
+}
+
+/// `count` of `points` chosen greedily, each the farthest from those chosen before, starting
+/// with the farthest from their centroid (first in order on ties, so the choice is fixed).
+fn farthest_points(points: &[Vec3], count: usize) -> Vec<Vec3> {
+    let centroid = points.iter().copied().sum::<Vec3>() / points.len() as f32;
+    let farthest = |distance: &[f32]| {
+        (0..distance.len()).fold(0, |best, i| {
+            if distance[i] > distance[best] {
+                i
+            } else {
+                best
+            }
+        })
+    };
+    let mut distance: Vec<f32> = points
+        .iter()
+        .map(|p| p.distance_squared(centroid))
+        .collect();
+    let mut chosen = Vec::with_capacity(count);
+    for _ in 0..count {
+        let next = points[farthest(&distance)];
+        chosen.push(next);
+        for (d, p) in distance.iter_mut().zip(points) {
+            *d = d.min(p.distance_squared(next));
+        }
+    }
+    chosen
 }

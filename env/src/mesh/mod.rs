@@ -95,7 +95,7 @@ impl Default for Decomposition {
     fn default() -> Self {
         Self {
             resolution: 64,
-            max_hulls: 16,
+            max_hulls: 8,
             concavity: 0.01,
         }
     }
