@@ -259,3 +259,22 @@ fn a_mesh_object_without_rests_gets_them_by_dropping() {
     // Same file, same rests: the drops are seeded.
     assert_eq!(&parse_with(dir.path(), "box.obj").unwrap()[0].rests, rests);
 }
+
+#[test]
+fn the_worked_example_mug_is_the_generators_and_loads() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/examples/objects");
+    let obj = std::fs::read_to_string(dir.join("mug.obj")).unwrap();
+    assert_eq!(
+        obj,
+        mug_obj(16, Some(0.004)),
+        "regenerate mug.obj with mug_obj(16, Some(0.004))"
+    );
+    let text = std::fs::read_to_string(dir.join("catalogue.toml")).unwrap();
+    let objects = parse_catalogue("catalogue.toml", &text, &dir).unwrap();
+    let mug = objects.iter().find(|o| o.name == "mesh_mug").unwrap();
+    assert!(mug.mass > 0.1 && mug.mass < 0.5, "{}", mug.mass);
+    assert!(!mug.rests.is_empty());
+    let mut env = GraspEnv::with_objects(EnvConfig::default(), vec![mug.clone()]).unwrap();
+    let (obs, _) = env.reset(Some(0));
+    assert!(obs.mask.iter().any(|&m| m != 0));
+}
