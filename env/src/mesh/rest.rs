@@ -73,7 +73,7 @@ pub(crate) fn computed_rests(spec: &ObjectSpec) -> Result<Vec<Rest>, EnvError> {
         )));
     }
     // Stable: equal counts keep the order of first appearance.
-    groups.sort_by(|a, b| b.1.cmp(&a.1));
+    groups.sort_by_key(|g| std::cmp::Reverse(g.1));
     Ok(groups
         .iter()
         .enumerate()
