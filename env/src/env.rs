@@ -125,7 +125,7 @@ impl GraspEnv {
                 let id = config.catalogue().mask_label(&spec.name);
                 PreparedObject::new(spec, id)
             })
-            .collect::<Vec<_>>();
+            .collect::<Result<Vec<_>, _>>()?;
         let scene = Scene::random(&config, &objects, 0, &mut Seed::new(0).rng());
         let mut env = Self {
             observation: Observation::empty(scene.camera.clone()),

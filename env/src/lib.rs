@@ -31,6 +31,7 @@ mod error;
 mod frames;
 mod grasp;
 mod math;
+mod mesh;
 mod observation;
 mod render;
 mod spaces;
@@ -48,6 +49,9 @@ pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig, ValidEnvConfi
 pub use env::{GraspEnv, Info, Step, Truth};
 pub use error::EnvError;
 pub use grasp::Reason;
+pub use mesh::{
+    Decomposition, MeshGeometry, MeshSummary, Normals, box_obj, mug_obj, summary as mesh_summary,
+};
 pub use observation::{Frame, Observation};
 pub use spaces::{ActionSpace, ObservationSpace};
 pub use vec_env::VecEnv;

@@ -41,7 +41,10 @@ struct ObjectEntry {
     name: String,
     set: ObjectSet,
     material: String,
-    mass: f64,
+    #[serde(default)]
+    mass: Option<f64>,
+    #[serde(default)]
+    density: Option<f64>,
     friction: f64,
     restitution: f64,
     #[serde(rename = "part", default)]
@@ -106,7 +109,9 @@ fn unit_weight() -> f64 {
 }
 
 /// The objects of the catalogue file `origin` whose text is `text`. `origin` names the file in
-/// errors, and its folder is where relative paths inside the file are resolved.
+/// errors, and its folder is where relative paths inside the file (meshes) are resolved. Every
+/// mesh is loaded and checked here, so a bad one is refused with the catalogue (as an
+/// [`EnvError::InvalidMesh`]).
 pub(super) fn parse(
     origin: &Path,
     text: &str,
@@ -116,6 +121,7 @@ pub(super) fn parse(
         origin: origin.display().to_string(),
         problem,
     };
+    let base_dir = origin.parent().unwrap_or(Path::new(""));
     let objects: Vec<ObjectSpec> = match format {
         Format::Toml => {
             let file: CatalogueFile = toml::from_str(text).map_err(|e| {
@@ -130,11 +136,18 @@ pub(super) fn parse(
             })?;
             file.objects
                 .into_iter()
-                .map(ObjectEntry::into_spec)
-                .collect()
+                .map(|entry| entry.into_spec(base_dir, &error))
+                .collect::<Result<_, _>>()?
         }
         // serde_json's message ends with the line and column.
-        Format::Json => serde_json::from_str(text).map_err(|e| error(e.to_string()))?,
+        Format::Json => {
+            let mut specs: Vec<ObjectSpec> =
+                serde_json::from_str(text).map_err(|e| error(e.to_string()))?;
+            for spec in &mut specs {
+                load_meshes(spec.parts.iter_mut().map(|p| &mut p.geometry), base_dir)?;
+            }
+            specs
+        }
     };
     for (i, spec) in objects.iter().enumerate() {
         if objects[..i].iter().any(|o| o.name == spec.name) {
@@ -287,6 +300,8 @@ fn check_part(object: &str, key: &str, part: &Part) -> Result<(), String> {
                 ));
             }
         }
+        // Checked (finite, closed, a volume, 1-50 cm) when the mesh was loaded.
+        Geometry::Mesh(_) => {}
     }
     match part.pattern {
         Pattern::Plain => Ok(()),
@@ -316,7 +331,17 @@ fn check_part(object: &str, key: &str, part: &Part) -> Result<(), String> {
 
 impl ObjectEntry {
     /// The object this entry describes, with the documented defaults; [`checked`] checks it.
-    fn into_spec(self) -> ObjectSpec {
+    fn into_spec(
+        mut self,
+        base_dir: &Path,
+        error: &dyn Fn(String) -> EnvError,
+    ) -> Result<ObjectSpec, EnvError> {
+        load_meshes(self.parts.iter_mut().map(|p| &mut p.geometry), base_dir)?;
+        let drop_for_rests = self.rests.is_empty()
+            && self
+                .parts
+                .iter()
+                .any(|p| matches!(p.geometry, Geometry::Mesh(_)));
         let rests = if self.rests.is_empty() {
             vec![Rest {
                 name: "upright".into(),
@@ -333,18 +358,65 @@ impl ObjectEntry {
                 })
                 .collect()
         };
-        ObjectSpec {
+        let parts: Vec<Part> = self.parts.into_iter().map(PartEntry::into_part).collect();
+        let name = self.name;
+        let mass = match (self.mass, self.density) {
+            (Some(mass), None) => mass,
+            (None, Some(density)) => {
+                require(
+                    &name,
+                    "density",
+                    density,
+                    density > 0.0,
+                    "must be > 0 kg/m³",
+                )
+                .map_err(error)?;
+                density * parts.iter().map(|p| p.volume() as f64).sum::<f64>()
+            }
+            (Some(_), Some(_)) => {
+                return Err(error(format!(
+                    "object `{name}`: give mass or density, not both"
+                )));
+            }
+            (None, None) => {
+                return Err(error(format!(
+                    "object `{name}`: needs mass (kg) or density (kg/m³)"
+                )));
+            }
+        };
+        let spec = ObjectSpec {
             size: [0.0; 3],
-            name: self.name,
+            name,
             set: self.set,
             material: self.material,
-            mass: self.mass,
+            mass,
             friction: self.friction,
             restitution: self.restitution,
-            parts: self.parts.into_iter().map(PartEntry::into_part).collect(),
+            parts,
             rests,
+        };
+        if !drop_for_rests {
+            return Ok(spec);
+        }
+        // A mesh object that gives no rest finds its rests by dropping, once it is checked.
+        let mut spec = checked(spec).map_err(error)?;
+        spec.rests = crate::mesh::computed_rests(&spec)?;
+        Ok(spec)
+    }
+}
+
+/// Resolves the mesh files among `geometries` against `base_dir` and loads (and checks) each.
+fn load_meshes<'a>(
+    geometries: impl Iterator<Item = &'a mut Geometry>,
+    base_dir: &Path,
+) -> Result<(), EnvError> {
+    for geometry in geometries {
+        if let Geometry::Mesh(mesh) = geometry {
+            mesh.file = base_dir.join(&mesh.file);
+            crate::mesh::model(mesh)?;
         }
     }
+    Ok(())
 }
 
 impl PartEntry {

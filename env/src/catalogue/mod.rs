@@ -140,6 +140,12 @@ impl ObjectSpec {
                         self.name
                     )));
                 }
+                Geometry::Mesh(_) => {
+                    return Err(EnvError::InvalidArgument(format!(
+                        "{}: a mesh cannot be narrowed",
+                        self.name
+                    )));
+                }
             }
         }
         spec.size = bounding_size(&spec.parts);
@@ -152,7 +158,7 @@ pub(crate) fn bounding_size(parts: &[Part]) -> [f64; 3] {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for part in parts {
-        let aabb = part.shape().compute_aabb(&part.local_pose());
+        let aabb = part.aabb(&part.local_pose());
         for k in 0..3 {
             lo[k] = lo[k].min(aabb.mins[k] as f64);
             hi[k] = hi[k].max(aabb.maxs[k] as f64);

@@ -103,6 +103,20 @@ impl StrategyEntry {
         }
     }
 
+    /// Makes an overridden `explore.env.catalogue` relative to `base_dir` (the folder of the
+    /// file that names it) absolute, as the shared one is.
+    fn resolve_paths(&mut self, base_dir: &Path) {
+        let catalogue = self
+            .explore
+            .as_mut()
+            .and_then(|t| t.get_mut("env")?.as_table_mut()?.get_mut("catalogue"));
+        if let Some(toml::Value::String(file)) = catalogue {
+            let joined = base_dir.join(&*file);
+            let absolute = std::path::absolute(&joined).unwrap_or(joined);
+            *file = absolute.display().to_string();
+        }
+    }
+
     /// The acquisition strategy's name.
     pub fn kind(&self) -> &str {
         self.kind.as_deref().unwrap_or(&self.name)
@@ -512,6 +526,9 @@ pub fn resolve(path: Option<&Path>, overrides: &Overrides) -> Result<(Comparison
     };
     if let Some(path) = path {
         config.explore.env.resolve_paths(base_dir(path));
+        for entry in &mut config.strategies {
+            entry.resolve_paths(base_dir(path));
+        }
     }
     config
         .check_baseline()
