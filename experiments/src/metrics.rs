@@ -239,9 +239,45 @@ pub fn describe(name: &str) -> String {
     }
 }
 
-/// Whether lower is better for metric `name` (`None` for neither or an unknown name).
+/// The prefix of a derived metric: the normalised area under the learning curve of the metric
+/// that follows it (`auc/eval/novel/greedy_p`).
+pub const AUC_PREFIX: &str = "auc/";
+
+/// The separator of a per-object metric: `eval/<battery>/<kind>@<object>` is `<kind>` on the
+/// battery's scenes of `<object>` alone. `@` cannot occur in a battery, kind or object name.
+pub const OBJECT_SEPARATOR: char = '@';
+
+/// The name of the normalised area under the learning curve of `metric`.
+pub fn auc_name(metric: &str) -> String {
+    format!("{AUC_PREFIX}{metric}")
+}
+
+/// The name of `metric` on the scenes of `object` alone (`eval/novel/mse@ball`).
+pub fn object_name(metric: &str, object: &str) -> String {
+    format!("{metric}{OBJECT_SEPARATOR}{object}")
+}
+
+/// Metric `name` without the area prefix and the object suffix, with its object: the metric
+/// whose table entry describes it.
+pub fn split_derived(name: &str) -> (&str, Option<&str>) {
+    let base = name.strip_prefix(AUC_PREFIX).unwrap_or(name);
+    match base.split_once(OBJECT_SEPARATOR) {
+        Some((metric, object)) => (metric, Some(object)),
+        None => (base, None),
+    }
+}
+
+/// Whether `name` is measured at every checkpoint (a learning curve of its own), rather than
+/// derived from one (an area under a curve) or a part of one (a per-object metric at the last
+/// checkpoint).
+pub fn is_curve(name: &str) -> bool {
+    split_derived(name) == (name, None)
+}
+
+/// Whether lower is better for metric `name`, also for an area or a per-object metric (`None`
+/// for neither or an unknown name). The one place that says so is [`KINDS`].
 pub fn lower_is_better(name: &str) -> Option<bool> {
-    parse(name).and_then(|(k, _)| k.lower_is_better)
+    parse(split_derived(name).0).and_then(|(k, _)| k.lower_is_better)
 }
 
 /// The position of metric `name` in [`KINDS`] (`None` for an unknown name).
@@ -290,5 +326,23 @@ mod tests {
         assert_eq!(lower_is_better("eval/mse"), Some(true));
         assert_eq!(lower_is_better("model/active_features"), None);
         assert_eq!(position("explore/success_rate"), Some(4));
+    }
+
+    #[test]
+    fn derived_names_keep_their_metric_direction() {
+        let mse = MSE.name(Some("novel"));
+        assert_eq!(auc_name(&mse), "auc/eval/novel/mse");
+        assert_eq!(object_name(&mse, "ball"), "eval/novel/mse@ball");
+        assert_eq!(
+            split_derived("eval/novel/mse@ball"),
+            (mse.as_str(), Some("ball"))
+        );
+        assert_eq!(split_derived("auc/eval/novel/mse"), (mse.as_str(), None));
+        assert_eq!(lower_is_better("auc/eval/novel/mse"), Some(true));
+        assert_eq!(lower_is_better("eval/novel/greedy_p@ball"), Some(false));
+        assert!(is_curve(&mse) && !is_curve("auc/eval/novel/mse"));
+        assert!(!is_curve("eval/novel/mse@ball"));
+        // A derived name is not a metric of the table itself.
+        assert_eq!(parse("eval/novel/mse@ball"), None);
     }
 }

@@ -188,8 +188,9 @@ fn every_output_exists_and_parses() {
     ] {
         assert!(metric_names.contains(name), "{name} missing");
     }
-    // 2 strategies × 2 seeds × (3 checkpoints × (2 × 4 battery metrics + 1) + 2 success rates).
-    assert_eq!(metrics.len(), 2 * 2 * (3 * 9 + 2));
+    // 2 strategies × 2 seeds × (3 checkpoints × (2 × 4 battery metrics + 1) + 2 success rates
+    // + greedy_p and mse of each of the 3 battery objects at the last checkpoint).
+    assert_eq!(metrics.len(), 2 * 2 * (3 * 9 + 2 + 3 * 2));
     for r in &metrics {
         let v: f64 = r["value"].parse().unwrap();
         assert!(v.is_finite(), "{r:?}");
@@ -211,7 +212,8 @@ fn every_output_exists_and_parses() {
     );
 
     let figures = dir.join("figures");
-    for metric in metric_names {
+    // Per-object metrics (`...@<object>`, the last checkpoint only) have no curve.
+    for metric in metric_names.into_iter().filter(|m| !m.contains('@')) {
         let stem = format!("curve_{}", metric.replace('/', "_"));
         let png = image::open(figures.join(format!("{stem}.png"))).unwrap();
         assert!(png.width() > 100 && png.height() > 100);
@@ -238,7 +240,11 @@ fn aggregates_equal_a_recomputation_from_metrics() {
     }
     let aggregate = csv_rows(&dir.join("aggregate.csv"));
     let mut checked = 0;
-    for a in &aggregate {
+    // The areas under the curves and the paired differences are checked in compare_effects.rs.
+    let derived = |a: &BTreeMap<String, String>| {
+        a["metric"].starts_with("auc/") || a["statistic"].contains("_vs_")
+    };
+    for a in aggregate.iter().filter(|a| !derived(a)) {
         let key = (
             a["strategy"].clone(),
             a["trials"].parse().unwrap(),
@@ -256,8 +262,7 @@ fn aggregates_equal_a_recomputation_from_metrics() {
                 assert_eq!(a["n"], values.len().to_string());
                 checked += 1;
             }
-            "p_beats_random" => {
-                assert_eq!(key.2, "eval/novel/greedy_p");
+            "p_beats_random" if key.2 == "eval/novel/greedy_p" => {
                 let base = (String::from("random"), key.1, key.2.clone());
                 let ours = &cells[&key];
                 let theirs = &cells[&base];
@@ -274,6 +279,7 @@ fn aggregates_equal_a_recomputation_from_metrics() {
                 assert_eq!(value, p, "{a:?}");
                 checked += 1;
             }
+            "p_beats_random" => {}
             other => panic!("unexpected statistic {other}"),
         }
     }

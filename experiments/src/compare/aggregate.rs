@@ -4,7 +4,12 @@
 //! strategy's position in the configuration, then seed, trials and metric name, so that the
 //! file does not depend on the order in which runs finished. `aggregate.csv` has one row per
 //! strategy, checkpoint, metric and statistic: `mean` and `iqm` across seeds with their
-//! bootstrap intervals, and at the last checkpoint `p_beats_<baseline>` of `eval/novel/greedy_p`.
+//! bootstrap intervals (also of the per-object metrics `eval/<battery>/<kind>@<object>`, which
+//! the runs record at the last checkpoint only), followed by the rows of [`super::effects`]: at
+//! the last checkpoint the areas under the learning curves (`auc/...`) and every entry's paired
+//! effects against the baseline (`diff_vs_<baseline>`, `p_beats_<baseline>`,
+//! `p_value_vs_<baseline>`). Every bootstrap is seeded from the analysis seed, the metric and
+//! the checkpoint, never from an entry's name.
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
@@ -12,9 +17,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::config::AnalysisConfig;
+use super::effects::effects;
 use super::stats::{Bootstrap, Estimate, iqm, mean};
 use crate::io::write_atomic;
-use crate::metrics::headline;
 
 /// One row of `metrics.csv`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,7 +45,8 @@ pub struct AggregateRow {
     pub trials: u64,
     /// Namespaced metric name.
     pub metric: String,
-    /// `mean`, `iqm` or `p_beats_<baseline>`.
+    /// `mean`, `iqm`, or a paired effect against the baseline: `diff_vs_<baseline>`,
+    /// `p_beats_<baseline>`, `p_value_vs_<baseline>` (see [`super::effects`]).
     pub statistic: String,
     /// Number of seeds (pairs, for a probability of improvement).
     pub n: usize,
@@ -222,10 +228,13 @@ pub fn improvement_statistic(baseline: &str) -> String {
     format!("p_beats_{baseline}")
 }
 
-/// The bootstrap of one cell, seeded from the analysis seed and the cell's names, so a cell's
-/// interval does not depend on which other strategies or metrics are present.
-fn bootstrap_for(analysis: &AnalysisConfig, cell: &[&str]) -> Bootstrap {
-    let key = format!("{}\u{1f}{}", analysis.bootstrap_seed, cell.join("\u{1f}"));
+/// The bootstrap of `metric` at checkpoint `trials`, seeded from the analysis seed, the metric
+/// and the checkpoint alone: never from an entry's name, so every entry's interval of a cell
+/// draws the same resample indices (paired by construction), an entry renamed keeps its
+/// intervals, and a cell's interval does not depend on which other entries or metrics are
+/// present.
+pub(super) fn bootstrap_for(analysis: &AnalysisConfig, metric: &str, trials: u64) -> Bootstrap {
+    let key = format!("{}\u{1f}{trials}\u{1f}{metric}", analysis.bootstrap_seed);
     Bootstrap {
         resamples: analysis.bootstrap_resamples as usize,
         confidence: analysis.confidence,
@@ -233,7 +242,8 @@ fn bootstrap_for(analysis: &AnalysisConfig, cell: &[&str]) -> Bootstrap {
     }
 }
 
-fn row(
+/// An aggregate row of `cell` (strategy, trials, metric).
+pub(super) fn row(
     (strategy, trials, metric): (&str, u64, &str),
     statistic: String,
     n: usize,
@@ -252,13 +262,11 @@ fn row(
 }
 
 /// Aggregates `rows` across seeds: per strategy (in order of first appearance), checkpoint and
-/// metric, the mean and IQM with bootstrap intervals; at each strategy's last checkpoint, the
-/// probability that its headline metric ([`headline`]) beats the baseline's on the same seed (strategies
-/// other than the baseline, when the baseline is present).
+/// metric, the mean and IQM with bootstrap intervals; then the paired effects against the
+/// baseline and the areas under the learning curves ([`effects`]).
 pub fn aggregate(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<AggregateRow> {
     // strategy -> (trials, metric) -> seed -> value
     type Cells<'a> = BTreeMap<(u64, &'a str), BTreeMap<u64, f64>>;
-    let order = strategy_order(rows);
     let mut by_strategy: BTreeMap<&str, Cells> = BTreeMap::new();
     for r in rows {
         by_strategy
@@ -268,40 +276,23 @@ pub fn aggregate(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<Aggregate
             .or_default()
             .insert(r.seed, r.value);
     }
-    let headline = headline();
-    let last_trials = rows.iter().map(|r| r.trials).max();
-    let baseline_cell = last_trials.and_then(|t| {
-        by_strategy
-            .get(analysis.baseline.as_str())
-            .and_then(|cells| cells.get(&(t, headline.as_str())))
-    });
     let mut out = Vec::new();
-    for strategy in &order {
-        let cells = &by_strategy[strategy.as_str()];
-        for (&(trials, metric), by_seed) in cells {
+    for strategy in &strategy_order(rows) {
+        for (&(trials, metric), by_seed) in &by_strategy[strategy.as_str()] {
             let values: Vec<f64> = by_seed.values().copied().collect();
-            let cell = (strategy.as_str(), trials, metric);
-            let trials_text = trials.to_string();
+            let boot = bootstrap_for(analysis, metric, trials);
             for (name, statistic) in [("mean", mean as fn(&[f64]) -> f64), ("iqm", iqm)] {
-                let boot = bootstrap_for(analysis, &[strategy, &trials_text, metric, name]);
                 let e = boot.estimate(&values, statistic);
-                out.push(row(cell, name.to_string(), values.len(), e));
-            }
-            let is_headline = metric == headline && Some(trials) == last_trials;
-            if let (true, Some(base)) = (is_headline, baseline_cell) {
-                if *strategy == analysis.baseline {
-                    continue;
-                }
-                let (xs, ys): (Vec<f64>, Vec<f64>) = by_seed
-                    .iter()
-                    .filter_map(|(seed, &x)| base.get(seed).map(|&y| (x, y)))
-                    .unzip();
-                let name = improvement_statistic(&analysis.baseline);
-                let boot = bootstrap_for(analysis, &[strategy, &trials_text, metric, &name]);
-                out.push(row(cell, name, xs.len(), boot.improvement(&xs, &ys)));
+                out.push(row(
+                    (strategy, trials, metric),
+                    name.to_string(),
+                    values.len(),
+                    e,
+                ));
             }
         }
     }
+    out.extend(effects(rows, analysis));
     out
 }
 
@@ -359,8 +350,9 @@ pub(crate) mod tests {
     fn aggregates_hold_means_iqms_and_improvements() {
         let rows = synthetic(&["random", "greedy"], 4);
         let agg = aggregate(&rows, &AnalysisConfig::default());
-        // 2 strategies × 3 checkpoints × 3 metrics × 2 statistics + 1 improvement.
-        assert_eq!(agg.len(), 37);
+        // 2 strategies × 3 checkpoints × 3 metrics × 2 statistics; areas of greedy_p and mse
+        // (mean, iqm) for both; greedy's 3 paired statistics of 2 metrics and their areas.
+        assert_eq!(agg.len(), 36 + 2 * 2 * 2 + 4 * 3);
         let find = |s: &str, t: u64, m: &str, st: &str| {
             agg.iter()
                 .find(|r| r.strategy == s && r.trials == t && r.metric == m && r.statistic == st)
@@ -383,6 +375,37 @@ pub(crate) mod tests {
         let p = find("greedy", 20, "eval/novel/greedy_p", "p_beats_random");
         assert_eq!((p.value, p.n), (1.0, 4));
         assert_eq!(agg[0].strategy, "random");
+    }
+
+    #[test]
+    fn intervals_do_not_depend_on_an_entry_name() {
+        let rows = synthetic(&["random", "greedy"], 5);
+        let renamed: Vec<MetricRow> = rows
+            .iter()
+            .map(|r| MetricRow {
+                strategy: r.strategy.replace("greedy", "greedy-renamed"),
+                ..r.clone()
+            })
+            .collect();
+        let analysis = AnalysisConfig::default();
+        let strip = |agg: Vec<AggregateRow>| -> Vec<(u64, String, String, f64, f64, f64)> {
+            agg.into_iter()
+                .map(|r| {
+                    (
+                        r.trials,
+                        r.metric,
+                        r.statistic,
+                        r.value,
+                        r.ci_low,
+                        r.ci_high,
+                    )
+                })
+                .collect()
+        };
+        assert_eq!(
+            strip(aggregate(&rows, &analysis)),
+            strip(aggregate(&renamed, &analysis))
+        );
     }
 
     #[test]

@@ -13,6 +13,8 @@ pub mod aggregate;
 pub mod battery;
 pub mod config;
 pub mod curves;
+pub mod effects;
+mod effects_summary;
 pub mod export;
 pub mod report;
 pub mod runner;

@@ -162,7 +162,12 @@ pub fn write_report(
     };
     let summary_path = dir.join("summary.md");
     write_atomic(&summary_path, summary.render().as_bytes())?;
-    let mut metrics: Vec<&str> = agg.iter().map(|r| r.metric.as_str()).collect();
+    // Areas and per-object metrics have one value per run, not a curve.
+    let mut metrics: Vec<&str> = agg
+        .iter()
+        .map(|r| r.metric.as_str())
+        .filter(|m| metrics::is_curve(m))
+        .collect();
     metrics.sort_unstable();
     metrics.dedup();
     let floor_label = "battery noise floor";

@@ -30,6 +30,10 @@ pub const COMMAND: &str = "compare";
 /// A finished run's metrics (`trials,metric,value`) inside its explorer folder.
 pub const CHECKPOINTS_FILE: &str = "checkpoints.csv";
 
+/// A finished run's per-object metrics at its last checkpoint
+/// (`eval/<battery>/<kind>@<object>`), beside [`CHECKPOINTS_FILE`], written first.
+pub const OBJECTS_FILE: &str = "objects.csv";
+
 /// Where and how a comparison runs; none of it changes the results.
 pub struct Options<'a> {
     /// The comparison folder.
@@ -169,13 +173,17 @@ fn run_one(
     let (entry, seed) = (&config.strategies[unit.entry], unit.seed);
     let name = entry.name.clone();
     let finished = dir.join(CHECKPOINTS_FILE);
+    let by_object = dir.join(OBJECTS_FILE);
     if finished.exists() {
         progress.inc(config.trials);
-        return read_metrics(&finished);
+        let mut rows = read_metrics(&finished)?;
+        rows.extend(read_metrics(&by_object)?);
+        return Ok(rows);
     }
     let explorer_config = config.explorer(unit.entry, seed);
     let checkpoints = config.effective_checkpoints();
     let mut rows: Vec<MetricRow> = Vec::new();
+    let mut object_rows: Vec<MetricRow> = Vec::new();
     let mut observe = |c: &Checkpoint<GraspWorld>| -> Result<()> {
         let trials = c.explorer.trials();
         let t = trials.len() as u64;
@@ -186,14 +194,12 @@ fn run_one(
             return Ok(());
         }
         let model = c.explorer.model();
-        let mut push = |metric: &str, value: f64| {
-            rows.push(MetricRow {
-                strategy: name.clone(),
-                seed,
-                trials: t,
-                metric: metric.to_string(),
-                value,
-            });
+        let row = |metric: &str, value: f64| MetricRow {
+            strategy: name.clone(),
+            seed,
+            trials: t,
+            metric: metric.to_string(),
+            value,
         };
         for Scored {
             battery,
@@ -201,9 +207,15 @@ fn run_one(
         } in batteries
         {
             for (metric, value) in battery.score(model, descriptors)? {
-                push(&metric, value);
+                rows.push(row(&metric, value));
+            }
+            if t == config.trials {
+                for (metric, value) in battery.score_by_object(model, descriptors)? {
+                    object_rows.push(row(&metric, value));
+                }
             }
         }
+        let mut push = |metric: &str, value: f64| rows.push(row(metric, value));
         if t > 0 {
             push(&SUCCESS_RATE.name(None), success_rate(trials));
         }
@@ -223,7 +235,11 @@ fn run_one(
         },
         &mut observe,
     )?;
-    sort_rows(&mut rows, &[name]);
+    sort_rows(&mut rows, std::slice::from_ref(&name));
+    sort_rows(&mut object_rows, &[name]);
+    // The per-object rows first: a run is finished when its checkpoints.csv exists.
+    write_metrics(&by_object, &object_rows)?;
     write_metrics(&finished, &rows)?;
+    rows.extend(object_rows);
     Ok(rows)
 }

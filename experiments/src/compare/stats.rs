@@ -94,15 +94,39 @@ impl Bootstrap {
         })
     }
 
+    /// The mean paired difference `xs − ys` (paired by index) with its interval from
+    /// resampling the pairs, and its two-sided bootstrap p-value: twice the smaller share of
+    /// resampled means on either side of zero (zero included on both sides), at most 1. Pairs
+    /// that never differ give the interval [0, 0] and p = 1.
+    pub fn difference(&self, xs: &[f64], ys: &[f64]) -> (Estimate, f64) {
+        let differences: Vec<f64> = xs.iter().zip(ys).map(|(x, y)| x - y).collect();
+        let (value, resampled) = self.values(differences.len(), |indices| {
+            indices.iter().map(|&i| differences[i]).sum::<f64>() / indices.len() as f64
+        });
+        let share = |keep: fn(&f64) -> bool| {
+            resampled.iter().filter(|d| keep(d)).count() as f64 / resampled.len() as f64
+        };
+        let p = if resampled.is_empty() {
+            f64::NAN
+        } else {
+            (2.0 * share(|d| *d <= 0.0).min(share(|d| *d >= 0.0))).min(1.0)
+        };
+        (self.interval(value, &resampled), p)
+    }
+
     /// Evaluates `statistic` on the identity resample (the data) and on `resamples` seeded
     /// resamples of `n` indices; NaN everywhere for no data.
     fn resampled(&self, n: usize, statistic: impl Fn(&[usize]) -> f64) -> Estimate {
+        let (value, resampled) = self.values(n, statistic);
+        self.interval(value, &resampled)
+    }
+
+    /// `statistic` on the data and, sorted, on every resample (none for no data, with a NaN
+    /// value). Resample `k` draws the same indices for every caller with the same seed and `n`,
+    /// so statistics of two entries on the same seeds are paired resample by resample.
+    fn values(&self, n: usize, statistic: impl Fn(&[usize]) -> f64) -> (f64, Vec<f64>) {
         if n == 0 {
-            return Estimate {
-                value: f64::NAN,
-                low: f64::NAN,
-                high: f64::NAN,
-            };
+            return (f64::NAN, Vec::new());
         }
         let identity: Vec<usize> = (0..n).collect();
         let value = statistic(&identity);
@@ -117,11 +141,23 @@ impl Bootstrap {
             })
             .collect();
         values.sort_by(f64::total_cmp);
+        (value, values)
+    }
+
+    /// The percentile interval of sorted resampled values around `value` (NaN for none).
+    fn interval(&self, value: f64, sorted: &[f64]) -> Estimate {
+        if sorted.is_empty() {
+            return Estimate {
+                value,
+                low: f64::NAN,
+                high: f64::NAN,
+            };
+        }
         let tail = (1.0 - self.confidence) / 2.0;
         Estimate {
             value,
-            low: quantile_sorted(&values, tail),
-            high: quantile_sorted(&values, 1.0 - tail),
+            low: quantile_sorted(sorted, tail),
+            high: quantile_sorted(sorted, 1.0 - tail),
         }
     }
 }
@@ -187,6 +223,23 @@ mod tests {
         assert_eq!(BOOT.estimate(&xs, mean), BOOT.estimate(&xs, mean));
         let other = Bootstrap { seed: 8, ..BOOT };
         assert_ne!(BOOT.estimate(&xs, mean), other.estimate(&xs, mean));
+    }
+
+    #[test]
+    fn paired_differences_have_intervals_and_p_values() {
+        let ys = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8];
+        let xs = ys.map(|y| y + 0.1);
+        let (e, p) = BOOT.difference(&xs, &ys);
+        assert!((e.value - 0.1).abs() < 1e-12 && (e.low - 0.1).abs() < 1e-12);
+        assert_eq!(p, 0.0);
+        // Identical entries: [0, 0] and p = 1, never separated.
+        let (e, p) = BOOT.difference(&ys, &ys);
+        assert_eq!((e.value, e.low, e.high, p), (0.0, 0.0, 0.0, 1.0));
+        // Differences of both signs around zero: a wide interval and a large p.
+        let mixed = [0.2, 0.1, 0.4, 0.3, 0.6, 0.7, 0.6, 0.9];
+        let (e, p) = BOOT.difference(&mixed, &ys);
+        assert!(e.low < 0.0 && e.high > 0.0 && p > 0.5, "{e:?} {p}");
+        assert!(BOOT.difference(&[], &[]).1.is_nan());
     }
 
     #[test]

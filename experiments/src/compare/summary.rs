@@ -1,11 +1,15 @@
-//! `summary.md`: the ranking table at the last checkpoint, with intervals, and two sentences that quote the computed numbers.
+//! `summary.md`: what the paired comparisons with the baseline show (learning and earning views, per-object tables; see [`super::effects_summary`]), then every metric at the last checkpoint with its interval, and the model error against each battery's noise floor.
+//!
+//! The text never calls one entry better than another from point estimates: only the
+//! Holm-corrected paired comparisons of [`super::effects`] may.
 
 use std::fmt::Write as _;
 
 use super::aggregate::{AggregateRow, improvement_statistic};
 use super::battery::evaluate::BatterySummary;
 use super::curves::file_stem;
-use crate::metrics::{self, HEADLINE_BATTERY, MSE, headline, lower_is_better};
+use super::effects_summary::with_arrow;
+use crate::metrics::{self, HEADLINE_BATTERY, MSE, headline};
 
 /// What the summary is about.
 pub struct SummaryInput<'a> {
@@ -27,7 +31,8 @@ pub struct SummaryInput<'a> {
     pub sources: &'a [String],
 }
 
-fn number(x: f64) -> String {
+/// A number for the text: three decimals, three significant digits when small, `–` for NaN.
+pub(super) fn number(x: f64) -> String {
     if x.is_nan() {
         "–".to_string()
     } else if x.abs() >= 100.0 {
@@ -41,7 +46,8 @@ fn number(x: f64) -> String {
     }
 }
 
-fn with_interval(r: &AggregateRow) -> String {
+/// A row's value with its interval.
+pub(super) fn with_interval(r: &AggregateRow) -> String {
     format!(
         "{} [{}, {}]",
         number(r.value),
@@ -69,7 +75,8 @@ fn seed_text(seeds: &[u64]) -> String {
 }
 
 impl SummaryInput<'_> {
-    fn find(
+    /// The row of `statistic` of `metric` for `strategy` at `trials`.
+    pub(super) fn find(
         &self,
         strategy: &str,
         trials: u64,
@@ -85,15 +92,15 @@ impl SummaryInput<'_> {
     }
 
     fn metrics(&self) -> Vec<&str> {
-        let mut metrics: Vec<&str> = self.rows.iter().map(|r| r.metric.as_str()).collect();
+        let mut metrics: Vec<&str> = self
+            .rows
+            .iter()
+            .map(|r| r.metric.as_str())
+            .filter(|m| metrics::is_curve(m))
+            .collect();
         metrics.sort_by_key(|m| (metrics::position(m).unwrap_or(usize::MAX), *m));
         metrics.dedup();
         metrics
-    }
-
-    /// The headline battery's summary, when known.
-    fn headline_battery(&self) -> Option<&BatterySummary> {
-        self.batteries.iter().find(|b| b.name == HEADLINE_BATTERY)
     }
 
     /// Strategies sorted by the ranking statistic of the headline metric at `last`, best first;
@@ -109,87 +116,33 @@ impl SummaryInput<'_> {
         order
     }
 
-    /// The two sentences: exploitation quality against the baseline, and model error against
-    /// the battery's noise floor.
-    fn sentences(&self, last: u64, first: u64, best: &str) -> String {
-        let (headline, mse) = (headline(), MSE.name(Some(HEADLINE_BATTERY)));
-        let stat = self.statistic.to_uppercase();
+    /// The final model error of each battery against its noise floor, in one sentence each:
+    /// the range across entries, with no ranking (the paired comparisons say which differ).
+    fn error_sentences(&self, last: u64) -> String {
         let mut text = String::new();
-        let improvement = improvement_statistic(self.baseline);
-        match (
-            self.find(best, last, &headline, self.statistic),
-            self.find(self.baseline, last, &headline, self.statistic),
-        ) {
-            (Some(b), Some(base)) if best != self.baseline => {
-                let _ = write!(
-                    text,
-                    "After {last} trials, `{best}` exploits its model best on the `{HEADLINE_BATTERY}` battery: \
-                     the candidate its model ranks first succeeds with probability {} ({stat}, \
-                     {:.0}% CI {}–{}), against {} ({}–{}) for `{}`",
-                    number(b.value),
-                    self.confidence * 100.0,
-                    number(b.ci_low),
-                    number(b.ci_high),
-                    number(base.value),
-                    number(base.ci_low),
-                    number(base.ci_high),
-                    self.baseline
-                );
-                if let Some(p) = self.find(best, last, &headline, &improvement) {
-                    let _ = write!(
-                        text,
-                        ", and it beats `{}` on the same seed with probability {} ({}–{})",
-                        self.baseline,
-                        number(p.value),
-                        number(p.ci_low),
-                        number(p.ci_high)
-                    );
-                }
-                text.push_str(". ");
+        for b in self.batteries {
+            let mse = MSE.name(Some(&b.name));
+            let values: Vec<f64> = self
+                .strategies
+                .iter()
+                .filter_map(|s| self.find(s, last, &mse, self.statistic).map(|r| r.value))
+                .collect();
+            let low = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let high = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if values.is_empty() {
+                continue;
             }
-            (Some(b), _) => {
-                let _ = write!(
-                    text,
-                    "After {last} trials, `{best}` exploits its model best on the `{HEADLINE_BATTERY}` battery: \
-                     the candidate its model ranks first succeeds with probability {} ({stat}, \
-                     {:.0}% CI {}–{}). ",
-                    number(b.value),
-                    self.confidence * 100.0,
-                    number(b.ci_low),
-                    number(b.ci_high)
-                );
-            }
-            _ => text.push_str(&format!(
-                "No strategy has an `{headline}` value at the last checkpoint. "
-            )),
-        }
-        let mse_best = self
-            .strategies
-            .iter()
-            .filter_map(|s| self.find(s, last, &mse, self.statistic).map(|r| (s, r)))
-            .min_by(|a, b| a.1.value.total_cmp(&b.1.value));
-        if let Some((s, end)) = mse_best {
-            let start = self
-                .find(s, first, &mse, self.statistic)
-                .map_or("–".to_string(), |r| number(r.value));
             let _ = write!(
                 text,
-                "The lowest final model error is `{s}`'s: its {mse} falls from {start} at \
-                 {first} trials to {} ({}–{}) after {last}",
-                number(end.value),
-                number(end.ci_low),
-                number(end.ci_high)
+                "After {last} trials the entries' {mse} lies between {} and {} ({}), against a \
+                 noise floor of {} from the battery's own truth estimates. ",
+                number(low),
+                number(high),
+                self.statistic.to_uppercase(),
+                number(b.noise_floor)
             );
-            if let Some(b) = self.headline_battery() {
-                let _ = write!(
-                    text,
-                    ", against a noise floor of {} from the battery's own truth estimates",
-                    number(b.noise_floor)
-                );
-            }
-            text.push('.');
         }
-        text
+        text.trim_end().to_string()
     }
 
     /// The one-screen form printed at the end of a command: the ranking with the headline
@@ -262,7 +215,6 @@ impl SummaryInput<'_> {
         let headline = headline();
         let mut md = String::new();
         let last = self.rows.iter().map(|r| r.trials).max().unwrap_or(0);
-        let first = self.rows.iter().map(|r| r.trials).min().unwrap_or(0);
         let _ = writeln!(
             md,
             "# afford compare: {} strategies × {} seeds × {last} trials\n",
@@ -290,12 +242,14 @@ impl SummaryInput<'_> {
                 number(b.noise_floor)
             );
         }
+        let _ = writeln!(md, "\n{}", self.comparisons(last));
         let stat = self.statistic.to_uppercase();
         let _ = writeln!(
             md,
-            "\n## Ranking after {last} trials\n\n{stat} across seeds with {:.0}% percentile-bootstrap \
-             intervals; ranked by {headline}. P(beats {}) is the probability that the \
-             strategy's {headline} exceeds `{}`'s on the same seed.\n",
+            "## Every metric after {last} trials\n\n{stat} across seeds with {:.0}% \
+             percentile-bootstrap intervals, ranked by {headline}: the order of the point \
+             estimates, which says no more than the paired comparisons above. P(beats {}) is \
+             the probability that the strategy's {headline} exceeds `{}`'s on the same seed.\n",
             self.confidence * 100.0,
             self.baseline,
             self.baseline
@@ -304,12 +258,7 @@ impl SummaryInput<'_> {
         let improvement = improvement_statistic(self.baseline);
         let mut header = vec!["rank".to_string(), "strategy".to_string()];
         for m in &metrics {
-            let arrow = match lower_is_better(m) {
-                Some(true) => " ↓",
-                Some(false) => " ↑",
-                None => "",
-            };
-            header.push(format!("{m}{arrow}"));
+            header.push(with_arrow(m));
             if *m == headline {
                 header.push(format!("P(beats {})", self.baseline));
             }
@@ -333,8 +282,9 @@ impl SummaryInput<'_> {
             }
             let _ = writeln!(md, "| {} |", cells.join(" | "));
         }
-        if let Some(best) = ranking.first() {
-            let _ = writeln!(md, "\n{}", self.sentences(last, first, best));
+        let errors = self.error_sentences(last);
+        if !errors.is_empty() {
+            let _ = writeln!(md, "\n{errors}");
         }
         let _ = writeln!(md, "\n## Learning curves\n");
         for m in &metrics {
@@ -392,10 +342,54 @@ mod tests {
                     && r.statistic == "iqm"
             })
             .unwrap();
-        assert!(md.contains("`thompson` exploits its model best"), "{md}");
+        // Every seed gains the same in the synthetic rows: the paired intervals exclude zero.
+        assert!(
+            md.contains("`thompson` is better than `random` on eval/novel/greedy_p"),
+            "{md}"
+        );
+        assert!(
+            md.contains("This summary makes 6 comparisons (2 entries × 3"),
+            "{md}"
+        );
+        assert!(!md.contains("exploits its model best"), "{md}");
         assert!(md.contains(&number(best.value)), "{md}");
         assert!(md.contains("0.00710"), "{md}");
         assert!(md.contains("Seeds: 0–3."));
+    }
+
+    #[test]
+    fn identical_entries_are_never_separated() {
+        let mut rows = synthetic(&["random"], 4);
+        let copy: Vec<_> = rows
+            .iter()
+            .map(|r| crate::compare::aggregate::MetricRow {
+                strategy: "random-again".into(),
+                ..r.clone()
+            })
+            .collect();
+        rows.extend(copy);
+        let agg = aggregate(&rows, &AnalysisConfig::default());
+        let strategies = strategy_order(&rows);
+        let md = SummaryInput {
+            strategies: &strategies,
+            seeds: &[0, 1, 2, 3],
+            rows: &agg,
+            statistic: "iqm",
+            confidence: 0.95,
+            baseline: "random",
+            batteries: &[],
+            sources: &[],
+        }
+        .render();
+        assert!(
+            md.contains("No comparison separates an entry from `random` at 4 seeds."),
+            "{md}"
+        );
+        assert!(md.contains("not separated (±0.000)"), "{md}");
+        assert!(
+            !md.contains("**better**") && !md.contains("**worse**"),
+            "{md}"
+        );
     }
 
     #[test]

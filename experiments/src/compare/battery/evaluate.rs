@@ -5,8 +5,8 @@ use afford_learner::SmoothedBeta;
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 
-use super::{Battery, Candidate};
-use crate::metrics::{ECE, GREEDY_P, MSE, REGRET};
+use super::{Battery, Candidate, Scene};
+use crate::metrics::{self, ECE, GREEDY_P, MSE, REGRET};
 
 /// Bins of the expected calibration error.
 pub const ECE_BINS: usize = 10;
@@ -78,9 +78,58 @@ pub fn check_feature_count(model: &SmoothedBeta, name: &str, features: usize) ->
     Ok(())
 }
 
+/// The metrics of posterior `means` on `scenes`, each scene with its candidates' means.
+fn evaluate_scenes(scenes: &[(&Scene, &[f64])]) -> Evaluation {
+    let (mut greedy, mut regret) = (0.0, 0.0);
+    let (mut squared, mut n) = (0.0, 0usize);
+    // Per bin: count, sum of predictions, sum of truths; (n_b / N)·|mean m − mean p| is
+    // |Σ m − Σ p| / N.
+    let mut bins = [(0usize, 0.0, 0.0); ECE_BINS];
+    for (scene, m) in scenes {
+        let top = m.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let chosen: Vec<f64> = scene
+            .candidates
+            .iter()
+            .zip(*m)
+            .filter(|(_, mean)| **mean == top)
+            .map(|(c, _)| c.p)
+            .collect();
+        let obtained = chosen.iter().sum::<f64>() / chosen.len() as f64;
+        let best = scene
+            .candidates
+            .iter()
+            .map(|c| c.p)
+            .fold(f64::NEG_INFINITY, f64::max);
+        greedy += obtained;
+        regret += best - obtained;
+        for (c, &mean) in scene.candidates.iter().zip(*m) {
+            squared += (mean - c.p).powi(2);
+            n += 1;
+            let b = ((mean * ECE_BINS as f64).floor().max(0.0) as usize).min(ECE_BINS - 1);
+            bins[b].0 += 1;
+            bins[b].1 += mean;
+            bins[b].2 += c.p;
+        }
+    }
+    let count = scenes.len() as f64;
+    let n = n as f64;
+    let ece = bins
+        .iter()
+        .filter(|b| b.0 > 0)
+        .map(|&(_, sum_m, sum_p)| (sum_m - sum_p).abs() / n)
+        .sum();
+    Evaluation {
+        greedy_p: greedy / count,
+        regret: regret / count,
+        mse: squared / n,
+        ece,
+    }
+}
+
 impl Battery {
-    /// Evaluates posterior `means` (one per candidate, in [`Battery::descriptors`] order).
-    pub fn evaluate(&self, means: &[f64]) -> Result<Evaluation> {
+    /// Every scene with its slice of posterior `means` (one per candidate, in
+    /// [`Battery::descriptors`] order); refuses a count that is not the battery's.
+    fn split<'a>(&'a self, means: &'a [f64]) -> Result<Vec<(&'a Scene, &'a [f64])>> {
         if means.len() != self.len() || self.is_empty() {
             bail!(
                 "{} predictions for a battery of {} candidates",
@@ -89,60 +138,55 @@ impl Battery {
             );
         }
         let mut offset = 0;
-        let (mut greedy, mut regret) = (0.0, 0.0);
-        for scene in &self.scenes {
-            let m = &means[offset..offset + scene.candidates.len()];
-            offset += scene.candidates.len();
-            let top = m.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let chosen: Vec<f64> = scene
-                .candidates
-                .iter()
-                .zip(m)
-                .filter(|(_, mean)| **mean == top)
-                .map(|(c, _)| c.p)
-                .collect();
-            let obtained = chosen.iter().sum::<f64>() / chosen.len() as f64;
-            let best = scene
-                .candidates
-                .iter()
-                .map(|c| c.p)
-                .fold(f64::NEG_INFINITY, f64::max);
-            greedy += obtained;
-            regret += best - obtained;
-        }
-        let scenes = self.scenes.len() as f64;
-        let truths: Vec<f64> = self
+        Ok(self
             .scenes
             .iter()
-            .flat_map(|s| s.candidates.iter().map(|c| c.p))
-            .collect();
-        let n = truths.len() as f64;
-        let mse = means
-            .iter()
-            .zip(&truths)
-            .map(|(m, p)| (m - p).powi(2))
-            .sum::<f64>()
-            / n;
-        // Per bin: count, sum of predictions, sum of truths; (n_b / N)·|mean m − mean p| is
-        // |Σ m − Σ p| / N.
-        let mut bins = [(0usize, 0.0, 0.0); ECE_BINS];
-        for (m, p) in means.iter().zip(&truths) {
-            let b = ((m * ECE_BINS as f64).floor().max(0.0) as usize).min(ECE_BINS - 1);
-            bins[b].0 += 1;
-            bins[b].1 += m;
-            bins[b].2 += p;
+            .map(|scene| {
+                let m = &means[offset..offset + scene.candidates.len()];
+                offset += scene.candidates.len();
+                (scene, m)
+            })
+            .collect())
+    }
+
+    /// Evaluates posterior `means` (one per candidate, in [`Battery::descriptors`] order).
+    pub fn evaluate(&self, means: &[f64]) -> Result<Evaluation> {
+        Ok(evaluate_scenes(&self.split(means)?))
+    }
+
+    /// Evaluates posterior `means` on each object's scenes alone, objects in order of first
+    /// appearance: where a model transfers and where it does not.
+    pub fn evaluate_by_object(&self, means: &[f64]) -> Result<Vec<(String, Evaluation)>> {
+        let scenes = self.split(means)?;
+        let mut objects: Vec<&str> = Vec::new();
+        for (scene, _) in &scenes {
+            if !objects.contains(&scene.object.as_str()) {
+                objects.push(&scene.object);
+            }
         }
-        let ece = bins
+        Ok(objects
+            .into_iter()
+            .map(|object| {
+                let own: Vec<(&Scene, &[f64])> = scenes
+                    .iter()
+                    .filter(|(scene, _)| scene.object == object)
+                    .copied()
+                    .collect();
+                (object.to_string(), evaluate_scenes(&own))
+            })
+            .collect())
+    }
+
+    /// The posterior means of `model` at the battery's candidates; `descriptors` is
+    /// [`Battery::descriptors`]. Refuses a model whose feature count differs from the
+    /// battery's.
+    fn means(&self, model: &SmoothedBeta, descriptors: &[f64]) -> Result<Vec<f64>> {
+        check_feature_count(model, &self.name, self.descriptor_len())?;
+        Ok(model
+            .posteriors(descriptors)
             .iter()
-            .filter(|b| b.0 > 0)
-            .map(|&(_, sum_m, sum_p)| (sum_m - sum_p).abs() / n)
-            .sum();
-        Ok(Evaluation {
-            greedy_p: greedy / scenes,
-            regret: regret / scenes,
-            mse,
-            ece,
-        })
+            .map(|p| p.mean())
+            .collect())
     }
 
     /// The metrics of `model`'s posterior means on the battery, named for it
@@ -150,13 +194,29 @@ impl Battery {
     /// prints. `descriptors` is [`Battery::descriptors`], built once by a caller that scores
     /// many models. Refuses a model whose feature count differs from the battery's.
     pub fn score(&self, model: &SmoothedBeta, descriptors: &[f64]) -> Result<[(String, f64); 4]> {
-        check_feature_count(model, &self.name, self.descriptor_len())?;
-        let means: Vec<f64> = model
-            .posteriors(descriptors)
-            .iter()
-            .map(|p| p.mean())
-            .collect();
-        Ok(self.evaluate(&means)?.named(&self.name))
+        Ok(self
+            .evaluate(&self.means(model, descriptors)?)?
+            .named(&self.name))
+    }
+
+    /// greedy_p and mse of `model` on each object's scenes, named
+    /// `eval/<battery>/<kind>@<object>` ([`metrics::object_name`]), object by object: what a
+    /// comparison records at its last checkpoint for the summary's per-object tables.
+    pub fn score_by_object(
+        &self,
+        model: &SmoothedBeta,
+        descriptors: &[f64],
+    ) -> Result<Vec<(String, f64)>> {
+        let by_object = self.evaluate_by_object(&self.means(model, descriptors)?)?;
+        Ok(by_object
+            .into_iter()
+            .flat_map(|(object, e)| {
+                [(GREEDY_P, e.greedy_p), (MSE, e.mse)].map(|(kind, value)| {
+                    let metric = kind.name(Some(&self.name));
+                    (metrics::object_name(&metric, &object), value)
+                })
+            })
+            .collect())
     }
 
     /// The battery's headline facts.
@@ -217,6 +277,24 @@ mod tests {
         let e = b.evaluate(&[0.1, 0.9, 0.6, 0.2]).unwrap();
         assert!((e.greedy_p - 0.15).abs() < 1e-12);
         assert!(b.evaluate(&[0.5; 3]).is_err());
+    }
+
+    #[test]
+    fn each_object_is_scored_on_its_own_scenes() {
+        let b = battery();
+        let means = [0.1, 0.9, 0.2, 0.6];
+        let by_object = b.evaluate_by_object(&means).unwrap();
+        let objects: Vec<&str> = by_object.iter().map(|(o, _)| o.as_str()).collect();
+        assert_eq!(objects, ["ball", "can"]);
+        // ball: the model picks p = 0.1 of (0.9, 0.1); can: it picks 0.6, the best.
+        let (ball, can) = (by_object[0].1, by_object[1].1);
+        assert!((ball.greedy_p - 0.1).abs() < 1e-12 && (ball.regret - 0.8).abs() < 1e-12);
+        assert!((ball.mse - (0.64 + 0.64) / 2.0).abs() < 1e-12);
+        assert!((can.greedy_p - 0.6).abs() < 1e-12 && can.mse.abs() < 1e-12);
+        // The whole battery is the mean over its (equal-sized) objects.
+        let whole = b.evaluate(&means).unwrap();
+        assert!((whole.greedy_p - (ball.greedy_p + can.greedy_p) / 2.0).abs() < 1e-12);
+        assert!((whole.mse - (ball.mse + can.mse) / 2.0).abs() < 1e-12);
     }
 
     #[test]

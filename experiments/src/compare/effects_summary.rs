@@ -1,0 +1,287 @@
+//! The sections of `summary.md` that compare entries: the learning and earning views, each entry's numbers beside its paired difference with the baseline and the Holm-corrected verdict, and the per-object tables.
+//!
+//! The text calls an entry better or worse than the baseline only where [`verdicts`] separates
+//! them; everywhere else it says that the data do not separate them at this number of seeds and
+//! gives the half-width of the paired interval. Nothing here ranks by point estimates.
+
+use std::fmt::Write as _;
+
+use super::effects::{Verdict, compared_metrics, verdicts};
+use super::summary::{SummaryInput, number, with_interval};
+use crate::metrics::{self, GREEDY_P, MSE, Namespace, SUCCESS_RATE, auc_name, lower_is_better};
+
+/// The metric's name with its better direction (`eval/novel/mse ↓`).
+pub(super) fn with_arrow(metric: &str) -> String {
+    match lower_is_better(metric) {
+        Some(true) => format!("{metric} ↓"),
+        Some(false) => format!("{metric} ↑"),
+        None => metric.to_string(),
+    }
+}
+
+/// A difference with its sign (`+0.012`, `-0.0300`).
+fn signed(x: f64) -> String {
+    if x > 0.0 {
+        format!("+{}", number(x))
+    } else {
+        number(x)
+    }
+}
+
+/// Half the width of a paired interval.
+fn half_width(v: &Verdict) -> f64 {
+    (v.difference.ci_high - v.difference.ci_low) / 2.0
+}
+
+/// What one verdict says: `better`/`worse` when separated, otherwise `not separated` with the
+/// half-width of its interval.
+fn conclusion(v: &Verdict) -> String {
+    match (v.separated, v.better) {
+        (true, true) => "**better**".to_string(),
+        (true, false) => "**worse**".to_string(),
+        (false, _) => format!("not separated (±{})", number(half_width(v))),
+    }
+}
+
+/// A cell of a "vs baseline" column: the difference, its interval, its p-value and the
+/// conclusion.
+fn verdict_cell(v: &Verdict) -> String {
+    let d = v.difference;
+    format!(
+        "{} [{}, {}], p {}: {}",
+        signed(d.value),
+        signed(d.ci_low),
+        signed(d.ci_high),
+        number(v.p_value),
+        conclusion(v)
+    )
+}
+
+impl SummaryInput<'_> {
+    /// The batteries of the rows' metrics: those of the batteries' summaries first, in their
+    /// order, then any other in order of name.
+    fn battery_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = self
+            .rows
+            .iter()
+            .filter_map(|r| match metrics::parse(&r.metric) {
+                Some((k, Some(b))) if k.namespace == Namespace::Eval => Some(b.to_string()),
+                _ => None,
+            })
+            .collect();
+        let known = |n: &String| self.batteries.iter().position(|b| b.name == *n);
+        names.sort_by(|a, b| {
+            (known(a).unwrap_or(usize::MAX), a).cmp(&(known(b).unwrap_or(usize::MAX), b))
+        });
+        names.dedup();
+        names
+    }
+
+    /// A table of every entry's `statistic` of each of `metrics` at `last`, each followed by its
+    /// verdict against the baseline.
+    fn view_table(&self, last: u64, metrics: &[String], list: &[Verdict]) -> String {
+        if !self.rows.iter().any(|r| metrics.contains(&r.metric)) {
+            return "No entry has these metrics.\n".to_string();
+        }
+        let mut header = vec!["entry".to_string()];
+        for m in metrics {
+            header.push(with_arrow(m));
+            header.push(format!("vs `{}`", self.baseline));
+        }
+        let mut md = format!(
+            "| {} |\n|{}\n",
+            header.join(" | "),
+            "---|".repeat(header.len())
+        );
+        for s in self.strategies {
+            let mut cells = vec![format!("`{s}`")];
+            for m in metrics {
+                cells.push(
+                    self.find(s, last, m, self.statistic)
+                        .map_or("–".to_string(), with_interval),
+                );
+                let verdict = list.iter().find(|v| v.strategy == s && v.metric == m);
+                cells.push(match verdict {
+                    Some(v) => verdict_cell(v),
+                    None if s == self.baseline => "baseline".to_string(),
+                    None => "–".to_string(),
+                });
+            }
+            let _ = writeln!(md, "| {} |", cells.join(" | "));
+        }
+        md
+    }
+
+    /// The findings in words: every separated comparison with its numbers, or that none is, with
+    /// the range of half-widths.
+    fn findings(&self, list: &[Verdict]) -> String {
+        let seeds = self.seeds.len();
+        let separated: Vec<String> = list
+            .iter()
+            .filter(|v| v.separated)
+            .map(|v| {
+                let d = v.difference;
+                format!(
+                    "`{}` is {} than `{}` on {} ({} [{}, {}], p {})",
+                    v.strategy,
+                    if v.better { "better" } else { "worse" },
+                    self.baseline,
+                    v.metric,
+                    signed(d.value),
+                    signed(d.ci_low),
+                    signed(d.ci_high),
+                    number(v.p_value)
+                )
+            })
+            .collect();
+        let open: Vec<&Verdict> = list.iter().filter(|v| !v.separated).collect();
+        let mut text = String::new();
+        if separated.is_empty() {
+            let _ = write!(
+                text,
+                "No comparison separates an entry from `{}` at {seeds} seeds.",
+                self.baseline
+            );
+        } else {
+            let _ = write!(
+                text,
+                "Separated after the Holm correction: {}.",
+                separated.join("; ")
+            );
+        }
+        let widths = open.iter().map(|v| half_width(v));
+        let (low, high) = widths.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), w| {
+            (l.min(w), h.max(w))
+        });
+        if !open.is_empty() {
+            let _ = write!(
+                text,
+                " The data do not separate the other {} comparisons at {seeds} seeds; their \
+                 paired intervals have half-widths from {} to {} (in each metric's units).",
+                open.len(),
+                number(low),
+                number(high)
+            );
+        }
+        text
+    }
+
+    /// The sections "What the data show" (the rule and the findings), "Learning" (per battery:
+    /// greedy_p and mse at the end and the area under the greedy_p curve), "Earning" (the
+    /// explorer's success rate) and "Per object".
+    pub(super) fn comparisons(&self, last: u64) -> String {
+        let batteries = self.battery_names();
+        let compared = compared_metrics(&batteries);
+        let alpha = 1.0 - self.confidence;
+        let list = verdicts(self.rows, self.strategies, &compared, self.baseline, alpha);
+        let mut quantities: Vec<&str> = list.iter().map(|v| v.metric).collect();
+        quantities.sort_unstable();
+        quantities.dedup();
+        let entries = self
+            .strategies
+            .iter()
+            .filter(|s| *s != self.baseline)
+            .count();
+        let seeds = self.seeds.len();
+        let mut md = String::new();
+        let _ = writeln!(
+            md,
+            "## What the data show\n\n\
+             Every entry is compared with `{base}` seed by seed (seed i gives both the same \
+             training scenes): the mean paired difference entry − `{base}` with its {conf:.0}% \
+             percentile-bootstrap interval over the {seeds} seeds, and a two-sided bootstrap \
+             p-value (twice the smaller share of resampled mean differences on either side of \
+             zero). This summary makes {k} comparisons ({entries} entries × {q} quantities: per \
+             battery greedy_p and mse after {last} trials and the area under the greedy_p \
+             curve; the explorer's success rate). An entry is called better or worse than \
+             `{base}` only where Holm's step-down procedure at level {alpha} over these {k} \
+             p-values rejects \"no difference\" and the interval excludes zero; everywhere else \
+             the data do not separate the two at {seeds} seeds, and the half-width of the paired \
+             interval (±) is about the smallest difference this run could have detected.\n\n{}\n",
+            self.findings(&list),
+            base = self.baseline,
+            conf = self.confidence * 100.0,
+            k = list.len(),
+            q = quantities.len(),
+            alpha = format!("{alpha:.3}"),
+        );
+        let _ = writeln!(
+            md,
+            "### Learning: the model at the end and the area under its curve\n\n\
+             {} across seeds with {:.0}% intervals. The area `auc/…` is the trapezoid integral \
+             of the run's learning curve over the trial counts divided by (last − first \
+             checkpoint): the curve's mean height, higher when a strategy learns sooner.\n",
+            self.statistic.to_uppercase(),
+            self.confidence * 100.0
+        );
+        for b in &batteries {
+            let greedy = GREEDY_P.name(Some(b));
+            let metrics = [greedy.clone(), MSE.name(Some(b)), auc_name(&greedy)];
+            let _ = writeln!(
+                md,
+                "Battery `{b}`:\n\n{}",
+                self.view_table(last, &metrics, &list)
+            );
+        }
+        let _ = writeln!(
+            md,
+            "### Earning: the explorer's own cumulative success\n\n{}",
+            self.view_table(last, &[SUCCESS_RATE.name(None)], &list)
+        );
+        md.push_str(&self.per_object(last, &batteries));
+        md
+    }
+
+    /// The per-object tables of every battery: greedy_p and mse by object, per entry, at
+    /// `last` (means over seeds with their intervals); nothing for rows without per-object
+    /// metrics.
+    fn per_object(&self, last: u64, batteries: &[String]) -> String {
+        let mut md = String::new();
+        for b in batteries {
+            for kind in [GREEDY_P, MSE] {
+                let metric = kind.name(Some(b));
+                let mut objects: Vec<&str> = self
+                    .rows
+                    .iter()
+                    .filter_map(|r| match metrics::split_derived(&r.metric) {
+                        (m, Some(object)) if m == metric && r.trials == last => Some(object),
+                        _ => None,
+                    })
+                    .collect();
+                objects.sort_unstable();
+                objects.dedup();
+                if objects.is_empty() {
+                    continue;
+                }
+                if md.is_empty() {
+                    let _ = writeln!(
+                        md,
+                        "### Per object after {last} trials\n\nEach battery metric on the \
+                         scenes of one object alone: mean across seeds with {:.0}% intervals \
+                         (not compared between entries: no verdict).\n",
+                        self.confidence * 100.0
+                    );
+                }
+                let _ = writeln!(md, "Battery `{b}`, {} by object:\n", with_arrow(&metric));
+                let _ = writeln!(
+                    md,
+                    "| entry | {} |\n|{}",
+                    objects.join(" | "),
+                    "---|".repeat(objects.len() + 1)
+                );
+                for s in self.strategies {
+                    let cells: Vec<String> = objects
+                        .iter()
+                        .map(|o| {
+                            self.find(s, last, &metrics::object_name(&metric, o), "mean")
+                                .map_or("–".to_string(), with_interval)
+                        })
+                        .collect();
+                    let _ = writeln!(md, "| `{s}` | {} |", cells.join(" | "));
+                }
+                md.push('\n');
+            }
+        }
+        md
+    }
+}
