@@ -59,11 +59,9 @@ pub fn normalised_auc(points: &[(u64, f64)]) -> f64 {
 }
 
 /// Whether metric `name` is compared with the baseline: a battery metric or the explorer's
-/// success rate, measured at every checkpoint, with a better direction.
+/// success rate (an area or a per-object name is neither).
 fn is_paired(name: &str) -> bool {
-    let kind = metrics::parse(name).map(|(k, _)| k);
-    let compared = kind.is_some_and(|k| k.namespace == Namespace::Eval || *k == SUCCESS_RATE);
-    compared && metrics::is_curve(name) && lower_is_better(name).is_some()
+    metrics::parse(name).is_some_and(|(k, _)| k.namespace == Namespace::Eval || *k == SUCCESS_RATE)
 }
 
 /// Whether a learning curve of `name` has an area row: the battery metrics.
@@ -91,7 +89,8 @@ pub fn effects(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<AggregateRo
             .push((r.trials, r.value));
     }
     // strategy -> (metric name, seed -> value) of the compared quantities
-    let mut quantities: BTreeMap<&str, Vec<(String, BTreeMap<u64, f64>)>> = BTreeMap::new();
+    type Quantities = Vec<(String, BTreeMap<u64, f64>)>;
+    let mut quantities: BTreeMap<&str, Quantities> = BTreeMap::new();
     for (&strategy, by_metric) in &mut curves {
         let list = quantities.entry(strategy).or_default();
         for (&metric, by_seed) in by_metric.iter_mut() {

@@ -166,6 +166,38 @@ impl SummaryInput<'_> {
         text
     }
 
+    /// One line for the screen: how many paired comparisons the summary makes and which
+    /// ones Holm's correction separates.
+    pub(super) fn screen_verdicts(&self) -> String {
+        let compared = compared_metrics(&self.battery_names());
+        let list = verdicts(
+            self.rows,
+            self.strategies,
+            &compared,
+            self.baseline,
+            1.0 - self.confidence,
+        );
+        let separated: Vec<String> = list
+            .iter()
+            .filter(|v| v.separated)
+            .map(|v| {
+                let word = if v.better { "better" } else { "worse" };
+                format!("{} {word} on {}", v.strategy, v.metric)
+            })
+            .collect();
+        let found = if separated.is_empty() {
+            "none separated".to_string()
+        } else {
+            format!("separated: {}", separated.join(", "))
+        };
+        format!(
+            "Paired with {} over {} seeds, {} comparisons after Holm: {found} (summary.md).",
+            self.baseline,
+            self.seeds.len(),
+            list.len()
+        )
+    }
+
     /// The sections "What the data show" (the rule and the findings), "Learning" (per battery:
     /// greedy_p and mse at the end and the area under the greedy_p curve), "Earning" (the
     /// explorer's success rate) and "Per object".
@@ -194,7 +226,7 @@ impl SummaryInput<'_> {
              zero). This summary makes {k} comparisons ({entries} entries × {q} quantities: per \
              battery greedy_p and mse after {last} trials and the area under the greedy_p \
              curve; the explorer's success rate). An entry is called better or worse than \
-             `{base}` only where Holm's step-down procedure at level {alpha} over these {k} \
+             `{base}` only where Holm's step-down procedure at level {alpha:.3} over these {k} \
              p-values rejects \"no difference\" and the interval excludes zero; everywhere else \
              the data do not separate the two at {seeds} seeds, and the half-width of the paired \
              interval (±) is about the smallest difference this run could have detected.\n\n{}\n",
@@ -203,7 +235,6 @@ impl SummaryInput<'_> {
             conf = self.confidence * 100.0,
             k = list.len(),
             q = quantities.len(),
-            alpha = format!("{alpha:.3}"),
         );
         let _ = writeln!(
             md,

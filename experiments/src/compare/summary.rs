@@ -191,6 +191,7 @@ impl SummaryInput<'_> {
                 cell(s, &mse, self.statistic)
             );
         }
+        let _ = writeln!(text, "{}", self.screen_verdicts());
         for b in self.batteries {
             let _ = writeln!(
                 text,
