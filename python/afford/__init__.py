@@ -1,0 +1,36 @@
+"""afford from Python: a Gymnasium environment of the grasp world, the filter bank and the
+smoothed Beta learner on NumPy arrays, and explorers with strategies written in Python, all on
+afford's native (Rust) code.
+
+* ``gymnasium.make("afford/Grasp-v0", objects=[...], noise=..., config=..., render_mode=...)``
+  (registered on import; see ``afford.env``);
+* ``afford.features.names()``, ``.bank(rgb)``, ``.describe(rgb, pixels)``;
+* ``afford.SmoothedBeta`` (fit, posterior, add, save/load of the CLI's ``model.json``);
+* ``afford.explore(strategy=..., trials=..., seed=..., out=None, **options)``.
+
+Bad input raises ``afford.Error`` (a ``ValueError``) with the CLI's one-line message, or a
+``TypeError`` for a wrong type.
+"""
+
+import gymnasium as _gym
+
+from . import features
+from ._native import Error
+from .env import DEPTH_FAR, GraspEnv
+from .explore import explore
+from .learner import Posteriors, SmoothedBeta
+
+__all__ = [
+    "DEPTH_FAR",
+    "Error",
+    "GraspEnv",
+    "Posteriors",
+    "SmoothedBeta",
+    "explore",
+    "features",
+]
+
+ENV_ID = "afford/Grasp-v0"
+
+if ENV_ID not in _gym.registry:
+    _gym.register(id=ENV_ID, entry_point="afford.env:GraspEnv")

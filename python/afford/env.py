@@ -1,0 +1,167 @@
+"""The grasp world as a Gymnasium environment, ``afford/Grasp-v0``.
+
+One episode is one grasp: ``reset`` draws a scene (object, resting pose, light and camera
+jitter) from its seed, ``step`` grasps at a pixel and ends the episode. The world is afford's
+own (``afford_env::GraspEnv`` in Rust); this class keeps Gymnasium's contract (spaces,
+seeding, ``render``) over it.
+
+Observation, a ``Dict``:
+
+* ``rgb``: ``Box(0, 255, (H, W, 3), uint8)``, the camera image;
+* ``depth``: ``Box(0, DEPTH_FAR, (H, W), float32)``, depth along the optical axis in metres.
+  A ray that meets nothing (the background beyond the table) reads exactly ``DEPTH_FAR``
+  (10 m): Rust's ``+inf``, given a finite bound because Gymnasium's checker warns about an
+  infinite one;
+* ``mask``: ``Box(0, 255, (H, W), uint8)``, the object's id (catalogue index + 1), 0 on the
+  table and background.
+
+Action: ``MultiDiscrete([W, H])``, the pixel ``(u, v)`` (column, row from the top left).
+
+``step`` returns reward 1.0 on success and 0.0 otherwise, ``terminated=True``,
+``truncated=False`` and an info dict: ``success``, ``reason`` (``success``, ``missed``,
+``slipped``, ``blocked``, ``invalid``), ``pixel``, ``actual_pixel`` (the pixel the hand reached
+after the control noise, or ``None``), ``actual_point``, ``lift``, ``steps``, ``object``,
+``rest``, ``scene_seed`` and ``action_mask``: the agent's candidate pixels as an (H, W) bool
+array (also in ``reset``'s info). With ``record_frames=True`` the step's ``info["frames"]`` is
+the (T, H, W, 3) uint8 grasp film ``afford grasp --frames`` writes. The observation ``step``
+returns is the scene the grasp was made in.
+
+``reset(seed=s)`` gives the scene ``afford render --seed s`` gives for the same world
+(``options={"object": name}`` for ``afford render --object name``); ``reset()`` without a seed
+continues the stream of the last seed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import _native
+
+#: Depth of a ray that meets nothing, metres: the depth space's upper bound.
+DEPTH_FAR: float = _native.DEPTH_FAR
+
+_OPTIONS = ("object",)
+
+
+def native_env(objects=None, noise=None, config=None) -> _native.NativeEnv:
+    """The native world of a config (a dict of ENV.toml's keys, or an ENV.toml path)."""
+    if isinstance(objects, str):
+        objects = [objects]
+    if objects is not None:
+        objects = [str(o) for o in objects]
+    if noise is not None:
+        noise = float(noise)
+    if config is None:
+        return _native.NativeEnv(objects=objects, noise=noise)
+    if isinstance(config, dict):
+        return _native.NativeEnv(config_json=json.dumps(config), objects=objects, noise=noise)
+    if isinstance(config, (str, os.PathLike)):
+        return _native.NativeEnv(config_path=os.fspath(config), objects=objects, noise=noise)
+    raise TypeError(f"config: expected a dict or a path to ENV.toml, got {type(config).__name__}")
+
+
+def check_pixel(action: Any, width: int, height: int) -> tuple[int, int]:
+    """The pixel ``(u, v)`` of an action of ``MultiDiscrete([width, height])``, or the error."""
+    array = np.asarray(action)
+    if array.shape != (2,):
+        raise ValueError(f"action: expected a pixel (u, v) of shape (2,), got shape {array.shape}")
+    if not np.issubdtype(array.dtype, np.integer):
+        raise TypeError(f"action: expected integers, got dtype {array.dtype}")
+    u, v = int(array[0]), int(array[1])
+    if not (0 <= u < width and 0 <= v < height):
+        raise _native.Error(
+            f"pixel [{u}, {v}] is outside the {width}x{height} image (u < {width}, v < {height})"
+        )
+    return u, v
+
+
+def check_seed(seed: Any) -> int | None:
+    """A seed as the world takes it: ``None`` or an integer in [0, 2**64)."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise TypeError(f"seed: expected an integer, got {type(seed).__name__}")
+    if not 0 <= int(seed) < 2**64:
+        raise ValueError(f"seed: {seed} is outside [0, 2**64)")
+    return int(seed)
+
+
+def observation_spaces(width: int, height: int) -> tuple[spaces.Dict, spaces.MultiDiscrete]:
+    """The observation and action spaces of a ``width`` x ``height`` camera."""
+    observation = spaces.Dict(
+        {
+            "rgb": spaces.Box(0, 255, (height, width, 3), np.uint8),
+            "depth": spaces.Box(0.0, DEPTH_FAR, (height, width), np.float32),
+            "mask": spaces.Box(0, 255, (height, width), np.uint8),
+        }
+    )
+    return observation, spaces.MultiDiscrete([width, height])
+
+
+class GraspEnv(gym.Env):
+    """afford's grasp world, one grasp per episode (see the module documentation).
+
+    Args:
+        objects: catalogue names the scenes are drawn from (default: the 6 training objects).
+        noise: the hand's control noise, metres (default 0.01).
+        config: the world's configuration, a dict of ENV.toml's keys or an ENV.toml path;
+            ``objects`` and ``noise`` override it.
+        render_mode: ``None`` or ``"rgb_array"`` (the camera image).
+        record_frames: put the grasp's frames in ``info["frames"]``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        objects=None,
+        noise=None,
+        config=None,
+        render_mode: str | None = None,
+        record_frames: bool = False,
+    ):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: {render_mode!r}; known: None, 'rgb_array'")
+        self.render_mode = render_mode
+        self.record_frames = bool(record_frames)
+        self._native = native_env(objects, noise, config)
+        self.width, self.height = self._native.width, self._native.height
+        self.observation_space, self.action_space = observation_spaces(self.width, self.height)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """A new scene from ``seed`` (or the stream), of ``options["object"]`` alone if given."""
+        seed = check_seed(seed)
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - set(_OPTIONS))
+        if unknown:
+            raise ValueError(f"options: unknown key {unknown[0]!r}; known: {', '.join(_OPTIONS)}")
+        obj = options.get("object")
+        if obj is not None and not isinstance(obj, str):
+            raise TypeError(f"options['object']: expected a catalogue name, got {type(obj).__name__}")
+        rgb, depth, mask, action_mask, info = self._native.reset(seed, obj)
+        info["action_mask"] = action_mask
+        return {"rgb": rgb, "depth": depth, "mask": mask}, info
+
+    def step(self, action):
+        """One grasp at the pixel ``action = (u, v)``; the episode ends."""
+        u, v = check_pixel(action, self.width, self.height)
+        reward, (rgb, depth, mask, action_mask, info), frames = self._native.step(
+            u, v, self.record_frames
+        )
+        info["action_mask"] = action_mask
+        if frames is not None:
+            info["frames"] = frames
+        return {"rgb": rgb, "depth": depth, "mask": mask}, reward, True, False, info
+
+    def render(self):
+        """The camera image of the current scene with ``render_mode="rgb_array"``, else None."""
+        if self.render_mode == "rgb_array":
+            return self._native.render()
+        return None

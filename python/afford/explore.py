@@ -1,0 +1,5 @@
+"""placeholder"""
+
+
+def explore(*args, **kwargs):
+    raise NotImplementedError

@@ -1,0 +1,109 @@
+"""The smoothed Beta learner (paper section III) on NumPy descriptors.
+
+A query ``x`` sees every training point ``i`` (with ``S_i`` successes and ``U_i`` failures)
+through the kernel ``K(x, x_i) = exp(-1/2 sum_j w_j (x_j - x_ij)^2)`` and gets
+``Beta(alpha0 + sum K S_i, beta0 + sum K U_i)``. ``fit`` chooses the weights ``w >= 0`` by
+minimising the leave-one-out loss from seeded random starts: the same call, and the same bits,
+as ``afford learner fit``; ``save``/``load`` read and write its ``model.json``.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import NamedTuple
+
+import numpy as np
+
+from . import _native
+
+
+class Posteriors(NamedTuple):
+    """Beta posteriors at m queries, four (m,) float64 arrays."""
+
+    alpha: np.ndarray
+    beta: np.ndarray
+    mean: np.ndarray
+    var: np.ndarray
+
+
+def _matrix(name: str, x) -> np.ndarray:
+    array = np.asarray(x)
+    if array.ndim == 1:
+        array = array[None, :]
+    if array.ndim != 2:
+        raise ValueError(f"{name}: expected a 2-D array (n, d), got shape {array.shape}")
+    if not (np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)):
+        raise TypeError(f"{name}: expected numbers, got dtype {array.dtype}")
+    return np.ascontiguousarray(array, dtype=np.float64)
+
+
+def _vector(name: str, x, n: int) -> np.ndarray:
+    array = np.asarray(x, dtype=np.float64)
+    if array.shape != (n,):
+        raise ValueError(f"{name}: expected shape ({n},), got {array.shape}")
+    return array
+
+
+class SmoothedBeta:
+    """The smoothed Beta model with prior ``Beta(prior[0], prior[1])``; empty until ``fit``,
+    ``add`` or ``load``."""
+
+    def __init__(self, prior: tuple[float, float] = (1.0, 1.0)):
+        alpha, beta = prior
+        self._native = _native.NativeSmoothedBeta(float(alpha), float(beta))
+
+    @classmethod
+    def _wrap(cls, native: _native.NativeSmoothedBeta) -> "SmoothedBeta":
+        model = cls.__new__(cls)
+        model._native = native
+        return model
+
+    def fit(self, X, successes, failures, restarts: int = 5, seed: int = 0,
+            standardize: bool = False, max_iter: int | None = None) -> dict:
+        """Fits the weights on raw features ``X`` (n, d) with per-point counts; returns the fit's
+        summary (``loss``, ``active``, ``iterations``, ``best_start``, ``standardize``)."""
+        x = _matrix("X", X)
+        n = x.shape[0]
+        return self._native.fit(
+            x, _vector("successes", successes, n), _vector("failures", failures, n),
+            restarts=int(restarts), seed=int(seed), standardize=bool(standardize),
+            max_iter=None if max_iter is None else int(max_iter),
+        )
+
+    @property
+    def weights(self) -> np.ndarray:
+        """The kernel weights, (d,) float64 (z-score units when standardised)."""
+        return self._native.weights
+
+    @property
+    def active_features(self) -> list[int]:
+        """The indices of the features with a non-zero weight."""
+        return self._native.active_features
+
+    @property
+    def prior(self) -> tuple[float, float]:
+        """The prior ``(alpha, beta)``."""
+        return self._native.prior
+
+    @property
+    def n(self) -> int:
+        """Training points."""
+        return self._native.n
+
+    def posterior(self, X) -> Posteriors:
+        """The posteriors at the rows of raw features ``X`` (m, d)."""
+        return Posteriors(*self._native.posterior(_matrix("X", X)))
+
+    def add(self, x, s: float, u: float) -> None:
+        """Adds one point with ``s`` successes and ``u`` failures, in O(d), weights unchanged."""
+        self._native.add(np.ascontiguousarray(x, dtype=np.float64).reshape(-1), float(s), float(u))
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Writes the model as ``model.json`` (the CLI's format)."""
+        self._native.save(os.fspath(path))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "SmoothedBeta":
+        """Reads a ``model.json`` written by ``afford learner fit``, ``afford explore`` or
+        ``save``."""
+        return cls._wrap(_native.NativeSmoothedBeta.load(os.fspath(path)))

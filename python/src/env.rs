@@ -1,0 +1,269 @@
+//! The grasp world for Python: `NativeEnv`, one `afford_env::GraspEnv` behind the calls that
+//! the Gymnasium class `afford.GraspEnv` (python/afford/env.py) makes.
+//!
+//! Why the split: Gymnasium's spaces, seeding and checker are Python objects, so the gym
+//! contract is kept in Python, and this side only turns the Rust observation into NumPy arrays
+//! (the one copy each array needs) and runs the grasps with the GIL released.
+//!
+//! `reset(object=name)` shows a scene of that object alone, the scene `afford render --object
+//! name --seed s` draws: a world of the same configuration with `objects = [name]`, kept per
+//! name so that its reset stream continues.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use afford_agent::CandidateParams;
+use afford_env::{Action, EnvConfig, GraspEnv, Info, Observation};
+use afford_learner::features::saturation;
+use numpy::ndarray::{Array2, Array3, Array4};
+use numpy::{IntoPyArray, PyArray2, PyArray3};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::ToPy;
+
+/// The far bound of the depth observation, metres: a ray that meets nothing (the background
+/// beyond the table) reads this value, and so does anything farther (nothing in a world whose
+/// camera is within a few metres of the table). Gymnasium's checker warns about an infinite
+/// bound, hence a finite one.
+pub const DEPTH_FAR: f32 = 10.0;
+
+/// The world's configuration from a JSON text (a Python dict) or an `ENV.toml` path, then the
+/// keyword overrides, checked once.
+pub fn env_config(
+    config_json: Option<&str>,
+    config_path: Option<PathBuf>,
+    objects: Option<Vec<String>>,
+    noise: Option<f64>,
+) -> PyResult<EnvConfig> {
+    let mut config = match (config_json, config_path) {
+        (Some(json), _) => serde_json::from_str::<EnvConfig>(json)
+            .map_err(|e| crate::errors::error(format!("config: {e}")))?,
+        (None, Some(path)) => afford_experiments::env_config::load_env_config(&path).to_py()?,
+        (None, None) => EnvConfig::default(),
+    };
+    if let Some(objects) = objects {
+        config.objects = objects;
+    }
+    if let Some(noise) = noise {
+        config.noise = noise;
+    }
+    config.check().to_py()?;
+    Ok(config)
+}
+
+/// One grasp world; see the module documentation.
+#[pyclass(module = "afford._native", unsendable)]
+pub struct NativeEnv {
+    config: EnvConfig,
+    main: GraspEnv,
+    /// Worlds of one object each, for `reset(object=...)`.
+    single: HashMap<String, GraspEnv>,
+    /// The key of `single` showing the current scene, or `None` for `main`.
+    active: Option<String>,
+}
+
+impl NativeEnv {
+    fn current(&self) -> &GraspEnv {
+        match &self.active {
+            Some(name) => &self.single[name],
+            None => &self.main,
+        }
+    }
+}
+
+/// The observation's arrays: RGB (H, W, 3) uint8, depth (H, W) float32 with misses at
+/// [`DEPTH_FAR`], mask (H, W) uint8.
+pub fn observation_arrays<'py>(
+    py: Python<'py>,
+    obs: &Observation,
+) -> PyResult<(
+    Bound<'py, PyArray3<u8>>,
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray2<u8>>,
+)> {
+    let (h, w) = (obs.height as usize, obs.width as usize);
+    let shape_error = |e: numpy::ndarray::ShapeError| crate::errors::error(e.to_string());
+    let rgb = Array3::from_shape_vec((h, w, 3), obs.rgb.clone()).map_err(shape_error)?;
+    let depth: Vec<f32> = obs.depth.iter().map(|d| d.min(DEPTH_FAR)).collect();
+    let depth = Array2::from_shape_vec((h, w), depth).map_err(shape_error)?;
+    let mask = Array2::from_shape_vec((h, w), obs.mask.clone()).map_err(shape_error)?;
+    Ok((
+        rgb.into_pyarray(py),
+        depth.into_pyarray(py),
+        mask.into_pyarray(py),
+    ))
+}
+
+/// The agent's candidate pixels of the observation (the default candidate rule: saturation
+/// above 0.25 on a stride-2 grid) as an (H, W) bool array.
+pub fn action_mask<'py>(
+    py: Python<'py>,
+    obs: &Observation,
+) -> PyResult<Bound<'py, PyArray2<bool>>> {
+    let (w, h) = (obs.width, obs.height);
+    let sat = saturation(&obs.rgb, w as usize, h as usize).to_py()?;
+    let pixels = CandidateParams::default()
+        .select(&sat, None, w, h)
+        .to_py()?;
+    let mut mask = Array2::from_elem((h as usize, w as usize), false);
+    for [u, v] in pixels {
+        mask[(v as usize, u as usize)] = true;
+    }
+    Ok(mask.into_pyarray(py))
+}
+
+/// An `Info` as a Python dict: `success`, `reason`, `object`, `rest`, `scene_seed`, `pixel`,
+/// `actual_pixel`, `actual_point`, `lift`, `steps` (pixels as `(u, v)` tuples or `None`).
+pub fn info_dict<'py>(py: Python<'py>, info: &Info) -> PyResult<Bound<'py, PyDict>> {
+    let dict = PyDict::new(py);
+    dict.set_item("success", info.success)?;
+    let reason = serde_json::to_value(info.reason)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default();
+    dict.set_item("reason", reason)?;
+    dict.set_item("object", &info.object)?;
+    dict.set_item("rest", &info.rest)?;
+    dict.set_item("scene_seed", info.scene_seed)?;
+    dict.set_item("pixel", info.pixel.map(|[u, v]| (u, v)))?;
+    dict.set_item("actual_pixel", info.actual_pixel.map(|[u, v]| (u, v)))?;
+    dict.set_item("actual_point", info.actual_point.map(|[x, y, z]| (x, y, z)))?;
+    dict.set_item("lift", info.lift)?;
+    dict.set_item("steps", info.steps)?;
+    Ok(dict)
+}
+
+/// The arrays and info of a reset or a step: `(rgb, depth, mask, action_mask, info)`.
+type Returned<'py> = (
+    Bound<'py, PyArray3<u8>>,
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray2<u8>>,
+    Bound<'py, PyArray2<bool>>,
+    Bound<'py, PyDict>,
+);
+
+fn returned<'py>(py: Python<'py>, obs: &Observation, info: &Info) -> PyResult<Returned<'py>> {
+    let (rgb, depth, mask) = observation_arrays(py, obs)?;
+    Ok((
+        rgb,
+        depth,
+        mask,
+        action_mask(py, obs)?,
+        info_dict(py, info)?,
+    ))
+}
+
+/// Physics steps between two recorded frames: `afford grasp --frames`'s spacing.
+const FRAME_EVERY: usize = 4;
+
+#[pymethods]
+impl NativeEnv {
+    /// A world from a config (`config_json`, a JSON object of ENV.toml's keys, or
+    /// `config_path`, an ENV.toml file), with `objects` and `noise` overriding it.
+    #[new]
+    #[pyo3(signature = (config_json=None, config_path=None, objects=None, noise=None))]
+    fn new(
+        config_json: Option<&str>,
+        config_path: Option<PathBuf>,
+        objects: Option<Vec<String>>,
+        noise: Option<f64>,
+    ) -> PyResult<Self> {
+        let config = env_config(config_json, config_path, objects, noise)?;
+        let main = GraspEnv::new(config.clone()).to_py()?;
+        Ok(Self {
+            config,
+            main,
+            single: HashMap::new(),
+            active: None,
+        })
+    }
+
+    /// Image width, pixels.
+    #[getter]
+    fn width(&self) -> u32 {
+        self.main.action_space().width
+    }
+
+    /// Image height, pixels.
+    #[getter]
+    fn height(&self) -> u32 {
+        self.main.action_space().height
+    }
+
+    /// The configuration as JSON (every key of ENV.toml).
+    fn config_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.config).map_err(|e| crate::errors::error(e.to_string()))
+    }
+
+    /// A new scene from `seed` (or the current stream), of `object` alone when given.
+    #[pyo3(signature = (seed=None, object=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+        object: Option<String>,
+    ) -> PyResult<Returned<'py>> {
+        if let Some(name) = &object
+            && !self.single.contains_key(name)
+        {
+            let mut config = self.config.clone();
+            config.objects = vec![name.clone()];
+            let env = GraspEnv::new(config).to_py()?;
+            self.single.insert(name.clone(), env);
+        }
+        self.active = object;
+        let env = match &self.active {
+            Some(name) => self.single.get_mut(name).expect("inserted above"),
+            None => &mut self.main,
+        };
+        let (obs, info) = env.reset(seed);
+        returned(py, obs, &info)
+    }
+
+    /// One grasp at pixel `(u, v)` of the current scene, the GIL released; with
+    /// `record_frames`, also the (T, H, W, 3) frames `afford grasp --frames` writes.
+    #[pyo3(signature = (u, v, record_frames=false))]
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        u: u32,
+        v: u32,
+        record_frames: bool,
+    ) -> PyResult<(f64, Returned<'py>, Option<Bound<'py, numpy::PyArray4<u8>>>)> {
+        let action = Action { pixel: [u, v] };
+        let env = match &self.active {
+            Some(name) => self.single.get_mut(name).expect("active world"),
+            None => &mut self.main,
+        };
+        let (step, frames) = py
+            .detach(|| {
+                if record_frames {
+                    env.step_with_frames(&action, FRAME_EVERY)
+                        .map(|(s, f)| (s, Some(f)))
+                } else {
+                    env.step(&action).map(|s| (s, None))
+                }
+            })
+            .to_py()?;
+        let frames = match frames {
+            Some(frames) => {
+                let (h, w) = (self.height() as usize, self.width() as usize);
+                let bytes: Vec<u8> = frames.into_iter().flat_map(|f| f.rgb).collect();
+                let t = bytes.len() / (h * w * 3).max(1);
+                let array = Array4::from_shape_vec((t, h, w, 3), bytes)
+                    .map_err(|e| crate::errors::error(e.to_string()))?;
+                Some(array.into_pyarray(py))
+            }
+            None => None,
+        };
+        let obs = self.current().observation();
+        Ok((step.reward, returned(py, obs, &step.info)?, frames))
+    }
+
+    /// The current scene's camera image, (H, W, 3) uint8.
+    fn render<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        Ok(observation_arrays(py, self.current().observation())?.0)
+    }
+}

@@ -1,0 +1,30 @@
+//! `afford._native`: the native half of the Python package `afford` (python/afford/), on the
+//! workspace's own crates, so Python drives the same world, bank, model and explorer as the
+//! CLI (no re-implementation in Python).
+//!
+//! The gym contract, the spaces and the keyword arguments live in the pure-Python layer; this
+//! module exposes the calls it needs: [`env`] (the world), [`learner`] (the filter bank and
+//! the smoothed Beta model) and [`explore`] (the explorer, with strategies or models written
+//! in Python). Errors are `afford.Error` ([`errors`]) with the CLI's one-line message.
+
+mod env;
+mod errors;
+mod explore;
+mod learner;
+
+use pyo3::prelude::*;
+
+/// The module `afford._native`.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("Error", m.py().get_type::<errors::Error>())?;
+    m.add("DEPTH_FAR", env::DEPTH_FAR)?;
+    m.add("NUM_FEATURES", afford_learner::features::NUM_FEATURES)?;
+    m.add_class::<env::NativeEnv>()?;
+    m.add_class::<learner::NativeSmoothedBeta>()?;
+    m.add_function(wrap_pyfunction!(learner::feature_names, m)?)?;
+    m.add_function(wrap_pyfunction!(learner::bank, m)?)?;
+    m.add_function(wrap_pyfunction!(learner::describe, m)?)?;
+    explore::register(m)?;
+    Ok(())
+}
