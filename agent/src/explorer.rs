@@ -148,7 +148,7 @@ pub fn decide<W: World + ?Sized>(
         Some(grid) => Some(noisy_posteriors(world, model, candidates, &plain, grid)?),
         None => None,
     };
-    let index = strategy.choose(noisy.as_deref().unwrap_or(&plain), trial, rng)?;
+    let index = strategy.choose_at(noisy.as_deref().unwrap_or(&plain), candidates, trial, rng)?;
     Ok(Decision {
         index,
         pixel: candidates[index],
@@ -187,8 +187,18 @@ impl Explorer<GraspWorld> {
 impl<W: World> Explorer<W> {
     /// An explorer of `world` with no trials yet. Observes the first scene once to set the
     /// model's default standardisation (see [`crate::model`]).
-    pub fn with_world(config: ValidExplorerConfig, mut world: W) -> Result<Self> {
+    pub fn with_world(config: ValidExplorerConfig, world: W) -> Result<Self> {
         let strategy = config.strategy.build()?;
+        Self::with_strategy(config, world, strategy)
+    }
+
+    /// [`Explorer::with_world`] choosing with `strategy` instead of the configured one (for
+    /// example a strategy written in Python); the trial records carry its name.
+    pub fn with_strategy(
+        config: ValidExplorerConfig,
+        mut world: W,
+        strategy: Box<dyn Acquisition>,
+    ) -> Result<Self> {
         world.reset(seeds::scene_seed(config.seed, 0))?;
         let candidates = world.candidates(&config.candidates)?;
         let features: Vec<usize> = (0..world.num_features()).collect();

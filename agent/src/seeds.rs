@@ -51,6 +51,20 @@ pub fn scene_seed(seed: u64, trial: usize) -> u64 {
     derive(seed, trial, Stream::Scene)
 }
 
+/// The label of the branch under a trial's choice node that seeds a strategy written outside
+/// Rust (a Python callable's `numpy.random.Generator`); the built-in strategies keep drawing
+/// from the choice node itself.
+pub const FOREIGN_STRATEGY_LABEL: &str = "python";
+
+/// The seed of the generator of a strategy written outside Rust at trial `trial` of a run
+/// seeded with `seed`: the trial's choice node, branched by the FNV-1a hash of
+/// [`FOREIGN_STRATEGY_LABEL`].
+pub fn foreign_strategy_seed(seed: u64, trial: usize) -> u64 {
+    node(seed, trial, Stream::Choice)
+        .branch(afford_seeds::fnv1a(FOREIGN_STRATEGY_LABEL.as_bytes()))
+        .value()
+}
+
 /// A generator for `stream` at trial `trial`.
 pub fn rng(seed: u64, trial: usize, stream: Stream) -> StdRng {
     node(seed, trial, stream).rng()
@@ -85,5 +99,13 @@ mod tests {
         assert_eq!(derive(7, 3, Stream::Scene), 0x627d_896d_acac_a679);
         assert_eq!(derive(7, 3, Stream::Choice), 0x6d9a_b6f9_fcab_a5fd);
         assert_eq!(derive(7, 3, Stream::Fit), 0x7aa3_26cf_ed5d_e3f0);
+    }
+
+    #[test]
+    fn a_foreign_strategy_draws_from_its_own_branch_of_the_choice_node() {
+        let seed = foreign_strategy_seed(7, 3);
+        assert_eq!(seed, foreign_strategy_seed(7, 3));
+        assert_ne!(seed, derive(7, 3, Stream::Choice));
+        assert_ne!(seed, foreign_strategy_seed(7, 4));
     }
 }

@@ -17,12 +17,14 @@ import gymnasium as _gym
 from . import features
 from ._native import Error
 from .env import DEPTH_FAR, GraspEnv
-from .explore import explore
+from .explore import ExploreError, Run, explore
 from .learner import Posteriors, SmoothedBeta
 
 __all__ = [
     "DEPTH_FAR",
     "Error",
+    "ExploreError",
+    "Run",
     "GraspEnv",
     "Posteriors",
     "SmoothedBeta",

@@ -1,5 +1,114 @@
-"""placeholder"""
+"""Explorers from Python: afford's own exploration loop (observe, describe, choose, grasp,
+add, refit), choosing with a built-in strategy or with a Python callable.
+
+``explore(strategy, trials, seed, out=None, resume=False, **options)``: ``options`` are
+``afford explore``'s flags by their Python names (``objects="train"``, ``noise=0.0``,
+``noise_aware=True``, ``stride=2``, ``use_mask=True``, ``kappa=2.0``, ``epsilon=0.1``,
+``config="run.toml"``) and mean what the flags mean.
+
+A strategy is a built-in name (``random``, ``greedy``, ``thompson``, ``ucb``, ``bayes-ucb``,
+``max-variance``, ``epsilon-greedy``) or a callable ``(posteriors, candidates, trial, rng) ->
+index``: ``posteriors`` an ``afford.Posteriors`` of (m,) arrays ``alpha, beta, mean, var``,
+``candidates`` the (m, 2) int64 pixels ``(u, v)``, ``trial`` the trial's index and ``rng`` a
+fresh ``numpy.random.Generator`` seeded from that trial's branch of the run's seed tree, so the
+same seed gives the same run. Its trial records carry the strategy name ``python``.
+
+With ``out`` (built-in strategies), the run folder is the one ``afford explore --out`` writes,
+byte for byte apart from ``meta.json``'s times, and ``resume=True`` continues it.
+
+A strategy that raises, returns a non-integer or an index out of range stops the run with an
+``ExploreError`` naming the trial; its ``trials`` are the records of the trials before it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from . import _native
+from .learner import SmoothedBeta
 
 
-def explore(*args, **kwargs):
-    raise NotImplementedError
+class ExploreError(_native.Error):
+    """A run stopped at trial ``trial``; ``trials`` holds the records of the trials before it."""
+
+    def __init__(self, message: str, trial: int, trials: list[dict]):
+        super().__init__(message)
+        self.trial = trial
+        self.trials = trials
+
+
+@dataclass
+class Run:
+    """The result of ``explore``: the trial records (the lines of ``trials.jsonl``), the final
+    model, and for a run folder its path and ``afford explore``'s summary."""
+
+    trials: list[dict]
+    model: SmoothedBeta
+    dir: Path | None = None
+    summary: dict = field(default_factory=dict)
+
+
+def flags(strategy: str, trials: int | None, seed: int | None, options: dict[str, Any]) -> list[str]:
+    """``afford explore``'s flags for these arguments."""
+    out = ["--strategy", strategy]
+    if trials is not None:
+        out += ["--trials", str(int(trials))]
+    if seed is not None:
+        out += ["--seed", str(int(seed))]
+    for key, value in options.items():
+        flag = "--" + key.replace("_", "-")
+        if isinstance(value, bool):
+            if value:
+                out.append(flag)
+        elif isinstance(value, (list, tuple)):
+            out += [flag, ",".join(str(v) for v in value)]
+        elif isinstance(value, os.PathLike):
+            out += [flag, os.fspath(value)]
+        else:
+            out += [flag, str(value)]
+    return out
+
+
+def explore(
+    strategy: str | Callable = "greedy",
+    trials: int | None = 100,
+    seed: int | None = 0,
+    out: str | os.PathLike | None = None,
+    resume: bool = False,
+    **options: Any,
+) -> Run:
+    """Runs one explorer; see the module documentation."""
+    if callable(strategy):
+        # The configured strategy is not used; `random` takes no parameters of its own.
+        args = flags("random", trials, seed, options)
+        if out is not None:
+            raise ValueError(
+                "out: a run folder records a built-in strategy; run a Python strategy without out="
+            )
+        return _in_memory(_native.NativeExplorer(args, strategy))
+    if not isinstance(strategy, str):
+        raise TypeError(f"strategy: expected a name or a callable, got {type(strategy).__name__}")
+    args = flags(strategy, trials, seed, options)
+    if out is None:
+        return _in_memory(_native.NativeExplorer(args))
+    folder = Path(out)
+    summary = json.loads(_native.explore_folder(args, os.fspath(folder), bool(resume)))
+    with open(folder / "trials.jsonl", encoding="utf-8") as log:
+        records = [json.loads(line) for line in log if line.strip()]
+    return Run(records, SmoothedBeta.load(folder / "model.json"), folder, summary)
+
+
+def _in_memory(native: _native.NativeExplorer) -> Run:
+    records: list[dict] = []
+    while not native.is_done():
+        trial = native.trials()
+        try:
+            records.append(json.loads(native.step()))
+        except Exception as e:
+            raise ExploreError(f"trial {trial}: {type(e).__name__}: {e}", trial, records) from e
+    native.finish()
+    return Run(records, SmoothedBeta._wrap(native.model()))

@@ -1,5 +1,230 @@
-//! placeholder
+//! The explorer for Python: the agent's own loop (`afford_agent::Explorer`), choosing with a
+//! built-in strategy or with a Python callable, in memory trial by trial, or into the run
+//! folder `afford explore` writes.
+//!
+//! Options are resolved by the CLI's own code (`afford_experiments::cmd::explore::
+//! config_from_flags`), so `afford.explore(trials=10, noise_aware=True)` means what `afford
+//! explore --trials 10 --noise-aware` means and a bad option is refused with the same line.
+//!
+//! A Python strategy is called as `strategy(posteriors, candidates, trial, rng)` with a fresh
+//! `numpy.random.Generator` per trial, seeded from the trial's own branch of the seed tree
+//! (`afford_agent::seeds::foreign_strategy_seed`), so its run is as reproducible as a built-in
+//! one. The GIL is released while the world and the model work and taken back for the call.
+//! A failing call (an exception, a non-integer, an index out of range) ends `step` with that
+//! Python exception; the trials before it stay in the explorer.
+
+use std::sync::{Arc, Mutex};
+
+use afford_agent::error::Result as AgentResult;
+use afford_agent::seeds::foreign_strategy_seed;
+use afford_agent::{Acquisition, AgentError, Explorer, GraspWorld};
+use afford_experiments::cmd::explore::config_from_flags;
+use afford_experiments::explore_run::{self, Bars};
+use afford_learner::Posterior;
+use indicatif::ProgressBar;
+use numpy::IntoPyArray;
+use numpy::ndarray::Array2;
+use pyo3::exceptions::{PyIndexError, PyTypeError};
 use pyo3::prelude::*;
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+use rand::Rng;
+
+use crate::errors::{ToPy, error};
+use crate::learner::{NativeSmoothedBeta, posterior_arrays};
+
+/// The Python exception of the last failed call, kept for `step` to raise.
+type Failure = Arc<Mutex<Option<PyErr>>>;
+
+/// A strategy written in Python; see the module documentation.
+struct PythonStrategy {
+    callable: Py<PyAny>,
+    run_seed: u64,
+    failure: Failure,
+}
+
+impl std::fmt::Debug for PythonStrategy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("PythonStrategy")
+    }
+}
+
+impl PythonStrategy {
+    /// One call of the callable, and its index checked.
+    fn call(
+        &self,
+        py: Python<'_>,
+        posteriors: &[Posterior],
+        candidates: &[[u32; 2]],
+        trial: usize,
+    ) -> PyResult<usize> {
+        let (alpha, beta, mean, var) = posterior_arrays(py, posteriors);
+        let posteriors_tuple = py
+            .import("afford.learner")?
+            .getattr("Posteriors")?
+            .call1((alpha, beta, mean, var))?;
+        let pixels: Vec<i64> = candidates
+            .iter()
+            .flat_map(|&[u, v]| [i64::from(u), i64::from(v)])
+            .collect();
+        let pixels = Array2::from_shape_vec((candidates.len(), 2), pixels)
+            .map_err(|e| error(e.to_string()))?
+            .into_pyarray(py);
+        let rng = py
+            .import("numpy.random")?
+            .getattr("default_rng")?
+            .call1((foreign_strategy_seed(self.run_seed, trial),))?;
+        let chosen = self
+            .callable
+            .bind(py)
+            .call1((posteriors_tuple, pixels, trial, rng))?;
+        let index = if chosen.is_instance_of::<pyo3::types::PyBool>() {
+            None
+        } else {
+            chosen
+                .call_method0("__index__")
+                .ok()
+                .and_then(|i| i.extract::<i64>().ok())
+        };
+        let Some(index) = index else {
+            return Err(PyTypeError::new_err(format!(
+                "the strategy returned {}, not an integer index",
+                chosen.repr()?
+            )));
+        };
+        let m = posteriors.len();
+        usize::try_from(index)
+            .ok()
+            .filter(|&i| i < m)
+            .ok_or_else(|| {
+                PyIndexError::new_err(format!(
+                    "the strategy returned index {index}, outside 0..{m} (the candidates)"
+                ))
+            })
+    }
+}
+
+impl Acquisition for PythonStrategy {
+    fn name(&self) -> &'static str {
+        afford_agent::seeds::FOREIGN_STRATEGY_LABEL
+    }
+
+    fn choose(&self, _: &[Posterior], _: usize, _: &mut dyn Rng) -> AgentResult<usize> {
+        Err(AgentError::BadParameter {
+            name: "strategy",
+            problem: "a Python strategy chooses among candidates (choose_at)".to_string(),
+        })
+    }
+
+    fn choose_at(
+        &self,
+        posteriors: &[Posterior],
+        candidates: &[[u32; 2]],
+        trial: usize,
+        _: &mut dyn Rng,
+    ) -> AgentResult<usize> {
+        Python::attach(|py| self.call(py, posteriors, candidates, trial)).map_err(|e| {
+            let problem = e.to_string();
+            if let Ok(mut slot) = self.failure.lock() {
+                *slot = Some(e);
+            }
+            AgentError::BadParameter {
+                name: "strategy",
+                problem,
+            }
+        })
+    }
+}
+
+/// An explorer of the physics world, stepped from Python (see the module documentation).
+#[pyclass(module = "afford._native", unsendable)]
+pub struct NativeExplorer {
+    explorer: Explorer<GraspWorld>,
+    failure: Failure,
+}
+
+#[pymethods]
+impl NativeExplorer {
+    /// An explorer configured by `afford explore`'s `flags`, choosing with `strategy` when it
+    /// is a Python callable (else with the configured strategy).
+    #[new]
+    #[pyo3(signature = (flags, strategy=None))]
+    fn new(py: Python<'_>, flags: Vec<String>, strategy: Option<Py<PyAny>>) -> PyResult<Self> {
+        let config = config_from_flags(&flags).to_py()?;
+        let failure = Failure::default();
+        let explorer = match strategy {
+            Some(callable) => {
+                let strategy = PythonStrategy {
+                    callable,
+                    run_seed: config.seed,
+                    failure: failure.clone(),
+                };
+                py.detach(|| {
+                    let world = GraspWorld::new(config.env().clone(), &config.features)?;
+                    Explorer::with_strategy(config, world, Box::new(strategy))
+                })
+            }
+            None => py.detach(|| Explorer::new(config)),
+        }
+        .to_py()?;
+        Ok(Self { explorer, failure })
+    }
+
+    /// Runs the next trial; returns its record as the JSON line of `trials.jsonl`.
+    fn step(&mut self, py: Python<'_>) -> PyResult<String> {
+        let explorer = &mut self.explorer;
+        match py.detach(|| explorer.step()) {
+            Ok(record) => serde_json::to_string(&record).map_err(|e| error(e.to_string())),
+            Err(e) => match self.failure.lock().ok().and_then(|mut slot| slot.take()) {
+                Some(python_error) => Err(python_error),
+                None => Err(error(format!("{e:#}"))),
+            },
+        }
+    }
+
+    /// Whether the configured number of trials has been made.
+    fn is_done(&self) -> bool {
+        self.explorer.is_done()
+    }
+
+    /// Trials made.
+    fn trials(&self) -> usize {
+        self.explorer.trials().len()
+    }
+
+    /// Ends the run with the schedule's final refit, if due.
+    fn finish(&mut self, py: Python<'_>) -> PyResult<()> {
+        let explorer = &mut self.explorer;
+        py.detach(|| explorer.finish().map(|_| ())).to_py()
+    }
+
+    /// A copy of the current model.
+    fn model(&self) -> NativeSmoothedBeta {
+        NativeSmoothedBeta::wrap(self.explorer.model().clone())
+    }
+}
+
+/// Runs (or with `resume` continues) `afford explore` with `flags` into the run folder `out`,
+/// the GIL released; returns the summary `afford explore` prints, as JSON.
+#[pyfunction]
+#[pyo3(signature = (flags, out, resume=false))]
+fn explore_folder(
+    py: Python<'_>,
+    flags: Vec<String>,
+    out: std::path::PathBuf,
+    resume: bool,
+) -> PyResult<String> {
+    let config = config_from_flags(&flags).to_py()?;
+    let summary = py
+        .detach(|| {
+            let bar = ProgressBar::hidden();
+            explore_run::run(&out, &config, resume, Bars::single(&bar), &mut |_| Ok(()))
+        })
+        .to_py()?;
+    serde_json::to_string(&summary).map_err(|e| error(e.to_string()))
+}
+
+/// Adds the explorer's class and functions to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeExplorer>()?;
+    m.add_function(wrap_pyfunction!(explore_folder, m)?)?;
     Ok(())
 }

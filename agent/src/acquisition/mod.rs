@@ -37,6 +37,20 @@ pub trait Acquisition: Send + Sync + std::fmt::Debug {
     /// The index of the chosen candidate among `posteriors`, after `trial` trials, drawing any
     /// randomness (samples, coin flips, tie-breaks) from `rng`. Errors on an empty slice.
     fn choose(&self, posteriors: &[Posterior], trial: usize, rng: &mut dyn Rng) -> Result<usize>;
+
+    /// [`Acquisition::choose`] for a strategy that also looks at where the candidates are
+    /// (`candidates[i]` is the pixel of `posteriors[i]`), as one written in Python may; the
+    /// built-in strategies see posteriors only, so by default this is `choose`.
+    fn choose_at(
+        &self,
+        posteriors: &[Posterior],
+        candidates: &[[u32; 2]],
+        trial: usize,
+        rng: &mut dyn Rng,
+    ) -> Result<usize> {
+        let _ = candidates;
+        self.choose(posteriors, trial, rng)
+    }
 }
 
 /// The default κ of [`Ucb`].

@@ -84,6 +84,26 @@ pub fn run(args: Args) -> Result<()> {
     print_json(&result?)
 }
 
+/// The configuration `afford explore` would run with the given flags (`--strategy greedy`,
+/// `--trials 10`, …; `--out`, `--resume` and `--quiet` are accepted and play no part): the
+/// Python package's `afford.explore` resolves its options here, so they mean what the flags
+/// mean and are refused with the same line.
+pub fn config_from_flags(flags: &[String]) -> Result<ValidExplorerConfig> {
+    use clap::{Args as _, FromArgMatches as _};
+    let command = Args::augment_args(clap::Command::new("explore").no_binary_name(true));
+    let parsed = command
+        .try_get_matches_from(flags)
+        .and_then(|matches| Args::from_arg_matches(&matches));
+    match parsed {
+        Ok(args) => resolve(&args),
+        Err(e) => {
+            let text = e.to_string();
+            let line = text.lines().next().unwrap_or_default();
+            bail!("{}", line.trim_start_matches("error: "))
+        }
+    }
+}
+
 /// The full configuration: the config file (or the defaults), then every flag given.
 fn resolve(args: &Args) -> Result<ValidExplorerConfig> {
     let mut config = match (&args.config, &args.strategy) {
