@@ -35,4 +35,8 @@ __all__ = [
 ENV_ID = "afford/Grasp-v0"
 
 if ENV_ID not in _gym.registry:
-    _gym.register(id=ENV_ID, entry_point="afford.env:GraspEnv")
+    _gym.register(
+        id=ENV_ID,
+        entry_point="afford.env:GraspEnv",
+        vector_entry_point="afford.vector:GraspVectorEnv",
+    )

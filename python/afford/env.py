@@ -49,21 +49,23 @@ DEPTH_FAR: float = _native.DEPTH_FAR
 _OPTIONS = ("object",)
 
 
-def native_env(objects=None, noise=None, config=None) -> _native.NativeEnv:
-    """The native world of a config (a dict of ENV.toml's keys, or an ENV.toml path)."""
+def native_config(objects=None, noise=None, config=None) -> dict:
+    """The native world's keyword arguments for a config (a dict of ENV.toml's keys, or an
+    ENV.toml path) with ``objects`` and ``noise`` overriding it."""
     if isinstance(objects, str):
         objects = [objects]
     if objects is not None:
         objects = [str(o) for o in objects]
     if noise is not None:
         noise = float(noise)
-    if config is None:
-        return _native.NativeEnv(objects=objects, noise=noise)
+    kwargs = {"objects": objects, "noise": noise}
     if isinstance(config, dict):
-        return _native.NativeEnv(config_json=json.dumps(config), objects=objects, noise=noise)
-    if isinstance(config, (str, os.PathLike)):
-        return _native.NativeEnv(config_path=os.fspath(config), objects=objects, noise=noise)
-    raise TypeError(f"config: expected a dict or a path to ENV.toml, got {type(config).__name__}")
+        kwargs["config_json"] = json.dumps(config)
+    elif isinstance(config, (str, os.PathLike)):
+        kwargs["config_path"] = os.fspath(config)
+    elif config is not None:
+        raise TypeError(f"config: expected a dict or a path to ENV.toml, got {type(config).__name__}")
+    return kwargs
 
 
 def check_pixel(action: Any, width: int, height: int) -> tuple[int, int]:
@@ -130,7 +132,7 @@ class GraspEnv(gym.Env):
             raise ValueError(f"render_mode: {render_mode!r}; known: None, 'rgb_array'")
         self.render_mode = render_mode
         self.record_frames = bool(record_frames)
-        self._native = native_env(objects, noise, config)
+        self._native = _native.NativeEnv(**native_config(objects, noise, config))
         self.width, self.height = self._native.width, self._native.height
         self.observation_space, self.action_space = observation_spaces(self.width, self.height)
 

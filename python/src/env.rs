@@ -16,7 +16,7 @@ use afford_agent::CandidateParams;
 use afford_env::{Action, EnvConfig, GraspEnv, Info, Observation};
 use afford_learner::features::saturation;
 use numpy::ndarray::{Array2, Array3, Array4};
-use numpy::{IntoPyArray, PyArray2, PyArray3};
+use numpy::{IntoPyArray, PyArray2, PyArray3, PyArray4};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -72,16 +72,16 @@ impl NativeEnv {
     }
 }
 
-/// The observation's arrays: RGB (H, W, 3) uint8, depth (H, W) float32 with misses at
-/// [`DEPTH_FAR`], mask (H, W) uint8.
-pub fn observation_arrays<'py>(
-    py: Python<'py>,
-    obs: &Observation,
-) -> PyResult<(
+/// The arrays of an observation: RGB, depth, mask.
+pub type Images<'py> = (
     Bound<'py, PyArray3<u8>>,
     Bound<'py, PyArray2<f32>>,
     Bound<'py, PyArray2<u8>>,
-)> {
+);
+
+/// The observation's arrays: RGB (H, W, 3) uint8, depth (H, W) float32 with misses at
+/// [`DEPTH_FAR`], mask (H, W) uint8.
+pub fn observation_arrays<'py>(py: Python<'py>, obs: &Observation) -> PyResult<Images<'py>> {
     let (h, w) = (obs.height as usize, obs.width as usize);
     let shape_error = |e: numpy::ndarray::ShapeError| crate::errors::error(e.to_string());
     let rgb = Array3::from_shape_vec((h, w, 3), obs.rgb.clone()).map_err(shape_error)?;
@@ -135,7 +135,7 @@ pub fn info_dict<'py>(py: Python<'py>, info: &Info) -> PyResult<Bound<'py, PyDic
 }
 
 /// The arrays and info of a reset or a step: `(rgb, depth, mask, action_mask, info)`.
-type Returned<'py> = (
+pub type Returned<'py> = (
     Bound<'py, PyArray3<u8>>,
     Bound<'py, PyArray2<f32>>,
     Bound<'py, PyArray2<u8>>,
@@ -143,7 +143,7 @@ type Returned<'py> = (
     Bound<'py, PyDict>,
 );
 
-fn returned<'py>(py: Python<'py>, obs: &Observation, info: &Info) -> PyResult<Returned<'py>> {
+pub fn returned<'py>(py: Python<'py>, obs: &Observation, info: &Info) -> PyResult<Returned<'py>> {
     let (rgb, depth, mask) = observation_arrays(py, obs)?;
     Ok((
         rgb,
@@ -153,6 +153,9 @@ fn returned<'py>(py: Python<'py>, obs: &Observation, info: &Info) -> PyResult<Re
         info_dict(py, info)?,
     ))
 }
+
+/// A step's reward, scene and info, and with `record_frames` the (T, H, W, 3) frames.
+type Stepped<'py> = (f64, Returned<'py>, Option<Bound<'py, PyArray4<u8>>>);
 
 /// Physics steps between two recorded frames: `afford grasp --frames`'s spacing.
 const FRAME_EVERY: usize = 4;
@@ -224,14 +227,13 @@ impl NativeEnv {
     /// One grasp at pixel `(u, v)` of the current scene, the GIL released; with
     /// `record_frames`, also the (T, H, W, 3) frames `afford grasp --frames` writes.
     #[pyo3(signature = (u, v, record_frames=false))]
-    #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         u: u32,
         v: u32,
         record_frames: bool,
-    ) -> PyResult<(f64, Returned<'py>, Option<Bound<'py, numpy::PyArray4<u8>>>)> {
+    ) -> PyResult<Stepped<'py>> {
         let action = Action { pixel: [u, v] };
         let env = match &self.active {
             Some(name) => self.single.get_mut(name).expect("active world"),

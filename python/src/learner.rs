@@ -107,17 +107,16 @@ pub fn rows(name: &str, x: &PyReadonlyArray2<f64>) -> PyResult<(Vec<f64>, usize)
     Ok((values, x.shape()[1]))
 }
 
+/// Posteriors as four float64 arrays `(alpha, beta, mean, var)`.
+pub type PosteriorArrays<'py> = (
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
+
 /// The posteriors as four float64 arrays `(alpha, beta, mean, var)`.
-#[allow(clippy::type_complexity)]
-pub fn posterior_arrays<'py>(
-    py: Python<'py>,
-    posteriors: &[Posterior],
-) -> (
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-) {
+pub fn posterior_arrays<'py>(py: Python<'py>, posteriors: &[Posterior]) -> PosteriorArrays<'py> {
     let column = |f: &dyn Fn(&Posterior) -> f64| -> Vec<f64> { posteriors.iter().map(f).collect() };
     (
         column(&|p| p.alpha).into_pyarray(py),
@@ -222,17 +221,11 @@ impl NativeSmoothedBeta {
     }
 
     /// The posteriors at the rows of `x` (raw features): `(alpha, beta, mean, var)`.
-    #[allow(clippy::type_complexity)]
     fn posterior<'py>(
         &self,
         py: Python<'py>,
         x: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-    )> {
+    ) -> PyResult<PosteriorArrays<'py>> {
         let model = self.fitted()?;
         let (values, d) = rows("X", &x)?;
         if d != model.d() {

@@ -11,6 +11,7 @@ mod env;
 mod errors;
 mod explore;
 mod learner;
+mod vector;
 
 use pyo3::prelude::*;
 
@@ -22,6 +23,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NUM_FEATURES", afford_learner::features::NUM_FEATURES)?;
     m.add_class::<env::NativeEnv>()?;
     m.add_class::<learner::NativeSmoothedBeta>()?;
+    m.add_class::<vector::NativeVecEnv>()?;
     m.add_function(wrap_pyfunction!(learner::feature_names, m)?)?;
     m.add_function(wrap_pyfunction!(learner::bank, m)?)?;
     m.add_function(wrap_pyfunction!(learner::describe, m)?)?;

@@ -1,0 +1,102 @@
+"""Type stubs of the native module ``afford._native`` (python/src/*.rs); use the package's
+Python layer (``afford.GraspEnv``, ``afford.features``, ``afford.SmoothedBeta``,
+``afford.explore``), which checks types and shapes before calling in."""
+
+from os import PathLike
+from typing import Any, Callable
+
+import numpy as np
+import numpy.typing as npt
+
+DEPTH_FAR: float
+NUM_FEATURES: int
+
+class Error(ValueError):
+    """Bad input: the CLI's one-line message."""
+
+class NativeEnv:
+    width: int
+    height: int
+    def __init__(
+        self,
+        config_json: str | None = None,
+        config_path: str | PathLike[str] | None = None,
+        objects: list[str] | None = None,
+        noise: float | None = None,
+    ) -> None: ...
+    def config_json(self) -> str: ...
+    def reset(
+        self, seed: int | None = None, object: str | None = None
+    ) -> tuple[
+        npt.NDArray[np.uint8],
+        npt.NDArray[np.float32],
+        npt.NDArray[np.uint8],
+        npt.NDArray[np.bool_],
+        dict[str, Any],
+    ]: ...
+    def step(
+        self, u: int, v: int, record_frames: bool = False
+    ) -> tuple[
+        float,
+        tuple[
+            npt.NDArray[np.uint8],
+            npt.NDArray[np.float32],
+            npt.NDArray[np.uint8],
+            npt.NDArray[np.bool_],
+            dict[str, Any],
+        ],
+        npt.NDArray[np.uint8] | None,
+    ]: ...
+    def render(self) -> npt.NDArray[np.uint8]: ...
+
+def feature_names(channels: str = "saturation") -> list[str]: ...
+def bank(rgb: npt.NDArray[np.uint8]) -> npt.NDArray[np.float32]: ...
+def describe(rgb: npt.NDArray[np.uint8], pixels: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]: ...
+
+_Posterior = tuple[
+    npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]
+]
+
+class NativeSmoothedBeta:
+    weights: npt.NDArray[np.float64]
+    active_features: list[int]
+    prior: tuple[float, float]
+    n: int
+    def __init__(self, alpha: float = 1.0, beta: float = 1.0) -> None: ...
+    def fit(
+        self,
+        x: npt.NDArray[np.float64],
+        successes: npt.NDArray[np.float64],
+        failures: npt.NDArray[np.float64],
+        restarts: int = 5,
+        seed: int = 0,
+        standardize: bool = False,
+        max_iter: int | None = None,
+    ) -> dict[str, Any]: ...
+    def posterior(self, x: npt.NDArray[np.float64]) -> _Posterior: ...
+    def add(self, x: npt.NDArray[np.float64], s: float, u: float) -> None: ...
+    def save(self, path: str | PathLike[str]) -> None: ...
+    @staticmethod
+    def load(path: str | PathLike[str]) -> NativeSmoothedBeta: ...
+
+class NativeExplorer:
+    def __init__(self, flags: list[str], strategy: Callable[..., int] | None = None) -> None: ...
+    def step(self) -> str: ...
+    def is_done(self) -> bool: ...
+    def trials(self) -> int: ...
+    def finish(self) -> None: ...
+    def model(self) -> NativeSmoothedBeta: ...
+
+def explore_folder(flags: list[str], out: str | PathLike[str], resume: bool = False) -> str: ...
+
+class NativeVecEnv:
+    def __init__(
+        self,
+        num_envs: int,
+        config_json: str | None = None,
+        config_path: str | PathLike[str] | None = None,
+        objects: list[str] | None = None,
+        noise: float | None = None,
+    ) -> None: ...
+    def reset(self, seeds: list[int | None]) -> list[tuple[Any, ...]]: ...
+    def step(self, pixels: list[tuple[int, int]]) -> list[tuple[float, tuple[Any, ...], tuple[Any, ...]]]: ...
