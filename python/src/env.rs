@@ -64,10 +64,23 @@ pub struct NativeEnv {
 }
 
 impl NativeEnv {
+    /// The world showing the current scene.
     fn current(&self) -> &GraspEnv {
-        match &self.active {
-            Some(name) => &self.single[name],
+        match self.active.as_ref().and_then(|name| self.single.get(name)) {
+            Some(env) => env,
             None => &self.main,
+        }
+    }
+
+    /// The world showing the current scene, mutably.
+    fn current_mut(&mut self) -> &mut GraspEnv {
+        match self
+            .active
+            .as_ref()
+            .and_then(|name| self.single.get_mut(name))
+        {
+            Some(env) => env,
+            None => &mut self.main,
         }
     }
 }
@@ -216,12 +229,9 @@ impl NativeEnv {
             self.single.insert(name.clone(), env);
         }
         self.active = object;
-        let env = match &self.active {
-            Some(name) => self.single.get_mut(name).expect("inserted above"),
-            None => &mut self.main,
-        };
-        let (obs, info) = env.reset(seed);
-        returned(py, obs, &info)
+        let env = self.current_mut();
+        let info = py.detach(|| env.reset(seed).1);
+        returned(py, self.current().observation(), &info)
     }
 
     /// One grasp at pixel `(u, v)` of the current scene, the GIL released; with
@@ -235,10 +245,7 @@ impl NativeEnv {
         record_frames: bool,
     ) -> PyResult<Stepped<'py>> {
         let action = Action { pixel: [u, v] };
-        let env = match &self.active {
-            Some(name) => self.single.get_mut(name).expect("active world"),
-            None => &mut self.main,
-        };
+        let env = self.current_mut();
         let (step, frames) = py
             .detach(|| {
                 if record_frames {
