@@ -11,8 +11,12 @@ fn example() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/objects/catalogue.toml")
 }
 
+/// The example's text, its mesh path made absolute so that a copy elsewhere names the same mug.
 fn example_text() -> String {
-    std::fs::read_to_string(example()).unwrap()
+    let mug = example().with_file_name("mug.obj");
+    std::fs::read_to_string(example())
+        .unwrap()
+        .replace("\"mug.obj\"", &format!("{:?}", mug.display().to_string()))
 }
 
 /// The bytes of `afford render` (RGB, mask, depth) of `object` at `seed`, with `extra` options.
@@ -71,8 +75,9 @@ fn the_example_catalogue_adds_a_pill_bottle_after_the_built_in_objects() {
         "--json",
     ]));
     let list = list.as_array().unwrap();
-    assert_eq!(list.len(), 16);
+    assert_eq!(list.len(), 17);
     assert_eq!(list[15]["name"], "pill_bottle");
+    assert_eq!(list[16]["name"], "mesh_mug");
     assert_eq!(list[15]["size"], serde_json::json!([0.048, 0.104, 0.048]));
     let dir = tempfile::tempdir().unwrap();
     let [_, mask, _] = render(
@@ -101,7 +106,7 @@ fn a_catalogue_replaces_a_built_in_object_in_place() {
     let file = write_file(dir.path(), "mug.toml", &heavy);
     let list = stdout_json(&afford(&["objects", "--catalogue", arg(&file), "--json"]));
     let list = list.as_array().unwrap();
-    assert_eq!(list.len(), 15);
+    assert_eq!(list.len(), 16);
     assert_eq!(list[3]["name"], "mug");
     assert_eq!(list[3]["mass"], 0.6);
 }
