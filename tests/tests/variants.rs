@@ -95,6 +95,11 @@ fn a_wider_hand_variant_opens_wider_and_is_scored_in_its_own_world() {
     assert_eq!(batteries[1]["entries"], serde_json::json!(["wide"]));
     assert_ne!(batteries[0]["key"], batteries[1]["key"]);
     assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 2);
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("Built in the world of `wide`"),
+        "{summary}"
+    );
     // The runs' own configurations hold the hands, and the wide hand draws wider.
     let span = |entry: &str| {
         let run = out.join("runs").join(format!("{entry}__0"));

@@ -193,9 +193,13 @@ impl SummaryInput<'_> {
         }
         let _ = writeln!(text, "{}", self.screen_verdicts());
         for b in self.batteries {
+            let world = match b.entries.is_empty() {
+                true => String::new(),
+                false => format!(" (the world of {})", b.entries.join(", ")),
+            };
             let _ = writeln!(
                 text,
-                "Battery {}: {} scenes, {} candidates; {} noise floor {}.",
+                "Battery {}{world}: {} scenes, {} candidates; {} noise floor {}.",
                 b.name,
                 b.scenes,
                 b.candidates,
@@ -242,6 +246,20 @@ impl SummaryInput<'_> {
                 MSE.name(Some(&b.name)),
                 number(b.noise_floor)
             );
+            if !b.entries.is_empty() {
+                let _ = writeln!(
+                    md,
+                    "  Built in the world of {} (their `explore` overrides change the hand, \
+                     noise, camera, channels or candidate rule, and so the ground truth): their \
+                     `eval/{}/*` metrics are measured on this battery.",
+                    b.entries
+                        .iter()
+                        .map(|e| format!("`{e}`"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    b.name
+                );
+            }
         }
         let _ = writeln!(md, "\n{}", self.comparisons(last));
         let stat = self.statistic.to_uppercase();
