@@ -85,8 +85,8 @@ fn paired_effects_areas_and_objects_from_a_tiny_comparison() {
     let dir = compare(root.path(), "base", &["--jobs", "2"]);
 
     // Two entries of one strategy under different names run the same explorer: every file of
-    // their run folders is identical byte for byte, except that the rows of checkpoints.csv
-    // and objects.csv carry the entry's name.
+    // their run folders is identical byte for byte (the entry's name is the folder's, not in
+    // its files).
     for seed in 0..2 {
         let a = dir.join("runs").join(format!("random__{seed}"));
         let b = dir.join("runs").join(format!("random-again__{seed}"));
@@ -99,15 +99,7 @@ fn paired_effects_areas_and_objects_from_a_tiny_comparison() {
         assert!(names.len() >= 6, "{names:?}");
         for name in &names {
             let (x, y) = (text(&a.join(name)), text(&b.join(name)));
-            if name == "checkpoints.csv" || name == "objects.csv" {
-                assert_eq!(
-                    x.replace("\nrandom,", "\nNAME,"),
-                    y.replace("\nrandom-again,", "\nNAME,"),
-                    "{name} of seed {seed}"
-                );
-            } else {
-                assert!(x == y, "{name} of seed {seed} differs");
-            }
+            assert!(x == y, "{name} of seed {seed} differs");
         }
     }
 

@@ -145,11 +145,59 @@ pub fn write_metrics(path: &Path, rows: &[MetricRow]) -> Result<()> {
     write_atomic(path, &to_csv(rows)?)
 }
 
-/// Reads a `metrics.csv` (or a run's `checkpoints.csv`), refusing a truncated file and a value
-/// that is not a finite number, naming the line.
+/// Reads a `metrics.csv`, refusing a truncated file and a value that is not a finite number,
+/// naming the line.
 pub fn read_metrics(path: &Path) -> Result<Vec<MetricRow>> {
-    from_csv_lines::<MetricRow>(path)?
+    finite_rows(path, from_csv_lines::<MetricRow>(path)?)
+}
+
+/// One row of a run's own tables (`checkpoints.csv`, `objects.csv`): a [`MetricRow`] without
+/// the entry's name, which the run's folder carries, so that two entries of one strategy under
+/// different names write byte-identical run folders.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct RunMetricRow {
+    seed: u64,
+    trials: u64,
+    metric: String,
+    value: f64,
+}
+
+/// Writes a run's table of `rows` atomically, without their entry's name.
+pub fn write_run_metrics(path: &Path, rows: &[MetricRow]) -> Result<()> {
+    let rows: Vec<RunMetricRow> = rows
+        .iter()
+        .map(|r| RunMetricRow {
+            seed: r.seed,
+            trials: r.trials,
+            metric: r.metric.clone(),
+            value: r.value,
+        })
+        .collect();
+    write_atomic(path, &to_csv(&rows)?)
+}
+
+/// Reads a run's table (see [`write_run_metrics`]) as the rows of entry `strategy`, refusing
+/// what [`read_metrics`] refuses.
+pub fn read_run_metrics(path: &Path, strategy: &str) -> Result<Vec<MetricRow>> {
+    let rows = from_csv_lines::<RunMetricRow>(path)?
         .into_iter()
+        .map(|(line, r)| {
+            let row = MetricRow {
+                strategy: strategy.to_string(),
+                seed: r.seed,
+                trials: r.trials,
+                metric: r.metric,
+                value: r.value,
+            };
+            (line, row)
+        })
+        .collect();
+    finite_rows(path, rows)
+}
+
+/// `rows` of the file at `path` (with their lines), refusing a value that is not finite.
+fn finite_rows(path: &Path, rows: Vec<(u64, MetricRow)>) -> Result<Vec<MetricRow>> {
+    rows.into_iter()
         .map(|(line, row)| {
             if !row.value.is_finite() {
                 bail!(

@@ -14,7 +14,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use afford_agent::GraspWorld;
 
-use super::aggregate::{MetricRow, read_metrics, sort_rows, write_metrics};
+use super::aggregate::{MetricRow, read_run_metrics, sort_rows, write_metrics, write_run_metrics};
 use super::battery::evaluate::BatterySummary;
 use super::battery::{self, Battery, BatterySpec};
 use super::config::Comparison;
@@ -221,8 +221,8 @@ fn run_one(
     let by_object = dir.join(OBJECTS_FILE);
     if finished.exists() {
         progress.inc(config.trials);
-        let mut rows = read_metrics(&finished)?;
-        rows.extend(read_metrics(&by_object)?);
+        let mut rows = read_run_metrics(&finished, &name)?;
+        rows.extend(read_run_metrics(&by_object, &name)?);
         return Ok(rows);
     }
     let explorer_config = config.explorer(unit.entry, seed);
@@ -283,8 +283,8 @@ fn run_one(
     sort_rows(&mut rows, std::slice::from_ref(&name));
     sort_rows(&mut object_rows, &[name]);
     // The per-object rows first: a run is finished when its checkpoints.csv exists.
-    write_metrics(&by_object, &object_rows)?;
-    write_metrics(&finished, &rows)?;
+    write_run_metrics(&by_object, &object_rows)?;
+    write_run_metrics(&finished, &rows)?;
     rows.extend(object_rows);
     Ok(rows)
 }
