@@ -178,6 +178,25 @@ fn the_battery_key_holds_a_user_catalogues_entries_not_its_path() {
     let heavier_can = example_text().replace("name = \"pill_bottle\"", "name = \"can\"");
     let can = write_file(dir.path(), "can.toml", &heavier_can);
     assert_ne!(key_with(&can).0, key);
+    // A mesh object's key covers its mesh file's bytes: an edited mesh makes another battery.
+    let mesh_catalogue = "[[object]]\nname = \"can\"\nset = \"test\"\nmaterial = \"tin\"\n\
+        mass = 0.3\nfriction = 0.35\nrestitution = 0.1\n[[object.part]]\n\
+        geometry = { kind = \"mesh\", file = \"box.obj\" }\ncolour = [200, 200, 200]\n\
+        [[object.rest]]\nname = \"flat\"\n";
+    let meshes = write_file(dir.path(), "meshes.toml", mesh_catalogue);
+    write_file(
+        dir.path(),
+        "box.obj",
+        &afford_env::box_obj([0.03, 0.04, 0.02]),
+    );
+    let (first, material) = key_with(&meshes);
+    assert!(material.contains("mesh_bytes"), "{material}");
+    write_file(
+        dir.path(),
+        "box.obj",
+        &afford_env::box_obj([0.03, 0.04, 0.025]),
+    );
+    assert_ne!(key_with(&meshes).0, first);
 }
 
 /// A catalogue file named `name` holding `text`, refused by `render` with every one of

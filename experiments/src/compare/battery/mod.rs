@@ -17,7 +17,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 use std::path::{Path, PathBuf};
 
 use afford_agent::{CandidateParams, FeatureParams};
-use afford_env::{Catalogue, EnvConfig, ObjectSpec, TEST_OBJECTS, TRAIN_OBJECTS};
+use afford_env::{Catalogue, EnvConfig, Geometry, ObjectSpec, TEST_OBJECTS, TRAIN_OBJECTS};
 
 use crate::io::write_atomic;
 
@@ -169,6 +169,31 @@ pub struct BatterySpec {
 #[derive(Serialize)]
 struct CatalogueEntries {
     catalogue_entries: Vec<ObjectSpec>,
+    /// `<file>:<hash of its bytes>` of every mesh part of those objects, so an edited mesh
+    /// file makes another battery.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    mesh_bytes: Vec<String>,
+}
+
+/// `<file>:<hash of its bytes>` of every mesh part of `objects`, in order.
+fn mesh_fingerprints(objects: &[ObjectSpec]) -> Result<Vec<String>> {
+    objects
+        .iter()
+        .flat_map(|o| &o.parts)
+        .filter_map(|part| match &part.geometry {
+            Geometry::Mesh(mesh) => Some(&mesh.file),
+            _ => None,
+        })
+        .map(|file| {
+            let bytes =
+                std::fs::read(file).with_context(|| format!("{}: cannot read", file.display()))?;
+            Ok(format!(
+                "{}:{:016x}",
+                file.display(),
+                afford_seeds::fnv1a(&bytes)
+            ))
+        })
+        .collect()
 }
 
 impl BatterySpec {
@@ -181,18 +206,22 @@ impl BatterySpec {
             None => toml::to_string(self).context("battery settings do not serialise")?,
             Some(path) => {
                 let catalogue = Catalogue::resolve(Some(path))?;
-                let catalogue_entries = self
+                let catalogue_entries: Vec<ObjectSpec> = self
                     .battery
                     .objects
                     .iter()
                     .map(|name| catalogue.find(name).cloned())
                     .collect::<Result<_, _>>()?;
+                let mesh_bytes = mesh_fingerprints(&catalogue_entries)?;
                 let mut pathless = self.clone();
                 pathless.env.catalogue = None;
                 let settings =
                     toml::to_string(&pathless).context("battery settings do not serialise")?;
-                let entries = toml::to_string(&CatalogueEntries { catalogue_entries })
-                    .context("catalogue entries do not serialise")?;
+                let entries = toml::to_string(&CatalogueEntries {
+                    catalogue_entries,
+                    mesh_bytes,
+                })
+                .context("catalogue entries do not serialise")?;
                 format!("{settings}{entries}")
             }
         };
