@@ -49,16 +49,18 @@ DEPTH_FAR: float = _native.DEPTH_FAR
 _OPTIONS = ("object",)
 
 
-def native_config(objects=None, noise=None, config=None) -> dict:
+def native_config(objects=None, noise=None, config=None, catalogue=None) -> dict:
     """The native world's keyword arguments for a config (a dict of ENV.toml's keys, or an
-    ENV.toml path) with ``objects`` and ``noise`` overriding it."""
+    ENV.toml path) with ``objects``, ``noise`` and ``catalogue`` overriding it."""
     if isinstance(objects, str):
         objects = [objects]
     if objects is not None:
         objects = [str(o) for o in objects]
     if noise is not None:
         noise = float(noise)
-    kwargs = {"objects": objects, "noise": noise}
+    if catalogue is not None:
+        catalogue = os.fspath(catalogue)
+    kwargs = {"objects": objects, "noise": noise, "catalogue": catalogue}
     if isinstance(config, dict):
         kwargs["config_json"] = json.dumps(config)
     elif isinstance(config, (str, os.PathLike)):
@@ -116,6 +118,8 @@ class GraspEnv(gym.Env):
             ``objects`` and ``noise`` override it.
         render_mode: ``None`` or ``"rgb_array"`` (the camera image).
         record_frames: put the grasp's frames in ``info["frames"]``.
+        catalogue: a catalogue file (TOML or JSON) laid over the built-in objects, as
+            ``afford --catalogue`` takes it (overrides the config's ``catalogue``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -127,12 +131,13 @@ class GraspEnv(gym.Env):
         config=None,
         render_mode: str | None = None,
         record_frames: bool = False,
+        catalogue=None,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: {render_mode!r}; known: None, 'rgb_array'")
         self.render_mode = render_mode
         self.record_frames = bool(record_frames)
-        self._native = _native.NativeEnv(**native_config(objects, noise, config))
+        self._native = _native.NativeEnv(**native_config(objects, noise, config, catalogue))
         self.width, self.height = self._native.width, self._native.height
         self.observation_space, self.action_space = observation_spaces(self.width, self.height)
 

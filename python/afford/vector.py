@@ -27,15 +27,16 @@ class GraspVectorEnv(VectorEnv):
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.SAME_STEP}
 
     def __init__(self, num_envs: int = 1, objects=None, noise=None, config=None,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, catalogue=None):
         if render_mode is not None:
             raise ValueError("render_mode: the vector environment does not render")
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
         self.num_envs = num_envs
         self.render_mode = None
-        self._native = _native.NativeVecEnv(num_envs, **native_config(objects, noise, config))
-        probe = _native.NativeEnv(**native_config(objects, noise, config))
+        world = native_config(objects, noise, config, catalogue)
+        self._native = _native.NativeVecEnv(num_envs, **world)
+        probe = _native.NativeEnv(**world)
         self.width, self.height = probe.width, probe.height
         self.single_observation_space, self.single_action_space = observation_spaces(
             self.width, self.height)

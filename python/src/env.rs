@@ -29,12 +29,14 @@ use crate::errors::ToPy;
 pub const DEPTH_FAR: f32 = 10.0;
 
 /// The world's configuration from a JSON text (a Python dict) or an `ENV.toml` path, then the
-/// keyword overrides, checked once.
+/// keyword overrides (a `catalogue` file made absolute against the working directory), checked
+/// once.
 pub fn env_config(
     config_json: Option<&str>,
     config_path: Option<PathBuf>,
     objects: Option<Vec<String>>,
     noise: Option<f64>,
+    catalogue: Option<PathBuf>,
 ) -> PyResult<EnvConfig> {
     let mut config = match (config_json, config_path) {
         (Some(json), _) => serde_json::from_str::<EnvConfig>(json)
@@ -48,6 +50,11 @@ pub fn env_config(
     if let Some(noise) = noise {
         config.noise = noise;
     }
+    if let Some(catalogue) = catalogue {
+        config.catalogue = Some(catalogue);
+    }
+    // A dict's relative catalogue path is relative to the working directory.
+    config.resolve_paths(std::path::Path::new(""));
     config.check().to_py()?;
     Ok(config)
 }
@@ -176,16 +183,18 @@ const FRAME_EVERY: usize = 4;
 #[pymethods]
 impl NativeEnv {
     /// A world from a config (`config_json`, a JSON object of ENV.toml's keys, or
-    /// `config_path`, an ENV.toml file), with `objects` and `noise` overriding it.
+    /// `config_path`, an ENV.toml file), with `objects`, `noise` and `catalogue` (a catalogue
+    /// file laid over the built-in one) overriding it.
     #[new]
-    #[pyo3(signature = (config_json=None, config_path=None, objects=None, noise=None))]
+    #[pyo3(signature = (config_json=None, config_path=None, objects=None, noise=None, catalogue=None))]
     fn new(
         config_json: Option<&str>,
         config_path: Option<PathBuf>,
         objects: Option<Vec<String>>,
         noise: Option<f64>,
+        catalogue: Option<PathBuf>,
     ) -> PyResult<Self> {
-        let config = env_config(config_json, config_path, objects, noise)?;
+        let config = env_config(config_json, config_path, objects, noise, catalogue)?;
         let main = GraspEnv::new(config.clone()).to_py()?;
         Ok(Self {
             config,

@@ -27,15 +27,16 @@ pub struct NativeVecEnv {
 impl NativeVecEnv {
     /// `num_envs` worlds of one configuration (the arguments of `NativeEnv`).
     #[new]
-    #[pyo3(signature = (num_envs, config_json=None, config_path=None, objects=None, noise=None))]
+    #[pyo3(signature = (num_envs, config_json=None, config_path=None, objects=None, noise=None, catalogue=None))]
     fn new(
         num_envs: usize,
         config_json: Option<&str>,
         config_path: Option<std::path::PathBuf>,
         objects: Option<Vec<String>>,
         noise: Option<f64>,
+        catalogue: Option<std::path::PathBuf>,
     ) -> PyResult<Self> {
-        let config = env_config(config_json, config_path, objects, noise)?;
+        let config = env_config(config_json, config_path, objects, noise, catalogue)?;
         Ok(Self {
             envs: VecEnv::new(config, num_envs).to_py()?,
         })

@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import afford
-from conftest import read_png
+from conftest import REPO, read_png
 
 SMALL = {"camera": {"width": 64, "height": 48}}
 
@@ -116,3 +116,15 @@ def test_a_ray_that_meets_nothing_reads_depth_far(cli, tmp_path):
     assert np.isinf(depth).any()
     assert np.array_equal(obs["depth"] == afford.DEPTH_FAR, np.isinf(depth))
     assert obs in env.observation_space
+
+
+def test_a_user_catalogue_gives_the_bytes_of_afford_render_catalogue(cli, tmp_path):
+    catalogue = REPO / "experiments" / "examples" / "objects" / "catalogue.toml"
+    cli("render", "--catalogue", catalogue, "--object", "mesh_mug", "--seed", 2,
+        "--out", tmp_path / "rgb.png")
+    env = make(catalogue=catalogue, objects=["pill_bottle", "mesh_mug"])
+    obs, info = env.reset(seed=2, options={"object": "mesh_mug"})
+    assert np.array_equal(obs["rgb"], read_png(tmp_path / "rgb.png"))
+    assert set(np.unique(obs["mask"])) <= {0, 17}  # the 17th object of the catalogue in use
+    with pytest.raises(afford.Error, match="nowhere.toml"):
+        make(catalogue=tmp_path / "nowhere.toml")
