@@ -43,21 +43,30 @@ fn conclusion(v: &Verdict) -> String {
     }
 }
 
-/// A cell of a "vs baseline" column: the difference, its interval, its p-value and the
-/// conclusion.
-fn verdict_cell(v: &Verdict) -> String {
-    let d = v.difference;
-    format!(
-        "{} [{}, {}], p {}: {}",
-        signed(d.value),
-        signed(d.ci_low),
-        signed(d.ci_high),
-        number(v.p_value),
-        conclusion(v)
-    )
-}
-
 impl SummaryInput<'_> {
+    /// `p <value>`, or `p < 1/resamples` when no resampled difference fell on the other side
+    /// of zero (a bootstrap p-value of 0 says only that).
+    fn p_text(&self, p: f64) -> String {
+        match p {
+            0.0 => format!("p < {}", number(1.0 / self.resamples.max(1) as f64)),
+            _ => format!("p {}", number(p)),
+        }
+    }
+
+    /// A cell of a "vs baseline" column: the difference, its interval, its p-value and the
+    /// conclusion.
+    fn verdict_cell(&self, v: &Verdict) -> String {
+        let d = v.difference;
+        format!(
+            "{} [{}, {}], {}: {}",
+            signed(d.value),
+            signed(d.ci_low),
+            signed(d.ci_high),
+            self.p_text(v.p_value),
+            conclusion(v)
+        )
+    }
+
     /// The batteries of the rows' metrics: those of the batteries' summaries first, in their
     /// order, then any other in order of name.
     fn battery_names(&self) -> Vec<String> {
@@ -102,7 +111,7 @@ impl SummaryInput<'_> {
                 );
                 let verdict = list.iter().find(|v| v.strategy == s && v.metric == m);
                 cells.push(match verdict {
-                    Some(v) => verdict_cell(v),
+                    Some(v) => self.verdict_cell(v),
                     None if s == self.baseline => "baseline".to_string(),
                     None => "–".to_string(),
                 });
@@ -122,7 +131,7 @@ impl SummaryInput<'_> {
             .map(|v| {
                 let d = v.difference;
                 format!(
-                    "`{}` is {} than `{}` on {} ({} [{}, {}], p {})",
+                    "`{}` is {} than `{}` on {} ({} [{}, {}], {})",
                     v.strategy,
                     if v.better { "better" } else { "worse" },
                     self.baseline,
@@ -130,7 +139,7 @@ impl SummaryInput<'_> {
                     signed(d.value),
                     signed(d.ci_low),
                     signed(d.ci_high),
-                    number(v.p_value)
+                    self.p_text(v.p_value)
                 )
             })
             .collect();

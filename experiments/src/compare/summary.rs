@@ -23,6 +23,8 @@ pub struct SummaryInput<'a> {
     pub statistic: &'a str,
     /// Coverage of the intervals.
     pub confidence: f64,
+    /// Bootstrap resamples per interval (the smallest p-value they resolve is 1 over this).
+    pub resamples: u64,
     /// The baseline of the probability of improvement.
     pub baseline: &'a str,
     /// The batteries' summaries (none when unknown).
@@ -346,6 +348,7 @@ mod tests {
             rows: &agg,
             statistic: "iqm",
             confidence: 0.95,
+            resamples: 2000,
             baseline: "random",
             batteries: std::slice::from_ref(&battery),
             sources: &[],
@@ -396,6 +399,7 @@ mod tests {
             rows: &agg,
             statistic: "iqm",
             confidence: 0.95,
+            resamples: 2000,
             baseline: "random",
             batteries: &[],
             sources: &[],
