@@ -1,6 +1,6 @@
 //! A fitted model over every pixel of an image: posterior mean and variance maps from the agent's perception (the filter bank's response maps).
 
-use afford_agent::{DepthImage, FeatureParams, Perception, View};
+use afford_agent::{Perception, View};
 use afford_learner::SmoothedBeta;
 use anyhow::{Result, bail};
 
@@ -22,22 +22,6 @@ pub struct PixelMaps {
 }
 
 impl PixelMaps {
-    /// The maps of the row-major RGB image `rgb` (`width × height × 3` bytes, from a file: no
-    /// mask, with its depth image where the channels need it) under `model`, seen by the
-    /// agent's [`Perception`] through the channels of `features`.
-    pub fn of_image(
-        model: &SmoothedBeta,
-        features: &FeatureParams,
-        rgb: &[u8],
-        depth: Option<DepthImage<'_>>,
-        width: u32,
-        height: u32,
-    ) -> Result<Self> {
-        let perception = Perception::new(width, height, features)?;
-        let view = perception.look_at(rgb, depth)?;
-        Self::predict(model, &perception, &view)
-    }
-
     /// The maps of `view` under `model`, which must take the perception's raw descriptors.
     ///
     /// Descriptors come from the perception's `f32` response maps (only the model's active
@@ -151,6 +135,7 @@ impl PixelMaps {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use afford_agent::FeatureParams;
     use afford_learner::features::NUM_FEATURES;
     use afford_learner::{Dataset, Prior};
 
@@ -202,29 +187,26 @@ mod tests {
         assert_eq!(maps.argmax(|_| false), None);
     }
 
+    /// The maps of an RGB image under `model` through the saturation channel, as `afford map`
+    /// makes them.
+    fn maps_of(model: &SmoothedBeta, rgb: &[u8], width: u32, height: u32) -> Result<PixelMaps> {
+        let perception = Perception::new(width, height, &FeatureParams::default())?;
+        let view = perception.look_at(rgb, None)?;
+        PixelMaps::predict(model, &perception, &view)
+    }
+
     #[test]
     fn a_model_of_other_features_or_a_narrow_image_is_refused() {
         let data = Dataset::from_parts(2, vec![0.0, 1.0], vec![1.0], vec![0.0]).unwrap();
         let model = SmoothedBeta::new(data, vec![1.0, 1.0], Prior::default(), None).unwrap();
         let (rgb, w, h) = square_image();
-        assert!(PixelMaps::of_image(&model, &FeatureParams::default(), &rgb, None, w, h).is_err());
+        assert!(maps_of(&model, &rgb, w, h).is_err());
         let data = Dataset::from_parts(NUM_FEATURES, vec![0.0; NUM_FEATURES], vec![1.0], vec![0.0])
             .unwrap();
         let model =
             SmoothedBeta::new(data, vec![0.0; NUM_FEATURES], Prior::default(), None).unwrap();
-        assert!(
-            PixelMaps::of_image(
-                &model,
-                &FeatureParams::default(),
-                &vec![0; 40 * 40 * 3],
-                None,
-                40,
-                40
-            )
-            .is_err()
-        );
-        let flat =
-            PixelMaps::of_image(&model, &FeatureParams::default(), &rgb, None, w, h).unwrap();
+        assert!(maps_of(&model, &vec![0; 40 * 40 * 3], 40, 40).is_err());
+        let flat = maps_of(&model, &rgb, w, h).unwrap();
         assert!(flat.mean.iter().all(|&p| (p - 2.0 / 3.0).abs() < 1e-12));
     }
 }
