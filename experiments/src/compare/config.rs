@@ -308,7 +308,8 @@ impl CompareConfig {
     /// The explorer configuration of every entry (run seed `base_seed`; each run sets its
     /// own), checked once by the agent and the env: an entry's strategy and overrides' errors
     /// name it, the shared settings' errors name `explore`.
-    fn explorers(&self) -> Result<Vec<ValidExplorerConfig>, Invalid> {
+    /// Each comes with the entry's merged `[explore]` settings, which decide its batteries.
+    fn explorers(&self) -> Result<Vec<(ValidExplorerConfig, ExploreSettings)>, Invalid> {
         let explorer = |strategy: StrategySpec, e: &ExploreSettings| {
             ExplorerConfig {
                 trials: self.trials as usize,
@@ -340,8 +341,9 @@ impl CompareConfig {
             .enumerate()
             .map(|(index, strategy)| {
                 let settings = self.explore_of(index)?;
-                explorer(strategy, &settings)
-                    .map_err(|e| refused(&format!("strategies[{index}].explore"), e))
+                let valid = explorer(strategy, &settings)
+                    .map_err(|e| refused(&format!("strategies[{index}].explore"), e))?;
+                Ok((valid, settings))
             })
             .collect()
     }
@@ -590,10 +592,10 @@ impl Comparison {
     /// each battery's world with the env.
     pub fn new(config: CompareConfig) -> Result<Self, Invalid> {
         config.check()?;
-        let explorers = config.explorers()?;
+        let (explorers, settings): (Vec<_>, Vec<_>) = config.explorers()?.into_iter().unzip();
         let mut worlds: Vec<World> = Vec::new();
-        for index in 0..config.strategies.len() {
-            let specs = config.battery_specs_in(&config.explore_of(index)?);
+        for (index, explore) in settings.iter().enumerate() {
+            let specs = config.battery_specs_in(explore);
             match worlds.iter_mut().find(|w| w.specs == specs) {
                 Some(world) => world.entries.push(index),
                 None => worlds.push(World {
