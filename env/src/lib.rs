@@ -41,8 +41,8 @@ mod world;
 pub use action::Action;
 pub use camera::Camera;
 pub use catalogue::{
-    Catalogue, Geometry, MAX_OBJECTS, ObjectSet, ObjectSpec, Part, Pattern, Rest, TEST_OBJECTS,
-    TRAIN_OBJECTS, catalogue, find_object, object_index,
+    Catalogue, Geometry, MAX_OBJECTS, ObjectSpec, Part, Pattern, Rest, TEST_OBJECTS, TRAIN_OBJECTS,
+    catalogue, find_object, object_index,
 };
 pub use check::check_env;
 pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig, ValidEnvConfig};

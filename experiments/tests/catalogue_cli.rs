@@ -367,3 +367,59 @@ fn every_command_that_builds_a_world_refuses_a_bad_catalogue_before_writing() {
     ]);
     assert!(String::from_utf8_lossy(&ok.stdout).contains("catalogue = "));
 }
+
+#[test]
+fn a_user_set_label_names_its_objects_and_may_not_be_an_objects_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let kitchen = example_text().replace("set = \"test\"", "set = \"kitchen\"");
+    let file = write_file(dir.path(), "kitchen.toml", &kitchen);
+    let out = dir.path().join("run");
+    afford_ok(&[
+        "explore",
+        "--catalogue",
+        arg(&file),
+        "--objects",
+        "kitchen",
+        "--strategy",
+        "random",
+        "--trials",
+        "1",
+        "--out",
+        arg(&out),
+    ]);
+    let config: toml::Table =
+        toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap();
+    assert_eq!(
+        config["env"]["objects"],
+        toml::Value::Array(vec!["pill_bottle".into(), "mesh_mug".into()])
+    );
+    let listed = stdout_json(&afford(&["objects", "--catalogue", arg(&file), "--json"]));
+    assert_eq!(listed[15]["set"], "kitchen");
+    refused(
+        &[
+            "explore",
+            "--catalogue",
+            arg(&file),
+            "--objects",
+            "pantry",
+            "--strategy",
+            "random",
+            "--out",
+            arg(&out),
+        ],
+        &[
+            "unknown object 'pantry'",
+            "known sets: train, test, kitchen",
+        ],
+    );
+    refuses(
+        "ambiguous.toml",
+        Some(&example_text().replace("set = \"test\"", "set = \"mug\"")),
+        &["set `mug` is also an object's name"],
+    );
+    refuses(
+        "two_words.toml",
+        Some(&example_text().replace("set = \"test\"", "set = \"my set\"")),
+        &["set `my set` must be a non-empty word"],
+    );
+}

@@ -13,7 +13,7 @@ use rapier3d::prelude::SharedShape;
 use serde::Deserialize;
 
 use super::shapes::{Geometry, Part, Pattern};
-use super::{ObjectSet, ObjectSpec, Rest, bounding_size};
+use super::{ObjectSpec, Rest, bounding_size};
 use crate::error::EnvError;
 use crate::math::Vec3;
 
@@ -39,7 +39,7 @@ struct CatalogueFile {
 #[serde(deny_unknown_fields)]
 struct ObjectEntry {
     name: String,
-    set: ObjectSet,
+    set: String,
     material: String,
     #[serde(default)]
     mass: Option<f64>,

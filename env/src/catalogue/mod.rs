@@ -44,16 +44,6 @@ pub const TEST_OBJECTS: [&str; 9] = [
     "basket",
 ];
 
-/// Whether an object belongs to the training or the test set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ObjectSet {
-    /// One of [`TRAIN_OBJECTS`].
-    Train,
-    /// One of [`TEST_OBJECTS`].
-    Test,
-}
-
 /// A stable resting orientation: the object's frame rotated by `rotation` (axis-angle, radians)
 /// before a random yaw, then lowered onto the table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -74,8 +64,10 @@ pub struct Rest {
 pub struct ObjectSpec {
     /// The catalogue name.
     pub name: String,
-    /// Training or test set.
-    pub set: ObjectSet,
+    /// The set the object belongs to: `train` or `test` in the built-in catalogue ([`TRAIN_OBJECTS`],
+    /// [`TEST_OBJECTS`]), any label in a user's. A label names its objects wherever a list of
+    /// objects is given (`--objects train`), so it may not be an object's name.
+    pub set: String,
     /// What it is made of (documents `friction`).
     pub material: String,
     /// Extents of the bounding box in the object's frame (x, y = height, z), metres; computed
@@ -233,15 +225,35 @@ impl Catalogue {
                 None => objects.push(spec),
             }
         }
+        let refuse = |problem: String| EnvError::InvalidCatalogue {
+            origin: origin.display().to_string(),
+            problem,
+        };
+        for o in &objects {
+            let label = &o.set;
+            let word = !label.is_empty()
+                && label
+                    .chars()
+                    .all(|c| c.is_alphanumeric() || "_-.".contains(c));
+            if !word {
+                return Err(refuse(format!(
+                    "object `{}`: set `{label}` must be a non-empty word of letters, digits, `_`, `-` or `.`",
+                    o.name
+                )));
+            }
+            if objects.iter().any(|other| other.name == *label) {
+                return Err(refuse(format!(
+                    "object `{}`: set `{label}` is also an object's name, so `--objects {label}` would be ambiguous",
+                    o.name
+                )));
+            }
+        }
         if objects.len() > MAX_OBJECTS {
-            return Err(EnvError::InvalidCatalogue {
-                origin: origin.display().to_string(),
-                problem: format!(
-                    "{} objects with the built-in ones; a catalogue holds at most {MAX_OBJECTS} \
-                     (the mask labels objects in a byte)",
-                    objects.len()
-                ),
-            });
+            return Err(refuse(format!(
+                "{} objects with the built-in ones; a catalogue holds at most {MAX_OBJECTS} \
+                 (the mask labels objects in a byte)",
+                objects.len()
+            )));
         }
         Ok(Catalogue { objects })
     }
@@ -249,6 +261,27 @@ impl Catalogue {
     /// The objects, in catalogue order.
     pub fn objects(&self) -> &[ObjectSpec] {
         &self.objects
+    }
+
+    /// The names of the objects of set `label`, in catalogue order (empty for a label no object
+    /// carries).
+    pub fn set_members(&self, label: &str) -> Vec<String> {
+        self.objects
+            .iter()
+            .filter(|o| o.set == label)
+            .map(|o| o.name.clone())
+            .collect()
+    }
+
+    /// The set labels in use, each once, in catalogue order.
+    pub fn set_labels(&self) -> Vec<&str> {
+        let mut labels: Vec<&str> = Vec::new();
+        for o in &self.objects {
+            if !labels.contains(&o.set.as_str()) {
+                labels.push(&o.set);
+            }
+        }
+        labels
     }
 
     /// The entry called `name`, or an error listing the known names.
@@ -326,9 +359,9 @@ mod tests {
         assert_eq!(names, expected);
         for o in objects {
             let set = if TRAIN_OBJECTS.contains(&o.name.as_str()) {
-                ObjectSet::Train
+                "train"
             } else {
-                ObjectSet::Test
+                "test"
             };
             assert_eq!(o.set, set, "{}", o.name);
         }

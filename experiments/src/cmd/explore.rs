@@ -4,7 +4,7 @@ use anyhow::{Result, bail};
 use std::path::PathBuf;
 
 use afford_agent::{ExplorerConfig, StrategySpec, ValidExplorerConfig};
-use afford_env::{Catalogue, ObjectSet};
+use afford_env::Catalogue;
 
 use crate::env_config::{CatalogueArg, base_dir};
 use crate::explore_run;
@@ -165,22 +165,14 @@ fn resolve(args: &Args) -> Result<ValidExplorerConfig> {
     Ok(config.validate()?)
 }
 
-/// `train`, `test` (the objects of that set, in catalogue order), or a comma-separated list of
-/// names in `catalogue`.
+/// A set label of `catalogue` (`train`, `test`, or a user catalogue's own: the objects of that
+/// set, in catalogue order), or a comma-separated list of names in `catalogue`.
 pub fn parse_objects(spec: &str, catalogue: &Catalogue) -> Result<Vec<String>> {
-    let of_set = |set: ObjectSet| {
-        catalogue
-            .objects()
-            .iter()
-            .filter(|o| o.set == set)
-            .map(|o| o.name.clone())
-            .collect()
-    };
-    let names: Vec<String> = match spec {
-        "train" => of_set(ObjectSet::Train),
-        "test" => of_set(ObjectSet::Test),
-        list => list.split(',').map(|s| s.trim().to_string()).collect(),
-    };
+    let members = catalogue.set_members(spec);
+    if !members.is_empty() {
+        return Ok(members);
+    }
+    let names: Vec<String> = spec.split(',').map(|s| s.trim().to_string()).collect();
     for name in &names {
         if catalogue.find(name).is_err() {
             let known: Vec<&str> = catalogue
@@ -189,7 +181,8 @@ pub fn parse_objects(spec: &str, catalogue: &Catalogue) -> Result<Vec<String>> {
                 .map(|o| o.name.as_str())
                 .collect();
             bail!(
-                "unknown object '{name}'; known objects: train, test, {}",
+                "unknown object '{name}'; known sets: {}; known objects: {}",
+                catalogue.set_labels().join(", "),
                 known.join(", ")
             );
         }

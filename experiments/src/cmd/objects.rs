@@ -33,7 +33,6 @@ pub fn run(args: Args) -> Result<()> {
     )?;
     writeln!(out, "|---|---|---|---:|---:|---|---|")?;
     for o in catalogue.objects() {
-        let set = serde_json::to_value(o.set)?;
         // Each pose with its share of the resets (for dropped rests, of the drops).
         let total: f64 = o.rests.iter().map(|r| r.weight).sum();
         let rests: Vec<String> = o
@@ -45,7 +44,7 @@ pub fn run(args: Args) -> Result<()> {
             out,
             "| {} | {} | {} x {} x {} | {} | {} | {} | {} |",
             o.name,
-            set.as_str().unwrap_or(""),
+            o.set,
             o.size[0],
             o.size[1],
             o.size[2],
