@@ -272,6 +272,7 @@ impl<W: World> Explorer<W> {
             var: posterior.variance(),
             noisy_mean: decision.noisy.map(|p| p.mean()),
             noisy_var: decision.noisy.map(|p| p.variance()),
+            randomization: outcome.randomization,
             active_features: self.model.model().active_features().len(),
             descriptor,
         };

@@ -118,6 +118,7 @@ impl World for GraspWorld {
             reason: info.reason,
             actual_pixel: info.actual_pixel,
             lift: info.lift,
+            randomization: info.randomization,
         })
     }
 }

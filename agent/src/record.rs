@@ -3,7 +3,7 @@
 use afford_learner::Posterior;
 use serde::{Deserialize, Serialize};
 
-use crate::world::Reason;
+use crate::world::{Randomization, Reason};
 
 /// One grasp trial as the explorer saw and did it. Serialised as one JSON object per line of
 /// `trials.jsonl`; [`crate::Explorer::replay`] rebuilds the model from a sequence of them.
@@ -45,6 +45,10 @@ pub struct TrialRecord {
     /// With noise-aware choice, the variance of the noise-averaged posterior.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noisy_var: Option<f64>,
+    /// What the world's domain randomisation drew for the scene (absent when it does not
+    /// randomise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomization: Option<Randomization>,
     /// Features active in the model when the choice was made.
     pub active_features: usize,
     /// The raw descriptor (every feature) at the actual pixel, the point actually grasped;

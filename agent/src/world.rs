@@ -13,10 +13,10 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::candidates::CandidateParams;
 use crate::error::{AgentError, Result, check_range};
 
-pub use afford_env::Reason;
+pub use afford_env::{Randomization, Reason};
 
 /// The outcome of one grasp.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
     /// Whether the object was lifted and held.
     pub success: bool,
@@ -26,6 +26,8 @@ pub struct Outcome {
     pub actual_pixel: Option<[u32; 2]>,
     /// How far the object rose, metres.
     pub lift: f64,
+    /// What the world's domain randomisation drew for the scene, if it randomises.
+    pub randomization: Option<Randomization>,
 }
 
 /// A world the explorer can look at and grasp in, one scene per trial.
@@ -267,6 +269,7 @@ impl World for SyntheticWorld {
                 reason: Reason::Invalid,
                 actual_pixel: None,
                 lift: 0.0,
+                randomization: None,
             });
         }
         let actual = self.offset_pixel(pixel, offset);
@@ -281,6 +284,7 @@ impl World for SyntheticWorld {
             },
             actual_pixel: Some(actual),
             lift: if success { 0.15 } else { 0.0 },
+            randomization: None,
         })
     }
 }

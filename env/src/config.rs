@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::catalogue::{Catalogue, TRAIN_OBJECTS};
 use crate::error::EnvError;
+use crate::randomize::RandomizeConfig;
 
 /// Everything that shapes the world and the grasp trial. Every field has a documented default
 /// ([`EnvConfig::default`]); unknown keys are refused when deserialising.
@@ -48,6 +49,10 @@ pub struct EnvConfig {
     pub success_rise: f64,
     /// Half side of the square of the table where objects are placed, metres (default 0.04).
     pub workspace: f64,
+    /// Domain randomisation (`[randomize]` of an ENV.toml, `[env.randomize]` of an explorer's
+    /// config): ranges drawn from per scene; off by default, and then not written out.
+    #[serde(skip_serializing_if = "RandomizeConfig::is_off")]
+    pub randomize: RandomizeConfig,
 }
 
 impl Default for EnvConfig {
@@ -65,6 +70,7 @@ impl Default for EnvConfig {
             hold_time: 0.5,
             success_rise: 0.10,
             workspace: 0.04,
+            randomize: RandomizeConfig::default(),
         }
     }
 }
@@ -377,6 +383,6 @@ impl EnvConfig {
             (0.0..=1.0).contains(&l.ambient),
             "must be in [0, 1]",
         )?;
-        Ok(())
+        self.randomize.check()
     }
 }

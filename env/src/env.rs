@@ -15,6 +15,7 @@ use afford_seeds::Seed;
 
 use crate::math::{Pose, arr3};
 use crate::observation::{Frame, Observation};
+use crate::randomize::Randomization;
 use crate::render::render;
 use crate::spaces::{ActionSpace, ObservationSpace};
 use crate::world::{PreparedObject, Scene};
@@ -48,6 +49,9 @@ pub struct Info {
     pub reason: Reason,
     /// Simulated physics steps.
     pub steps: u64,
+    /// What `[randomize]` drew for the scene; absent when nothing is randomised.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub randomization: Option<Randomization>,
 }
 
 /// The result of [`GraspEnv::step`]. The episode is over; the scene the grasp was made in is
@@ -86,6 +90,8 @@ pub struct GraspEnv {
     stream_seed: u64,
     stream_counter: u64,
     scene: Scene,
+    /// The scene's object as `[randomize]` varied it (`None`: the catalogue's own).
+    scene_object: Option<PreparedObject>,
     /// The scene's observation, rendered in place by every reset and lent out.
     observation: Observation,
     done: bool,
@@ -126,12 +132,13 @@ impl GraspEnv {
                 PreparedObject::new(spec, id)
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let scene = Scene::random(&config, &objects, 0, &mut Seed::new(0).rng());
+        let scene = Scene::random(&config, &objects, 0, &mut Seed::new(0).rng(), None);
         let mut env = Self {
             observation: Observation::empty(scene.camera.clone()),
             config,
             objects,
             scene,
+            scene_object: None,
             done: false,
             stream_seed: 0,
             stream_counter: 0,
@@ -161,21 +168,43 @@ impl GraspEnv {
             }
         };
         let mut rng = Seed::new(scene_seed).nth(SCENE_STREAM).rng();
-        self.scene = Scene::random(&self.config, &self.objects, scene_seed, &mut rng);
+        let randomization = self.config.randomize.draw(scene_seed);
+        self.scene = Scene::random(
+            &self.config,
+            &self.objects,
+            scene_seed,
+            &mut rng,
+            randomization,
+        );
+        self.scene_object = self
+            .scene
+            .randomization
+            .as_ref()
+            .filter(|r| r.varies_object())
+            .map(|r| self.objects[self.scene.object].varied(r));
         self.done = false;
-        let object = &self.objects[self.scene.object];
-        let solids = object.solids(&self.scene.pose);
+        let solids = self.object().solids(&self.scene.pose);
         self.observation.camera.clone_from(&self.scene.camera);
         render(
             &self.scene.light(&self.config),
             &solids,
             &mut self.observation,
         );
+        if let Some(r) = &self.scene.randomization {
+            r.add_depth_noise(scene_seed, &mut self.observation.depth);
+        }
         (&self.observation, self.reset_info())
     }
 
+    /// The object of the current scene, as randomisation varied it.
+    fn object(&self) -> &PreparedObject {
+        self.scene_object
+            .as_ref()
+            .unwrap_or(&self.objects[self.scene.object])
+    }
+
     fn reset_info(&self) -> Info {
-        let object = &self.objects[self.scene.object];
+        let object = self.object();
         Info {
             success: false,
             object: object.spec.name.clone(),
@@ -192,6 +221,7 @@ impl GraspEnv {
             lift: 0.0,
             reason: Reason::Missed,
             steps: 0,
+            randomization: self.scene.randomization.clone(),
         }
     }
 
@@ -211,7 +241,7 @@ impl GraspEnv {
         let mut recorder = FrameRecorder::new(
             self.scene.camera.clone(),
             self.scene.light(&self.config),
-            self.objects[self.scene.object].clone(),
+            self.object().clone(),
             every,
         );
         let step =
@@ -260,7 +290,7 @@ impl GraspEnv {
         let (origin, dir) = self.scene.camera.ray(pixel);
         let o = crate::math::vec3(origin);
         let d = crate::math::vec3(dir);
-        let solids = self.objects[self.scene.object].solids(&self.scene.pose);
+        let solids = self.object().solids(&self.scene.pose);
         let t_table = if d.y < 0.0 { -o.y / d.y } else { f32::INFINITY };
         let t = match crate::render::cast(&solids, o, d, t_table) {
             Some((t, ..)) => t,
@@ -297,7 +327,7 @@ impl GraspEnv {
             );
         };
         let actual = [point[0] + noise[0], point[1], point[2] + noise[1]];
-        let object = &self.objects[self.scene.object];
+        let object = self.object();
         let outcome = run_trial(
             &self.config,
             object,

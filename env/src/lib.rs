@@ -11,7 +11,7 @@
 //!   gravity. The descent is not simulated: a shape cast of the open hand finds where it first
 //!   touches the object or reaches the fingertip clearance above the table.
 //! - **Scenes are values.** `reset` draws a scene (object, stable pose, jittered
-//!   camera and light) from a scene seed; every trial builds a fresh rapier world from it, so no
+//!   camera and light, and what `[randomize]` varies) from a scene seed; every trial builds a fresh rapier world from it, so no
 //!   simulator state (warm starts, contact caches) leaks between trials, the ground truth's
 //!   Monte-Carlo samples are independent of each other and of thread scheduling, and the same
 //!   seed gives the same bytes.
@@ -33,6 +33,7 @@ mod grasp;
 mod math;
 mod mesh;
 mod observation;
+mod randomize;
 mod render;
 mod spaces;
 mod vec_env;
@@ -53,5 +54,6 @@ pub use mesh::{
     Decomposition, MeshGeometry, MeshSummary, Normals, box_obj, mug_obj, summary as mesh_summary,
 };
 pub use observation::{Frame, Observation};
+pub use randomize::{RandomizeConfig, Randomization, Range};
 pub use spaces::{ActionSpace, ObservationSpace};
 pub use vec_env::VecEnv;

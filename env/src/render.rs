@@ -447,12 +447,16 @@ fn occluded(solids: &[Solid], keep: impl Fn(usize) -> bool, o: Vec3, d: Vec3) ->
     })
 }
 
-/// The light of a scene: a directional light and an ambient term.
+/// The light of a scene: a directional light and an ambient term, and the colour of the table
+/// it falls on.
+#[derive(Debug, Clone)]
 pub(crate) struct Light {
     /// Unit direction towards the light.
     pub(crate) dir: Vec3,
     /// Ambient share.
     pub(crate) ambient: f32,
+    /// The table's colour, [`TABLE_GREY`] unless randomised.
+    pub(crate) table: [u8; 3],
 }
 
 /// Inclusive pixel rectangle [u0, u1] x [v0, v1], empty if u0 > u1.
@@ -577,8 +581,8 @@ pub(crate) fn render(light: &Light, solids: &[Solid], out: &mut Observation) {
     let shadow_rect = union(|r| r.1);
 
     let table_lit = light.ambient + (1.0 - light.ambient) * light.dir.y.max(0.0);
-    let table_colour = shade([TABLE_GREY; 3], table_lit);
-    let table_shadow = shade([TABLE_GREY; 3], light.ambient);
+    let table_colour = shade(light.table, table_lit);
+    let table_shadow = shade(light.table, light.ambient);
     for v in 0..h {
         let row_dir = origin_dir + step_v * v as f32;
         for u in 0..w {

@@ -14,7 +14,8 @@ use crate::config::ValidEnvConfig;
 use crate::error::EnvError;
 use crate::math::{Pose, Rotation, Vec3, pose_of, vec3};
 use crate::mesh::{self, MeshModel};
-use crate::render::{Light, LocalShape, Solid, TABLE_HALF};
+use crate::randomize::Randomization;
+use crate::render::{Light, LocalShape, Solid, TABLE_GREY, TABLE_HALF};
 
 /// Friction of the table top (laminated wood against the objects' materials).
 pub const TABLE_FRICTION: f32 = 0.5;
@@ -51,6 +52,43 @@ impl PreparedObject {
                 _ => Ok(None),
             })
             .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self::assemble(spec, id, meshes))
+    }
+
+    /// This object as one randomised scene draws it: colours shifted, friction and mass scaled,
+    /// and every length scaled about the object's origin (a mesh's model scaled with it, its
+    /// decomposition kept).
+    pub(crate) fn varied(&self, draw: &Randomization) -> Self {
+        let mut spec = self.spec.clone();
+        spec.friction *= draw.friction_scale.unwrap_or(1.0);
+        spec.mass *= draw.mass_scale.unwrap_or(1.0);
+        let scale = draw.scale.unwrap_or(1.0);
+        for part in &mut spec.parts {
+            part.colour = draw.colour(part.colour);
+            part.pattern = part.pattern.recoloured(|c| draw.colour(c));
+            if scale != 1.0 {
+                part.offset = part.offset.map(|x| x * scale);
+                part.geometry = part.geometry.scaled(scale);
+            }
+        }
+        if scale != 1.0 {
+            spec.size = spec.size.map(|x| x * scale);
+        }
+        let meshes = self
+            .meshes
+            .iter()
+            .map(|m| {
+                m.as_ref().map(|model| match scale {
+                    1.0 => model.clone(),
+                    _ => Arc::new(model.scaled(scale as f32)),
+                })
+            })
+            .collect();
+        Self::assemble(spec, self.id, meshes)
+    }
+
+    /// The object `spec` with mask id `id` whose mesh parts have the given models.
+    fn assemble(spec: ObjectSpec, id: u8, meshes: Vec<Option<Arc<MeshModel>>>) -> Self {
         let shapes: Vec<SharedShape> = spec
             .parts
             .iter()
@@ -96,7 +134,7 @@ impl PreparedObject {
             .map(|rest| lowest_point(&spec, &shapes, &pose_of([0.0; 3], rest.rotation)))
             .map(|lowest| -lowest)
             .collect();
-        Ok(Self {
+        Self {
             density,
             spec,
             id,
@@ -105,7 +143,7 @@ impl PreparedObject {
             locals,
             mesh_mass,
             rest_heights,
-        })
+        }
     }
 
     /// The world pose of each part when the object is at `pose`.
@@ -151,16 +189,21 @@ pub(crate) struct Scene {
     pub(crate) pose: Pose,
     pub(crate) camera: Camera,
     pub(crate) light_dir: Vec3,
+    /// What `[randomize]` drew for this scene (`None` when nothing is randomised).
+    pub(crate) randomization: Option<Randomization>,
 }
 
 impl Scene {
-    /// A random scene of `objects` under `config`, drawn from `rng`.
+    /// A random scene of `objects` under `config`, drawn from `rng`, with the values
+    /// `randomization` drew in place of the configured camera and light ones.
     pub(crate) fn random(
         config: &ValidEnvConfig,
         objects: &[PreparedObject],
         seed: u64,
         rng: &mut impl Rng,
+        randomization: Option<Randomization>,
     ) -> Self {
+        let drawn = randomization.clone().unwrap_or_default();
         let object = rng.random_range(0..objects.len());
         let prepared = &objects[object];
         let total: f64 = prepared.spec.rests.iter().map(|r| r.weight).sum();
@@ -193,13 +236,26 @@ impl Scene {
             .unwrap_or([0.0; 3]);
         let rotation =
             Rotation::from_rotation_y(yaw as f32) * Rotation::from_scaled_axis(vec3(rest_rotation));
-        let height = prepared.rest_heights.get(rest).copied().unwrap_or(0.0);
+        let height = prepared.rest_heights.get(rest).copied().unwrap_or(0.0)
+            * drawn.scale.unwrap_or(1.0) as f32;
         let pose = Pose::from_parts(Vec3::new(x as f32, height, z as f32), rotation);
-        let camera = Camera::random(&config.camera, rng);
+        let camera = match (drawn.camera_distance, drawn.camera_pitch_deg) {
+            (None, None) => Camera::random(&config.camera, rng),
+            (distance, pitch) => {
+                let mut camera = config.camera.clone();
+                camera.distance = distance.unwrap_or(camera.distance);
+                camera.pitch_deg = pitch.unwrap_or(camera.pitch_deg);
+                Camera::random(&camera, rng)
+            }
+        };
         let jitter = Normal::new(0.0, config.light.jitter_deg.to_radians())
             .unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("a zero standard deviation is valid"));
-        let azimuth = config.light.azimuth_deg.to_radians() + jitter.sample(rng);
-        let elevation = (config.light.elevation_deg.to_radians() + jitter.sample(rng))
+        let azimuth_deg = drawn.light_azimuth_deg.unwrap_or(config.light.azimuth_deg);
+        let elevation_deg = drawn
+            .light_elevation_deg
+            .unwrap_or(config.light.elevation_deg);
+        let azimuth = azimuth_deg.to_radians() + jitter.sample(rng);
+        let elevation = (elevation_deg.to_radians() + jitter.sample(rng))
             .clamp(0.05, std::f64::consts::FRAC_PI_2);
         // Azimuth 0 = from behind the camera (+z), positive towards the camera's right (+x).
         let light_dir = Vec3::new(
@@ -215,6 +271,7 @@ impl Scene {
             pose,
             camera,
             light_dir,
+            randomization,
         }
     }
 
@@ -222,6 +279,11 @@ impl Scene {
         Light {
             dir: self.light_dir,
             ambient: config.light.ambient as f32,
+            table: self
+                .randomization
+                .as_ref()
+                .and_then(|r| r.table_colour)
+                .unwrap_or([TABLE_GREY; 3]),
         }
     }
 }

@@ -111,6 +111,29 @@ fn the_mug_as_one_non_convex_mesh_behaves_as_the_primitive_mug() {
     compare_success(&mut a, &mut b, 0, 40);
 }
 
+#[test]
+fn a_box_mesh_scaled_by_randomisation_behaves_as_the_primitive_box_scaled_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let primitive = find_object("pink_box").unwrap().clone();
+    let Geometry::Cuboid { half } = primitive.parts[0].geometry else {
+        panic!("pink_box is a cuboid");
+    };
+    let mut spec = primitive.clone();
+    spec.parts[0].geometry =
+        mesh_geometry(write(dir.path(), "box.obj", &box_obj(half)), Normals::Flat);
+    let config = EnvConfig {
+        randomize: afford_env::RandomizeConfig {
+            scale: Some([0.8, 1.25]),
+            ..Default::default()
+        },
+        ..EnvConfig::default()
+    };
+    let mut a = GraspEnv::with_objects(config.clone(), vec![primitive]).unwrap();
+    let mut b = GraspEnv::with_objects(config, vec![spec]).unwrap();
+    compare_renders(&mut a, &mut b, &[0, 1, 2], 0.98);
+    compare_success(&mut a, &mut b, 1, 40);
+}
+
 const MESH_OBJECT: &str = r#"
 [[object]]
 name = "thing"

@@ -56,6 +56,44 @@ pub enum Geometry {
     Mesh(MeshGeometry),
 }
 
+impl Geometry {
+    /// This shape with every length multiplied by `factor` (a mesh's `scale` too).
+    pub(crate) fn scaled(&self, factor: f64) -> Self {
+        let mut g = self.clone();
+        match &mut g {
+            Geometry::Cuboid { half } => *half = half.map(|x| x * factor),
+            Geometry::Cylinder {
+                half_height,
+                radius,
+            } => {
+                *half_height *= factor;
+                *radius *= factor;
+            }
+            Geometry::Sphere { radius } => *radius *= factor,
+            Geometry::Frustum {
+                half_height,
+                bottom_radius,
+                top_radius,
+            } => {
+                *half_height *= factor;
+                *bottom_radius *= factor;
+                *top_radius *= factor;
+            }
+            Geometry::CutSphere { radius, cut } => {
+                *radius *= factor;
+                *cut *= factor;
+            }
+            Geometry::Hull { points } => {
+                for p in points {
+                    *p = p.map(|x| x * factor);
+                }
+            }
+            Geometry::Mesh(mesh) => mesh.scale *= factor,
+        }
+        g
+    }
+}
+
 /// A printed pattern on a part: a second colour laid over the base colour.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "kind", deny_unknown_fields)]
@@ -81,6 +119,26 @@ pub enum Pattern {
 }
 
 impl Pattern {
+    /// This pattern with its colour mapped by `recolour`.
+    pub(crate) fn recoloured(self, recolour: impl Fn([u8; 3]) -> [u8; 3]) -> Self {
+        match self {
+            Pattern::Plain => Pattern::Plain,
+            Pattern::Stripes {
+                axis,
+                period,
+                colour,
+            } => Pattern::Stripes {
+                axis,
+                period,
+                colour: recolour(colour),
+            },
+            Pattern::Checks { period, colour } => Pattern::Checks {
+                period,
+                colour: recolour(colour),
+            },
+        }
+    }
+
     /// The colour at point `p` of the part's frame, given the base colour.
     pub fn colour_at(&self, base: [u8; 3], p: [f32; 3]) -> [u8; 3] {
         let odd = |x: f32, period: f64| ((x as f64 / period).floor() as i64).rem_euclid(2) == 1;

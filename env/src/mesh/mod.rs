@@ -122,6 +122,39 @@ impl MeshModel {
         mass::of_closed_surface(self.trimesh.vertices(), self.trimesh.indices(), density)
     }
 
+    /// This model with every length multiplied by `factor` (a randomised scene's scale): the
+    /// surface, its BVH and the contact hulls scaled, the normals kept.
+    pub(crate) fn scaled(&self, factor: f32) -> MeshModel {
+        let scale = rapier3d::math::Vector::splat(factor);
+        let hull = |shape: &SharedShape| {
+            shape
+                .as_convex_polyhedron()
+                .and_then(|poly| poly.clone().scaled(scale))
+                .map(SharedShape::new)
+        };
+        let collision = match self.collision.as_compound() {
+            Some(compound) => SharedShape::compound(
+                compound
+                    .shapes()
+                    .iter()
+                    .filter_map(|(pose, shape)| {
+                        let mut pose = *pose;
+                        pose.translation *= factor;
+                        hull(shape).map(|s| (pose, s))
+                    })
+                    .collect(),
+            ),
+            None => hull(&self.collision).unwrap_or_else(|| self.collision.clone()),
+        };
+        MeshModel {
+            trimesh: self.trimesh.clone().scaled(scale),
+            corner_normals: self.corner_normals.clone(),
+            collision,
+            hulls: self.hulls,
+            volume: self.volume * (factor as f64).powi(3),
+        }
+    }
+
     /// The bounding box of the exact surface at `pose`.
     pub(crate) fn aabb(&self, pose: &rapier3d::math::Pose) -> Aabb {
         self.trimesh.aabb(pose)
