@@ -54,6 +54,6 @@ pub use mesh::{
     Decomposition, MeshGeometry, MeshSummary, Normals, box_obj, mug_obj, summary as mesh_summary,
 };
 pub use observation::{Frame, Observation};
-pub use randomize::{RandomizeConfig, Randomization, Range};
+pub use randomize::{Randomization, RandomizeConfig, Range};
 pub use spaces::{ActionSpace, ObservationSpace};
 pub use vec_env::VecEnv;

@@ -197,8 +197,20 @@ impl RandomizeConfig {
             ("friction_scale", self.friction_scale, 0.0, 10.0, true),
             ("mass_scale", self.mass_scale, 0.0, 10.0, false),
             ("scale", self.scale, 0.2, 5.0, true),
-            ("light_azimuth_deg", self.light_azimuth_deg, -360.0, 360.0, true),
-            ("light_elevation_deg", self.light_elevation_deg, 0.0, 90.0, false),
+            (
+                "light_azimuth_deg",
+                self.light_azimuth_deg,
+                -360.0,
+                360.0,
+                true,
+            ),
+            (
+                "light_elevation_deg",
+                self.light_elevation_deg,
+                0.0,
+                90.0,
+                false,
+            ),
             ("camera_distance", self.camera_distance, 0.2, 3.0, true),
             ("camera_pitch_deg", self.camera_pitch_deg, 5.0, 85.0, false),
             ("depth_noise", self.depth_noise, 0.0, 0.05, true),
@@ -279,7 +291,13 @@ mod tests {
 
     #[test]
     fn colours_survive_the_trip_through_hsv_and_shift_by_hue() {
-        for colour in [[200, 30, 30], [30, 200, 30], [12, 34, 250], [150, 150, 150], [0; 3]] {
+        for colour in [
+            [200, 30, 30],
+            [30, 200, 30],
+            [12, 34, 250],
+            [150, 150, 150],
+            [0; 3],
+        ] {
             let (h, s, v) = hsv(colour);
             assert_eq!(rgb(h, s, v), colour);
         }

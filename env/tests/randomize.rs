@@ -50,7 +50,11 @@ fn off_by_default_and_then_absent_from_the_info_and_the_written_config() {
     let mut env = GraspEnv::new(config).unwrap();
     let (_, info) = env.reset(Some(3));
     assert_eq!(info.randomization, None);
-    assert!(!serde_json::to_string(&info).unwrap().contains("randomization"));
+    assert!(
+        !serde_json::to_string(&info)
+            .unwrap()
+            .contains("randomization")
+    );
     // An empty table is off too.
     let empty: EnvConfig = toml::from_str("[randomize]\n").unwrap();
     assert!(empty.randomize.is_off());
@@ -75,7 +79,10 @@ fn the_same_seed_gives_the_same_bytes_and_other_seeds_other_values_in_range() {
         assert!(inside(r.mass_scale, c.mass_scale.unwrap()));
         assert!(inside(r.scale, c.scale.unwrap()));
         assert!(inside(r.light_azimuth_deg, c.light_azimuth_deg.unwrap()));
-        assert!(inside(r.light_elevation_deg, c.light_elevation_deg.unwrap()));
+        assert!(inside(
+            r.light_elevation_deg,
+            c.light_elevation_deg.unwrap()
+        ));
         assert!(inside(r.camera_distance, c.camera_distance.unwrap()));
         assert!(inside(r.camera_pitch_deg, c.camera_pitch_deg.unwrap()));
         assert!(inside(r.depth_noise, c.depth_noise.unwrap()));
@@ -126,7 +133,10 @@ fn scale_and_depth_noise_reach_the_camera() {
         ..Default::default()
     };
     let (small, one, large) = (pixels(fixed(0.8)), pixels(fixed(1.0)), pixels(fixed(1.25)));
-    assert!(small < 0.8 * one && large > 1.3 * one, "{small} {one} {large}");
+    assert!(
+        small < 0.8 * one && large > 1.3 * one,
+        "{small} {one} {large}"
+    );
     let noisy = RandomizeConfig {
         depth_noise: Some([0.01, 0.01]),
         ..Default::default()
@@ -157,7 +167,11 @@ fn friction_and_mass_reach_the_physics_and_the_truth() {
     let mut ball = env_with("ball", EnvConfig::default());
     assert!(centre_successes(&mut ball, 6) >= 5);
     let mut env = randomised("ball", slippery);
-    assert_eq!(centre_successes(&mut env, 6), 0, "a frictionless ball slips");
+    assert_eq!(
+        centre_successes(&mut env, 6),
+        0,
+        "a frictionless ball slips"
+    );
     let (obs, _) = env.reset(Some(1));
     let pixel = obs.mask_centre().unwrap();
     assert_eq!(env.success_probability(pixel, 8, 0).unwrap().p, 0.0);
@@ -170,7 +184,11 @@ fn friction_and_mass_reach_the_physics_and_the_truth() {
     let mut mug = env_with("mug", EnvConfig::default());
     assert!(centre_successes(&mut mug, 8) >= 5);
     let mut env = randomised("mug", heavy);
-    assert_eq!(centre_successes(&mut env, 8), 0, "a ten-fold mug is too heavy");
+    assert_eq!(
+        centre_successes(&mut env, 8),
+        0,
+        "a ten-fold mug is too heavy"
+    );
     let (obs, _) = env.reset(Some(2));
     let pixel = obs.mask_centre().unwrap();
     let step = env.step(&Action { pixel }).unwrap();
@@ -181,8 +199,14 @@ fn friction_and_mass_reach_the_physics_and_the_truth() {
 fn bad_ranges_are_refused_naming_the_key() {
     for (text, key) in [
         ("[randomize]\nscale = [1.2, 0.8]\n", "randomize.scale"),
-        ("[randomize]\nmass_scale = [0.0, 2.0]\n", "randomize.mass_scale"),
-        ("[randomize]\ndepth_noise = [0.0, 1.0]\n", "randomize.depth_noise"),
+        (
+            "[randomize]\nmass_scale = [0.0, 2.0]\n",
+            "randomize.mass_scale",
+        ),
+        (
+            "[randomize]\ndepth_noise = [0.0, 1.0]\n",
+            "randomize.depth_noise",
+        ),
     ] {
         let config: EnvConfig = toml::from_str(text).unwrap();
         let err = config.validate().unwrap_err().to_string();

@@ -423,3 +423,94 @@ fn a_user_set_label_names_its_objects_and_may_not_be_an_objects_name() {
         &["set `my set` must be a non-empty word"],
     );
 }
+
+/// A catalogue `thing.toml` in `dir` of one object whose only part is the mesh file `mesh`.
+fn mesh_catalogue(dir: &Path, mesh: &str) -> PathBuf {
+    let text = format!(
+        "[[object]]\nname = \"thing\"\nset = \"test\"\nmaterial = \"plastic\"\ndensity = 500.0\n\
+         friction = 0.5\nrestitution = 0.1\n\n[[object.part]]\n\
+         geometry = {{ kind = \"mesh\", file = \"{mesh}\" }}\ncolour = [200, 40, 40]\n"
+    );
+    write_file(dir, "thing.toml", &text)
+}
+
+#[test]
+fn bad_mesh_files_are_refused_by_every_command_in_one_line_naming_the_file_and_writing_nothing() {
+    let cube = afford_env::box_obj([0.02; 3]);
+    let open: String = cube
+        .lines()
+        .filter(|l| !l.starts_with("f 1 "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let cases: [(&str, Option<String>, &str); 9] = [
+        ("missing.obj", None, "cannot read"),
+        ("empty.obj", Some(String::new()), "empty"),
+        (
+            "garbage.obj",
+            Some("v 0 0 0\nf 1 2 x\n".into()),
+            "not a Wavefront OBJ",
+        ),
+        (
+            "nan.obj",
+            Some(cube.replacen("v -0.02", "v nan", 1)),
+            "nan.obj:3:",
+        ),
+        ("open.obj", Some(open), "the mesh is open"),
+        (
+            "flat.obj",
+            Some("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\nf 1 3 2\n".into()),
+            "no volume",
+        ),
+        (
+            "tiny.obj",
+            Some(afford_env::box_obj([0.001; 3])),
+            "outside 0.01-0.5 m",
+        ),
+        (
+            "huge.obj",
+            Some(afford_env::box_obj([0.5; 3])),
+            "outside 0.01-0.5 m",
+        ),
+        ("box.ply", Some(cube.clone()), ".obj or .stl"),
+    ];
+    for (name, text, needle) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        if let Some(text) = text {
+            write_file(dir.path(), name, &text);
+        }
+        let catalogue = mesh_catalogue(dir.path(), name);
+        let c = arg(&catalogue);
+        let out = dir.path().join("out");
+        let o = arg(&out);
+        let png = dir.path().join("out.png");
+        let commands: [&[&str]; 4] = [
+            &[
+                "render",
+                "--catalogue",
+                c,
+                "--object",
+                "thing",
+                "--out",
+                arg(&png),
+            ],
+            &["objects", "--catalogue", c],
+            &[
+                "explore",
+                "--catalogue",
+                c,
+                "--objects",
+                "thing",
+                "--strategy",
+                "random",
+                "--out",
+                o,
+            ],
+            &["compare", "--catalogue", c, "--out", o, "--cache", o],
+        ];
+        for args in commands {
+            let context = format!("{name}: {args:?}");
+            assert_refusal(&afford(args), &[name, needle], &context);
+            assert!(!out.exists() && !png.exists(), "{context}: wrote output");
+        }
+    }
+}

@@ -166,7 +166,8 @@ impl MeshModel {
 pub(crate) fn model(geometry: &MeshGeometry) -> Result<Arc<MeshModel>, EnvError> {
     type Slot = Arc<OnceLock<Result<Arc<MeshModel>, EnvError>>>;
     static CACHE: OnceLock<Mutex<HashMap<String, Slot>>> = OnceLock::new();
-    let bytes = std::fs::read(&geometry.file).map_err(|e| error(&geometry.file, None, e))?;
+    let bytes = std::fs::read(&geometry.file)
+        .map_err(|e| error(&geometry.file, None, format!("cannot read the file: {e}")))?;
     let key = format!(
         "{}\u{1f}{:016x}\u{1f}{}\u{1f}{:?}\u{1f}{:?}",
         geometry.file.display(),
