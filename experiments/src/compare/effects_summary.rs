@@ -194,7 +194,9 @@ impl SummaryInput<'_> {
                 format!("{} {word} on {}", v.strategy, v.metric)
             })
             .collect();
-        let found = if separated.is_empty() {
+        let found = if self.seeds.len() < 2 {
+            "none can separate with one seed (a paired comparison needs at least 2)".to_string()
+        } else if separated.is_empty() {
             "none separated".to_string()
         } else {
             format!("separated: {}", separated.join(", "))

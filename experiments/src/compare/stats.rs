@@ -97,7 +97,8 @@ impl Bootstrap {
     /// The mean paired difference `xs − ys` (paired by index) with its interval from
     /// resampling the pairs, and its two-sided bootstrap p-value: twice the smaller share of
     /// resampled means on either side of zero (zero included on both sides), at most 1. Pairs
-    /// that never differ give the interval [0, 0] and p = 1.
+    /// that never differ give the interval [0, 0] and p = 1; fewer than two pairs give a NaN p
+    /// (never separated).
     pub fn difference(&self, xs: &[f64], ys: &[f64]) -> (Estimate, f64) {
         let differences: Vec<f64> = xs.iter().zip(ys).map(|(x, y)| x - y).collect();
         let (value, resampled) = self.values(differences.len(), |indices| {
@@ -106,7 +107,8 @@ impl Bootstrap {
         let share = |keep: fn(&f64) -> bool| {
             resampled.iter().filter(|d| keep(d)).count() as f64 / resampled.len() as f64
         };
-        let p = if resampled.is_empty() {
+        // One pair has no spread to resample: its difference is no evidence either way.
+        let p = if differences.len() < 2 {
             f64::NAN
         } else {
             (2.0 * share(|d| *d <= 0.0).min(share(|d| *d >= 0.0))).min(1.0)
@@ -240,6 +242,8 @@ mod tests {
         let (e, p) = BOOT.difference(&mixed, &ys);
         assert!(e.low < 0.0 && e.high > 0.0 && p > 0.5, "{e:?} {p}");
         assert!(BOOT.difference(&[], &[]).1.is_nan());
+        // One pair (one seed): no p-value, so it never separates (a regression: it gave p = 0).
+        assert!(BOOT.difference(&[0.9], &[0.1]).1.is_nan());
     }
 
     #[test]
