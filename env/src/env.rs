@@ -293,7 +293,7 @@ impl GraspEnv {
         let solids = self.object().solids(&self.scene.pose);
         let t_table = if d.y < 0.0 { -o.y / d.y } else { f32::INFINITY };
         let t = match crate::render::cast(&solids, o, d, t_table) {
-            Some((t, ..)) => t,
+            Some(hit) => hit.t,
             None => {
                 let p = o + d * t_table;
                 let on_table = t_table.is_finite()

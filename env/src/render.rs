@@ -320,7 +320,27 @@ impl LocalShape {
                 }
                 finish(t0, n0, t1, n1, t_min, t_max)
             }
-            Self::Mesh { model } => model.intersect(o, d, t_min, t_max),
+            Self::Mesh { model } => model.intersect(o, d, t_min, t_max).map(|(t, n, _)| (t, n)),
+        }
+    }
+
+    /// [`LocalShape::intersect`], with the colour of the material hit where the shape's surface
+    /// has materials of its own (a mesh's `.mtl`).
+    #[inline]
+    fn intersect_coloured(
+        &self,
+        o: Vec3,
+        d: Vec3,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(f32, Vec3, Option<[u8; 3]>)> {
+        match self {
+            Self::Mesh { model } => model
+                .intersect(o, d, t_min, t_max)
+                .map(|(t, n, triangle)| (t, n, model.colour_of(triangle))),
+            _ => self
+                .intersect(o, d, t_min, t_max)
+                .map(|(t, n)| (t, n, None)),
         }
     }
 }
@@ -402,13 +422,23 @@ impl Solid {
     }
 }
 
-/// The closest hit of a world ray among `solids`: (t, index, local point, world normal).
-pub(crate) fn cast(
-    solids: &[Solid],
-    o: Vec3,
-    d: Vec3,
-    t_max: f32,
-) -> Option<(f32, usize, Vec3, Vec3)> {
+/// The closest hit of a world ray among solids.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Hit {
+    /// Distance along the ray (in units of its direction's length).
+    pub(crate) t: f32,
+    /// Which solid.
+    pub(crate) solid: usize,
+    /// The point hit, in the solid's frame.
+    pub(crate) local: Vec3,
+    /// The outward normal there, in the world.
+    pub(crate) normal: Vec3,
+    /// The colour of the material hit, where the surface has materials (else the solid's).
+    pub(crate) material: Option<[u8; 3]>,
+}
+
+/// The closest hit of a world ray among `solids`.
+pub(crate) fn cast(solids: &[Solid], o: Vec3, d: Vec3, t_max: f32) -> Option<Hit> {
     cast_some(solids, o, d, t_max, |_| true)
 }
 
@@ -420,20 +450,29 @@ fn cast_some(
     d: Vec3,
     t_max: f32,
     keep: impl Fn(usize) -> bool,
-) -> Option<(f32, usize, Vec3, Vec3)> {
-    let mut best: Option<(f32, usize, Vec3, Vec3)> = None;
+) -> Option<Hit> {
+    let mut best: Option<Hit> = None;
     let mut limit = t_max;
     for (i, s) in solids.iter().enumerate() {
         if !keep(i) {
             continue;
         }
         let (lo, ld) = s.local_ray(o, d);
-        if let Some((t, n)) = s.shape.intersect(lo, ld, 0.0, limit) {
+        if let Some((t, normal, material)) = s.shape.intersect_coloured(lo, ld, 0.0, limit) {
             limit = t;
-            best = Some((t, i, lo + ld * t, n));
+            best = Some(Hit {
+                t,
+                solid: i,
+                local: lo + ld * t,
+                normal,
+                material,
+            });
         }
     }
-    best.map(|(t, i, lp, n)| (t, i, lp, solids[i].rot * n))
+    best.map(|hit| Hit {
+        normal: solids[hit.solid].rot * hit.normal,
+        ..hit
+    })
 }
 
 /// Whether the half-line from `o` along the unit `d` meets a solid that `keep` accepts.
@@ -596,7 +635,13 @@ pub(crate) fn render(light: &Light, solids: &[Solid], out: &mut Observation) {
                 None
             };
             let (rgb, depth, id) = match hit {
-                Some((t, k, local, normal)) => {
+                Some(Hit {
+                    t,
+                    solid: k,
+                    local,
+                    normal,
+                    material,
+                }) => {
                     let s = &solids[k];
                     let n = if normal.dot(d) > 0.0 { -normal } else { normal };
                     let lambert = n.dot(light.dir).max(0.0);
@@ -607,7 +652,9 @@ pub(crate) fn render(light: &Light, solids: &[Solid], out: &mut Observation) {
                         } else {
                             0.0
                         };
-                    let base = s.pattern.colour_at(s.colour, local.to_array());
+                    let base = s
+                        .pattern
+                        .colour_at(material.unwrap_or(s.colour), local.to_array());
                     (shade(base, intensity), t, s.id)
                 }
                 None if t_table.is_finite() => {

@@ -74,13 +74,17 @@ impl PreparedObject {
         if scale != 1.0 {
             spec.size = spec.size.map(|x| x * scale);
         }
+        let recolours = draw.hue_shift_deg.is_some() || draw.saturation_scale.is_some();
         let meshes = self
             .meshes
             .iter()
             .map(|m| {
-                m.as_ref().map(|model| match scale {
-                    1.0 => model.clone(),
-                    _ => Arc::new(model.scaled(scale as f32)),
+                m.as_ref().map(|model| {
+                    if scale == 1.0 && (model.colours.is_empty() || !recolours) {
+                        model.clone()
+                    } else {
+                        Arc::new(model.varied(scale as f32, |c| draw.colour(c)))
+                    }
                 })
             })
             .collect();

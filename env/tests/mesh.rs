@@ -134,6 +134,70 @@ fn a_box_mesh_scaled_by_randomisation_behaves_as_the_primitive_box_scaled_so() {
     compare_success(&mut a, &mut b, 1, 40);
 }
 
+#[test]
+fn obj_materials_colour_their_triangles_and_a_missing_library_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // The box's first six triangles (three faces) are red, the others blue, by material.
+    let mut obj = String::from("mtllib box.mtl\n");
+    let mut faces = 0;
+    for line in box_obj([0.03, 0.03, 0.03]).lines() {
+        if line.starts_with("f ") {
+            match faces {
+                0 => obj.push_str("usemtl red\n"),
+                6 => obj.push_str("usemtl blue\n"),
+                _ => {}
+            }
+            faces += 1;
+        }
+        obj.push_str(line);
+        obj.push('\n');
+    }
+    write(dir.path(), "box.obj", &obj);
+    write(
+        dir.path(),
+        "box.mtl",
+        "newmtl red\nKd 0.8 0.1 0.1\nnewmtl blue\nKd 0.1 0.1 0.8\n",
+    );
+    let mut spec = parse_with(dir.path(), "box.obj").unwrap().remove(0);
+    spec.parts[0].colour = [40, 200, 40];
+    let mut env = world(spec);
+    let (mut red, mut blue, mut green) = (0, 0, 0);
+    for seed in 0..4 {
+        let obs = env.reset(Some(seed)).0;
+        for (i, _) in obs.mask.iter().enumerate().filter(|(_, m)| **m != 0) {
+            let [r, g, b] = [0, 1, 2].map(|c| u32::from(obs.rgb[3 * i + c]));
+            red += (r > 2 * g.max(b)) as usize;
+            blue += (b > 2 * r.max(g)) as usize;
+            green += (g > 2 * r.max(b)) as usize;
+        }
+    }
+    assert!(red > 100 && blue > 100, "red {red}, blue {blue}");
+    assert_eq!(green, 0, "no triangle shows the part's own colour");
+    // The library is part of the mesh's fingerprint: editing it makes another model.
+    let before = afford_env::mesh_fingerprint(&dir.path().join("box.obj")).unwrap();
+    write(
+        dir.path(),
+        "box.mtl",
+        "newmtl red\nKd 0.9 0.1 0.1\nnewmtl blue\nKd 0.1 0.1 0.8\n",
+    );
+    let after = afford_env::mesh_fingerprint(&dir.path().join("box.obj")).unwrap();
+    assert!(
+        before.contains("box.mtl") && before != after,
+        "{before} / {after}"
+    );
+    std::fs::remove_file(dir.path().join("box.mtl")).unwrap();
+    match parse_with(dir.path(), "box.obj") {
+        Err(EnvError::InvalidMesh { file, problem, .. }) => {
+            assert!(file.ends_with("box.obj"), "{file}");
+            assert!(
+                problem.contains("box.mtl") && problem.contains("cannot read"),
+                "{problem}"
+            );
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+}
+
 const MESH_OBJECT: &str = r#"
 [[object]]
 name = "thing"

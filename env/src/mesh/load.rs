@@ -1,10 +1,12 @@
 //! Reading a mesh file into raw positions and triangles: Wavefront OBJ through `tobj`
-//! (triangulated, every object of the file together), binary or ASCII STL through `stl_io`,
-//! chosen by the file's extension. Nothing is checked here beyond what each parser checks,
-//! except that OBJ vertices are finite, which is found here so the error can name the line.
+//! (triangulated, every object of the file together, with the diffuse colour `Kd` of each
+//! triangle's material from the `.mtl` libraries it names, relative to the OBJ's folder),
+//! binary or ASCII STL through `stl_io`, chosen by the file's extension. Nothing is checked
+//! here beyond what each parser checks, except that OBJ vertices are finite, which is found
+//! here so the error can name the line, and that every named material library can be read.
 
 use std::io::Cursor;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::error;
 use crate::error::EnvError;
@@ -14,6 +16,26 @@ use crate::error::EnvError;
 pub(crate) struct RawMesh {
     pub(crate) positions: Vec<[f64; 3]>,
     pub(crate) triangles: Vec<[u32; 3]>,
+    /// Per triangle, its material's diffuse colour where it has one; empty when no triangle
+    /// has a material with a `Kd`.
+    pub(crate) colours: Vec<Option<[u8; 3]>>,
+}
+
+/// The material libraries (`mtllib`) an OBJ file's `bytes` name, as paths beside `file`; none
+/// for other formats or for bytes that are not text.
+pub(crate) fn material_libraries(file: &Path, bytes: &[u8]) -> Vec<PathBuf> {
+    let is_obj = file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+    let (true, Ok(text)) = (is_obj, std::str::from_utf8(bytes)) else {
+        return Vec::new();
+    };
+    let folder = file.parent().unwrap_or(Path::new(""));
+    text.lines()
+        .filter_map(|line| line.trim_start().strip_prefix("mtllib"))
+        .filter(|rest| rest.starts_with(char::is_whitespace))
+        .map(|rest| folder.join(rest.trim()))
+        .collect()
 }
 
 /// The raw mesh in `bytes`, the contents of `file`.
@@ -46,15 +68,40 @@ fn read_obj(file: &Path, bytes: &[u8]) -> Result<RawMesh, EnvError> {
         ignore_points: true,
         ignore_lines: true,
     };
-    let (models, _) = tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |_| {
-        Err(tobj::LoadError::OpenFileFailed)
+    let libraries = material_libraries(file, bytes);
+    for library in &libraries {
+        let text = std::fs::read(library).map_err(|e| {
+            let problem = format!("material library {}: cannot read: {e}", library.display());
+            error(file, None, problem)
+        })?;
+        tobj::load_mtl_buf(&mut Cursor::new(text)).map_err(|e| {
+            let problem = format!(
+                "material library {}: not an MTL file: {e}",
+                library.display()
+            );
+            error(file, None, problem)
+        })?;
+    }
+    let folder = file.parent().unwrap_or(Path::new("")).to_path_buf();
+    let (models, materials) = tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |name| {
+        let text = std::fs::read(folder.join(name)).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+        tobj::load_mtl_buf(&mut Cursor::new(text))
     })
     .map_err(|e| error(file, None, format!("not a Wavefront OBJ file: {e}")))?;
+    let materials = materials.unwrap_or_default();
+    let diffuse = |id: Option<usize>| {
+        let kd = id.and_then(|i| materials.get(i)).and_then(|m| m.diffuse)?;
+        Some(kd.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8))
+    };
     let mut mesh = RawMesh {
         positions: Vec::new(),
         triangles: Vec::new(),
+        colours: Vec::new(),
     };
     for model in models {
+        let colour = diffuse(model.mesh.material_id);
+        mesh.colours
+            .extend(std::iter::repeat_n(colour, model.mesh.indices.len() / 3));
         let base = mesh.positions.len() as u32;
         mesh.positions.extend(
             model
@@ -70,6 +117,9 @@ fn read_obj(file: &Path, bytes: &[u8]) -> Result<RawMesh, EnvError> {
                 .chunks_exact(3)
                 .map(|t| [base + t[0], base + t[1], base + t[2]]),
         );
+    }
+    if mesh.colours.iter().all(Option::is_none) {
+        mesh.colours.clear();
     }
     Ok(mesh)
 }
@@ -111,5 +161,6 @@ fn read_stl(file: &Path, bytes: &[u8]) -> Result<RawMesh, EnvError> {
     Ok(RawMesh {
         positions,
         triangles,
+        colours: Vec::new(),
     })
 }

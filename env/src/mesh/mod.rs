@@ -112,6 +112,9 @@ pub(crate) struct MeshModel {
     pub(crate) collision: SharedShape,
     /// Number of convex hulls of `collision`.
     pub(crate) hulls: usize,
+    /// Per triangle, the colour of its material (`Kd` of the OBJ's `.mtl`) where it has one,
+    /// in place of the part's colour; empty when no triangle has one.
+    pub(crate) colours: Vec<Option<[u8; 3]>>,
     /// Enclosed volume, m³.
     pub(crate) volume: f64,
 }
@@ -122,9 +125,10 @@ impl MeshModel {
         mass::of_closed_surface(self.trimesh.vertices(), self.trimesh.indices(), density)
     }
 
-    /// This model with every length multiplied by `factor` (a randomised scene's scale): the
-    /// surface, its BVH and the contact hulls scaled, the normals kept.
-    pub(crate) fn scaled(&self, factor: f32) -> MeshModel {
+    /// This model as a randomised scene varies it: every length multiplied by `factor` (the
+    /// surface, its BVH and the contact hulls scaled, the normals kept) and the materials'
+    /// colours mapped by `recolour`.
+    pub(crate) fn varied(&self, factor: f32, recolour: impl Fn([u8; 3]) -> [u8; 3]) -> MeshModel {
         let scale = rapier3d::math::Vector::splat(factor);
         let hull = |shape: &SharedShape| {
             shape
@@ -151,6 +155,7 @@ impl MeshModel {
             corner_normals: self.corner_normals.clone(),
             collision,
             hulls: self.hulls,
+            colours: self.colours.iter().map(|c| c.map(&recolour)).collect(),
             volume: self.volume * (factor as f64).powi(3),
         }
     }
@@ -169,9 +174,8 @@ pub(crate) fn model(geometry: &MeshGeometry) -> Result<Arc<MeshModel>, EnvError>
     let bytes = std::fs::read(&geometry.file)
         .map_err(|e| error(&geometry.file, None, format!("cannot read the file: {e}")))?;
     let key = format!(
-        "{}\u{1f}{:016x}\u{1f}{}\u{1f}{:?}\u{1f}{:?}",
-        geometry.file.display(),
-        afford_seeds::fnv1a(&bytes),
+        "{}\u{1f}{}\u{1f}{:?}\u{1f}{:?}",
+        fingerprint_of(&geometry.file, &bytes),
         geometry.scale.to_bits(),
         geometry.normals,
         geometry.decomposition,
@@ -185,6 +189,26 @@ pub(crate) fn model(geometry: &MeshGeometry) -> Result<Arc<MeshModel>, EnvError>
     };
     slot.get_or_init(|| build(geometry, &bytes).map(Arc::new))
         .clone()
+}
+
+/// `<file>:<hash>` of a mesh file and of the material libraries it names (each
+/// `+<library>:<hash>`, a missing one as `+<library>:missing`), so that editing either makes
+/// another model and another battery.
+pub fn fingerprint(file: &Path) -> Result<String, EnvError> {
+    let bytes =
+        std::fs::read(file).map_err(|e| error(file, None, format!("cannot read the file: {e}")))?;
+    Ok(fingerprint_of(file, &bytes))
+}
+
+fn fingerprint_of(file: &Path, bytes: &[u8]) -> String {
+    let mut text = format!("{}:{:016x}", file.display(), afford_seeds::fnv1a(bytes));
+    for library in load::material_libraries(file, bytes) {
+        let hash = std::fs::read(&library).map_or("missing".to_string(), |b| {
+            format!("{:016x}", afford_seeds::fnv1a(&b))
+        });
+        text.push_str(&format!("+{}:{hash}", library.display()));
+    }
+    text
 }
 
 /// Loads, checks and decomposes the mesh `geometry` whose file holds `bytes`.
@@ -219,6 +243,7 @@ fn build(geometry: &MeshGeometry, bytes: &[u8]) -> Result<MeshModel, EnvError> {
     let surface = validate::closed_surface(file, raw, geometry.scale)?;
     let volume = mass::volume(&surface.vertices, &surface.triangles);
     let (collision, hulls) = decompose::collision_shape(file, &surface, decomposition)?;
+    let colours = surface.colours;
     let corner_normals =
         ray::corner_normals(&surface.vertices, &surface.triangles, geometry.normals);
     let trimesh = TriMesh::new(surface.vertices, surface.triangles)
@@ -228,6 +253,7 @@ fn build(geometry: &MeshGeometry, bytes: &[u8]) -> Result<MeshModel, EnvError> {
         corner_normals,
         collision,
         hulls,
+        colours,
         volume,
     })
 }
@@ -281,4 +307,6 @@ pub(crate) fn error(file: &Path, line: Option<usize>, problem: impl std::fmt::Di
 pub(crate) struct Surface {
     pub(crate) vertices: Vec<Vec3>,
     pub(crate) triangles: Vec<[u32; 3]>,
+    /// Per triangle, its material's colour where the file gives one (empty: none does).
+    pub(crate) colours: Vec<Option<[u8; 3]>>,
 }

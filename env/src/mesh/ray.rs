@@ -9,15 +9,20 @@ use super::{CREASE_DEG, MeshModel, Normals};
 use crate::math::Vec3;
 
 impl MeshModel {
+    /// The colour of `triangle`'s material, if it has one.
+    pub(crate) fn colour_of(&self, triangle: u32) -> Option<[u8; 3]> {
+        self.colours.get(triangle as usize).copied().flatten()
+    }
+
     /// The first hit with `t_min < t < t_max` of the ray `o + t d` in the part's frame (d need
-    /// not be unit), as (t, shading normal).
+    /// not be unit), as (t, shading normal, triangle index).
     pub(crate) fn intersect(
         &self,
         o: Vec3,
         d: Vec3,
         t_min: f32,
         t_max: f32,
-    ) -> Option<(f32, Vec3)> {
+    ) -> Option<(f32, Vec3, u32)> {
         let ray = Ray::new(o + d * t_min, d);
         let hit = self
             .trimesh
@@ -37,7 +42,11 @@ impl MeshModel {
         let wb = (p - a).cross(c - a).dot(n) / area;
         let wc = (b - a).cross(p - a).dot(n) / area;
         let shading = normals[0] * (1.0 - wb - wc) + normals[1] * wb + normals[2] * wc;
-        Some((t + t_min, shading.normalize_or(n.normalize())))
+        Some((
+            t + t_min,
+            shading.normalize_or(n.normalize()),
+            triangle as u32,
+        ))
     }
 }
 

@@ -76,6 +76,7 @@ pub(crate) fn closed_surface(file: &Path, raw: RawMesh, scale: f64) -> Result<Su
     Ok(Surface {
         vertices,
         triangles,
+        colours: raw.colours,
     })
 }
 

@@ -169,13 +169,14 @@ pub struct BatterySpec {
 #[derive(Serialize)]
 struct CatalogueEntries {
     catalogue_entries: Vec<ObjectSpec>,
-    /// `<file>:<hash of its bytes>` of every mesh part of those objects, so an edited mesh
-    /// file makes another battery.
+    /// The fingerprint of every mesh part of those objects (`<file>:<hash of its bytes>`, and
+    /// of each material library it names), so an edited mesh or `.mtl` makes another battery.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     mesh_bytes: Vec<String>,
 }
 
-/// `<file>:<hash of its bytes>` of every mesh part of `objects`, in order.
+/// The fingerprint of every mesh part of `objects` (its file's and material libraries'
+/// bytes, [`afford_env::mesh_fingerprint`]), in order.
 fn mesh_fingerprints(objects: &[ObjectSpec]) -> Result<Vec<String>> {
     objects
         .iter()
@@ -184,15 +185,7 @@ fn mesh_fingerprints(objects: &[ObjectSpec]) -> Result<Vec<String>> {
             Geometry::Mesh(mesh) => Some(&mesh.file),
             _ => None,
         })
-        .map(|file| {
-            let bytes =
-                std::fs::read(file).with_context(|| format!("{}: cannot read", file.display()))?;
-            Ok(format!(
-                "{}:{:016x}",
-                file.display(),
-                afford_seeds::fnv1a(&bytes)
-            ))
-        })
+        .map(|file| Ok(afford_env::mesh_fingerprint(file)?))
         .collect()
 }
 
