@@ -51,8 +51,8 @@ pub use env::{GraspEnv, Info, Step, Truth};
 pub use error::EnvError;
 pub use grasp::Reason;
 pub use mesh::{
-    Decomposition, MeshGeometry, MeshSummary, Normals, box_obj, fingerprint as mesh_fingerprint,
-    mug_obj, summary as mesh_summary,
+    Decomposition, DerivedStore, MeshGeometry, MeshSummary, Normals, box_obj,
+    fingerprint as mesh_fingerprint, mug_obj, set_derived_store, summary as mesh_summary,
 };
 pub use observation::{Frame, Observation};
 pub use randomize::{Randomization, RandomizeConfig, Range};

@@ -13,6 +13,7 @@ pub mod cli;
 pub mod cmd;
 pub mod compare;
 pub mod depth_input;
+pub mod derived_store;
 pub mod env_config;
 pub mod explore_run;
 pub mod folder_lock;

@@ -16,7 +16,7 @@ use rapier3d::math::Pose;
 use rapier3d::parry::transformation::vhacd::{VHACD, VHACDParameters};
 use rapier3d::prelude::SharedShape;
 
-use super::{Decomposition, Surface, error};
+use super::{Decomposition, Surface, derived, error};
 use crate::error::EnvError;
 use crate::math::Vec3;
 
@@ -27,11 +27,13 @@ const CONVEX_TOLERANCE: f32 = 1e-5;
 /// Most vertices of one contact hull.
 pub(crate) const MAX_HULL_VERTICES: usize = 32;
 
-/// The contact shape of `surface` and its number of convex hulls.
+/// The contact shape of `surface` and its number of convex hulls; the decomposition's hulls
+/// are kept in the derived store under `key` (the mesh's bytes and parameters).
 pub(crate) fn collision_shape(
     file: &Path,
     surface: &Surface,
     params: &Decomposition,
+    key: &str,
 ) -> Result<(SharedShape, usize), EnvError> {
     if is_convex(surface) {
         let hull = convex(&surface.vertices, &surface.triangles)
@@ -44,11 +46,26 @@ pub(crate) fn collision_shape(
         concavity: params.concavity as f32,
         ..VHACDParameters::default()
     };
-    let decomposition = VHACD::decompose(&vhacd, &surface.vertices, &surface.triangles, true);
-    let parts: Vec<(Pose, SharedShape)> = decomposition
-        .compute_exact_convex_hulls(&surface.vertices, &surface.triangles)
+    // Per hull, its points and triangles as the decomposition gives them (before reduction).
+    type Hulls = Vec<(Vec<[f32; 3]>, Vec<[u32; 3]>)>;
+    let hulls: Hulls = derived(&format!("hulls\u{1f}{key}"), || {
+        let decomposition = VHACD::decompose(&vhacd, &surface.vertices, &surface.triangles, true);
+        Ok::<_, EnvError>(
+            decomposition
+                .compute_exact_convex_hulls(&surface.vertices, &surface.triangles)
+                .into_iter()
+                .map(|(points, triangles)| {
+                    (points.iter().map(|p| p.to_array()).collect(), triangles)
+                })
+                .collect(),
+        )
+    })?;
+    let parts: Vec<(Pose, SharedShape)> = hulls
         .into_iter()
-        .filter_map(|(points, triangles)| convex(&points, &triangles))
+        .filter_map(|(points, triangles)| {
+            let points: Vec<Vec3> = points.into_iter().map(Vec3::from_array).collect();
+            convex(&points, &triangles)
+        })
         .map(|shape| (Pose::IDENTITY, shape))
         .collect();
     if parts.is_empty() {

@@ -15,8 +15,8 @@
 //! are cached in memory under a key of the file's bytes and every parameter, so an edited file
 //! is never served stale. Open (non-watertight) meshes are refused rather than warned about:
 //! their volume, mass and inside are undefined, and guessing one would decide grasps. The
-//! decomposition is not cached on disk (this crate writes no files); it is computed once per
-//! process.
+//! decomposition and the dropped rests are also kept between processes by a [`DerivedStore`]
+//! when the binary installs one (this crate writes no files itself; module `store`).
 
 mod decompose;
 mod generate;
@@ -24,6 +24,7 @@ mod load;
 mod mass;
 mod ray;
 mod rest;
+mod store;
 mod validate;
 
 use std::collections::HashMap;
@@ -41,6 +42,8 @@ use crate::math::Vec3;
 
 pub use generate::{box_obj, mug_obj};
 pub(crate) use rest::computed_rests;
+pub(crate) use store::derived;
+pub use store::{DerivedStore, set_derived_store};
 
 /// A mesh part's geometry as a catalogue file gives it: `{ kind = "mesh", file = "mug.obj" }`
 /// plus optional keys.
@@ -185,9 +188,9 @@ pub(crate) fn model(geometry: &MeshGeometry) -> Result<Arc<MeshModel>, EnvError>
             .get_or_init(Default::default)
             .lock()
             .unwrap_or_else(|poisoned| poisoned.into_inner());
-        cache.entry(key).or_default().clone()
+        cache.entry(key.clone()).or_default().clone()
     };
-    slot.get_or_init(|| build(geometry, &bytes).map(Arc::new))
+    slot.get_or_init(|| build(geometry, &bytes, &key).map(Arc::new))
         .clone()
 }
 
@@ -211,8 +214,9 @@ fn fingerprint_of(file: &Path, bytes: &[u8]) -> String {
     text
 }
 
-/// Loads, checks and decomposes the mesh `geometry` whose file holds `bytes`.
-fn build(geometry: &MeshGeometry, bytes: &[u8]) -> Result<MeshModel, EnvError> {
+/// Loads, checks and decomposes the mesh `geometry` whose file holds `bytes`; `key` names
+/// the file's bytes and every parameter (the decomposition is kept under it).
+fn build(geometry: &MeshGeometry, bytes: &[u8], key: &str) -> Result<MeshModel, EnvError> {
     let file = &geometry.file;
     if !(geometry.scale.is_finite() && geometry.scale > 0.0) {
         return Err(error(
@@ -242,7 +246,7 @@ fn build(geometry: &MeshGeometry, bytes: &[u8]) -> Result<MeshModel, EnvError> {
     let raw = load::read(file, bytes)?;
     let surface = validate::closed_surface(file, raw, geometry.scale)?;
     let volume = mass::volume(&surface.vertices, &surface.triangles);
-    let (collision, hulls) = decompose::collision_shape(file, &surface, decomposition)?;
+    let (collision, hulls) = decompose::collision_shape(file, &surface, decomposition, key)?;
     let colours = surface.colours;
     let corner_normals =
         ray::corner_normals(&surface.vertices, &surface.triangles, geometry.normals);

@@ -11,7 +11,7 @@ use afford_seeds::Seed;
 use rand_distr::{Distribution, StandardNormal};
 use rapier3d::prelude::RigidBodyHandle;
 
-use crate::catalogue::{ObjectSpec, Rest};
+use crate::catalogue::{Geometry, ObjectSpec, Rest};
 use crate::config::EnvConfig;
 use crate::error::EnvError;
 use crate::math::{Pose, Rotation, Vec3, arr3};
@@ -29,8 +29,24 @@ const MAX_TIME: f64 = 4.0;
 const STILL_SPEED: (f32, f32) = (2e-3, 2e-2);
 const STILL_STEPS: usize = 30;
 
-/// The rest poses of `spec` found by dropping it; an error if no drop stays on the table.
+/// The rest poses of `spec` found by dropping it, kept in the derived store under the whole
+/// entry and its meshes' fingerprints; an error if no drop stays on the table.
 pub(crate) fn computed_rests(spec: &ObjectSpec) -> Result<Vec<Rest>, EnvError> {
+    let mut key = format!(
+        "rests\u{1f}{}",
+        serde_json::to_string(spec).map_err(|e| EnvError::InvalidArgument(e.to_string()))?
+    );
+    for part in &spec.parts {
+        if let Geometry::Mesh(mesh) = &part.geometry {
+            key.push('\u{1f}');
+            key.push_str(&super::fingerprint(&mesh.file)?);
+        }
+    }
+    super::derived(&key, || dropped_rests(spec))
+}
+
+/// The rest poses of `spec` found by dropping it.
+fn dropped_rests(spec: &ObjectSpec) -> Result<Vec<Rest>, EnvError> {
     let config = EnvConfig::default().validate()?;
     let object = PreparedObject::new(spec.clone(), 0)?;
     let seed = Seed::labelled(&format!("rest/{}", spec.name));

@@ -55,6 +55,7 @@ pub struct Args {
 
 /// Runs `afford compare`.
 pub fn run(args: Args) -> Result<()> {
+    crate::derived_store::keep_in(&args.cache);
     let overrides = Overrides {
         seeds: args.seeds,
         base_seed: args.base_seed,

@@ -1,0 +1,72 @@
+//! The folder that keeps what the env derives slowly from meshes (convex decompositions, rests
+//! found by dropping) between runs: the battery cache's folder, as `mesh-<hash>.json` files.
+//!
+//! A file's name hashes the env's key together with the simulation code's fingerprint (the one
+//! the battery keys hold), so a build whose physics or mesh code differs never reads another
+//! build's values; the env checks each file's key and checksum and derives again (and writes
+//! over) on any mismatch. Writes are atomic, so two runs sharing the folder at once are safe.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use afford_env::DerivedStore;
+
+use crate::io::write_atomic;
+
+/// A [`DerivedStore`] over the files of one folder.
+struct FolderStore {
+    dir: PathBuf,
+}
+
+impl FolderStore {
+    fn path(&self, key: &str) -> PathBuf {
+        let named = format!("{}\u{1f}{key}", env!("AFFORD_SIMULATION_FINGERPRINT"));
+        self.dir.join(format!(
+            "mesh-{:016x}.json",
+            afford_seeds::fnv1a(named.as_bytes())
+        ))
+    }
+}
+
+impl DerivedStore for FolderStore {
+    fn get(&self, key: &str) -> Option<Vec<u8>> {
+        std::fs::read(self.path(key)).ok()
+    }
+
+    fn put(&self, key: &str, bytes: &[u8]) {
+        // Best effort: a folder that cannot be written only costs the next run the derivation.
+        let _ = write_atomic(&self.path(key), bytes);
+    }
+}
+
+/// Keeps the env's derived mesh data in `cache` (the battery cache folder) for the rest of
+/// the process.
+pub fn keep_in(cache: &Path) {
+    afford_env::set_derived_store(Arc::new(FolderStore {
+        dir: cache.to_path_buf(),
+    }));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_round_trip_through_the_folder_under_a_name_of_the_key_and_the_code() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = FolderStore {
+            dir: dir.path().join("cache"),
+        };
+        assert_eq!(store.get("a"), None);
+        store.put("a", b"{\"x\":1}");
+        assert_eq!(store.get("a").as_deref(), Some(&b"{\"x\":1}"[..]));
+        assert_eq!(store.get("b"), None);
+        let name = store.path("a");
+        let name = name.file_name().unwrap().to_string_lossy();
+        assert!(
+            name.starts_with("mesh-") && name.ends_with(".json"),
+            "{name}"
+        );
+        assert_ne!(store.path("a"), store.path("b"));
+    }
+}
