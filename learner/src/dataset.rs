@@ -112,6 +112,19 @@ impl Dataset {
         &self.x[i * self.d..(i + 1) * self.d]
     }
 
+    /// The points at `rows`, in that order (panics on an index ≥ n, like slice indexing).
+    pub fn subset(&self, rows: &[usize]) -> Dataset {
+        Dataset {
+            d: self.d,
+            x: rows
+                .iter()
+                .flat_map(|&i| self.row(i).iter().copied())
+                .collect(),
+            successes: rows.iter().map(|&i| self.successes[i]).collect(),
+            failures: rows.iter().map(|&i| self.failures[i]).collect(),
+        }
+    }
+
     /// Trials N_i = S_i + U_i of point `i`.
     pub fn trials(&self, i: usize) -> f64 {
         self.successes[i] + self.failures[i]

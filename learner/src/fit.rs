@@ -18,6 +18,9 @@
 //!    `(L_old − L_new)/max(|L_old|, |L_new|, 1) ≤ ftol`; a line search that finds no decrease
 //!    even along steepest descent; or at `max_iter` iterations. Never on a time budget.
 //!
+//! The loss sums over every point with trials, or above a documented n over a seeded sample of
+//! held-out points ([`crate::loo_sample`], [`FitParams::loo_sample`]).
+//!
 //! Features with zero variance are fixed at `w = 0`. Starts run in parallel; each start is
 //! deterministic, and the best loss wins (the earliest start on ties).
 
@@ -29,6 +32,7 @@ use serde::Serialize;
 use crate::dataset::{Dataset, Prior, Standardizer};
 use crate::error::{LearnerError, Result};
 use crate::loo::{LooProblem, check_weights};
+use crate::loo_sample::{LooSample, LooSampleUsed};
 use crate::model::SmoothedBeta;
 
 /// A feature is active when `w_j · var(x_j)` exceeds this.
@@ -58,6 +62,15 @@ pub struct FitParams {
     pub ftol: f64,
     /// L-BFGS memory pairs. Default 10.
     pub memory: usize,
+    /// The held-out points of the loss. Default [`LooSample::Auto`] (exact up to
+    /// [`crate::loo_sample::LOO_SAMPLE_ABOVE`] points with trials); not serialised when Auto.
+    #[serde(skip_serializing_if = "is_auto")]
+    pub loo_sample: LooSample,
+}
+
+/// Whether the sample is left to the fit (so serialised parameters keep their old form).
+fn is_auto(sample: &LooSample) -> bool {
+    *sample == LooSample::Auto
 }
 
 impl Default for FitParams {
@@ -71,6 +84,7 @@ impl Default for FitParams {
             pgtol: 1e-5,
             ftol: 1e7 * f64::EPSILON,
             memory: 10,
+            loo_sample: LooSample::Auto,
         }
     }
 }
@@ -119,6 +133,9 @@ pub struct Fit {
     pub best: usize,
     /// Every start, in order (the warm start first for [`FitParams::fit_from`]).
     pub starts: Vec<StartReport>,
+    /// The held-out sample the loss summed over, when it was not exact (then `loss` and the
+    /// starts' losses are its unbiased estimates of the full loss).
+    pub loo_sample: Option<LooSampleUsed>,
 }
 
 impl FitParams {
@@ -158,9 +175,16 @@ impl FitParams {
         self
     }
 
-    /// Checks the prior, tolerances (finite, ≥ 0) and memory (≥ 1).
+    /// Sets the held-out points of the loss.
+    pub fn loo_sample(mut self, loo_sample: LooSample) -> Self {
+        self.loo_sample = loo_sample;
+        self
+    }
+
+    /// Checks the prior, tolerances (finite, ≥ 0), memory (≥ 1) and sample (≥ 1 point).
     pub fn check(&self) -> Result<()> {
         self.prior.check()?;
+        self.loo_sample.check()?;
         for (name, value) in [("pgtol", self.pgtol), ("ftol", self.ftol)] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(LearnerError::BadParameter {
@@ -207,27 +231,35 @@ impl FitParams {
             Some(z) => z.apply_dataset(data),
             None => data.clone(),
         };
-        let problem = LooProblem::new(&fit_data, self.prior);
-        let variance = problem.variance().to_vec();
-        let mut starts: Vec<Vec<f64>> = Vec::with_capacity(self.restarts + 1);
-        if let Some(w) = warm {
-            starts.push(w.iter().zip(&variance).map(|(&w, &v)| w * v).collect());
-        }
-        starts.extend(random_starts(&variance, self.restarts, self.seed));
-        let reports: Vec<StartReport> = starts
-            .into_par_iter()
-            .map(|v0| self.minimise(&problem, v0))
-            .collect();
-        let best = (0..reports.len())
-            .min_by(|&a, &b| reports[a].loss.total_cmp(&reports[b].loss))
-            .unwrap_or(0);
+        let exact = LooProblem::new(&fit_data, self.prior);
+        let (best, reports, loo_sample) =
+            match self.loo_sample.draw(exact.points_with_trials(), self.seed) {
+                None => {
+                    let reports = self.starts(&exact, warm);
+                    (best_of(&reports), reports, None)
+                }
+                Some((positions, used)) => {
+                    let problem = exact.subsampled(&positions);
+                    let pilot = LooProblem::new(&fit_data.subset(problem.held_out()), self.prior);
+                    let mut reports = self.starts(&pilot, warm);
+                    let pilot_weights = &reports[best_of(&reports)].weights;
+                    let v0 = pilot_weights
+                        .iter()
+                        .zip(problem.variance())
+                        .map(|(w, v)| w * v)
+                        .collect();
+                    reports.push(self.minimise(&problem, v0));
+                    (reports.len() - 1, reports, Some(used))
+                }
+            };
         let chosen = &reports[best];
         let model = SmoothedBeta::new(
             data.clone(),
             chosen.weights.clone(),
             self.prior,
             standardizer,
-        )?;
+        )?
+        .with_loo_sample(loo_sample);
         Ok(Fit {
             model,
             loss: chosen.loss,
@@ -235,7 +267,22 @@ impl FitParams {
             active: chosen.active.clone(),
             best,
             starts: reports,
+            loo_sample,
         })
+    }
+
+    /// Every start on `problem`: the warm start `warm` (weights), then the seeded random ones.
+    fn starts(&self, problem: &LooProblem, warm: Option<&[f64]>) -> Vec<StartReport> {
+        let variance = problem.variance();
+        let mut starts: Vec<Vec<f64>> = Vec::with_capacity(self.restarts + 1);
+        if let Some(w) = warm {
+            starts.push(w.iter().zip(variance).map(|(&w, &v)| w * v).collect());
+        }
+        starts.extend(random_starts(variance, self.restarts, self.seed));
+        starts
+            .into_par_iter()
+            .map(|v0| self.minimise(problem, v0))
+            .collect()
     }
 
     /// One projected L-BFGS run from scaled start `v` (see the module documentation).
@@ -372,6 +419,13 @@ impl FitParams {
             memory.clear();
         }
     }
+}
+
+/// The start of least loss (the earliest on ties).
+fn best_of(reports: &[StartReport]) -> usize {
+    (0..reports.len())
+        .min_by(|&a, &b| reports[a].loss.total_cmp(&reports[b].loss))
+        .unwrap_or(0)
 }
 
 /// `count` scaled starts `v_j = exp(U(ln 0.1, ln 10)) / d` (so `w_j = v_j / var_j`), 0 for

@@ -38,8 +38,10 @@ pub mod features;
 pub mod fit;
 mod kernel;
 pub mod loo;
+pub mod loo_sample;
 pub mod model;
 pub mod posterior;
+mod pruned;
 mod query_sums;
 pub mod synthetic;
 
@@ -47,5 +49,7 @@ pub use dataset::{Dataset, Prior, Standardizer};
 pub use error::LearnerError;
 pub use fit::{ACTIVE_THRESHOLD, Fit, FitParams, StartReport, Stop};
 pub use loo::{loo_loss, loo_loss_grad};
+pub use loo_sample::{DEFAULT_LOO_SAMPLE, LOO_SAMPLE_ABOVE, LooSample, LooSampleUsed};
 pub use model::SmoothedBeta;
 pub use posterior::Posterior;
+pub use pruned::PRUNE_ABOVE;

@@ -74,7 +74,12 @@ pub(crate) struct LooProblem {
     columns: Vec<Vec<f64>>,
     successes: Vec<f64>,
     failures: Vec<f64>,
-    rows_with_trials: Vec<usize>,
+    /// The held-out points the loss sums over: every point with trials, or a seeded
+    /// subsample of them ([`LooProblem::subsampled`]).
+    held_out: Vec<usize>,
+    /// `(points with trials) / held_out.len()`: makes the subsampled loss and gradient
+    /// unbiased estimates of the full ones (exactly 1 without subsampling, so no bit moves).
+    loss_scale: f64,
     variance: Vec<f64>,
 }
 
@@ -91,7 +96,7 @@ impl LooProblem {
         let columns = (0..d)
             .map(|k| (0..n).map(|i| centered[i * d + k]).collect())
             .collect();
-        let rows_with_trials = (0..n).filter(|&i| data.trials(i) > 0.0).collect();
+        let held_out = (0..n).filter(|&i| data.trials(i) > 0.0).collect();
         Self {
             n,
             d,
@@ -100,9 +105,30 @@ impl LooProblem {
             columns,
             successes: data.successes.clone(),
             failures: data.failures.clone(),
-            rows_with_trials,
+            held_out,
+            loss_scale: 1.0,
             variance,
         }
+    }
+
+    /// The points the loss sums over, increasing.
+    pub(crate) fn held_out(&self) -> &[usize] {
+        &self.held_out
+    }
+
+    /// Number of points with trials (the terms of the full loss).
+    pub(crate) fn points_with_trials(&self) -> usize {
+        self.held_out.len()
+    }
+
+    /// The same problem with the loss summed over the points with trials at `positions`
+    /// (increasing positions in the list of points with trials) and scaled up to the full count: every point still sits in every
+    /// kernel sum, so each term is the exact leave-one-out residual of its point, and a
+    /// uniform sample makes the sum an unbiased estimate of the full loss (and gradient).
+    pub(crate) fn subsampled(mut self, positions: &[usize]) -> Self {
+        self.loss_scale = self.held_out.len() as f64 / positions.len().max(1) as f64;
+        self.held_out = positions.iter().map(|&p| self.held_out[p]).collect();
+        self
     }
 
     /// Population variance of every feature.
@@ -164,7 +190,7 @@ impl LooProblem {
             }),
         };
         let blocks: Vec<BlockResult> = self
-            .rows_with_trials
+            .held_out
             .par_chunks(BLOCK_ROWS)
             .map(|rows| context.block(rows))
             .collect();
@@ -196,10 +222,10 @@ impl LooProblem {
                 }
             }
             for ((&k, g), t) in selected.iter().zip(&gsum).zip(&colterm) {
-                grad[k] = -0.5 * (g + t);
+                grad[k] = -0.5 * (g + t) * self.loss_scale;
             }
         }
-        (loss, grad)
+        (loss * self.loss_scale, grad)
     }
 }
 

@@ -1,6 +1,7 @@
 //! The smoothed Beta model: training trials, kernel weights, prior, and fast posterior queries.
 
 use std::ops::Range;
+use std::sync::OnceLock;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -9,7 +10,9 @@ use crate::dataset::{Dataset, Prior, Standardizer};
 use crate::error::{LearnerError, Result};
 use crate::exp2::coordinate_scale;
 use crate::loo::check_weights;
+use crate::loo_sample::LooSampleUsed;
 use crate::posterior::Posterior;
+use crate::pruned::{PRUNE_ABOVE, PrunedPoints};
 use crate::query_sums::{ScaledPoints, kernel_sums};
 
 /// Queries per parallel work item of [`SmoothedBeta::posteriors`], all served by each block of
@@ -45,9 +48,15 @@ pub struct SmoothedBeta {
     centre: Vec<f64>,
     /// The training points centred and scaled by the roots, over the active features.
     points: ScaledPoints,
+    /// The same points ordered for pruning, built at the first query of a model of more than
+    /// [`PRUNE_ABOVE`] points (and again after [`SmoothedBeta::add`]).
+    pruned: OnceLock<PrunedPoints>,
     /// The names of the descriptor channels the features come from, in order; empty when not
     /// recorded (the saturation channel alone). A label the learner keeps and does not read.
     channels: Vec<String>,
+    /// The held-out sample of the fit that chose the weights, when it was not exact; a
+    /// record the learner keeps and does not read.
+    loo_sample: Option<LooSampleUsed>,
 }
 
 /// The serialised form of [`SmoothedBeta`].
@@ -61,6 +70,8 @@ struct ModelFile {
     data: Dataset,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     channels: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    loo_sample: Option<LooSampleUsed>,
 }
 
 impl From<SmoothedBeta> for ModelFile {
@@ -72,6 +83,7 @@ impl From<SmoothedBeta> for ModelFile {
             standardizer: model.standardizer,
             data: model.data,
             channels: model.channels,
+            loo_sample: model.loo_sample,
         }
     }
 }
@@ -88,7 +100,8 @@ impl TryFrom<ModelFile> for SmoothedBeta {
         }
         Ok(
             Self::new(file.data, file.weights, file.prior, file.standardizer)?
-                .with_channels(file.channels),
+                .with_channels(file.channels)
+                .with_loo_sample(file.loo_sample),
         )
     }
 }
@@ -130,10 +143,12 @@ impl SmoothedBeta {
             prior,
             standardizer,
             points: ScaledPoints::empty(active.len()),
+            pruned: OnceLock::new(),
             active,
             roots,
             centre,
             channels: Vec::new(),
+            loo_sample: None,
         };
         let mut z = vec![0.0; model.active.len()];
         for i in 0..model.n() {
@@ -229,10 +244,53 @@ impl SmoothedBeta {
             }
         }
         let mut sums = vec![(0.0, 0.0); rows.len()];
-        kernel_sums(&self.points, &scaled, &mut sums);
+        match self.pruned_points() {
+            Some(pruned) => pruned.kernel_sums(&scaled, &mut sums),
+            None => kernel_sums(&self.points, &scaled, &mut sums),
+        }
         sums.iter()
             .map(|&(ks, ku)| Posterior::new(self.prior.alpha + ks, self.prior.beta + ku))
             .collect()
+    }
+
+    /// The pruning order of the points, for a model of more than [`PRUNE_ABOVE`] points.
+    fn pruned_points(&self) -> Option<&PrunedPoints> {
+        (self.n() > PRUNE_ABOVE).then(|| {
+            self.pruned.get_or_init(|| {
+                let a = self.active.len();
+                let mut rows = vec![0.0; self.n() * a];
+                if a > 0 {
+                    for (i, z) in rows.chunks_exact_mut(a).enumerate() {
+                        self.scale_raw(self.data.row(i), z);
+                    }
+                }
+                let data = &self.data;
+                PrunedPoints::new(&rows, a, &data.successes, &data.failures, self.prior)
+            })
+        })
+    }
+
+    /// The fraction of (query, training point) pairs that the posteriors of the raw queries
+    /// `xs_raw` (row-major m×d) skip as out of the kernel's reach: 0 up to [`PRUNE_ABOVE`]
+    /// points (see the `pruned` module documentation for the bound on what they neglect).
+    ///
+    /// # Panics
+    /// If `xs_raw.len()` is not a multiple of d.
+    pub fn pruned_fraction(&self, xs_raw: &[f64]) -> f64 {
+        let d = self.d();
+        assert_eq!(xs_raw.len() % d, 0, "queries must be m rows of d values");
+        let m = xs_raw.len() / d;
+        let Some(pruned) = self.pruned_points() else {
+            return 0.0;
+        };
+        let a = self.active.len();
+        let mut scaled = vec![0.0; m * a];
+        if a > 0 {
+            for (z, x) in scaled.chunks_exact_mut(a).zip(xs_raw.chunks_exact(d)) {
+                self.scale_raw(x, z);
+            }
+        }
+        pruned.skipped_pairs(&scaled) as f64 / (m * self.n()).max(1) as f64
     }
 
     /// `out_k = root_k (x_k − centre_k)` for the active-feature values `x_active_raw`.
@@ -268,6 +326,7 @@ impl SmoothedBeta {
         let mut z = vec![0.0; self.active.len()];
         self.scale_raw(x_raw, &mut z);
         self.points.push(&z, successes, failures);
+        self.pruned = OnceLock::new();
         Ok(())
     }
 
@@ -281,6 +340,17 @@ impl SmoothedBeta {
     pub fn with_channels(mut self, channels: Vec<String>) -> Self {
         self.channels = channels;
         self
+    }
+
+    /// The same model recording the held-out sample of the fit that chose its weights.
+    pub fn with_loo_sample(mut self, loo_sample: Option<LooSampleUsed>) -> Self {
+        self.loo_sample = loo_sample;
+        self
+    }
+
+    /// The held-out sample of the fit that chose the weights, if it was not exact.
+    pub fn loo_sample(&self) -> Option<LooSampleUsed> {
+        self.loo_sample
     }
 
     /// The descriptor channels recorded with the model (empty when none were).

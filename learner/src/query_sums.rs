@@ -103,24 +103,37 @@ struct Lanes {
 /// blocks in order, then over the lanes, so a query's result depends on nothing but itself and
 /// the points.
 pub(crate) fn kernel_sums(points: &ScaledPoints, queries: &[f64], sums: &mut [(f64, f64)]) {
+    kernel_sums_visiting(points, queries, None, sums);
+}
+
+/// [`kernel_sums`] over only the blocks each query visits: with `visit`, query q reads block
+/// b only where `visit[q · blocks + b]` (blocks of [`BLOCK`] points in order); the other
+/// blocks add nothing to its sums.
+pub(crate) fn kernel_sums_visiting(
+    points: &ScaledPoints,
+    queries: &[f64],
+    visit: Option<&[bool]>,
+    sums: &mut [(f64, f64)],
+) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx512f") {
         #[allow(unsafe_code)]
         // SAFETY: the CPU has AVX-512F, the only target feature the function enables.
         unsafe {
-            avx512::kernel_sums(points, queries, sums)
+            avx512::kernel_sums(points, queries, visit, sums)
         };
         return;
     }
-    sums_over_blocks(points, queries, sums, portable_block);
+    sums_over_blocks(points, queries, visit, sums, portable_block);
 }
 
-/// The block loop of [`kernel_sums`], with `accumulate` adding one block's kernel sums of one
-/// query into its lanes.
+/// The block loop of [`kernel_sums_visiting`], with `accumulate` adding one block's kernel
+/// sums of one query into its lanes.
 #[inline(always)]
 fn sums_over_blocks(
     points: &ScaledPoints,
     queries: &[f64],
+    visit: Option<&[bool]>,
     sums: &mut [(f64, f64)],
     accumulate: impl Fn(&Block, &[f64], &mut Lanes),
 ) {
@@ -132,9 +145,12 @@ fn sums_over_blocks(
         };
         sums.len()
     ];
-    for block in points.blocks() {
+    let blocks = points.len().div_ceil(BLOCK);
+    for (b, block) in points.blocks().enumerate() {
         for (q, lane) in lanes.iter_mut().enumerate() {
-            accumulate(&block, &queries[q * a..(q + 1) * a], lane);
+            if visit.is_none_or(|v| v[q * blocks + b]) {
+                accumulate(&block, &queries[q * a..(q + 1) * a], lane);
+            }
         }
     }
     for (lane, out) in lanes.iter().zip(sums.iter_mut()) {
@@ -173,10 +189,17 @@ mod avx512 {
 
     use super::{Block, Lanes, ScaledPoints, Strip, VECTORS, WIDTH, sums_over_blocks};
 
-    /// [`super::kernel_sums`] with every block step on 512-bit vectors.
+    /// [`super::kernel_sums_visiting`] with every block step on 512-bit vectors.
     #[target_feature(enable = "avx512f")]
-    pub(super) fn kernel_sums(points: &ScaledPoints, queries: &[f64], sums: &mut [(f64, f64)]) {
-        sums_over_blocks(points, queries, sums, |b, q, l| accumulate_block(b, q, l));
+    pub(super) fn kernel_sums(
+        points: &ScaledPoints,
+        queries: &[f64],
+        visit: Option<&[bool]>,
+        sums: &mut [(f64, f64)],
+    ) {
+        sums_over_blocks(points, queries, visit, sums, |b, q, l| {
+            accumulate_block(b, q, l)
+        });
     }
 
     /// The eight vectors of a strip.
@@ -303,7 +326,7 @@ mod tests {
             let mut dispatched = vec![(0.0, 0.0); 7];
             kernel_sums(&points, &queries, &mut dispatched);
             let mut portable = vec![(0.0, 0.0); 7];
-            sums_over_blocks(&points, &queries, &mut portable, portable_block);
+            sums_over_blocks(&points, &queries, None, &mut portable, portable_block);
             assert_eq!(dispatched, portable, "n = {n}, a = {a}");
         }
     }

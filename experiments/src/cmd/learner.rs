@@ -1,6 +1,9 @@
 //! `afford learner`: the smoothed Beta learner on CSV files: predict, leave-one-out, fit.
 
-use afford_learner::{FitParams, Prior, SmoothedBeta, Stop, loo_loss_grad};
+use afford_learner::{
+    DEFAULT_LOO_SAMPLE, FitParams, LOO_SAMPLE_ABOVE, LooSample, LooSampleUsed, Prior, SmoothedBeta,
+    Stop, loo_loss_grad,
+};
 use anyhow::{Result, bail};
 use clap::Subcommand;
 use serde::Serialize;
@@ -94,9 +97,35 @@ struct FitArgs {
     /// Iteration limit per start.
     #[arg(long, default_value_t = FitParams::default().max_iter)]
     max_iter: usize,
+    /// Held-out points of the leave-one-out loss: M (a seeded sample), all or 0, or auto.
+    #[arg(long, value_name = "M|all|auto", default_value = "auto", value_parser = parse_loo_sample,
+          long_help = loo_sample_help())]
+    loo_sample: LooSample,
     /// Output model JSON.
     #[arg(long, value_name = "M.json")]
     out: PathBuf,
+}
+
+/// The long help of `--loo-sample`, with the thresholds of the library.
+fn loo_sample_help() -> String {
+    format!(
+        "Held-out points of the leave-one-out loss: a number M (a seeded sample; every point \
+         stays in the kernel sums, so each term is exact and the scaled sum unbiased), `all` or 0 \
+         (the exact loss), or `auto`: exact up to {LOO_SAMPLE_ABOVE} points with trials, \
+         M = {DEFAULT_LOO_SAMPLE} above. The model file records a sample when one was used."
+    )
+}
+
+/// `--loo-sample`: `auto`, `all` or 0, or a number of held-out points.
+fn parse_loo_sample(text: &str) -> std::result::Result<LooSample, String> {
+    match text {
+        "auto" => Ok(LooSample::Auto),
+        "all" | "0" => Ok(LooSample::All),
+        _ => text
+            .parse()
+            .map(LooSample::Points)
+            .map_err(|_| format!("expected a number of points, all or auto, found {text:?}")),
+    }
 }
 
 /// Runs `afford learner`.
@@ -165,6 +194,8 @@ struct FitOutput<'a> {
     iterations: usize,
     best_start: usize,
     standardize: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    loo_sample: Option<LooSampleUsed>,
     starts: Vec<StartOutput>,
 }
 
@@ -176,7 +207,8 @@ fn fit(args: FitArgs) -> Result<()> {
         .restarts(args.restarts)
         .seed(args.seed)
         .standardize(args.standardize)
-        .max_iter(args.max_iter);
+        .max_iter(args.max_iter)
+        .loo_sample(args.loo_sample);
     let fit = match params.fit(&data) {
         Ok(fit) => fit,
         Err(e) => bail!("{}: {e}", args.train.display()),
@@ -189,6 +221,7 @@ fn fit(args: FitArgs) -> Result<()> {
         iterations: fit.iterations,
         best_start: fit.best,
         standardize: args.standardize,
+        loo_sample: fit.loo_sample,
         starts: fit
             .starts
             .iter()

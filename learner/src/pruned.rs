@@ -1,0 +1,272 @@
+//! Exact pruning of posterior queries at large n: blocks of nearby points, skipped where the
+//! kernel cannot reach them.
+//!
+//! After bandwidth selection only a few features are active and the Gaussian kernel,
+//! `2^(−‖q − z‖²/16)` in scaled coordinates, vanishes beyond a radius. The points are ordered
+//! by a k-d split (the widest active feature at a median rounded to whole blocks, recursively)
+//! into blocks of [`BLOCK`] points, each with its bounding box and its total successes S_b
+//! and failures U_b. For a query q, every kernel in block b is at most `2^(−g_b/16)`, with g_b
+//! the squared distance from q to the box; the block is skipped when
+//! `2^(−g_b/16) (S_b/α0 + U_b/β0) ≤ 10⁻⁹ / blocks`. Summed over the skipped blocks, the
+//! neglected mass is then at most 10⁻⁹ α0 ≤ 10⁻⁹ α in α and 10⁻⁹ β0 ≤ 10⁻⁹ β in β: the
+//! prior alone pays for it. The test is one comparison per block, `g_b > limit_b`, with the
+//! logarithm of the right side computed once per block (plus a margin far above the few ulps
+//! of the kernel's polynomial and of the box distance).
+//!
+//! Only models of more than [`PRUNE_ABOVE`] points prune, so the studies' models keep their
+//! bits; above it the sums run in the k-d order, which differs from the plain sums by rounding
+//! as well as by the bounded neglected mass. A query's sums depend on it and the points only.
+
+use crate::dataset::Prior;
+use crate::exp2::BLOCK;
+use crate::query_sums::{ScaledPoints, kernel_sums_visiting};
+
+/// Models of more than this many points prune their posterior queries.
+pub const PRUNE_ABOVE: usize = 8192;
+
+/// The neglected kernel mass allowed per query, as a fraction of the prior's α0 and β0.
+const NEGLECTED_FRACTION: f64 = 1e-9;
+
+/// Added to every block's squared-distance limit: the bound then holds with a factor
+/// `2^(10⁻⁶/16) − 1 ≈ 4·10⁻⁸` to spare, far above the rounding of the kernel and the box.
+const LIMIT_MARGIN: f64 = 1e-6;
+
+/// The points in k-d order with the boxes and limits of their blocks.
+#[derive(Debug, Clone)]
+pub(crate) struct PrunedPoints {
+    features: usize,
+    points: ScaledPoints,
+    /// Per block, `lo[features]` then `hi[features]`.
+    boxes: Vec<f64>,
+    /// Per block, the squared distance beyond which it is skipped (−∞ with no trials).
+    limits: Vec<f64>,
+}
+
+impl PrunedPoints {
+    /// Orders the points (`rows`, row-major in scaled coordinates, `features` wide, with their
+    /// successes and failures) and bounds their blocks for queries under `prior`.
+    pub(crate) fn new(
+        rows: &[f64],
+        features: usize,
+        successes: &[f64],
+        failures: &[f64],
+        prior: Prior,
+    ) -> Self {
+        let n = successes.len();
+        let mut order: Vec<usize> = (0..n).collect();
+        if features > 0 {
+            kd_order(rows, features, &mut order);
+        }
+        let mut points = ScaledPoints::empty(features);
+        for &i in &order {
+            points.push(
+                &rows[i * features..(i + 1) * features],
+                successes[i],
+                failures[i],
+            );
+        }
+        let blocks = n.div_ceil(BLOCK);
+        let budget = NEGLECTED_FRACTION / blocks.max(1) as f64;
+        let mut boxes = Vec::with_capacity(2 * features * blocks);
+        let mut limits = Vec::with_capacity(blocks);
+        for members in order.chunks(BLOCK) {
+            let row = |i: usize| &rows[i * features..(i + 1) * features];
+            let mut lo = row(members[0]).to_vec();
+            let mut hi = lo.clone();
+            for &i in &members[1..] {
+                for ((l, h), &z) in lo.iter_mut().zip(hi.iter_mut()).zip(row(i)) {
+                    *l = l.min(z);
+                    *h = h.max(z);
+                }
+            }
+            boxes.extend(lo);
+            boxes.extend(hi);
+            let weight: f64 = members
+                .iter()
+                .map(|&i| successes[i] / prior.alpha + failures[i] / prior.beta)
+                .sum();
+            // 2^(−g/16) · weight ≤ budget  ⇔  g ≥ 16 log2(weight / budget).
+            limits.push(if weight > 0.0 {
+                16.0 * (weight / budget).log2() + LIMIT_MARGIN
+            } else {
+                f64::NEG_INFINITY
+            });
+        }
+        Self {
+            features,
+            points,
+            boxes,
+            limits,
+        }
+    }
+
+    /// Number of blocks.
+    fn blocks(&self) -> usize {
+        self.limits.len()
+    }
+
+    /// Which blocks each query (rows of `queries`) visits, query-major; and how many
+    /// (query, point) pairs are skipped.
+    fn visits(&self, queries: &[f64]) -> (Vec<bool>, usize) {
+        let a = self.features;
+        let blocks = self.blocks();
+        let m = if a == 0 { 0 } else { queries.len() / a };
+        let mut visit = vec![true; m * blocks];
+        let mut skipped = 0;
+        for (q, row) in visit.chunks_exact_mut(blocks).enumerate() {
+            let z = &queries[q * a..(q + 1) * a];
+            for (b, v) in row.iter_mut().enumerate() {
+                let bounds = &self.boxes[2 * a * b..2 * a * (b + 1)];
+                let (lo, hi) = bounds.split_at(a);
+                let gap: f64 = z
+                    .iter()
+                    .zip(lo.iter().zip(hi))
+                    .map(|(&z, (&l, &h))| {
+                        let g = (l - z).max(z - h).max(0.0);
+                        g * g
+                    })
+                    .sum();
+                if gap > self.limits[b] {
+                    *v = false;
+                    skipped += BLOCK.min(self.points.len() - b * BLOCK);
+                }
+            }
+        }
+        (visit, skipped)
+    }
+
+    /// The kernel sums `(Σ K s, Σ K u)` of every query, skipping the blocks out of reach
+    /// (see the module documentation).
+    pub(crate) fn kernel_sums(&self, queries: &[f64], sums: &mut [(f64, f64)]) {
+        if self.features == 0 {
+            kernel_sums_visiting(&self.points, queries, None, sums);
+            return;
+        }
+        let (visit, _) = self.visits(queries);
+        kernel_sums_visiting(&self.points, queries, Some(&visit), sums);
+    }
+
+    /// The (query, point) pairs the sums of `queries` skip.
+    pub(crate) fn skipped_pairs(&self, queries: &[f64]) -> usize {
+        if self.features == 0 {
+            return 0;
+        }
+        self.visits(queries).1
+    }
+}
+
+/// Orders `order` (indices of `rows`, `a` features wide) so that every run of [`BLOCK`]
+/// points is a cell of a k-d split: the widest feature of the cell, split at its median
+/// rounded up to whole blocks (ties by index, so the order depends on the data only).
+fn kd_order(rows: &[f64], a: usize, order: &mut [usize]) {
+    if order.len() <= BLOCK {
+        return;
+    }
+    let spread = |k: usize| {
+        let values = order.iter().map(|&i| rows[i * a + k]);
+        values.clone().fold(f64::NEG_INFINITY, f64::max) - values.fold(f64::INFINITY, f64::min)
+    };
+    let widest = (0..a)
+        .map(|k| (k, spread(k)))
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |best, c| {
+                if c.1 > best.1 { c } else { best }
+            },
+        )
+        .0;
+    let half = (order.len() / 2).div_ceil(BLOCK) * BLOCK;
+    order.select_nth_unstable_by(half, |&i, &j| {
+        rows[i * a + widest]
+            .total_cmp(&rows[j * a + widest])
+            .then(i.cmp(&j))
+    });
+    let (left, right) = order.split_at_mut(half);
+    kd_order(rows, a, left);
+    kd_order(rows, a, right);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::query_sums::kernel_sums;
+    use rand::rngs::StdRng;
+    use rand::{RngExt, SeedableRng};
+
+    /// `n` points in a few clusters of scaled width ~4 (kernel widths) plus `far` points
+    /// planted 40 to 80 units away, with random counts; and queries near the clusters.
+    fn planted(n: usize, far: usize, a: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rows = Vec::new();
+        for i in 0..n + far {
+            let centre = if i < n {
+                (i % 5) as f64 * 30.0
+            } else {
+                200.0 + rng.random_range(40.0..80.0)
+            };
+            for _ in 0..a {
+                rows.push(centre + rng.random_range(-4.0..4.0));
+            }
+        }
+        let s = (0..n + far)
+            .map(|_| rng.random_range(0..3) as f64)
+            .collect();
+        let u = (0..n + far)
+            .map(|_| rng.random_range(0..2) as f64)
+            .collect();
+        (rows, s, u)
+    }
+
+    #[test]
+    fn pruned_sums_are_the_brute_force_ones_within_the_bound() {
+        let (a, prior) = (3, Prior::new(0.5, 2.0).expect("valid prior"));
+        let (rows, s, u) = planted(3000, 700, a, 11);
+        let pruned = PrunedPoints::new(&rows, a, &s, &u, prior);
+        let mut plain = ScaledPoints::empty(a);
+        for (i, z) in rows.chunks_exact(a).enumerate() {
+            plain.push(z, s[i], u[i]);
+        }
+        let mut rng = StdRng::seed_from_u64(12);
+        // Queries in the clusters, between them, and at the far points.
+        let queries: Vec<f64> = (0..200 * a)
+            .map(|i| match i / a % 3 {
+                0 => (i % 5) as f64 * 30.0 + rng.random_range(-6.0..6.0),
+                1 => rng.random_range(-20.0..300.0),
+                _ => 260.0 + rng.random_range(-30.0..30.0),
+            })
+            .collect();
+        let m = queries.len() / a;
+        let (mut exact, mut fast) = (vec![(0.0, 0.0); m], vec![(0.0, 0.0); m]);
+        kernel_sums(&plain, &queries, &mut exact);
+        pruned.kernel_sums(&queries, &mut fast);
+        for (q, (e, f)) in exact.iter().zip(&fast).enumerate() {
+            let (alpha, beta) = (prior.alpha + e.0, prior.beta + e.1);
+            assert!(
+                (e.0 - f.0).abs() <= 1e-9 * alpha,
+                "query {q}: α {e:?} vs {f:?}"
+            );
+            assert!(
+                (e.1 - f.1).abs() <= 1e-9 * beta,
+                "query {q}: β {e:?} vs {f:?}"
+            );
+            // The neglected mass is never negative beyond rounding.
+            assert!(f.0 <= e.0 * (1.0 + 1e-12) + 1e-300, "query {q}");
+        }
+        let skipped = pruned.skipped_pairs(&queries);
+        assert!(skipped > m * 3700 / 2, "only {skipped} pairs skipped");
+    }
+
+    #[test]
+    fn the_order_keeps_every_point_once_and_blocks_are_compact() {
+        let (rows, s, u) = planted(1000, 30, 2, 3);
+        let pruned = PrunedPoints::new(&rows, 2, &s, &u, Prior::default());
+        assert_eq!(pruned.points.len(), 1030);
+        // A box holds the coordinates of at most a couple of clusters (width 8 each).
+        let widths: Vec<f64> = pruned
+            .boxes
+            .chunks_exact(4)
+            .map(|b| (b[2] - b[0]).max(b[3] - b[1]))
+            .collect();
+        assert!(widths.iter().filter(|&&w| w < 40.0).count() >= widths.len() - 2);
+    }
+}
