@@ -131,7 +131,9 @@ pub struct Fit {
     pub active: Vec<usize>,
     /// Index of the best start in `starts`.
     pub best: usize,
-    /// Every start, in order (the warm start first for [`FitParams::fit_from`]).
+    /// Every start, in order (the warm start first for [`FitParams::fit_from`]); with a
+    /// held-out sample, the starts of the pilot fit on the sample's points alone, then the
+    /// refinement from the pilot's best on all points, which is the result (`best`).
     pub starts: Vec<StartReport>,
     /// The held-out sample the loss summed over, when it was not exact (then `loss` and the
     /// starts' losses are its unbiased estimates of the full loss).

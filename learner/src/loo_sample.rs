@@ -8,6 +8,14 @@
 //! function (L-BFGS and its stopping rules work unchanged), and it comes from the fit's seed
 //! through the seed tree, so the same seed gives the same weights whatever the thread count.
 //!
+//! The fit runs in two stages ([`crate::FitParams`]): a *pilot*, the ordinary exact fit with
+//! all its starts on the M sampled points alone (M² work, where the 151-feature first steps
+//! are cheap), then one *refinement* from the pilot's best weights on the sampled loss over
+//! all n points, which only moves the few weights the pilot left active (and checks the
+//! pinned ones with full gradients at its end). Measured on the synthetic three-feature data
+//! at n = 8000, d = 151, M = 2048: the refined weights' full leave-one-out loss is within
+//! 0.1% of the exact fit's optimum, at a seventh of its time.
+//!
 //! [`LooSample::Auto`] (the default, which the explorer's refits use) is exact up to
 //! [`LOO_SAMPLE_ABOVE`] points with trials, so the studies' fits keep their bits, and holds out
 //! [`DEFAULT_LOO_SAMPLE`] points above it (memory O(n·d), no n×n matrix).

@@ -270,25 +270,26 @@ impl SmoothedBeta {
         })
     }
 
-    /// The fraction of (query, training point) pairs that the posteriors of the raw queries
-    /// `xs_raw` (row-major m×d) skip as out of the kernel's reach: 0 up to [`PRUNE_ABOVE`]
-    /// points (see the `pruned` module documentation for the bound on what they neglect).
+    /// The fraction of (query, training point) pairs that the posteriors of `xs` (queries
+    /// given as active-feature values, as for [`SmoothedBeta::posteriors_active`]) skip as out
+    /// of the kernel's reach: 0 up to [`PRUNE_ABOVE`] points (the `pruned` module bounds what
+    /// they neglect: at most 1e-9 of each query's α and β).
     ///
     /// # Panics
-    /// If `xs_raw.len()` is not a multiple of d.
-    pub fn pruned_fraction(&self, xs_raw: &[f64]) -> f64 {
-        let d = self.d();
-        assert_eq!(xs_raw.len() % d, 0, "queries must be m rows of d values");
-        let m = xs_raw.len() / d;
+    /// If the length is not a multiple of the number of active features.
+    pub fn pruned_fraction(&self, xs: &[f64]) -> f64 {
+        let a = self.active.len();
+        let m = xs.len().checked_div(a).unwrap_or(0);
+        assert_eq!(m * a, xs.len(), "queries must be m rows of |active| values");
         let Some(pruned) = self.pruned_points() else {
             return 0.0;
         };
-        let a = self.active.len();
         let mut scaled = vec![0.0; m * a];
-        if a > 0 {
-            for (z, x) in scaled.chunks_exact_mut(a).zip(xs_raw.chunks_exact(d)) {
-                self.scale_raw(x, z);
-            }
+        for (z, x) in scaled
+            .chunks_exact_mut(a.max(1))
+            .zip(xs.chunks_exact(a.max(1)))
+        {
+            self.scale_active(x, z);
         }
         pruned.skipped_pairs(&scaled) as f64 / (m * self.n()).max(1) as f64
     }

@@ -125,9 +125,11 @@ fn pruned_posteriors_agree_with_the_direct_sums() {
         assert!((p.beta - beta).abs() <= 1e-9 * beta + 1e-12 * (beta - prior.beta));
         assert_eq!(model.posterior(q), *p);
     }
-    let fraction = model.pruned_fraction(&queries);
+    let active: Vec<f64> = queries.chunks_exact(d).flat_map(|q| [q[0], q[2]]).collect();
+    assert_eq!(model.posteriors_active(&active), posteriors);
+    let fraction = model.pruned_fraction(&active);
     assert!(fraction > 0.5, "pruned fraction {fraction}");
     // Below the threshold nothing is pruned.
     let small = SmoothedBeta::new(data.subset(&[0, 1, 2]), weights, prior, None).unwrap();
-    assert_eq!(small.pruned_fraction(&queries), 0.0);
+    assert_eq!(small.pruned_fraction(&active), 0.0);
 }

@@ -5,6 +5,7 @@ pub mod agent;
 pub mod env;
 pub mod features;
 pub mod learner;
+pub mod learner_large;
 pub mod mesh;
 pub mod reproduce;
 
@@ -42,6 +43,8 @@ pub struct Section {
     pub name: &'static str,
     /// Runs the measurements.
     pub run: fn() -> anyhow::Result<Vec<Figure>>,
+    /// Whether `afford bench` runs it without `--only` (not the sections of minutes).
+    pub by_default: bool,
 }
 
 /// Every section, in the order `afford bench` runs them.
@@ -49,22 +52,32 @@ pub const SECTIONS: &[Section] = &[
     Section {
         name: "env",
         run: env::run,
+        by_default: true,
     },
     Section {
         name: "features",
         run: features::run,
+        by_default: true,
     },
     Section {
         name: "learner",
         run: learner::run,
+        by_default: true,
+    },
+    Section {
+        name: "learner-large",
+        run: learner_large::run,
+        by_default: false,
     },
     Section {
         name: "agent",
         run: agent::run,
+        by_default: true,
     },
     Section {
         name: "reproduce",
         run: reproduce::run,
+        by_default: true,
     },
 ];
 

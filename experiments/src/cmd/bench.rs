@@ -12,7 +12,8 @@ pub struct Args {
     /// Print one JSON object `{key: value}` instead of a table.
     #[arg(long)]
     json: bool,
-    /// Run only this section (env, features, learner, agent, reproduce).
+    /// Run only this section (env, features, learner, agent, reproduce; learner-large, of
+    /// minutes, runs only when named here).
     #[arg(long, value_name = "SECTION")]
     only: Option<String>,
 }
@@ -31,7 +32,7 @@ pub fn run(args: Args) -> Result<()> {
             }
             found
         }
-        None => SECTIONS.iter().collect(),
+        None => SECTIONS.iter().filter(|s| s.by_default).collect(),
     };
     let mut figures: Vec<Figure> = Vec::new();
     for section in sections {
