@@ -110,7 +110,7 @@ impl PrunedPoints {
     fn visits(&self, queries: &[f64]) -> (Vec<bool>, usize) {
         let a = self.features;
         let blocks = self.blocks();
-        let m = if a == 0 { 0 } else { queries.len() / a };
+        let m = queries.len().checked_div(a).unwrap_or(0);
         let mut visit = vec![true; m * blocks];
         let mut skipped = 0;
         for (q, row) in visit.chunks_exact_mut(blocks).enumerate() {
