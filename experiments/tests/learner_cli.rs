@@ -207,6 +207,51 @@ fn standardized_fit_and_prior_option() {
     );
 }
 
+#[test]
+fn loo_sample_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = write_file(dir.path(), "train.csv", &training_text());
+    let fit = |sample: &str, name: &str| {
+        let model = dir.path().join(name);
+        let out = afford_ok(&[
+            "learner",
+            "fit",
+            "--train",
+            arg(&train),
+            "--restarts",
+            "2",
+            "--loo-sample",
+            sample,
+            "--out",
+            arg(&model),
+        ]);
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        (stdout, std::fs::read_to_string(&model).unwrap())
+    };
+    let (out, model) = fit("20", "sampled.json");
+    let record = "\"loo_sample\": {\n    \"points\": 20,\n    \"of\": 40,\n    \"seed\": 0\n  }";
+    assert!(model.contains(record), "{model}");
+    assert!(out.contains("\"loo_sample\""), "{out}");
+    for exact in ["all", "0", "auto", "40"] {
+        let (out, model) = fit(exact, "exact.json");
+        assert!(!model.contains("loo_sample") && !out.contains("loo_sample"));
+    }
+    for bad in ["many", "2.5"] {
+        assert_bad(
+            dir.path(),
+            &[
+                "learner",
+                "fit",
+                "--train",
+                arg(&train),
+                "--loo-sample",
+                bad,
+            ],
+            &["--loo-sample", bad],
+        );
+    }
+}
+
 /// Runs `args` (with `{dir}` replaced and `--out` appended) and checks the bad-input
 /// contract: exit code 2, one line on stderr holding every `expect` part, no output file.
 fn assert_bad(dir: &Path, args: &[&str], expect: &[&str]) {

@@ -6,12 +6,15 @@
 //! by a k-d split (the widest active feature at a median rounded to whole blocks, recursively)
 //! into blocks of [`BLOCK`] points, each with its bounding box and its total successes S_b
 //! and failures U_b. For a query q, every kernel in block b is at most `2^(−g_b/16)`, with g_b
-//! the squared distance from q to the box; the block is skipped when
-//! `2^(−g_b/16) (S_b/α0 + U_b/β0) ≤ 10⁻⁹ / blocks`. Summed over the skipped blocks, the
-//! neglected mass is then at most 10⁻⁹ α0 ≤ 10⁻⁹ α in α and 10⁻⁹ β0 ≤ 10⁻⁹ β in β: the
-//! prior alone pays for it. The test is one comparison per block, `g_b > limit_b`, with the
-//! logarithm of the right side computed once per block (plus a margin far above the few ulps
-//! of the kernel's polynomial and of the box distance).
+//! the squared distance from q to the box. A first pass sums the blocks within
+//! [`CORE_GAP`] of q, giving α1 ≤ α and β1 ≤ β (prior included); the second visits the
+//! others except those with `2^(−g_b/16) (S_b/α1 + U_b/β1) ≤ 10⁻⁹ / blocks`. Summed over the
+//! skipped blocks, the neglected mass is then at most 10⁻⁹ α1 ≤ 10⁻⁹ α in α and
+//! 10⁻⁹ β1 ≤ 10⁻⁹ β in β. The test is one comparison per block, `g_b > limit_b − relief`,
+//! with `limit_b = 16 log2((S_b/α0 + U_b/β0)·blocks/10⁻⁹)` computed once per block (plus a
+//! margin far above the few ulps of the kernel's polynomial and of the box distance) and
+//! `relief = 16 log2 min(α1/α0, β1/β0)` once per query (since
+//! `S_b/α1 + U_b/β1 ≤ (S_b/α0 + U_b/β0) / min(α1/α0, β1/β0)`).
 //!
 //! Only models of more than [`PRUNE_ABOVE`] points prune, so the studies' models keep their
 //! bits; above it the sums run in the k-d order, which differs from the plain sums by rounding
@@ -27,6 +30,10 @@ pub const PRUNE_ABOVE: usize = 8192;
 /// The neglected kernel mass allowed per query, as a fraction of the prior's α0 and β0.
 const NEGLECTED_FRACTION: f64 = 1e-9;
 
+/// Blocks within this squared distance of a query (kernel bound 2^−16 per point) form its
+/// first pass, whose sums bound its α and β from below for the second.
+const CORE_GAP: f64 = 256.0;
+
 /// Added to every block's squared-distance limit: the bound then holds with a factor
 /// `2^(10⁻⁶/16) − 1 ≈ 4·10⁻⁸` to spare, far above the rounding of the kernel and the box.
 const LIMIT_MARGIN: f64 = 1e-6;
@@ -38,8 +45,10 @@ pub(crate) struct PrunedPoints {
     points: ScaledPoints,
     /// Per block, `lo[features]` then `hi[features]`.
     boxes: Vec<f64>,
-    /// Per block, the squared distance beyond which it is skipped (−∞ with no trials).
+    /// Per block, the squared distance beyond which it is skipped (−∞ with no trials), for
+    /// a query whose α and β are the prior's.
     limits: Vec<f64>,
+    prior: Prior,
 }
 
 impl PrunedPoints {
@@ -97,6 +106,7 @@ impl PrunedPoints {
             points,
             boxes,
             limits,
+            prior,
         }
     }
 
@@ -105,18 +115,14 @@ impl PrunedPoints {
         self.limits.len()
     }
 
-    /// Which blocks each query (rows of `queries`) visits, query-major; and how many
-    /// (query, point) pairs are skipped.
-    fn visits(&self, queries: &[f64]) -> (Vec<bool>, usize) {
+    /// The squared distance from every query (rows of `queries`) to every block's box,
+    /// query-major.
+    fn gaps(&self, queries: &[f64]) -> Vec<f64> {
         let a = self.features;
-        let blocks = self.blocks();
         let m = queries.len().checked_div(a).unwrap_or(0);
-        let mut visit = vec![true; m * blocks];
-        let mut skipped = 0;
-        for (q, row) in visit.chunks_exact_mut(blocks).enumerate() {
-            let z = &queries[q * a..(q + 1) * a];
-            for (b, v) in row.iter_mut().enumerate() {
-                let bounds = &self.boxes[2 * a * b..2 * a * (b + 1)];
+        let mut gaps = Vec::with_capacity(m * self.blocks());
+        for z in queries.chunks_exact(a) {
+            for bounds in self.boxes.chunks_exact(2 * a) {
                 let (lo, hi) = bounds.split_at(a);
                 let gap: f64 = z
                     .iter()
@@ -126,32 +132,59 @@ impl PrunedPoints {
                         g * g
                     })
                     .sum();
-                if gap > self.limits[b] {
-                    *v = false;
-                    skipped += BLOCK.min(self.points.len() - b * BLOCK);
+                gaps.push(gap);
+            }
+        }
+        gaps
+    }
+
+    /// The kernel sums `(Σ K s, Σ K u)` of every query in two passes (see the module
+    /// documentation), and the (query, point) pairs skipped.
+    fn sums(&self, queries: &[f64], sums: &mut [(f64, f64)]) -> usize {
+        if self.features == 0 {
+            kernel_sums_visiting(&self.points, queries, None, sums);
+            return 0;
+        }
+        let blocks = self.blocks();
+        let gaps = self.gaps(queries);
+        let core: Vec<bool> = gaps.iter().map(|&g| g <= CORE_GAP).collect();
+        kernel_sums_visiting(&self.points, queries, Some(&core), sums);
+        let mut rest = vec![false; core.len()];
+        let mut skipped = 0;
+        for (q, (&(ks, ku), row)) in sums.iter().zip(rest.chunks_exact_mut(blocks)).enumerate() {
+            // The core's sums are a lower bound of the query's α and β: every block may leave
+            // out 10⁻⁹/blocks of them, min(α/α0, β/β0) times its share of the prior's.
+            let ratio = ((self.prior.alpha + ks) / self.prior.alpha)
+                .min((self.prior.beta + ku) / self.prior.beta);
+            let relief = 16.0 * ratio.log2();
+            for (b, visit) in row.iter_mut().enumerate() {
+                let gap = gaps[q * blocks + b];
+                if gap > CORE_GAP {
+                    *visit = gap <= self.limits[b] - relief;
+                    if !*visit {
+                        skipped += BLOCK.min(self.points.len() - b * BLOCK);
+                    }
                 }
             }
         }
-        (visit, skipped)
+        let mut far = vec![(0.0, 0.0); sums.len()];
+        kernel_sums_visiting(&self.points, queries, Some(&rest), &mut far);
+        for (sum, (fs, fu)) in sums.iter_mut().zip(far) {
+            *sum = (sum.0 + fs, sum.1 + fu);
+        }
+        skipped
     }
 
     /// The kernel sums `(Σ K s, Σ K u)` of every query, skipping the blocks out of reach
     /// (see the module documentation).
     pub(crate) fn kernel_sums(&self, queries: &[f64], sums: &mut [(f64, f64)]) {
-        if self.features == 0 {
-            kernel_sums_visiting(&self.points, queries, None, sums);
-            return;
-        }
-        let (visit, _) = self.visits(queries);
-        kernel_sums_visiting(&self.points, queries, Some(&visit), sums);
+        self.sums(queries, sums);
     }
 
     /// The (query, point) pairs the sums of `queries` skip.
     pub(crate) fn skipped_pairs(&self, queries: &[f64]) -> usize {
-        if self.features == 0 {
-            return 0;
-        }
-        self.visits(queries).1
+        let m = queries.len().checked_div(self.features).unwrap_or(0);
+        self.sums(queries, &mut vec![(0.0, 0.0); m])
     }
 }
 

@@ -98,9 +98,8 @@ struct FitArgs {
     #[arg(long, default_value_t = FitParams::default().max_iter)]
     max_iter: usize,
     /// Held-out points of the leave-one-out loss: M (a seeded sample), all or 0, or auto.
-    #[arg(long, value_name = "M|all|auto", default_value = "auto", value_parser = parse_loo_sample,
-          long_help = loo_sample_help())]
-    loo_sample: LooSample,
+    #[arg(long, value_name = "M|all|auto", default_value = "auto", long_help = loo_sample_help())]
+    loo_sample: String,
     /// Output model JSON.
     #[arg(long, value_name = "M.json")]
     out: PathBuf,
@@ -117,14 +116,16 @@ fn loo_sample_help() -> String {
 }
 
 /// `--loo-sample`: `auto`, `all` or 0, or a number of held-out points.
-fn parse_loo_sample(text: &str) -> std::result::Result<LooSample, String> {
+fn parse_loo_sample(text: &str) -> Result<LooSample> {
     match text {
         "auto" => Ok(LooSample::Auto),
         "all" | "0" => Ok(LooSample::All),
-        _ => text
-            .parse()
-            .map(LooSample::Points)
-            .map_err(|_| format!("expected a number of points, all or auto, found {text:?}")),
+        _ => match text.parse() {
+            Ok(points) => Ok(LooSample::Points(points)),
+            Err(_) => {
+                bail!("--loo-sample {text}: expected a number of held-out points, all or auto")
+            }
+        },
     }
 }
 
@@ -201,6 +202,7 @@ struct FitOutput<'a> {
 
 fn fit(args: FitArgs) -> Result<()> {
     let prior = parse_prior(&args.prior)?;
+    let loo_sample = parse_loo_sample(&args.loo_sample)?;
     let data = read_training(&args.train)?;
     let params = FitParams::default()
         .prior(prior)
@@ -208,7 +210,7 @@ fn fit(args: FitArgs) -> Result<()> {
         .seed(args.seed)
         .standardize(args.standardize)
         .max_iter(args.max_iter)
-        .loo_sample(args.loo_sample);
+        .loo_sample(loo_sample);
     let fit = match params.fit(&data) {
         Ok(fit) => fit,
         Err(e) => bail!("{}: {e}", args.train.display()),
