@@ -17,6 +17,11 @@
 //! projection pins useless features at exactly zero, their gradients are only recomputed to
 //! check that they want to stay there, and so the cost of every later step falls with them.
 //!
+//! At scale: above [`LOO_SAMPLE_ABOVE`] points with trials a fit sums the loss over a seeded
+//! sample of held-out points ([`loo_sample`]), and above [`PRUNE_ABOVE`] points posterior
+//! queries skip blocks of points out of the kernel's reach with a bounded neglected mass
+//! (the `pruned` module); below both, every result has the bits it had before.
+//!
 //! Determinism: all parallel work is split into fixed blocks reduced in a fixed order, and
 //! every random start comes from a given seed, so results do not depend on the thread count.
 //! Coordinates are scaled by `√(8 log2(e) w)`, so that the kernel is a power of two,
