@@ -17,6 +17,11 @@
 //! projection pins useless features at exactly zero, their gradients are only recomputed to
 //! check that they want to stay there, and so the cost of every later step falls with them.
 //!
+//! At scale: above [`LOO_SAMPLE_ABOVE`] points with trials a fit sums the loss over a seeded
+//! sample of held-out points ([`loo_sample`]), and above [`PRUNE_ABOVE`] points posterior
+//! queries skip blocks of points out of the kernel's reach with a bounded neglected mass
+//! (the `pruned` module); below both, every result has the bits it had before.
+//!
 //! Determinism: all parallel work is split into fixed blocks reduced in a fixed order, and
 //! every random start comes from a given seed, so results do not depend on the thread count.
 //! Coordinates are scaled by `√(8 log2(e) w)`, so that the kernel is a power of two,
@@ -38,8 +43,10 @@ pub mod features;
 pub mod fit;
 mod kernel;
 pub mod loo;
+pub mod loo_sample;
 pub mod model;
 pub mod posterior;
+mod pruned;
 mod query_sums;
 pub mod synthetic;
 
@@ -47,5 +54,7 @@ pub use dataset::{Dataset, Prior, Standardizer};
 pub use error::LearnerError;
 pub use fit::{ACTIVE_THRESHOLD, Fit, FitParams, StartReport, Stop};
 pub use loo::{loo_loss, loo_loss_grad};
+pub use loo_sample::{DEFAULT_LOO_SAMPLE, LOO_SAMPLE_ABOVE, LooSample, LooSampleUsed};
 pub use model::SmoothedBeta;
 pub use posterior::Posterior;
+pub use pruned::PRUNE_ABOVE;
