@@ -21,7 +21,9 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use afford_agent::{Explorer, GraspWorld, Reason, TrialRecord, ValidExplorerConfig, World};
+use afford_agent::{
+    Acquisition, Explorer, GraspWorld, Reason, TrialRecord, ValidExplorerConfig, World,
+};
 
 use crate::io::{AppendLog, write_atomic, write_json_atomic};
 use crate::learner_csv::training_csv;
@@ -29,7 +31,7 @@ use crate::metrics::{
     ACTIVE_FEATURES, FIT_ITERATIONS, INVALID, LOO_LOSS, MetricKind, POINTS, PREDICTED_P,
     SUCCESS_RATE, SUCCESSES, success_rate,
 };
-use crate::run_folder::{CONFIG_FILE, RunFolder};
+use crate::run_folder::{CONFIG_FILE, PYTHON_KIND, RunFolder};
 
 /// The command name written into `meta.json`.
 const COMMAND: &str = "explore";
@@ -138,8 +140,56 @@ pub fn run_with_world<W: World>(
     bars: Bars,
     observer: &mut dyn FnMut(&Checkpoint<W>) -> Result<()>,
 ) -> Result<ExploreSummary> {
-    let progress = bars.trials;
     let folder = RunFolder::open(dir, COMMAND, &**config, resume)?;
+    let explorer = Explorer::with_world(config.clone(), world)?;
+    drive(folder, explorer, bars, observer)
+}
+
+/// A strategy written outside Rust (a Python callable) with the qualified name that
+/// `config.toml` records for it.
+pub struct ForeignStrategy {
+    /// The strategy the explorer chooses with, instead of the configured one.
+    pub strategy: Box<dyn Acquisition>,
+    /// The callable's qualified name (`module.function`).
+    pub callable: String,
+}
+
+/// [`run`] choosing with `foreign`: `config.toml` records the strategy as
+/// `[strategy] name = "python"` with its `callable`, so the command line refuses to resume the
+/// folder (see [`crate::run_folder::refuse_python_resume`]) and a resume from Python is
+/// accepted only with a callable of the same name.
+pub fn run_foreign(
+    dir: &Path,
+    config: &ValidExplorerConfig,
+    foreign: ForeignStrategy,
+    resume: bool,
+    bars: Bars,
+    observer: &mut dyn FnMut(&Checkpoint<GraspWorld>) -> Result<()>,
+) -> Result<ExploreSummary> {
+    let mut recorded =
+        toml::Value::try_from(&**config).context("config does not serialise to TOML")?;
+    if let Some(table) = recorded.as_table_mut() {
+        let mut strategy = toml::Table::new();
+        strategy.insert("name".into(), PYTHON_KIND.into());
+        strategy.insert("callable".into(), foreign.callable.into());
+        table.insert("strategy".into(), strategy.into());
+    }
+    let folder = RunFolder::open(dir, COMMAND, &recorded, resume)?;
+    let world = GraspWorld::new(config.env().clone(), &config.features)?;
+    let explorer = Explorer::with_strategy(config.clone(), world, foreign.strategy)?;
+    drive(folder, explorer, bars, observer)
+}
+
+/// The run itself in an opened `folder`: the log read back and replayed when resuming, then
+/// the remaining trials, each logged before the observer sees it, then the results.
+fn drive<W: World>(
+    folder: RunFolder,
+    mut explorer: Explorer<W>,
+    bars: Bars,
+    observer: &mut dyn FnMut(&Checkpoint<W>) -> Result<()>,
+) -> Result<ExploreSummary> {
+    let progress = bars.trials;
+    let trials = explorer.config().trials;
     let log_path = folder.path(TRIALS_FILE);
     let (logged, warnings) = if folder.resumed() {
         read_log(&log_path)?
@@ -151,17 +201,15 @@ pub fn run_with_world<W: World>(
         bars.screen
             .suspend(|| eprintln!("afford: warning: {warning}"));
     }
-    if logged.len() > config.trials {
+    if logged.len() > trials {
         bail!(
-            "{}: holds {} trials, more than the {} configured",
+            "{}: holds {} trials, more than the {trials} configured",
             log_path.display(),
             logged.len(),
-            config.trials
         );
     }
     let replayed = logged.len();
-    let mut explorer = Explorer::with_world(config.clone(), world)?;
-    progress.set_length(config.trials as u64);
+    progress.set_length(trials as u64);
     observer(&Checkpoint {
         explorer: &explorer,
         record: None,
@@ -194,7 +242,7 @@ pub fn run_with_world<W: World>(
     explorer.finish()?;
     write_results(&folder, &explorer)?;
     folder.write_meta(COMMAND, true)?;
-    Ok(summary(dir, &explorer, replayed, warnings))
+    Ok(summary(folder.dir(), &explorer, replayed, warnings))
 }
 
 fn rate_message(trials: &[TrialRecord]) -> String {

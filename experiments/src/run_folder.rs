@@ -9,6 +9,11 @@ use std::time::{SystemTime, UNIX_EPOCH};
 /// The file every run folder starts with: the fully resolved configuration.
 pub const CONFIG_FILE: &str = "config.toml";
 
+/// The strategy kind `config.toml` records for a strategy written in Python (`[strategy]
+/// name` of a run, `kind` of a comparison's entry), beside the callable's qualified name
+/// (`callable`): such a folder is resumed from Python, which holds the callable.
+pub const PYTHON_KIND: &str = "python";
+
 use crate::folder_lock::{FolderLock, LOCK_FILE};
 use crate::io::{write_atomic, write_json_atomic};
 
@@ -115,6 +120,51 @@ impl RunFolder {
         };
         write_json_atomic(&self.path("meta.json"), &meta)
     }
+}
+
+/// The qualified names of the Python strategies a config records: its `[strategy]` (a run)
+/// or its `[[strategies]]` entries (a comparison) of kind [`PYTHON_KIND`].
+pub fn python_callables(config: &toml::Value) -> Vec<String> {
+    let single = config.get("strategy").into_iter();
+    let entries = config
+        .get("strategies")
+        .and_then(toml::Value::as_array)
+        .into_iter()
+        .flatten();
+    single
+        .filter(|s| s.get("name").and_then(toml::Value::as_str) == Some(PYTHON_KIND))
+        .chain(entries.filter(|e| e.get("kind").and_then(toml::Value::as_str) == Some(PYTHON_KIND)))
+        .map(|s| {
+            let callable = s.get("callable").and_then(toml::Value::as_str);
+            callable.unwrap_or("?").to_string()
+        })
+        .collect()
+}
+
+/// Refuses to resume from the command line a folder whose `config.toml` records Python
+/// strategies: only the Python process that has the callables can continue it.
+pub fn refuse_python_resume(dir: &Path) -> Result<()> {
+    let path = dir.join(CONFIG_FILE);
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(());
+    };
+    let Ok(config) = toml::from_str::<toml::Value>(&text) else {
+        return Ok(());
+    };
+    let callables = python_callables(&config);
+    if callables.is_empty() {
+        return Ok(());
+    }
+    let call = if config.get("strategies").is_some() {
+        "afford.compare(config, out=..., strategies={...}, resume=True)"
+    } else {
+        "afford.explore(strategy, out=..., resume=True)"
+    };
+    bail!(
+        "{}: records Python strategies ({}); resume it from Python: {call}",
+        path.display(),
+        callables.join(", ")
+    )
 }
 
 /// The dotted path of the first key where two TOML values differ, if any.

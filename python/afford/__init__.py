@@ -6,7 +6,9 @@ afford's native (Rust) code.
   (registered on import; see ``afford.env``);
 * ``afford.features.names()``, ``.bank(rgb)``, ``.describe(rgb, pixels)``;
 * ``afford.SmoothedBeta`` (fit, posterior, add, save/load of the CLI's ``model.json``);
-* ``afford.explore(strategy=..., trials=..., seed=..., out=None, **options)``.
+* ``afford.explore(strategy=..., trials=..., seed=..., out=None, **options)``;
+* ``afford.compare(config=..., out=..., strategies={"mine": callable})`` and
+  ``afford.load_metrics(folder)`` (see ``afford.study``).
 
 Bad input raises ``afford.Error`` (a ``ValueError``) with the CLI's one-line message, or a
 ``TypeError`` for a wrong type.
@@ -19,6 +21,7 @@ from ._native import Error
 from .env import DEPTH_FAR, GraspEnv
 from .explore import ExploreError, Run, explore
 from .learner import Posteriors, SmoothedBeta
+from .study import Study, compare, load_metrics
 
 __all__ = [
     "DEPTH_FAR",
@@ -28,7 +31,10 @@ __all__ = [
     "GraspEnv",
     "Posteriors",
     "SmoothedBeta",
+    "Study",
+    "compare",
     "explore",
+    "load_metrics",
     "features",
 ]
 

@@ -88,7 +88,22 @@ class NativeExplorer:
     def finish(self) -> None: ...
     def model(self) -> NativeSmoothedBeta: ...
 
-def explore_folder(flags: list[str], out: str | PathLike[str], resume: bool = False) -> str: ...
+def explore_folder(
+    flags: list[str],
+    out: str | PathLike[str],
+    resume: bool = False,
+    strategy: Callable[..., int] | None = None,
+    callable_name: str | None = None,
+) -> str: ...
+def compare(
+    out: str | PathLike[str],
+    config_json: str | None = None,
+    config_path: str | PathLike[str] | None = None,
+    strategies: list[tuple[str, str, Callable[..., int]]] = ...,
+    resume: bool = False,
+    jobs: int | None = None,
+    cache: str | PathLike[str] | None = None,
+) -> str: ...
 
 class NativeVecEnv:
     def __init__(

@@ -13,11 +13,16 @@ index``: ``posteriors`` an ``afford.Posteriors`` of (m,) arrays ``alpha, beta, m
 fresh ``numpy.random.Generator`` seeded from that trial's branch of the run's seed tree, so the
 same seed gives the same run. Its trial records carry the strategy name ``python``.
 
-With ``out`` (built-in strategies), the run folder is the one ``afford explore --out`` writes,
-byte for byte apart from ``meta.json``'s times, and ``resume=True`` continues it.
+With ``out``, the run folder is the one ``afford explore --out`` writes, byte for byte apart
+from ``meta.json``'s times, and ``resume=True`` continues it. A Python strategy's
+``config.toml`` records ``[strategy] name = "python"`` with ``callable``, the callable's
+qualified name (``module.function``): such a folder is resumed from Python with a callable of
+the same name (the CLI refuses it), and since each trial's generator comes from the seed tree,
+a resumed run gives the same files as an uninterrupted one.
 
 A strategy that raises, returns a non-integer or an index out of range stops the run with an
-``ExploreError`` naming the trial; its ``trials`` are the records of the trials before it.
+``ExploreError`` naming the trial; its ``trials`` are the records of the trials before it (in
+a run folder, its ``trials.jsonl``, from which ``resume=True`` continues).
 """
 
 from __future__ import annotations
@@ -85,21 +90,43 @@ def explore(
     if callable(strategy):
         # The configured strategy is not used; `random` takes no parameters of its own.
         args = flags("random", trials, seed, options)
-        if out is not None:
-            raise ValueError(
-                "out: a run folder records a built-in strategy; run a Python strategy without out="
-            )
-        return _in_memory(_native.NativeExplorer(args, strategy))
+        if out is None:
+            return _in_memory(_native.NativeExplorer(args, strategy))
+        return _in_folder(args, Path(out), resume, strategy)
     if not isinstance(strategy, str):
         raise TypeError(f"strategy: expected a name or a callable, got {type(strategy).__name__}")
     args = flags(strategy, trials, seed, options)
     if out is None:
         return _in_memory(_native.NativeExplorer(args))
-    folder = Path(out)
-    summary = json.loads(_native.explore_folder(args, os.fspath(folder), bool(resume)))
-    with open(folder / "trials.jsonl", encoding="utf-8") as log:
-        records = [json.loads(line) for line in log if line.strip()]
-    return Run(records, SmoothedBeta.load(folder / "model.json"), folder, summary)
+    return _in_folder(args, Path(out), resume, None)
+
+
+def qualified_name(function: Callable) -> str:
+    """``module.qualname`` of a function, or of a callable object's class."""
+    named = function if hasattr(function, "__qualname__") else type(function)
+    return f"{getattr(named, '__module__', '?')}.{named.__qualname__}"
+
+
+def _read_log(folder: Path) -> list[dict]:
+    try:
+        with open(folder / "trials.jsonl", encoding="utf-8") as log:
+            return [json.loads(line) for line in log if line.endswith("\n")]
+    except FileNotFoundError:
+        return []
+
+
+def _in_folder(args: list[str], folder: Path, resume: bool, strategy: Callable | None) -> Run:
+    name = None if strategy is None else qualified_name(strategy)
+    try:
+        text = _native.explore_folder(args, os.fspath(folder), bool(resume), strategy, name)
+    except _native.Error:
+        raise
+    except Exception as e:
+        records = _read_log(folder)
+        trial = len(records)
+        raise ExploreError(f"trial {trial}: {type(e).__name__}: {e}", trial, records) from e
+    summary = json.loads(text)
+    return Run(_read_log(folder), SmoothedBeta.load(folder / "model.json"), folder, summary)
 
 
 def _in_memory(native: _native.NativeExplorer) -> Run:

@@ -19,7 +19,7 @@ use afford_agent::error::Result as AgentResult;
 use afford_agent::seeds::foreign_strategy_seed;
 use afford_agent::{Acquisition, AgentError, Explorer, GraspWorld};
 use afford_experiments::cmd::explore::config_from_flags;
-use afford_experiments::explore_run::{self, Bars};
+use afford_experiments::explore_run::{self, Bars, ForeignStrategy};
 use afford_learner::Posterior;
 use indicatif::ProgressBar;
 use numpy::IntoPyArray;
@@ -32,10 +32,19 @@ use crate::errors::{ToPy, error};
 use crate::learner::{NativeSmoothedBeta, posterior_arrays};
 
 /// The Python exception of the last failed call, kept for `step` to raise.
-type Failure = Arc<Mutex<Option<PyErr>>>;
+pub type Failure = Arc<Mutex<Option<PyErr>>>;
+
+/// The Python exception kept in `failure`, if a call failed, else an `afford.Error` with
+/// `message` (the failure's one line, `{:#}`).
+pub fn raised(failure: &Failure, message: String) -> PyErr {
+    match failure.lock().ok().and_then(|mut slot| slot.take()) {
+        Some(python_error) => python_error,
+        None => error(message),
+    }
+}
 
 /// A strategy written in Python; see the module documentation.
-struct PythonStrategy {
+pub struct PythonStrategy {
     callable: Py<PyAny>,
     run_seed: u64,
     failure: Failure,
@@ -48,6 +57,16 @@ impl std::fmt::Debug for PythonStrategy {
 }
 
 impl PythonStrategy {
+    /// The strategy calling `callable` in a run seeded with `run_seed`; a failed call's
+    /// exception goes to `failure`.
+    pub fn new(callable: Py<PyAny>, run_seed: u64, failure: Failure) -> Self {
+        Self {
+            callable,
+            run_seed,
+            failure,
+        }
+    }
+
     /// One call of the callable, and its index checked.
     fn call(
         &self,
@@ -122,7 +141,7 @@ impl Acquisition for PythonStrategy {
         _: &mut dyn Rng,
     ) -> AgentResult<usize> {
         Python::attach(|py| self.call(py, posteriors, candidates, trial)).map_err(|e| {
-            let problem = e.to_string();
+            let problem = format!("the Python strategy failed at trial {trial}: {e}");
             if let Ok(mut slot) = self.failure.lock() {
                 *slot = Some(e);
             }
@@ -152,11 +171,7 @@ impl NativeExplorer {
         let failure = Failure::default();
         let explorer = match strategy {
             Some(callable) => {
-                let strategy = PythonStrategy {
-                    callable,
-                    run_seed: config.seed,
-                    failure: failure.clone(),
-                };
+                let strategy = PythonStrategy::new(callable, config.seed, failure.clone());
                 py.detach(|| {
                     let world = GraspWorld::new(config.env().clone(), &config.features)?;
                     Explorer::with_strategy(config, world, Box::new(strategy))
@@ -173,10 +188,7 @@ impl NativeExplorer {
         let explorer = &mut self.explorer;
         match py.detach(|| explorer.step()) {
             Ok(record) => serde_json::to_string(&record).map_err(|e| error(e.to_string())),
-            Err(e) => match self.failure.lock().ok().and_then(|mut slot| slot.take()) {
-                Some(python_error) => Err(python_error),
-                None => Err(error(format!("{e:#}"))),
-            },
+            Err(e) => Err(raised(&self.failure, format!("{e:#}"))),
         }
     }
 
@@ -203,22 +215,38 @@ impl NativeExplorer {
 }
 
 /// Runs (or with `resume` continues) `afford explore` with `flags` into the run folder `out`,
-/// the GIL released; returns the summary `afford explore` prints, as JSON.
+/// the GIL released; returns the summary `afford explore` prints, as JSON. With `strategy`, a
+/// Python callable whose qualified name is `callable_name`, the run chooses with it and
+/// `config.toml` records it as a Python strategy; a failed call raises its exception, the
+/// trials before it on disk.
 #[pyfunction]
-#[pyo3(signature = (flags, out, resume=false))]
+#[pyo3(signature = (flags, out, resume=false, strategy=None, callable_name=None))]
 fn explore_folder(
     py: Python<'_>,
     flags: Vec<String>,
     out: std::path::PathBuf,
     resume: bool,
+    strategy: Option<Py<PyAny>>,
+    callable_name: Option<String>,
 ) -> PyResult<String> {
     let config = config_from_flags(&flags).to_py()?;
+    let failure = Failure::default();
+    let foreign = strategy.map(|callable| ForeignStrategy {
+        strategy: Box::new(PythonStrategy::new(callable, config.seed, failure.clone())),
+        callable: callable_name.unwrap_or_else(|| "?".to_string()),
+    });
     let summary = py
         .detach(|| {
             let bar = ProgressBar::hidden();
-            explore_run::run(&out, &config, resume, Bars::single(&bar), &mut |_| Ok(()))
+            let bars = Bars::single(&bar);
+            match foreign {
+                Some(foreign) => {
+                    explore_run::run_foreign(&out, &config, foreign, resume, bars, &mut |_| Ok(()))
+                }
+                None => explore_run::run(&out, &config, resume, bars, &mut |_| Ok(())),
+            }
         })
-        .to_py()?;
+        .map_err(|e| raised(&failure, format!("{e:#}")))?;
     serde_json::to_string(&summary).map_err(|e| error(e.to_string()))
 }
 

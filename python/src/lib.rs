@@ -5,8 +5,9 @@
 //! The gym contract, the spaces and the keyword arguments live in the pure-Python layer; this
 //! module exposes the calls it needs: [`env`] (the world), [`learner`] (the filter bank and
 //! the smoothed Beta model) and [`explore`] (the explorer, with strategies or models written
-//! in Python). Errors are `afford.Error` ([`errors`]) with the CLI's one-line message.
+//! in Python) and [`compare`] (studies with Python entries). Errors are `afford.Error` ([`errors`]) with the CLI's one-line message.
 
+mod compare;
 mod env;
 mod errors;
 mod explore;
@@ -27,6 +28,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learner::feature_names, m)?)?;
     m.add_function(wrap_pyfunction!(learner::bank, m)?)?;
     m.add_function(wrap_pyfunction!(learner::describe, m)?)?;
+    m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     explore::register(m)?;
     Ok(())
 }

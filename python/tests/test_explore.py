@@ -1,5 +1,7 @@
 """Explorers from Python: the CLI's run folder, Python strategies, their errors."""
 
+import subprocess
+
 import numpy as np
 import pytest
 
@@ -48,11 +50,15 @@ def test_a_python_strategy_is_reproducible_and_draws_per_trial():
         (lambda p, c, t, r: True if t == 2 else 0, "trial 2: TypeError"),
     ],
 )
-def test_a_failing_strategy_stops_the_run_naming_the_trial(strategy, message):
+@pytest.mark.parametrize("in_folder", [False, True])
+def test_a_failing_strategy_stops_the_run_naming_the_trial(strategy, message, in_folder, tmp_path):
+    out = tmp_path / "run" if in_folder else None
     with pytest.raises(afford.ExploreError, match=message) as caught:
-        afford.explore(strategy, **SMALL)
+        afford.explore(strategy, out=out, **SMALL)
     assert caught.value.trial == 2
     assert [t["trial"] for t in caught.value.trials] == [0, 1]
+    if in_folder:
+        assert len((out / "trials.jsonl").read_text().splitlines()) == 2
 
 
 def test_bad_options_raise_the_cli_line(tmp_path):
@@ -64,7 +70,43 @@ def test_bad_options_raise_the_cli_line(tmp_path):
         afford.explore("greedy", trials=1, kappa=2.0)
     with pytest.raises(afford.Error, match="unknown object 'teapot'"):
         afford.explore("greedy", trials=1, objects="teapot")
-    with pytest.raises(ValueError, match="Python strategy"):
-        afford.explore(greedy_with_noise, trials=1, out=tmp_path / "x")
     with pytest.raises(TypeError):
         afford.explore(3, trials=1)
+
+
+
+def test_a_python_strategy_writes_a_run_folder_that_resumes_from_python(afford_bin, tmp_path):
+    stop_at = [2]
+
+    def stopping(posteriors, candidates, trial, rng):
+        if trial == stop_at[0]:
+            raise RuntimeError("stopped")
+        return greedy_with_noise(posteriors, candidates, trial, rng)
+
+    with pytest.raises(afford.ExploreError, match="trial 2: RuntimeError: stopped") as caught:
+        afford.explore(stopping, out=tmp_path / "cut", **SMALL)
+    assert caught.value.trial == 2 and [t["trial"] for t in caught.value.trials] == [0, 1]
+    assert len((tmp_path / "cut" / "trials.jsonl").read_text().splitlines()) == 2
+    stop_at[0] = None
+    resumed = afford.explore(stopping, out=tmp_path / "cut", resume=True, **SMALL)
+    assert resumed.summary["replayed"] == 2 and resumed.summary["trials"] == 4
+    whole = afford.explore(stopping, out=tmp_path / "whole", **SMALL)
+    for name in RESULT_FILES:
+        assert (tmp_path / "cut" / name).read_bytes() == (tmp_path / "whole" / name).read_bytes(), name
+    assert afford.explore(stopping, **SMALL).trials == whole.trials
+    config = (tmp_path / "whole" / "config.toml").read_text()
+    assert 'name = "python"' in config
+    assert 'callable = "test_explore.test_a_python_strategy_writes_a_run_folder_that_resumes' \
+        '_from_python.<locals>.stopping"' in config
+    # Another callable, or a different config, is refused naming the key.
+    with pytest.raises(afford.Error, match="differs at key 'strategy.callable'"):
+        afford.explore(greedy_with_noise, out=tmp_path / "whole", resume=True, **SMALL)
+    before = {p.name: p.read_bytes() for p in (tmp_path / "whole").iterdir()}
+    refused = subprocess.run(
+        [str(afford_bin), "explore", "--strategy", "greedy", "--resume", "--out", str(tmp_path / "whole")],
+        capture_output=True, text=True,
+    )
+    assert refused.returncode == 2 and refused.stdout == ""
+    assert len(refused.stderr.strip().splitlines()) == 1
+    assert "records Python strategies" in refused.stderr and "resume it from Python" in refused.stderr
+    assert {p.name: p.read_bytes() for p in (tmp_path / "whole").iterdir()} == before

@@ -10,7 +10,7 @@ use crate::compare::config::{DEFAULT_TOML, Overrides, resolve};
 use crate::compare::runner::{self, Options};
 use crate::env_config::CatalogueArg;
 use crate::io::print_text;
-use crate::run_folder::timestamp;
+use crate::run_folder::{refuse_python_resume, timestamp};
 
 /// Arguments of `afford compare`.
 #[derive(clap::Args, Debug)]
@@ -55,12 +55,16 @@ pub struct Args {
 
 /// Runs `afford compare`.
 pub fn run(args: Args) -> Result<()> {
+    if let (true, Some(out)) = (args.resume, &args.out) {
+        refuse_python_resume(out)?;
+    }
     let overrides = Overrides {
         seeds: args.seeds,
         base_seed: args.base_seed,
         trials: args.trials,
         strategies: args.strategies.clone(),
         catalogue: args.catalogue.catalogue.clone(),
+        python: Vec::new(),
     };
     let (config, origin) = resolve(args.config.as_deref(), &overrides)?;
     if args.print_config {
@@ -88,6 +92,7 @@ pub fn run(args: Args) -> Result<()> {
         cache: &args.cache,
         resume: args.resume,
         jobs,
+        python: None,
     };
     print_text(&runner::run(&config, &options)?)
 }

@@ -9,6 +9,7 @@ use afford_env::{Catalogue, ObjectSet};
 use crate::env_config::{CatalogueArg, base_dir};
 use crate::explore_run;
 use crate::io::print_json;
+use crate::run_folder::refuse_python_resume;
 use crate::toml_config::load_toml;
 
 /// Arguments of `afford explore`.
@@ -64,6 +65,9 @@ pub struct Args {
 
 /// Runs `afford explore`.
 pub fn run(args: Args) -> Result<()> {
+    if let (true, Some(out)) = (args.resume, &args.out) {
+        refuse_python_resume(out)?;
+    }
     let config = resolve(&args)?;
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("runs").join(format!(

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::battery::{BatteryConfig, BatterySpec, one_or_many};
 use crate::env_config::base_dir;
+use crate::run_folder::PYTHON_KIND;
 use crate::toml_config::{Invalid, Source, at_least, invalid, locate, parse_toml};
 use anyhow::{Result, bail};
 use std::path::{Path, PathBuf};
@@ -89,6 +90,10 @@ pub struct StrategyEntry {
     /// whose world (env, candidates, channels) differs is scored on batteries built in it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub explore: Option<toml::Table>,
+    /// The qualified name of the Python callable of an entry of kind `python` (set by
+    /// `afford.compare(strategies=...)`, which holds the callable itself).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub callable: Option<String>,
 }
 
 impl StrategyEntry {
@@ -100,7 +105,13 @@ impl StrategyEntry {
             kappa: None,
             epsilon: None,
             explore: None,
+            callable: None,
         }
+    }
+
+    /// Whether the entry is a strategy written in Python (kind [`PYTHON_KIND`]).
+    pub fn is_python(&self) -> bool {
+        self.kind() == PYTHON_KIND
     }
 
     /// Makes an overridden `explore.env.catalogue` relative to `base_dir` (the folder of the
@@ -267,8 +278,23 @@ impl CompareConfig {
 
     /// The agent's strategy of `entry`: its kind with its parameters (the agent's defaults
     /// where absent); a parameter that the kind does not take is refused.
+    /// A Python entry needs its `callable`; its explorer is configured with `random` (which
+    /// takes no parameters), whose place the callable takes when the run is made.
     pub fn strategy_spec(&self, entry: &StrategyEntry) -> Result<StrategySpec, String> {
         let kind = entry.kind();
+        if entry.is_python() && entry.callable.is_none() {
+            return Err(format!(
+                "kind {PYTHON_KIND}: the callable is given from Python: \
+                 afford.compare(config, strategies={{\"{}\": callable}})",
+                entry.name
+            ));
+        }
+        if entry.callable.is_some() && !entry.is_python() {
+            return Err(format!(
+                "callable applies to kind {PYTHON_KIND}, not to {kind}"
+            ));
+        }
+        let kind = if entry.is_python() { "random" } else { kind };
         let mut spec = StrategySpec::from_name(kind).map_err(|e| e.to_string())?;
         match &mut spec {
             StrategySpec::Ucb { kappa } => *kappa = entry.kappa.unwrap_or(DEFAULT_KAPPA),
@@ -407,6 +433,10 @@ pub struct Overrides {
     pub strategies: Option<Vec<String>>,
     /// `--catalogue`: the catalogue file, in place of `explore.env.catalogue`.
     pub catalogue: Option<PathBuf>,
+    /// Python strategies (`afford.compare(strategies=...)`): entry names with their callables'
+    /// qualified names, each completing the configuration's entry of kind `python` of that
+    /// name or added after its entries.
+    pub python: Vec<(String, String)>,
 }
 
 /// Where the configuration came from, for error lines.
@@ -522,14 +552,39 @@ fn select_strategies(entries: &[StrategyEntry], names: &[String]) -> Result<Vec<
 /// flags, checked, with where it came from.
 pub fn resolve(path: Option<&Path>, overrides: &Overrides) -> Result<(Comparison, Origin)> {
     let file = path.map(Source::read).transpose()?;
+    resolve_source(file, path.map(base_dir), overrides)
+}
+
+/// [`resolve`] of a configuration text (`file`, the embedded default without one) whose
+/// relative paths are relative to `base` (the Python package's dict configurations are
+/// relative to the working directory).
+pub fn resolve_source(
+    file: Option<Source>,
+    base: Option<&Path>,
+    overrides: &Overrides,
+) -> Result<(Comparison, Origin)> {
     let mut config: CompareConfig = match &file {
         Some(source) => source.parse()?,
         None => parse_toml(DEFAULT_TOML, "embedded default")?,
     };
-    if let Some(path) = path {
-        config.explore.env.resolve_paths(base_dir(path));
+    if let Some(base) = base {
+        config.explore.env.resolve_paths(base);
         for entry in &mut config.strategies {
-            entry.resolve_paths(base_dir(path));
+            entry.resolve_paths(base);
+        }
+    }
+    for (name, callable) in &overrides.python {
+        match config.strategies.iter_mut().find(|e| e.name == *name) {
+            Some(entry) if entry.is_python() => entry.callable = Some(callable.clone()),
+            Some(_) => bail!(
+                "strategies: '{name}' is an entry of the configuration; give the Python \
+                 strategy a name of its own"
+            ),
+            None => config.strategies.push(StrategyEntry {
+                kind: Some(PYTHON_KIND.to_string()),
+                callable: Some(callable.clone()),
+                ..StrategyEntry::named(name)
+            }),
         }
     }
     config

@@ -6,13 +6,13 @@
 //! reads finished runs back, resumes unfinished ones from their trial logs (the explorer replays
 //! the log and the evaluation sees the same models again), and starts the missing ones.
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use afford_agent::GraspWorld;
+use afford_agent::{Acquisition, GraspWorld};
 
 use super::aggregate::{MetricRow, read_run_metrics, sort_rows, write_metrics, write_run_metrics};
 use super::battery::evaluate::BatterySummary;
@@ -20,7 +20,7 @@ use super::battery::{self, Battery, BatterySpec};
 use super::config::Comparison;
 use super::report::{BATTERY_FILE, METRICS_FILE, write_report};
 use super::units::{RunUnit, run_units};
-use crate::explore_run::{self, Checkpoint};
+use crate::explore_run::{self, Checkpoint, ForeignStrategy};
 use crate::io::write_json_atomic;
 use crate::metrics::{ACTIVE_FEATURES, SUCCESS_RATE, success_rate};
 use crate::run_folder::RunFolder;
@@ -45,10 +45,27 @@ pub struct Options<'a> {
     pub resume: bool,
     /// Worker threads.
     pub jobs: usize,
+    /// The strategies of the entries of kind `python`, from the Python process that runs the
+    /// comparison (`None` from the command line, which refuses such entries).
+    pub python: Option<PythonStrategies<'a>>,
 }
+
+/// Makes the strategy of one run of a Python entry: from the entry's name and the run seed.
+pub type PythonStrategies<'a> = &'a (dyn Fn(&str, u64) -> Result<Box<dyn Acquisition>> + Sync + 'a);
 
 /// Runs (or resumes) the comparison `config` and returns the one-screen summary.
 pub fn run(config: &Comparison, options: &Options) -> Result<String> {
+    if let (Some(entry), None) = (
+        config.strategies.iter().find(|e| e.is_python()),
+        options.python,
+    ) {
+        bail!(
+            "strategies: '{}' is a Python strategy ({}); run the comparison from Python: \
+             afford.compare(config, strategies={{...}})",
+            entry.name,
+            entry.callable.as_deref().unwrap_or("?")
+        );
+    }
     let folder = RunFolder::open(options.out, COMMAND, &**config, options.resume)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.jobs)
@@ -68,7 +85,7 @@ pub fn run(config: &Comparison, options: &Options) -> Result<String> {
             .collect::<Result<Vec<_>>>()?;
         let summaries = world_summaries(config, &worlds);
         write_json_atomic(&folder.path(BATTERY_FILE), &summaries)?;
-        let rows = run_all(config, &worlds, folder.dir())?;
+        let rows = run_all(config, &worlds, folder.dir(), options.python)?;
         Ok((summaries, rows))
     })?;
     write_metrics(&folder.path(METRICS_FILE), &rows)?;
@@ -161,7 +178,12 @@ struct Scored<'a> {
 
 /// Runs (or reads back) every explorer, each scored on the batteries of its world, and
 /// returns all metric rows, sorted.
-fn run_all(config: &Comparison, worlds: &[Vec<Battery>], root: &Path) -> Result<Vec<MetricRow>> {
+fn run_all(
+    config: &Comparison,
+    worlds: &[Vec<Battery>],
+    root: &Path,
+    python: Option<PythonStrategies>,
+) -> Result<Vec<MetricRow>> {
     let runs = run_units(config);
     let total = runs.len() as u64 * config.trials;
     let progress = bar(total, "runs");
@@ -192,7 +214,7 @@ fn run_all(config: &Comparison, worlds: &[Vec<Battery>], root: &Path) -> Result<
         .map(|unit| {
             let dir = run_dir(root, &unit.id);
             let batteries = &scored[world_of(unit.entry)];
-            let rows = run_one(config, unit, &dir, batteries, &progress)
+            let rows = run_one(config, unit, &dir, batteries, &progress, python)
                 .with_context(|| format!("run {}", unit.id))?;
             let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
             progress.set_message(message(done));
@@ -214,6 +236,7 @@ fn run_one(
     dir: &Path,
     batteries: &[Scored],
     progress: &ProgressBar,
+    python: Option<PythonStrategies>,
 ) -> Result<Vec<MetricRow>> {
     let (entry, seed) = (&config.strategies[unit.entry], unit.seed);
     let name = entry.name.clone();
@@ -270,16 +293,20 @@ fn run_one(
         );
         Ok(())
     };
-    explore_run::run(
-        dir,
-        &explorer_config,
-        true,
-        explore_run::Bars {
-            trials: &ProgressBar::hidden(),
-            screen: progress,
-        },
-        &mut observe,
-    )?;
+    let bars = explore_run::Bars {
+        trials: &ProgressBar::hidden(),
+        screen: progress,
+    };
+    match (&entry.callable, python) {
+        (Some(callable), Some(strategies)) if entry.is_python() => {
+            let foreign = ForeignStrategy {
+                strategy: strategies(&name, seed)?,
+                callable: callable.clone(),
+            };
+            explore_run::run_foreign(dir, &explorer_config, foreign, true, bars, &mut observe)?
+        }
+        _ => explore_run::run(dir, &explorer_config, true, bars, &mut observe)?,
+    };
     sort_rows(&mut rows, std::slice::from_ref(&name));
     sort_rows(&mut object_rows, &[name]);
     // The per-object rows first: a run is finished when its checkpoints.csv exists.

@@ -1,0 +1,90 @@
+//! Studies from Python: `afford compare` run by the CLI's own code
+//! (`afford_experiments::compare`), with entries whose strategies are Python callables beside
+//! the built-in ones.
+//!
+//! The configuration is a path (as `--config`), a JSON text (a Python dict, its relative paths
+//! relative to the working directory) or none (the embedded default); each Python strategy is
+//! an entry of kind `python` that `config.toml` records with the callable's qualified name.
+//! The comparison runs with the GIL released; each decision of a Python entry takes it back
+//! for the call, from whichever worker thread runs that entry's run. A failed call stops the
+//! comparison with that call's Python exception (finished runs are kept, and a resume from
+//! Python continues the others).
+
+use std::path::{Path, PathBuf};
+
+use afford_agent::Acquisition;
+use afford_experiments::compare::config::{Overrides, resolve, resolve_source};
+use afford_experiments::compare::runner::{self, Options};
+use afford_experiments::toml_config::Source;
+use pyo3::prelude::*;
+
+use crate::errors::{ToPy, error};
+use crate::explore::{Failure, PythonStrategy, raised};
+
+/// Runs (or with `resume` continues) a comparison into `out` and returns the summary
+/// `afford compare` prints. `strategies` are `(entry name, qualified name, callable)`.
+#[pyfunction]
+#[pyo3(signature = (out, config_json=None, config_path=None, strategies=Vec::new(), resume=false, jobs=None, cache=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn compare(
+    py: Python<'_>,
+    out: PathBuf,
+    config_json: Option<&str>,
+    config_path: Option<PathBuf>,
+    strategies: Vec<(String, String, Py<PyAny>)>,
+    resume: bool,
+    jobs: Option<usize>,
+    cache: Option<PathBuf>,
+) -> PyResult<String> {
+    let overrides = Overrides {
+        python: strategies
+            .iter()
+            .map(|(name, callable, _)| (name.clone(), callable.clone()))
+            .collect(),
+        ..Overrides::default()
+    };
+    let (config, _) = match (config_json, &config_path) {
+        (Some(json), _) => {
+            let value: serde_json::Value =
+                serde_json::from_str(json).map_err(|e| error(format!("config: {e}")))?;
+            let table = toml::Value::try_from(value).map_err(|e| error(format!("config: {e}")))?;
+            let text = toml::to_string(&table).map_err(|e| error(format!("config: {e}")))?;
+            resolve_source(
+                Some(Source::embedded("config", &text)),
+                Some(Path::new("")),
+                &overrides,
+            )
+        }
+        (None, Some(path)) => resolve(Some(path), &overrides),
+        (None, None) => resolve(None, &overrides),
+    }
+    .to_py()?;
+    let jobs = match jobs {
+        Some(0) => return Err(error("jobs 0: must be at least 1")),
+        Some(j) => j,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let cache = cache.unwrap_or_else(|| PathBuf::from("runs").join(".cache"));
+    let failure = Failure::default();
+    let make = |name: &str, seed: u64| -> anyhow::Result<Box<dyn Acquisition>> {
+        let callable = strategies
+            .iter()
+            .find(|(entry, _, _)| entry == name)
+            .map(|(_, _, callable)| Python::attach(|py| callable.clone_ref(py)))
+            .ok_or_else(|| anyhow::anyhow!("no Python strategy for entry '{name}'"))?;
+        Ok(Box::new(PythonStrategy::new(
+            callable,
+            seed,
+            failure.clone(),
+        )))
+    };
+    let options = Options {
+        out: &out,
+        cache: &cache,
+        resume,
+        jobs,
+        python: Some(&make),
+    };
+    py.detach(|| runner::run(&config, &options))
+        .map_err(|e| raised(&failure, format!("{e:#}")))
+}
