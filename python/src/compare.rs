@@ -7,8 +7,9 @@
 //! an entry of kind `python` that `config.toml` records with the callable's qualified name.
 //! The comparison runs with the GIL released; each decision of a Python entry takes it back
 //! for the call, from whichever worker thread runs that entry's run. A failed call stops the
-//! comparison with that call's Python exception (finished runs are kept, and a resume from
-//! Python continues the others).
+//! comparison with an `afford.Error` naming the run and the trial, caused by (`__cause__`) the
+//! call's own exception; finished runs and logged trials are kept, and a resume from Python
+//! continues them.
 
 use std::path::{Path, PathBuf};
 
@@ -19,7 +20,7 @@ use afford_experiments::toml_config::Source;
 use pyo3::prelude::*;
 
 use crate::errors::{ToPy, error};
-use crate::explore::{Failure, PythonStrategy, raised};
+use crate::explore::{Failure, PythonStrategy};
 
 /// Runs (or with `resume` continues) a comparison into `out` and returns the summary
 /// `afford compare` prints. `strategies` are `(entry name, qualified name, callable)`.
@@ -85,6 +86,11 @@ pub fn compare(
         jobs,
         python: Some(&make),
     };
-    py.detach(|| runner::run(&config, &options))
-        .map_err(|e| raised(&failure, format!("{e:#}")))
+    py.detach(|| runner::run(&config, &options)).map_err(|e| {
+        let stopped = error(format!("{e:#}"));
+        if let Some(cause) = failure.lock().ok().and_then(|mut slot| slot.take()) {
+            stopped.set_cause(py, Some(cause));
+        }
+        stopped
+    })
 }
