@@ -48,11 +48,23 @@ class NativeEnv:
         ],
         npt.NDArray[np.uint8] | None,
     ]: ...
+    def camera_json(self) -> str: ...
     def render(self) -> npt.NDArray[np.uint8]: ...
 
 def feature_names(channels: str = "saturation") -> list[str]: ...
-def bank(rgb: npt.NDArray[np.uint8]) -> npt.NDArray[np.float32]: ...
-def describe(rgb: npt.NDArray[np.uint8], pixels: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]: ...
+def bank(
+    rgb: npt.NDArray[np.uint8],
+    channels: str = "saturation",
+    depth: npt.NDArray[np.float32] | None = None,
+    camera_json: str | None = None,
+) -> npt.NDArray[np.float32]: ...
+def describe(
+    rgb: npt.NDArray[np.uint8],
+    pixels: npt.NDArray[np.int64],
+    channels: str = "saturation",
+    depth: npt.NDArray[np.float32] | None = None,
+    camera_json: str | None = None,
+) -> npt.NDArray[np.float64]: ...
 
 _Posterior = tuple[
     npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]
@@ -62,8 +74,9 @@ class NativeSmoothedBeta:
     weights: npt.NDArray[np.float64]
     active_features: list[int]
     prior: tuple[float, float]
+    channels: list[str] | None
     n: int
-    def __init__(self, alpha: float = 1.0, beta: float = 1.0) -> None: ...
+    def __init__(self, alpha: float = 1.0, beta: float = 1.0, channels: str | None = None) -> None: ...
     def fit(
         self,
         x: npt.NDArray[np.float64],

@@ -167,6 +167,12 @@ class GraspEnv(gym.Env):
             info["frames"] = frames
         return {"rgb": rgb, "depth": depth, "mask": mask}, reward, True, False, info
 
+    @property
+    def camera(self) -> dict:
+        """The current scene's camera (intrinsics and pose, what ``afford render --camera``
+        writes), for ``afford.features``' depth channel."""
+        return json.loads(self._native.camera_json())
+
     def render(self):
         """The camera image of the current scene with ``render_mode="rgb_array"``, else None."""
         if self.render_mode == "rgb_array":

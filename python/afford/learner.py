@@ -46,11 +46,18 @@ def _vector(name: str, x, n: int) -> np.ndarray:
 
 class SmoothedBeta:
     """The smoothed Beta model with prior ``Beta(prior[0], prior[1])``; empty until ``fit``,
-    ``add`` or ``load``."""
+    ``add`` or ``load``.
 
-    def __init__(self, prior: tuple[float, float] = (1.0, 1.0)):
+    Descriptors are any numbers, unless ``channels`` (``"saturation,depth"`` or a list, as
+    ``afford.features`` takes them) says they are the perception's: then each row must have
+    the channels' 151 features each, and ``save`` records the channels in ``model.json`` as
+    ``afford explore`` does (so ``afford map`` and ``afford eval`` read them)."""
+
+    def __init__(self, prior: tuple[float, float] = (1.0, 1.0), channels=None):
         alpha, beta = prior
-        self._native = _native.NativeSmoothedBeta(float(alpha), float(beta))
+        if channels is not None and not isinstance(channels, str):
+            channels = ",".join(str(c) for c in channels)
+        self._native = _native.NativeSmoothedBeta(float(alpha), float(beta), channels)
 
     @classmethod
     def _wrap(cls, native: _native.NativeSmoothedBeta) -> "SmoothedBeta":
@@ -84,6 +91,11 @@ class SmoothedBeta:
     def prior(self) -> tuple[float, float]:
         """The prior ``(alpha, beta)``."""
         return self._native.prior
+
+    @property
+    def channels(self) -> list[str] | None:
+        """The descriptor channels in descriptor order, or ``None`` for any descriptors."""
+        return self._native.channels
 
     @property
     def n(self) -> int:

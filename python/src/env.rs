@@ -280,6 +280,12 @@ impl NativeEnv {
         Ok((step.reward, returned(py, obs, &step.info)?, frames))
     }
 
+    /// The current scene's camera as JSON (what `afford render --camera` writes).
+    fn camera_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.current().observation().camera)
+            .map_err(|e| crate::errors::error(e.to_string()))
+    }
+
     /// The current scene's camera image, (H, W, 3) uint8.
     fn render<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u8>>> {
         Ok(observation_arrays(py, self.current().observation())?.0)

@@ -209,8 +209,9 @@ impl NativeExplorer {
     }
 
     /// A copy of the current model.
-    fn model(&self) -> NativeSmoothedBeta {
-        NativeSmoothedBeta::wrap(self.explorer.model().clone())
+    fn model(&self) -> PyResult<NativeSmoothedBeta> {
+        let channels = self.explorer.config().features.recorded();
+        NativeSmoothedBeta::wrap(self.explorer.model().clone().with_channels(channels))
     }
 }
 

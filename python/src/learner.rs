@@ -7,7 +7,9 @@
 
 use std::path::PathBuf;
 
+use afford_agent::perception::{Channel, DepthImage, View};
 use afford_agent::{FeatureParams, Perception};
+use afford_env::Camera;
 use afford_learner::{Dataset, FitParams, Posterior, Prior, SmoothedBeta as Model};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
@@ -15,6 +17,7 @@ use numpy::{PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::env::DEPTH_FAR;
 use crate::errors::{ToPy, error};
 
 /// The feature names of the channels in `channels` (comma-separated, as `--channels`).
@@ -37,34 +40,118 @@ fn rgb_bytes(rgb: &PyReadonlyArray3<u8>) -> PyResult<(Vec<u8>, u32, u32)> {
     Ok((bytes, shape[1] as u32, shape[0] as u32))
 }
 
-/// The (151, H, W) float32 response maps of the saturation of an (H, W, 3) uint8 image.
+/// An image to describe: its RGB bytes and size, the channels, and for the depth channel the
+/// depth image (along the optical axis; the env's [`DEPTH_FAR`] and beyond read as a miss, as
+/// `+inf` in `afford render --depth`'s file) with its camera.
+struct Image {
+    bytes: Vec<u8>,
+    width: u32,
+    height: u32,
+    features: FeatureParams,
+    depth: Option<(Vec<f32>, Camera)>,
+}
+
+impl Image {
+    /// Checks the arrays against each other: the depth's shape and the camera's size must be
+    /// the image's, and the depth channel needs both (which are ignored without it).
+    fn new(
+        rgb: &PyReadonlyArray3<u8>,
+        channels: &str,
+        depth: Option<PyReadonlyArray2<f32>>,
+        camera_json: Option<&str>,
+    ) -> PyResult<Self> {
+        let (bytes, width, height) = rgb_bytes(rgb)?;
+        let features = FeatureParams::from_list(channels).to_py()?;
+        let depth = if features.channels.contains(&Channel::Depth) {
+            let (Some(depth), Some(camera)) = (depth, camera_json) else {
+                return Err(error(
+                    "channels: the depth channel needs depth= (an (H, W) float32 array) and \
+                     camera= (the camera, as afford render --camera writes it)",
+                ));
+            };
+            let shape = depth.shape();
+            if shape != [height as usize, width as usize] {
+                return Err(error(format!(
+                    "depth: the depth image has shape {shape:?}, the image is {height}×{width} (H×W)"
+                )));
+            }
+            let values: Vec<f32> = depth
+                .as_array()
+                .iter()
+                .map(|&d| if d >= DEPTH_FAR { f32::INFINITY } else { d })
+                .collect();
+            if values.iter().any(|d| d.is_nan()) {
+                return Err(error("depth: every value must be a number, found NaN"));
+            }
+            let camera: Camera = serde_json::from_str(camera)
+                .map_err(|e| error(format!("camera: not a camera: {e}")))?;
+            if (camera.width, camera.height) != (width, height) {
+                return Err(error(format!(
+                    "camera: the camera is {}×{}, the image {width}×{height}",
+                    camera.width, camera.height
+                )));
+            }
+            Some((values, camera))
+        } else {
+            None
+        };
+        Ok(Self {
+            bytes,
+            width,
+            height,
+            features,
+            depth,
+        })
+    }
+
+    /// The perception of the image's size and channels, and the image seen through it.
+    fn look(&self) -> anyhow::Result<(Perception, View)> {
+        let perception = Perception::new(self.width, self.height, &self.features)?;
+        let depth = self
+            .depth
+            .as_ref()
+            .map(|(depth, camera)| DepthImage { depth, camera });
+        let view = perception.look_at(&self.bytes, depth)?;
+        Ok((perception, view))
+    }
+}
+
+/// The (151·channels, H, W) float32 response maps of an (H, W, 3) uint8 image.
 #[pyfunction]
+#[pyo3(signature = (rgb, channels="saturation", depth=None, camera_json=None))]
 pub fn bank<'py>(
     py: Python<'py>,
     rgb: PyReadonlyArray3<'py, u8>,
+    channels: &str,
+    depth: Option<PyReadonlyArray2<'py, f32>>,
+    camera_json: Option<&str>,
 ) -> PyResult<Bound<'py, PyArray3<f32>>> {
-    let (bytes, w, h) = rgb_bytes(&rgb)?;
-    let maps = py
+    let image = Image::new(&rgb, channels, depth, camera_json)?;
+    let (d, maps) = py
         .detach(|| -> anyhow::Result<(usize, Vec<f32>)> {
-            let perception = Perception::new(w, h, &FeatureParams::default())?;
-            let view = perception.look_at(&bytes, None)?;
+            let (perception, view) = image.look()?;
             Ok((perception.num_features(), perception.response_maps(&view)?))
         })
         .to_py()?;
-    let (d, maps) = maps;
-    let array = Array3::from_shape_vec((d, h as usize, w as usize), maps)
-        .map_err(|e| error(e.to_string()))?;
+    let (h, w) = (image.height as usize, image.width as usize);
+    let array = Array3::from_shape_vec((d, h, w), maps).map_err(|e| error(e.to_string()))?;
     Ok(array.into_pyarray(py))
 }
 
-/// The (m, 151) float64 descriptors of an (H, W, 3) uint8 image at (m, 2) pixels `(u, v)`.
+/// The (m, 151·channels) float64 descriptors of an (H, W, 3) uint8 image at (m, 2) pixels
+/// `(u, v)`.
 #[pyfunction]
+#[pyo3(signature = (rgb, pixels, channels="saturation", depth=None, camera_json=None))]
 pub fn describe<'py>(
     py: Python<'py>,
     rgb: PyReadonlyArray3<'py, u8>,
     pixels: PyReadonlyArray2<'py, i64>,
+    channels: &str,
+    depth: Option<PyReadonlyArray2<'py, f32>>,
+    camera_json: Option<&str>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let (bytes, w, h) = rgb_bytes(&rgb)?;
+    let image = Image::new(&rgb, channels, depth, camera_json)?;
+    let (w, h) = (image.width, image.height);
     let shape = pixels.shape();
     if shape[1] != 2 {
         return Err(error(format!(
@@ -84,8 +171,7 @@ pub fn describe<'py>(
     }
     let values = py
         .detach(|| -> anyhow::Result<(usize, Vec<f64>)> {
-            let perception = Perception::new(w, h, &FeatureParams::default())?;
-            let view = perception.look_at(&bytes, None)?;
+            let (perception, view) = image.look()?;
             let all: Vec<usize> = (0..perception.num_features()).collect();
             Ok((all.len(), perception.describe(&view, &list, &all)?))
         })
@@ -127,10 +213,13 @@ pub fn posterior_arrays<'py>(py: Python<'py>, posteriors: &[Posterior]) -> Poste
 }
 
 /// The smoothed Beta model (native half of `afford.SmoothedBeta`): no model until the first
-/// `fit`, `add` or `load`.
+/// `fit`, `add` or `load`. Descriptors are any numbers, unless the model is given the
+/// perception's channels: then they fix the descriptor length, and `model.json` records them
+/// as the explorer records them (nothing for saturation alone).
 #[pyclass(module = "afford._native", name = "NativeSmoothedBeta")]
 pub struct NativeSmoothedBeta {
     prior: Prior,
+    features: Option<FeatureParams>,
     model: Option<Model>,
 }
 
@@ -142,23 +231,69 @@ impl NativeSmoothedBeta {
     }
 
     /// A model wrapped for Python.
-    pub fn wrap(model: Model) -> Self {
-        Self {
+    pub fn wrap(model: Model) -> PyResult<Self> {
+        Ok(Self {
             prior: model.prior(),
+            features: match model.channels() {
+                [] => None,
+                names => Some(FeatureParams::from_recorded(names).to_py()?),
+            },
             model: Some(model),
+        })
+    }
+
+    /// Refuses descriptors of `d` features that the channels do not give.
+    fn check_length(&self, name: &str, d: usize) -> PyResult<()> {
+        let Some(features) = &self.features else {
+            return Ok(());
+        };
+        let expected = features.num_features();
+        if d == expected {
+            return Ok(());
         }
+        Err(error(format!(
+            "{name}: {d} features per row, the channels {} give {expected}",
+            self.channels().unwrap_or_default().join(",")
+        )))
+    }
+
+    /// The channels' names, if the model has channels.
+    fn channels(&self) -> Option<Vec<String>> {
+        let features = self.features.as_ref()?;
+        Some(
+            features
+                .channels
+                .iter()
+                .map(|c| c.name().to_string())
+                .collect(),
+        )
+    }
+
+    /// What `model.json` records: the explorer's form of the channels.
+    fn recorded(&self) -> Vec<String> {
+        self.features
+            .as_ref()
+            .map_or_else(Vec::new, FeatureParams::recorded)
     }
 }
 
 #[pymethods]
 impl NativeSmoothedBeta {
     #[new]
-    #[pyo3(signature = (alpha=1.0, beta=1.0))]
-    fn new(alpha: f64, beta: f64) -> PyResult<Self> {
+    #[pyo3(signature = (alpha=1.0, beta=1.0, channels=None))]
+    fn new(alpha: f64, beta: f64, channels: Option<&str>) -> PyResult<Self> {
         Ok(Self {
             prior: Prior::new(alpha, beta).to_py()?,
+            features: channels.map(FeatureParams::from_list).transpose().to_py()?,
             model: None,
         })
+    }
+
+    /// The descriptor channels in descriptor order, or `None` for descriptors of any kind.
+    #[getter]
+    #[pyo3(name = "channels")]
+    fn channel_names(&self) -> Option<Vec<String>> {
+        self.channels()
     }
 
     /// Fits the kernel weights by minimising the leave-one-out loss (`afford learner fit`).
@@ -176,6 +311,7 @@ impl NativeSmoothedBeta {
         max_iter: Option<usize>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (values, d) = rows("X", &x)?;
+        self.check_length("X", d)?;
         let s = successes.as_array().to_vec();
         let u = failures.as_array().to_vec();
         let data = Dataset::from_parts(d, values, s, u).to_py()?;
@@ -192,7 +328,7 @@ impl NativeSmoothedBeta {
         summary.set_item("iterations", fit.iterations)?;
         summary.set_item("best_start", fit.best)?;
         summary.set_item("standardize", standardize)?;
-        self.model = Some(fit.model);
+        self.model = Some(fit.model.with_channels(self.recorded()));
         Ok(summary)
     }
 
@@ -243,8 +379,9 @@ impl NativeSmoothedBeta {
     fn add(&mut self, x: PyReadonlyArray1<'_, f64>, s: f64, u: f64) -> PyResult<()> {
         let x = x.as_array().to_vec();
         if self.model.is_none() {
+            self.check_length("x", x.len())?;
             let empty = Model::new(Dataset::new(x.len()), vec![0.0; x.len()], self.prior, None);
-            self.model = Some(empty.to_py()?);
+            self.model = Some(empty.to_py()?.with_channels(self.recorded()));
         }
         let model = self.model.as_mut().expect("set above");
         model.add(&x, s, u).to_py()
@@ -259,6 +396,6 @@ impl NativeSmoothedBeta {
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
         let model: Model = afford_experiments::io::read_json(&path, "model").to_py()?;
-        Ok(Self::wrap(model))
+        Self::wrap(model)
     }
 }

@@ -3,6 +3,7 @@
 import csv
 import json
 
+import gymnasium
 import numpy as np
 import pytest
 
@@ -50,6 +51,46 @@ def test_descriptors_and_maps_are_the_cli_numbers(cli, scene, tmp_path):
     maps = afford.features.bank(rgb)
     assert maps.dtype == np.float32 and maps.shape == (151, 120, 160)
     assert np.array_equal(maps, np.load(tmp_path / "maps.npy"))
+
+
+def test_the_depth_channel_gives_the_cli_numbers(cli, tmp_path):
+    cli("render", "--object", "mug", "--seed", 5, "--out", tmp_path / "rgb.png",
+        "--depth", tmp_path / "depth.npy", "--camera", tmp_path / "camera.json")
+    env = gymnasium.make("afford/Grasp-v0")
+    obs, info = env.reset(seed=5, options={"object": "mug"})
+    pixels = np.argwhere(info["action_mask"])[::60][:, ::-1]
+    with open(tmp_path / "p.csv", "w") as f:
+        f.write("u,v\n" + "".join(f"{u},{v}\n" for u, v in pixels))
+    depth_flags = ["--channels", "saturation,depth", "--depth", tmp_path / "depth.npy",
+                   "--camera", tmp_path / "camera.json"]
+    cli("features", "--image", tmp_path / "rgb.png", "--pixels", tmp_path / "p.csv",
+        *depth_flags, "--out", tmp_path / "d.csv")
+    cli("features", "--image", tmp_path / "rgb.png", *depth_flags, "--out", tmp_path / "maps.npy")
+    header, rows = read_csv(tmp_path / "d.csv")
+    expected = np.array([[float(x) for x in row[2:]] for row in rows])
+    assert header[2:] == afford.features.names(["saturation", "depth"])
+    from_files = dict(channels="saturation,depth", depth=np.load(tmp_path / "depth.npy"),
+                      camera=tmp_path / "camera.json")
+    from_env = dict(channels=["saturation", "depth"], depth=obs["depth"], camera=env.unwrapped.camera)
+    assert env.unwrapped.camera == json.loads((tmp_path / "camera.json").read_text())
+    for given in (from_files, from_env):
+        got = afford.features.describe(obs["rgb"], pixels, **given)
+        assert got.shape == (len(pixels), 302) and np.array_equal(got, expected)
+        maps = afford.features.bank(obs["rgb"], **given)
+        assert maps.shape == (302, 120, 160) and np.array_equal(maps, np.load(tmp_path / "maps.npy"))
+    env.close()
+    rgb, depth = obs["rgb"], obs["depth"]
+    with pytest.raises(afford.Error, match="the depth channel needs depth="):
+        afford.features.bank(rgb, channels="depth")
+    with pytest.raises(afford.Error, match="depth image has shape"):
+        afford.features.bank(rgb, channels="depth", depth=depth[:10], camera=from_env["camera"])
+    with pytest.raises(afford.Error, match="NaN"):
+        afford.features.bank(rgb, channels="depth", depth=np.full_like(depth, np.nan),
+                             camera=from_env["camera"])
+    with pytest.raises(afford.Error, match="camera: not a camera"):
+        afford.features.bank(rgb, channels="depth", depth=depth, camera={"fov": 1})
+    with pytest.raises(afford.Error, match="unknown channel|channel"):
+        afford.features.bank(rgb, channels="colour")
 
 
 def test_features_refuse_bad_arrays(scene):
@@ -141,3 +182,23 @@ def test_the_model_refuses_bad_data(tmp_path):
     (tmp_path / "bad.json").write_text("{\"format\": 1}")
     with pytest.raises(afford.Error, match="bad.json"):
         afford.SmoothedBeta.load(tmp_path / "bad.json")
+
+
+def test_a_model_of_channels_checks_its_descriptors_and_records_them(tmp_path):
+    config = tmp_path / "run.toml"
+    config.write_text('[strategy]\nname = "greedy"\n[features]\nchannels = ["saturation", "depth"]\n')
+    run = afford.explore(config=config, trials=3, seed=1, objects="mug", stride=8,
+                         out=tmp_path / "run")
+    loaded = afford.SmoothedBeta.load(tmp_path / "run" / "model.json")
+    assert loaded.channels == ["saturation", "depth"] and run.model.channels == loaded.channels
+    loaded.save(tmp_path / "again.json")
+    assert (tmp_path / "again.json").read_bytes() == (tmp_path / "run" / "model.json").read_bytes()
+    model = afford.SmoothedBeta(channels=["saturation", "depth"])
+    with pytest.raises(afford.Error, match="151 features per row, the channels saturation,depth give 302"):
+        model.add(np.zeros(151), 1.0, 0.0)
+    model.add(np.zeros(302), 1.0, 0.0)
+    model.save(tmp_path / "two.json")
+    assert json.loads((tmp_path / "two.json").read_text())["channels"] == ["saturation", "depth"]
+    assert afford.SmoothedBeta().channels is None
+    with pytest.raises(afford.Error, match="channel"):
+        afford.SmoothedBeta(channels="colour")
