@@ -23,6 +23,7 @@ use rand::Rng;
 use crate::acquisition::Acquisition;
 use crate::config::{ExplorerConfig, ValidExplorerConfig};
 use crate::error::{AgentError, Result};
+use crate::foreign_model::{ForeignLearner, ForeignModel};
 use crate::grasp_world::GraspWorld;
 use crate::model::{ExplorerModel, FitSummary};
 use crate::noise_aware::{moment_matched, offsets};
@@ -163,6 +164,8 @@ pub struct Explorer<W: World = GraspWorld> {
     world: W,
     strategy: Box<dyn Acquisition>,
     model: ExplorerModel,
+    /// A model written outside the agent that takes the smoothed Beta's place, if any.
+    foreign: Option<ForeignLearner>,
     trials: Vec<TrialRecord>,
 }
 
@@ -210,8 +213,30 @@ impl<W: World> Explorer<W> {
             world,
             strategy,
             model,
+            foreign: None,
             trials: Vec::new(),
         })
+    }
+
+    /// [`Explorer::with_strategy`] learning with `model` in place of the smoothed Beta (see
+    /// [`crate::foreign_model`]); [`Explorer::model`] and [`Explorer::fits`] then stay those
+    /// of an unfitted smoothed Beta. Refused with `noise_aware`, which needs the smoothed Beta.
+    pub fn with_model(
+        config: ValidExplorerConfig,
+        world: W,
+        strategy: Box<dyn Acquisition>,
+        model: Box<dyn ForeignModel>,
+    ) -> Result<Self> {
+        if config.noise_aware {
+            return Err(AgentError::BadParameter {
+                name: "noise_aware",
+                problem: "noise-aware scoring needs the smoothed Beta model, not a foreign one"
+                    .to_string(),
+            });
+        }
+        let mut explorer = Self::with_strategy(config, world, strategy)?;
+        explorer.foreign = Some(ForeignLearner::new(model));
+        Ok(explorer)
     }
 
     /// An explorer of `world` continued after the logged `records` (see [`Explorer::replay`]).
@@ -235,17 +260,31 @@ impl<W: World> Explorer<W> {
         let object = self.world.reset(scene_seed)?;
         let candidates = self.world.candidates(&self.config.candidates)?;
         let mut rng = seeds::rng(seed, trial, Stream::Choice);
-        let decision = decide(
-            &self.world,
-            self.model.model(),
-            self.strategy.as_ref(),
-            self.config
-                .noise_aware
-                .then_some(self.config.candidates.stride),
-            &candidates,
-            trial,
-            &mut rng,
-        )?;
+        let decision = match &self.foreign {
+            Some(foreign) => {
+                let plain = foreign.posteriors_at(&self.world, &candidates)?;
+                let index = self
+                    .strategy
+                    .choose_at(&plain, &candidates, trial, &mut rng)?;
+                Decision {
+                    index,
+                    pixel: candidates[index],
+                    posterior: plain[index],
+                    noisy: None,
+                }
+            }
+            None => decide(
+                &self.world,
+                self.model.model(),
+                self.strategy.as_ref(),
+                self.config
+                    .noise_aware
+                    .then_some(self.config.candidates.stride),
+                &candidates,
+                trial,
+                &mut rng,
+            )?,
+        };
         let outcome = self.world.grasp(decision.pixel)?;
         let descriptor = match outcome.actual_pixel {
             Some(p) => {
@@ -272,7 +311,10 @@ impl<W: World> Explorer<W> {
             var: posterior.variance(),
             noisy_mean: decision.noisy.map(|p| p.mean()),
             noisy_var: decision.noisy.map(|p| p.variance()),
-            active_features: self.model.model().active_features().len(),
+            active_features: match &self.foreign {
+                Some(_) => self.world.num_features(),
+                None => self.model.model().active_features().len(),
+            },
             descriptor,
         };
         self.absorb(&record)?;
@@ -310,6 +352,11 @@ impl<W: World> Explorer<W> {
 
     /// Feeds a valid trial to the model (refitting when due); an invalid one is left out.
     fn absorb(&mut self, record: &TrialRecord) -> Result<()> {
+        if let (true, Some(x), Some(foreign)) =
+            (record.is_data(), &record.descriptor, &mut self.foreign)
+        {
+            return foreign.add(x, record.success, &self.config.refit);
+        }
         if let (true, Some(x)) = (record.is_data(), &record.descriptor) {
             let fit_seed = seeds::derive(self.config.seed, self.model.model().n() + 1, Stream::Fit);
             self.model.add(x, record.success, fit_seed)?;
@@ -320,6 +367,10 @@ impl<W: World> Explorer<W> {
     /// Ends the run: refits on all the data when the schedule's `final_fit` asks for it and
     /// the last fit saw fewer points (and there are at least two). Returns that fit, if any.
     pub fn finish(&mut self) -> Result<Option<&FitSummary>> {
+        if let Some(foreign) = &mut self.foreign {
+            foreign.finish(&self.config.refit)?;
+            return Ok(None);
+        }
         let n = self.model.model().n();
         if self.config.refit.final_fit && self.model.is_stale() && n >= 2 {
             let fit_seed = seeds::derive(self.config.seed, n, Stream::Fit);

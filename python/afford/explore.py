@@ -20,6 +20,17 @@ qualified name (``module.function``): such a folder is resumed from Python with 
 the same name (the CLI refuses it), and since each trial's generator comes from the seed tree,
 a resumed run gives the same files as an uninterrupted one.
 
+``model``: a model of your own in place of the smoothed Beta, any object with
+``posterior(X) -> (alpha, beta)`` (X the (m, d) float64 raw descriptors of the candidates,
+every feature of the perception; alpha and beta (m,) arrays of positive shapes),
+``add(x, s, u)`` (one trial's (d,) descriptor at the pixel the hand reached, with 1.0/0.0
+success and failure) and optionally ``refit()``, called at the run's refit schedule (the
+number of points added, as the smoothed Beta's bandwidth fits) and, with ``final_fit``, at the
+end. A built-in or a Python strategy chooses on its posteriors; the trial records carry them.
+The run is in memory (``out=`` records the smoothed Beta's files) and not ``noise_aware``;
+``Run.model`` is your object. A model that raises or returns bad shapes stops the run as a
+failing strategy does.
+
 A strategy that raises, returns a non-integer or an index out of range stops the run with an
 ``ExploreError`` naming the trial; its ``trials`` are the records of the trials before it (in
 a run folder, its ``trials.jsonl``, from which ``resume=True`` continues).
@@ -49,10 +60,11 @@ class ExploreError(_native.Error):
 @dataclass
 class Run:
     """The result of ``explore``: the trial records (the lines of ``trials.jsonl``), the final
-    model, and for a run folder its path and ``afford explore``'s summary."""
+    model (a ``SmoothedBeta``, or the ``model=`` object), and for a run folder its path and
+    ``afford explore``'s summary."""
 
     trials: list[dict]
-    model: SmoothedBeta
+    model: Any
     dir: Path | None = None
     summary: dict = field(default_factory=dict)
 
@@ -84,9 +96,12 @@ def explore(
     seed: int | None = 0,
     out: str | os.PathLike | None = None,
     resume: bool = False,
+    model: Any = None,
     **options: Any,
 ) -> Run:
     """Runs one explorer; see the module documentation."""
+    if model is not None:
+        return _with_model(strategy, trials, seed, out, model, options)
     if callable(strategy):
         # The configured strategy is not used; `random` takes no parameters of its own.
         args = flags("random", trials, seed, options)
@@ -127,6 +142,22 @@ def _in_folder(args: list[str], folder: Path, resume: bool, strategy: Callable |
         raise ExploreError(f"trial {trial}: {type(e).__name__}: {e}", trial, records) from e
     summary = json.loads(text)
     return Run(_read_log(folder), SmoothedBeta.load(folder / "model.json"), folder, summary)
+
+
+def _with_model(strategy, trials, seed, out, model, options) -> Run:
+    for method in ("posterior", "add"):
+        if not callable(getattr(model, method, None)):
+            raise TypeError(f"model: expected an object with posterior(X) and add(x, s, u); it has no {method}")
+    if out is not None:
+        raise ValueError("out: a run folder records the smoothed Beta model; run a Python model without out=")
+    if callable(strategy):
+        native = _native.NativeExplorer(flags("random", trials, seed, options), strategy, model)
+    elif isinstance(strategy, str):
+        native = _native.NativeExplorer(flags(strategy, trials, seed, options), None, model)
+    else:
+        raise TypeError(f"strategy: expected a name or a callable, got {type(strategy).__name__}")
+    run = _in_memory(native)
+    return Run(run.trials, model)
 
 
 def _in_memory(native: _native.NativeExplorer) -> Run:

@@ -30,6 +30,7 @@ use rand::Rng;
 
 use crate::errors::{ToPy, error};
 use crate::learner::{NativeSmoothedBeta, posterior_arrays};
+use crate::model::PythonModel;
 
 /// The Python exception of the last failed call, kept for `step` to raise.
 pub type Failure = Arc<Mutex<Option<PyErr>>>;
@@ -163,23 +164,32 @@ pub struct NativeExplorer {
 #[pymethods]
 impl NativeExplorer {
     /// An explorer configured by `afford explore`'s `flags`, choosing with `strategy` when it
-    /// is a Python callable (else with the configured strategy).
+    /// is a Python callable (else with the configured strategy), and learning with `model`
+    /// when it is a Python model (else with the smoothed Beta).
     #[new]
-    #[pyo3(signature = (flags, strategy=None))]
-    fn new(py: Python<'_>, flags: Vec<String>, strategy: Option<Py<PyAny>>) -> PyResult<Self> {
+    #[pyo3(signature = (flags, strategy=None, model=None))]
+    fn new(
+        py: Python<'_>,
+        flags: Vec<String>,
+        strategy: Option<Py<PyAny>>,
+        model: Option<Py<PyAny>>,
+    ) -> PyResult<Self> {
         let config = config_from_flags(&flags).to_py()?;
         let failure = Failure::default();
-        let explorer = match strategy {
-            Some(callable) => {
-                let strategy = PythonStrategy::new(callable, config.seed, failure.clone());
-                py.detach(|| {
-                    let world = GraspWorld::new(config.env().clone(), &config.features)?;
-                    Explorer::with_strategy(config, world, Box::new(strategy))
-                })
-            }
-            None => py.detach(|| Explorer::new(config)),
-        }
-        .to_py()?;
+        let strategy: Box<dyn Acquisition> = match strategy {
+            Some(callable) => Box::new(PythonStrategy::new(callable, config.seed, failure.clone())),
+            None => config.strategy.build().to_py()?,
+        };
+        let model = model.map(|object| PythonModel::new(object, failure.clone()));
+        let explorer = py
+            .detach(|| {
+                let world = GraspWorld::new(config.env().clone(), &config.features)?;
+                match model {
+                    Some(model) => Explorer::with_model(config, world, strategy, Box::new(model)),
+                    None => Explorer::with_strategy(config, world, strategy),
+                }
+            })
+            .map_err(|e| raised(&failure, format!("{e:#}")))?;
         Ok(Self { explorer, failure })
     }
 

@@ -12,6 +12,7 @@ mod env;
 mod errors;
 mod explore;
 mod learner;
+mod model;
 mod vector;
 
 use pyo3::prelude::*;
