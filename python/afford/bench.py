@@ -4,16 +4,24 @@
   pixels of ``afford bench``'s ``env.trials_per_s`` (the default world's stream after seed 0,
   each grasped at its mask's centre), to set beside it (target: at least 95% of it);
 * ``vector.speedup_2``: trials per second of the native vector env with 2 worlds over 1 world
-  (target on 2 cores: at least 1.7);
-* ``strategy.python_overhead_ms``: the extra time per decision of a Python strategy over the
-  built-in ``random`` in the same explorer (target: at most 0.1 ms).
+  (target on 2 cores: at least 1.7), with ``vector.native_share_N``, the share of the step
+  time spent in the native call (the worlds' grasps, resets and arrays, in parallel with the
+  GIL released; the rest is Python: stacking the batch and the info dicts);
+* ``strategy.python_overhead_ms``: the extra time per decision of a Python strategy (a
+  trivial callback, ``rng.integers``) over the built-in ``greedy``, timed on the decisions
+  alone (``_native.decision_seconds``: 1000 candidates, 2000 decisions interleaved in blocks
+  of ten), the median of 7 such paired runs (target: at most 0.1 ms), with
+  ``strategy.python_decision_ms`` and ``strategy.greedy_decision_ms``.
 
-Each figure is the median of 5 timed batches. A benchmark, not a test: run it on an idle machine.
+The other figures are the median of 5 timed batches. Each figure comes with the machine's
+1-minute load average before and after it (``load.<figure>``): on a shared machine, a load
+above the number of cores makes the figures unreliable. A benchmark, not a test.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import statistics
 import time
 
@@ -56,11 +64,22 @@ def env_trials_per_s() -> float:
     return BATCH / median_seconds(batch)
 
 
-def vector_trials_per_s(num_envs: int) -> float:
+def vector_trials_per_s(num_envs: int) -> tuple[float, float]:
+    """Trials per second, and the share of the step time spent in the native call."""
     vec = gym.make_vec("afford/Grasp-v0", num_envs=num_envs,
                        vectorization_mode="vector_entry_point")
     obs, _ = vec.reset(seed=0)
     steps = BATCH // num_envs
+    native_step = vec.unwrapped._native.step
+    native_s = [0.0]
+
+    def timed_step(pixels):
+        start = time.perf_counter()
+        out = native_step(pixels)
+        native_s[0] += time.perf_counter() - start
+        return out
+
+    vec.unwrapped._native = _Timed(vec.unwrapped._native, timed_step)
 
     def batch():
         nonlocal obs
@@ -68,25 +87,54 @@ def vector_trials_per_s(num_envs: int) -> float:
             actions = np.stack([mask_centre(m) for m in obs["mask"]])
             obs, *_ = vec.step(actions)
 
-    return steps * num_envs / median_seconds(batch)
+    total = median_seconds(batch)
+    return steps * num_envs / total, native_s[0] / REPS / total
 
 
-def strategy_overhead_ms() -> float:
-    trials = 100
-    options = dict(trials=trials, seed=0, stride=4)
-    built_in = median_seconds(lambda: afford.explore("random", **options))
-    python = median_seconds(
-        lambda: afford.explore(lambda p, c, t, rng: int(rng.integers(len(c))), **options))
-    return (python - built_in) / trials * 1e3
+class _Timed:
+    """The native vector env with its ``step`` timed."""
+
+    def __init__(self, native, step):
+        self._native, self.step = native, step
+
+    def __getattr__(self, name):
+        return getattr(self._native, name)
+
+
+def strategy_overhead_ms() -> tuple[float, float, float]:
+    """The median extra milliseconds per decision of a trivial Python callback over
+    ``greedy``, and the two per-decision times of the median run."""
+    runs = sorted(
+        (afford._native.decision_seconds(lambda p, c, t, rng: int(rng.integers(len(c))),
+                                         candidates=1000, decisions=2000)
+         for _ in range(7)),
+        key=lambda pair: pair[0] - pair[1],
+    )
+    python, greedy = runs[len(runs) // 2]
+    return (python - greedy) * 1e3, python * 1e3, greedy * 1e3
 
 
 def main() -> None:
-    figures = {"env.trials_per_s": env_trials_per_s()}
-    one, two = vector_trials_per_s(1), vector_trials_per_s(2)
+    figures: dict[str, float | list[float]] = {}
+
+    def measured(name, work):
+        before = os.getloadavg()[0]
+        value = work()
+        figures[f"load.{name}"] = [round(before, 2), round(os.getloadavg()[0], 2)]
+        return value
+
+    figures["env.trials_per_s"] = measured("env", env_trials_per_s)
+    one, share_1 = measured("vector_1", lambda: vector_trials_per_s(1))
+    two, share_2 = measured("vector_2", lambda: vector_trials_per_s(2))
     figures["vector.trials_per_s_1"] = one
     figures["vector.trials_per_s_2"] = two
     figures["vector.speedup_2"] = two / one
-    figures["strategy.python_overhead_ms"] = strategy_overhead_ms()
+    figures["vector.native_share_1"] = share_1
+    figures["vector.native_share_2"] = share_2
+    overhead, python, greedy = measured("strategy", strategy_overhead_ms)
+    figures["strategy.python_overhead_ms"] = overhead
+    figures["strategy.python_decision_ms"] = python
+    figures["strategy.greedy_decision_ms"] = greedy
     print(json.dumps(figures, indent=2))
 
 

@@ -99,38 +99,61 @@ pub type Images<'py> = (
     Bound<'py, PyArray2<u8>>,
 );
 
-/// The observation's arrays: RGB (H, W, 3) uint8, depth (H, W) float32 with misses at
-/// [`DEPTH_FAR`], mask (H, W) uint8.
-pub fn observation_arrays<'py>(py: Python<'py>, obs: &Observation) -> PyResult<Images<'py>> {
-    let (h, w) = (obs.height as usize, obs.width as usize);
-    let shape_error = |e: numpy::ndarray::ShapeError| crate::errors::error(e.to_string());
-    let rgb = Array3::from_shape_vec((h, w, 3), obs.rgb.clone()).map_err(shape_error)?;
-    let depth: Vec<f32> = obs.depth.iter().map(|d| d.min(DEPTH_FAR)).collect();
-    let depth = Array2::from_shape_vec((h, w), depth).map_err(shape_error)?;
-    let mask = Array2::from_shape_vec((h, w), obs.mask.clone()).map_err(shape_error)?;
-    Ok((
-        rgb.into_pyarray(py),
-        depth.into_pyarray(py),
-        mask.into_pyarray(py),
-    ))
+/// An observation's arrays made ready without the GIL (so the vector env makes them in
+/// parallel): RGB (H, W, 3), depth (H, W) with misses at [`DEPTH_FAR`], mask (H, W), and the
+/// agent's candidate pixels (the default candidate rule: saturation above 0.25 on a stride-2
+/// grid) as an (H, W) bool mask. Each vector moves into its NumPy array without a copy.
+pub struct Prepared {
+    rgb: Array3<u8>,
+    depth: Array2<f32>,
+    mask: Array2<u8>,
+    action_mask: Array2<bool>,
 }
 
-/// The agent's candidate pixels of the observation (the default candidate rule: saturation
-/// above 0.25 on a stride-2 grid) as an (H, W) bool array.
-pub fn action_mask<'py>(
-    py: Python<'py>,
-    obs: &Observation,
-) -> PyResult<Bound<'py, PyArray2<bool>>> {
-    let (w, h) = (obs.width, obs.height);
-    let sat = saturation(&obs.rgb, w as usize, h as usize).to_py()?;
-    let pixels = CandidateParams::default()
-        .select(&sat, None, w, h)
-        .to_py()?;
-    let mut mask = Array2::from_elem((h as usize, w as usize), false);
-    for [u, v] in pixels {
-        mask[(v as usize, u as usize)] = true;
+impl Prepared {
+    /// The arrays of `obs`.
+    pub fn new(obs: &Observation) -> anyhow::Result<Self> {
+        let (w, h) = (obs.width, obs.height);
+        let shape = (h as usize, w as usize);
+        let depth: Vec<f32> = obs.depth.iter().map(|d| d.min(DEPTH_FAR)).collect();
+        let sat = saturation(&obs.rgb, w as usize, h as usize)?;
+        let mut action_mask = Array2::from_elem(shape, false);
+        for [u, v] in CandidateParams::default().select(&sat, None, w, h)? {
+            action_mask[(v as usize, u as usize)] = true;
+        }
+        Ok(Self {
+            rgb: Array3::from_shape_vec((shape.0, shape.1, 3), obs.rgb.clone())?,
+            depth: Array2::from_shape_vec(shape, depth)?,
+            mask: Array2::from_shape_vec(shape, obs.mask.clone())?,
+            action_mask,
+        })
     }
-    Ok(mask.into_pyarray(py))
+
+    /// The observation's three arrays for Python.
+    fn images(self, py: Python<'_>) -> Images<'_> {
+        (
+            self.rgb.into_pyarray(py),
+            self.depth.into_pyarray(py),
+            self.mask.into_pyarray(py),
+        )
+    }
+
+    /// What a reset or a step returns to Python, with `info`.
+    pub fn returned<'py>(self, py: Python<'py>, info: &Info) -> PyResult<Returned<'py>> {
+        let Self {
+            rgb,
+            depth,
+            mask,
+            action_mask,
+        } = self;
+        Ok((
+            rgb.into_pyarray(py),
+            depth.into_pyarray(py),
+            mask.into_pyarray(py),
+            action_mask.into_pyarray(py),
+            info_dict(py, info)?,
+        ))
+    }
 }
 
 /// An `Info` as a Python dict: `success`, `reason`, `object`, `rest`, `scene_seed`, `pixel`,
@@ -163,15 +186,9 @@ pub type Returned<'py> = (
     Bound<'py, PyDict>,
 );
 
+/// What a reset or a step of `obs` returns to Python, with `info`.
 pub fn returned<'py>(py: Python<'py>, obs: &Observation, info: &Info) -> PyResult<Returned<'py>> {
-    let (rgb, depth, mask) = observation_arrays(py, obs)?;
-    Ok((
-        rgb,
-        depth,
-        mask,
-        action_mask(py, obs)?,
-        info_dict(py, info)?,
-    ))
+    Prepared::new(obs).to_py()?.returned(py, info)
 }
 
 /// A step's reward, scene and info, and with `record_frames` the (T, H, W, 3) frames.
@@ -288,6 +305,7 @@ impl NativeEnv {
 
     /// The current scene's camera image, (H, W, 3) uint8.
     fn render<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        Ok(observation_arrays(py, self.current().observation())?.0)
+        let prepared = Prepared::new(self.current().observation()).to_py()?;
+        Ok(prepared.images(py).0)
     }
 }

@@ -7,6 +7,7 @@
 //! the smoothed Beta model) and [`explore`] (the explorer, with strategies or models written
 //! in Python) and [`compare`] (studies with Python entries). Errors are `afford.Error` ([`errors`]) with the CLI's one-line message.
 
+mod bench;
 mod compare;
 mod env;
 mod errors;
@@ -30,6 +31,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learner::bank, m)?)?;
     m.add_function(wrap_pyfunction!(learner::describe, m)?)?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::decision_seconds, m)?)?;
     explore::register(m)?;
     Ok(())
 }

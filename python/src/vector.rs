@@ -3,14 +3,17 @@
 //!
 //! Every step is a grasp, so every step ends an episode: with Gymnasium's `SAME_STEP`
 //! autoreset, each world grasps, then draws its next scene from its own stream, all in one
-//! parallel call with the GIL released; `step` returns the grasped scene (the final
-//! observation) and the next one. World i reset with seed `s + i` and stepped so is the single
+//! parallel call with the GIL released, which also makes every returned array (copies,
+//! depth bound, candidate mask) in parallel, so that only the wrapping into NumPy and the info
+//! dicts hold the GIL; `step` returns the grasped scene (the final observation) and the next
+//! one. World i reset with seed `s + i` and stepped so is the single
 //! environment reset with that seed and then with `reset()` after every grasp.
 
-use afford_env::{Action, Observation, VecEnv};
+use afford_env::{Action, GraspEnv, Info, Observation, VecEnv};
 use pyo3::prelude::*;
+use rayon::prelude::*;
 
-use crate::env::{Returned, env_config, returned};
+use crate::env::{Prepared, Returned, env_config};
 use crate::errors::{ToPy, error};
 
 /// One world's step: the reward, the grasped scene with the step's info, the next scene with
@@ -49,17 +52,16 @@ impl NativeVecEnv {
         seeds: Vec<Option<u64>>,
     ) -> PyResult<Vec<Returned<'py>>> {
         let envs = &mut self.envs;
-        let infos = py
-            .detach(|| {
-                envs.reset(&seeds)
-                    .map(|all| all.into_iter().map(|(_, info)| info).collect::<Vec<_>>())
+        let scenes = py
+            .detach(|| -> anyhow::Result<Vec<(Prepared, Info)>> {
+                let infos: Vec<Info> = envs.reset(&seeds)?.into_iter().map(|(_, i)| i).collect();
+                let prepared = prepared(envs.envs().iter().map(GraspEnv::observation))?;
+                Ok(prepared.into_iter().zip(infos).collect())
             })
             .to_py()?;
-        self.envs
-            .envs()
-            .iter()
-            .zip(&infos)
-            .map(|(env, info)| returned(py, env.observation(), info))
+        scenes
+            .into_iter()
+            .map(|(scene, info)| scene.returned(py, &info))
             .collect()
     }
 
@@ -80,33 +82,41 @@ impl NativeVecEnv {
             .map(|&(u, v)| Action { pixel: [u, v] })
             .collect();
         let envs = &mut self.envs;
-        let (steps, grasped, infos) = py
-            .detach(|| -> Result<_, afford_env::EnvError> {
+        let (steps, grasped, next) = py
+            .detach(|| -> anyhow::Result<_> {
                 let steps = envs.step(&actions)?;
-                let grasped: Vec<Observation> = envs
-                    .envs()
-                    .iter()
-                    .map(|e| e.observation().clone())
-                    .collect();
-                let infos: Vec<_> = envs
+                let grasped = prepared(envs.envs().iter().map(GraspEnv::observation))?;
+                let infos: Vec<Info> = envs
                     .reset(&vec![None; n])?
                     .into_iter()
-                    .map(|(_, info)| info)
+                    .map(|(_, i)| i)
                     .collect();
-                Ok((steps, grasped, infos))
+                let next = prepared(envs.envs().iter().map(GraspEnv::observation))?;
+                Ok((
+                    steps,
+                    grasped,
+                    next.into_iter().zip(infos).collect::<Vec<_>>(),
+                ))
             })
             .to_py()?;
-        self.envs
-            .envs()
-            .iter()
-            .zip(steps.iter().zip(&grasped).zip(&infos))
-            .map(|(env, ((step, last), info))| {
+        steps
+            .into_iter()
+            .zip(grasped.into_iter().zip(next))
+            .map(|(step, (last, (scene, info)))| {
                 Ok((
                     step.reward,
-                    returned(py, last, &step.info)?,
-                    returned(py, env.observation(), info)?,
+                    last.returned(py, &step.info)?,
+                    scene.returned(py, &info)?,
                 ))
             })
             .collect()
     }
+}
+
+/// The arrays of every observation, made in parallel (the GIL released by the caller).
+fn prepared<'a>(
+    observations: impl Iterator<Item = &'a Observation>,
+) -> anyhow::Result<Vec<Prepared>> {
+    let observations: Vec<&Observation> = observations.collect();
+    observations.into_par_iter().map(Prepared::new).collect()
 }
