@@ -44,6 +44,16 @@ impl Source {
         }
     }
 
+    /// A configuration given as a JSON object (a Python dict), named `name`, as TOML text:
+    /// `null`, which TOML cannot hold, is refused.
+    pub fn from_json(name: &str, json: &str) -> Result<Self> {
+        let value: serde_json::Value =
+            serde_json::from_str(json).map_err(|e| anyhow!("{name}: not a JSON object: {e}"))?;
+        let table = toml::Value::try_from(value).map_err(|e| anyhow!("{name}: {e}"))?;
+        let text = toml::to_string(&table).map_err(|e| anyhow!("{name}: {e}"))?;
+        Ok(Self::embedded(name, &text))
+    }
+
     /// The text parsed into `T`.
     pub fn parse<T: DeserializeOwned>(&self) -> Result<T> {
         parse_toml(&self.text, &self.name)

@@ -45,17 +45,11 @@ pub fn compare(
         ..Overrides::default()
     };
     let (config, _) = match (config_json, &config_path) {
-        (Some(json), _) => {
-            let value: serde_json::Value =
-                serde_json::from_str(json).map_err(|e| error(format!("config: {e}")))?;
-            let table = toml::Value::try_from(value).map_err(|e| error(format!("config: {e}")))?;
-            let text = toml::to_string(&table).map_err(|e| error(format!("config: {e}")))?;
-            resolve_source(
-                Some(Source::embedded("config", &text)),
-                Some(Path::new("")),
-                &overrides,
-            )
-        }
+        (Some(json), _) => resolve_source(
+            Some(Source::from_json("config", json).to_py()?),
+            Some(Path::new("")),
+            &overrides,
+        ),
         (None, Some(path)) => resolve(Some(path), &overrides),
         (None, None) => resolve(None, &overrides),
     }
