@@ -14,6 +14,12 @@
 # virtual environment and a smoke subset of the pytest suite runs against it (the full suite
 # runs in .ci/run on the native build). Not part of .ci/run: it would add a second cold build
 # of the whole workspace, well over CI's few-minute budget.
+#
+# The suite compares the package with the `afford` binary byte for byte, so the smoke test
+# compares it with an `afford` built with the same flags: the physics' floats are not the same
+# across CPU targets (SIMD fallbacks such as a multiply-add that is fused only where the target
+# has FMA), so a portable build and a native one give different bytes for the same seed. Each
+# build is deterministic on its own (same seed, same bytes, any thread count).
 # Needs: cargo, python3 with venv, and the registry (maturin, gymnasium, numpy, pytest).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,15 +33,16 @@ rm -rf "$out"
 "$work/build/bin/maturin" build --release --locked --manifest-path python/Cargo.toml --out "$out"
 wheel="$(ls "$out"/afford-*.whl)"
 echo "portable wheel: $wheel" >&2
-# The smoke test: a fresh venv, the wheel alone (no source tree on the path), a subset of
-# the suite that covers the env, the learner's bits and an explorer. The subset compares
-# against the `afford` binary (AFFORD_BIN, default the native target/release/afford).
+cargo build --release --locked -p afford-experiments
+cli="$CARGO_TARGET_DIR/release/afford"
+# The smoke test: a fresh venv with the wheel (the tests import the installed package: the
+# source package lives in python/afford, which is not on the tests' path), and a subset of the
+# suite that covers the env, the features and the learner's bits, and explorers.
 python3 -m venv "$work/smoke"
 "$work/smoke/bin/pip" install --quiet --disable-pip-version-check \
   "$wheel" gymnasium==1.4.0 numpy==2.4.6 pytest==9.2.0
-cp -r python/tests "$work/tests"
-(cd "$work" && AFFORD_BIN="${AFFORD_BIN:-$OLDPWD/target/release/afford}" \
-  "$work/smoke/bin/pytest" -q -p no:cacheprovider tests/test_env.py tests/test_learner.py \
-  tests/test_explore.py -k "not vector")
+"$work/smoke/bin/python" -c 'import afford, sys; assert "site-packages" in afford.__file__, afford.__file__'
+AFFORD_BIN="$cli" "$work/smoke/bin/pytest" -q -p no:cacheprovider \
+  python/tests/test_env.py python/tests/test_learner.py python/tests/test_explore.py
 rm -rf "$work"
 echo "portable wheel passed its smoke test: $wheel" >&2

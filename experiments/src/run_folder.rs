@@ -273,6 +273,28 @@ mod tests {
     }
 
     #[test]
+    fn a_folder_recording_python_strategies_is_refused_to_the_command_line() {
+        let dir = tempfile::tempdir().unwrap();
+        refuse_python_resume(dir.path()).unwrap();
+        let run = "trials = 3\n[strategy]\nname = \"python\"\ncallable = \"m.f\"\n";
+        std::fs::write(dir.path().join(CONFIG_FILE), run).unwrap();
+        let err = refuse_python_resume(dir.path()).unwrap_err().to_string();
+        assert!(err.contains("records Python strategies (m.f)"), "{err}");
+        assert!(err.contains("afford.explore("), "{err}");
+        let comparison = "[[strategies]]\nname = \"random\"\n\n[[strategies]]\nname = \"mine\"\n\
+                          kind = \"python\"\ncallable = \"m.g\"\n";
+        std::fs::write(dir.path().join(CONFIG_FILE), comparison).unwrap();
+        let err = refuse_python_resume(dir.path()).unwrap_err().to_string();
+        assert!(
+            err.contains("(m.g)") && err.contains("afford.compare("),
+            "{err}"
+        );
+        let built_in = "[[strategies]]\nname = \"random\"\n[strategy]\nname = \"greedy\"\n";
+        std::fs::write(dir.path().join(CONFIG_FILE), built_in).unwrap();
+        refuse_python_resume(dir.path()).unwrap();
+    }
+
+    #[test]
     fn timestamp_has_its_shape() {
         let t = timestamp();
         assert_eq!(t.len(), 15);
