@@ -27,6 +27,7 @@ out="$(realpath -m "${1:-target/wheels-portable}")"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target/portable}"
 export RUSTFLAGS="-C target-cpu=x86-64"
 work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
 python3 -m venv "$work/build"
 "$work/build/bin/pip" install --quiet --disable-pip-version-check maturin==1.16.0
 rm -rf "$out"
@@ -44,5 +45,4 @@ python3 -m venv "$work/smoke"
 "$work/smoke/bin/python" -c 'import afford, sys; assert "site-packages" in afford.__file__, afford.__file__'
 AFFORD_BIN="$cli" "$work/smoke/bin/pytest" -q -p no:cacheprovider \
   python/tests/test_env.py python/tests/test_learner.py python/tests/test_explore.py
-rm -rf "$work"
 echo "portable wheel passed its smoke test: $wheel" >&2
