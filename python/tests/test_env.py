@@ -128,3 +128,15 @@ def test_a_user_catalogue_gives_the_bytes_of_afford_render_catalogue(cli, tmp_pa
     assert set(np.unique(obs["mask"])) <= {0, 17}  # the 17th object of the catalogue in use
     with pytest.raises(afford.Error, match="nowhere.toml"):
         make(catalogue=tmp_path / "nowhere.toml")
+
+
+def test_a_randomised_world_reports_what_each_scene_drew():
+    config = dict(SMALL, randomize={"scale": [0.9, 1.1], "table_colour": [[100, 100, 100], [200, 200, 200]]})
+    env = make(config=config, objects=["mug"])
+    _, info = env.reset(seed=3)
+    drawn = info["randomization"]
+    assert 0.9 <= drawn["scale"] <= 1.1
+    assert len(drawn["table_colour"]) == 3 and all(100 <= c <= 200 for c in drawn["table_colour"])
+    _, again = make(config=config, objects=["mug"]).reset(seed=3)
+    assert again["randomization"] == drawn
+    assert "randomization" not in make(config=SMALL).reset(seed=3)[1]
