@@ -4,7 +4,7 @@
 use afford_env::EnvConfig;
 use afford_learner::features::NUM_FEATURES;
 use afford_learner::{Dataset, Prior, SmoothedBeta, Standardizer};
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 
 use crate::acquisition::{Acquisition, StrategySpec};
@@ -54,7 +54,7 @@ impl DecisionFixture {
             .map(|i| pool[i * pool.len() / candidates.max(1) % pool.len()])
             .collect();
         let (w, h) = world.size();
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let pixels: Vec<[u32; 2]> = (0..points)
             .map(|_| [rng.random_range(0..w), rng.random_range(0..h)])
             .collect();
@@ -83,7 +83,7 @@ impl DecisionFixture {
 
     /// One decision at trial `trial`, seeded by it.
     pub fn decide(&self, trial: usize) -> Result<Decision> {
-        let mut rng = StdRng::seed_from_u64(trial as u64);
+        let mut rng = ChaCha12Rng::seed_from_u64(trial as u64);
         decide(
             &self.world,
             &self.model,

@@ -8,7 +8,7 @@
 //! same seed sees the same sequence of scenes.
 
 use afford_seeds::Seed;
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 
 /// The independent uses of randomness in a trial.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,7 +66,7 @@ pub fn foreign_strategy_seed(seed: u64, trial: usize) -> u64 {
 }
 
 /// A generator for `stream` at trial `trial`.
-pub fn rng(seed: u64, trial: usize, stream: Stream) -> StdRng {
+pub fn rng(seed: u64, trial: usize, stream: Stream) -> ChaCha12Rng {
     node(seed, trial, stream).rng()
 }
 

@@ -5,7 +5,7 @@ use afford_agent::acquisition::{
 };
 use afford_learner::Posterior;
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 
 fn beta(alpha: f64, beta: f64) -> Posterior {
     Posterior::new(alpha, beta)
@@ -27,7 +27,7 @@ fn counts(
     draws: usize,
     seed: u64,
 ) -> Vec<usize> {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let mut counts = vec![0; posteriors.len()];
     for t in 0..draws {
         counts[strategy.choose(posteriors, t, &mut rng).unwrap()] += 1;
@@ -37,13 +37,13 @@ fn counts(
 
 #[test]
 fn greedy_takes_the_largest_mean() {
-    let mut rng = StdRng::seed_from_u64(0);
+    let mut rng = ChaCha12Rng::seed_from_u64(0);
     assert_eq!(Greedy.choose(&mixed(), 0, &mut rng).unwrap(), 2);
 }
 
 #[test]
 fn max_variance_takes_the_largest_variance() {
-    let mut rng = StdRng::seed_from_u64(0);
+    let mut rng = ChaCha12Rng::seed_from_u64(0);
     assert_eq!(MaxVariance.choose(&mixed(), 0, &mut rng).unwrap(), 0);
 }
 
@@ -51,9 +51,9 @@ fn max_variance_takes_the_largest_variance() {
 fn thompson_takes_the_largest_of_its_samples() {
     let posteriors = mixed();
     for seed in 0..20 {
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let chosen = Thompson.choose(&posteriors, 0, &mut rng).unwrap();
-        let mut again = StdRng::seed_from_u64(seed);
+        let mut again = ChaCha12Rng::seed_from_u64(seed);
         let samples: Vec<f64> = posteriors.iter().map(|p| p.sample(&mut again)).collect();
         let best = (0..samples.len())
             .max_by(|&a, &b| samples[a].total_cmp(&samples[b]))
@@ -106,7 +106,7 @@ fn ties_are_broken_uniformly_not_by_position() {
 fn ucb_trades_mean_against_spread_through_kappa() {
     // A: mean 0.6, tight; B: mean 0.5, wide.
     let posteriors = [beta(60.0, 40.0), beta(1.0, 1.0)];
-    let mut rng = StdRng::seed_from_u64(0);
+    let mut rng = ChaCha12Rng::seed_from_u64(0);
     assert_eq!(
         Ucb { kappa: 0.0 }.choose(&posteriors, 0, &mut rng).unwrap(),
         0
@@ -120,7 +120,7 @@ fn ucb_trades_mean_against_spread_through_kappa() {
 #[test]
 fn bayes_ucb_starts_at_the_median_and_grows_optimistic() {
     let posteriors = [beta(60.0, 40.0), beta(1.0, 1.0)];
-    let mut rng = StdRng::seed_from_u64(0);
+    let mut rng = ChaCha12Rng::seed_from_u64(0);
     assert_eq!(BayesUcb::level(0), 0.5);
     assert_eq!(BayesUcb.choose(&posteriors, 0, &mut rng).unwrap(), 0);
     assert_eq!(BayesUcb.choose(&posteriors, 1000, &mut rng).unwrap(), 1);
@@ -144,7 +144,7 @@ fn epsilon_greedy_explores_a_share_epsilon() {
 
 #[test]
 fn every_strategy_refuses_no_candidates() {
-    let mut rng = StdRng::seed_from_u64(0);
+    let mut rng = ChaCha12Rng::seed_from_u64(0);
     let all: [&dyn Acquisition; 7] = [
         &Random,
         &Greedy,

@@ -9,7 +9,7 @@ use afford_agent::{
 };
 use afford_learner::{Dataset, Prior, SmoothedBeta};
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 
 fn config(strategy: StrategySpec, trials: usize, seed: u64) -> ValidExplorerConfig {
     let mut config = ExplorerConfig::new(strategy);
@@ -163,7 +163,7 @@ fn choices_without_noise(strategy: StrategySpec) -> (Vec<[u32; 2]>, Vec<[u32; 2]
         let candidates = e.world().candidates(&e.config().candidates).unwrap();
         let grid = Some(e.config().candidates.stride);
         for (noise_aware, out) in [(None, &mut plain), (grid, &mut aware)] {
-            let mut rng = StdRng::seed_from_u64(scene);
+            let mut rng = ChaCha12Rng::seed_from_u64(scene);
             let d = decide(
                 e.world(),
                 e.model(),
@@ -229,7 +229,7 @@ fn noise_aware_choice_leaves_a_peak_narrower_than_the_noise() {
         for scene in 0..5 {
             world.reset(scene).unwrap();
             let candidates = world.candidates(&candidates_params).unwrap();
-            let mut rng = StdRng::seed_from_u64(scene);
+            let mut rng = ChaCha12Rng::seed_from_u64(scene);
             let d = decide(&world, &model, &Greedy, Some(1), &candidates, 0, &mut rng).unwrap();
             let dx = world.describe(&[d.pixel], &[1]).unwrap()[0];
             if expect_peak {

@@ -1,6 +1,6 @@
 //! The gym-style environment: `reset` draws a scene, `step` runs one grasp, plus ground truth.
 
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -412,7 +412,7 @@ pub(crate) fn truth_of(reasons: &[Reason]) -> Truth {
 }
 
 /// Gaussian control noise of standard deviation `sigma` along x and z.
-fn draw_noise(rng: &mut StdRng, sigma: f64) -> [f64; 2] {
+fn draw_noise(rng: &mut ChaCha12Rng, sigma: f64) -> [f64; 2] {
     let a: f64 = StandardNormal.sample(rng);
     let b: f64 = StandardNormal.sample(rng);
     [sigma * a, sigma * b]

@@ -5,7 +5,7 @@ mod common;
 use afford_env::{Action, EnvConfig, EnvError, GraspEnv, HandConfig, VecEnv, catalogue, check_env};
 use common::env_of;
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 
 #[test]
 fn check_env_passes() {
@@ -116,7 +116,7 @@ fn config_round_trips_and_refuses_unknown_keys() {
 #[test]
 fn spaces_sample_and_contain() {
     let env = GraspEnv::new(EnvConfig::default()).unwrap();
-    let mut rng = StdRng::seed_from_u64(0);
+    let mut rng = ChaCha12Rng::seed_from_u64(0);
     let actions = env.action_space();
     let observations = env.observation_space();
     for _ in 0..20 {

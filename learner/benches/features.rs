@@ -2,12 +2,12 @@
 
 use afford_learner::features::{FilterBank, NUM_FEATURES};
 use criterion::{Criterion, criterion_group, criterion_main};
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 use std::hint::black_box;
 
 fn random_saturation(width: usize, height: usize, seed: u64) -> Vec<f32> {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     (0..width * height)
         .map(|_| rng.random_range(0.0f32..1.0))
         .collect()
@@ -24,7 +24,7 @@ fn bench_bank(c: &mut Criterion) {
     let (w, h) = (160, 120);
     let bank = FilterBank::new(w, h).expect("valid size");
     let sat = random_saturation(w, h, 2);
-    let mut rng = StdRng::seed_from_u64(3);
+    let mut rng = ChaCha12Rng::seed_from_u64(3);
     let pixels: Vec<[u32; 2]> = (0..64)
         .map(|_| [rng.random_range(0..w as u32), rng.random_range(0..h as u32)])
         .collect();

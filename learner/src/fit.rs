@@ -24,7 +24,7 @@
 //! Features with zero variance are fixed at `w = 0`. Starts run in parallel; each start is
 //! deterministic, and the best loss wins (the earliest start on ties).
 
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -433,7 +433,7 @@ fn best_of(reports: &[StartReport]) -> usize {
 /// `count` scaled starts `v_j = exp(U(ln 0.1, ln 10)) / d` (so `w_j = v_j / var_j`), 0 for
 /// features without variance; d uniforms are drawn per start whatever the variances.
 fn random_starts(variance: &[f64], count: usize, seed: u64) -> Vec<Vec<f64>> {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let d = variance.len();
     let (lo, hi) = (0.1_f64.ln(), 10.0_f64.ln());
     (0..count)

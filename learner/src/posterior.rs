@@ -103,7 +103,7 @@ mod tests {
     #[test]
     fn samples_average_to_the_mean() {
         let p = Posterior::new(3.0, 7.0);
-        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let mut rng = rand::rngs::ChaCha12Rng::seed_from_u64(7);
         let n = 20_000;
         let m: f64 = (0..n).map(|_| p.sample(&mut rng)).sum::<f64>() / n as f64;
         assert!((m - 0.3).abs() < 0.01, "sample mean {m}");

@@ -223,13 +223,13 @@ fn kd_order(rows: &[f64], a: usize, order: &mut [usize]) {
 mod tests {
     use super::*;
     use crate::query_sums::kernel_sums;
-    use rand::rngs::StdRng;
+    use rand::rngs::ChaCha12Rng;
     use rand::{RngExt, SeedableRng};
 
     /// `n` points in a few clusters of scaled width ~4 (kernel widths) plus `far` points
     /// planted 40 to 80 units away, with random counts; and queries near the clusters.
     fn planted(n: usize, far: usize, a: usize, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let mut rng = StdRng::seed_from_u64(seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let mut rows = Vec::new();
         for i in 0..n + far {
             let centre = if i < n {
@@ -259,7 +259,7 @@ mod tests {
         for (i, z) in rows.chunks_exact(a).enumerate() {
             plain.push(z, s[i], u[i]);
         }
-        let mut rng = StdRng::seed_from_u64(12);
+        let mut rng = ChaCha12Rng::seed_from_u64(12);
         // Queries in the clusters, between them, and at the far points.
         let queries: Vec<f64> = (0..200 * a)
             .map(|i| match i / a % 3 {

@@ -1,6 +1,6 @@
 //! Seeded synthetic datasets: the three-relevant-features benchmark and the paper's sinus.
 
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 
@@ -22,7 +22,7 @@ pub fn three_feature_probability(x: &[f64]) -> f64 {
 /// n points with `x ~ N(0, I_d)` and one Bernoulli trial each with
 /// [`three_feature_probability`]: only three of d features matter.
 pub fn three_feature(n: usize, d: usize, seed: u64) -> Dataset {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let mut data = Dataset::new(d);
     for _ in 0..n {
         let x: Vec<f64> = (0..d).map(|_| rng.sample(StandardNormal)).collect();
@@ -42,7 +42,7 @@ pub fn sinus_probability(x: f64) -> f64 {
 /// n points with x uniform on [-1, 3] and one Bernoulli trial each with
 /// [`sinus_probability`] (the paper's Fig. 3).
 pub fn sinus(n: usize, seed: u64) -> Dataset {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     let mut data = Dataset::new(1);
     for _ in 0..n {
         let x: f64 = rng.random_range(-1.0..3.0);

@@ -1,7 +1,7 @@
 //! The filter bank against a slow, direct 2-D correlation of kernels built here from DESIGN.md.
 
 use afford_learner::features::{FeatureError, FilterBank, NUM_FEATURES, feature_names};
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 
 /// A 2-D kernel: `rows × cols` taps, centred.
@@ -178,7 +178,7 @@ fn direct_at(img: &[f64], w: usize, h: usize, k: &Kernel2d, u: usize, v: usize) 
 }
 
 fn random_image(w: usize, h: usize, seed: u64) -> Vec<f32> {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha12Rng::seed_from_u64(seed);
     (0..w * h).map(|_| rng.random_range(0.0f32..1.0)).collect()
 }
 

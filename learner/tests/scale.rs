@@ -3,7 +3,7 @@
 
 use afford_learner::synthetic::{relevant_features, three_feature};
 use afford_learner::{Dataset, FitParams, LooSample, PRUNE_ABOVE, Prior, SmoothedBeta, loo_loss};
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 
 #[test]
@@ -86,7 +86,7 @@ fn the_model_file_records_a_sample_only_when_one_was_used() {
 #[test]
 fn pruned_posteriors_agree_with_the_direct_sums() {
     let (n, d) = (PRUNE_ABOVE + 300, 3);
-    let mut rng = StdRng::seed_from_u64(4);
+    let mut rng = ChaCha12Rng::seed_from_u64(4);
     let mut data = Dataset::new(d);
     for i in 0..n {
         let centre = if i % 50 == 0 {

@@ -30,7 +30,7 @@
 //! ```
 
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 
 /// The golden-ratio increment of SplitMix64.
 const GOLDEN: u64 = 0x9e37_79b9_7f4a_7c15;
@@ -91,8 +91,8 @@ impl Seed {
     }
 
     /// A generator seeded by this node.
-    pub fn rng(self) -> StdRng {
-        StdRng::seed_from_u64(self.0)
+    pub fn rng(self) -> ChaCha12Rng {
+        ChaCha12Rng::seed_from_u64(self.0)
     }
 }
 

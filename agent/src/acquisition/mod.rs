@@ -247,11 +247,11 @@ pub(crate) fn uniform(n: usize, rng: &mut dyn Rng) -> Result<usize> {
 mod tests {
     use super::*;
     use rand::SeedableRng;
-    use rand::rngs::StdRng;
+    use rand::rngs::ChaCha12Rng;
 
     #[test]
     fn argmax_breaks_ties_uniformly() {
-        let mut rng = StdRng::seed_from_u64(1);
+        let mut rng = ChaCha12Rng::seed_from_u64(1);
         let mut counts = [0usize; 3];
         for _ in 0..3000 {
             let i = argmax([1.0, 1.0, 1.0], &mut rng).unwrap();
@@ -264,7 +264,7 @@ mod tests {
 
     #[test]
     fn argmax_skips_nan_and_refuses_empty() {
-        let mut rng = StdRng::seed_from_u64(1);
+        let mut rng = ChaCha12Rng::seed_from_u64(1);
         assert_eq!(argmax([f64::NAN, 0.2, 0.1], &mut rng).unwrap(), 1);
         assert!(argmax(std::iter::empty(), &mut rng).is_err());
         assert!(argmax([f64::NAN], &mut rng).is_err());

@@ -4,11 +4,11 @@
 use super::{Figure, median_seconds};
 use afford_learner::features::{FilterBank, NUM_FEATURES};
 use anyhow::Result;
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 use std::hint::black_box;
 
-fn random_saturation(width: usize, height: usize, rng: &mut StdRng) -> Vec<f32> {
+fn random_saturation(width: usize, height: usize, rng: &mut ChaCha12Rng) -> Vec<f32> {
     (0..width * height)
         .map(|_| rng.random_range(0.0f32..1.0))
         .collect()
@@ -16,7 +16,7 @@ fn random_saturation(width: usize, height: usize, rng: &mut StdRng) -> Vec<f32> 
 
 /// Measures the features figures.
 pub fn run() -> Result<Vec<Figure>> {
-    let mut rng = StdRng::seed_from_u64(4);
+    let mut rng = ChaCha12Rng::seed_from_u64(4);
     let mut figures = Vec::new();
     for (w, h, reps, key, target) in [
         (160, 120, 30, "features.bank_ms_160x120", "<= 10"),

@@ -14,7 +14,7 @@ use afford_agent::{CandidateParams, Explorer, ExplorerConfig, StrategySpec, Worl
 use afford_learner::synthetic::three_feature;
 use afford_learner::{Dataset, FitParams, SmoothedBeta};
 use anyhow::Result;
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 use std::hint::black_box;
 use std::time::Instant;
@@ -87,7 +87,7 @@ fn predict_figures() -> Result<Vec<Figure>> {
     };
     let train = describe(POINTS)?;
     let queries = describe(QUERIES)?;
-    let mut rng = StdRng::seed_from_u64(EXPLORE_SEED);
+    let mut rng = ChaCha12Rng::seed_from_u64(EXPLORE_SEED);
     let d = fitted.d();
     let mut data = Dataset::new(d);
     let mut x = vec![0.0; d];

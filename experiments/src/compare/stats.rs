@@ -6,7 +6,7 @@
 //! numpy's default `percentile`). The resampling RNG is seeded from the caller's seed, so the
 //! same data give the same interval on any machine and thread count.
 
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 
 /// A point estimate with its confidence interval.
@@ -132,7 +132,7 @@ impl Bootstrap {
         }
         let identity: Vec<usize> = (0..n).collect();
         let value = statistic(&identity);
-        let mut rng = StdRng::seed_from_u64(self.seed);
+        let mut rng = ChaCha12Rng::seed_from_u64(self.seed);
         let mut indices = vec![0; n];
         let mut values: Vec<f64> = (0..self.resamples.max(1))
             .map(|_| {

@@ -6,7 +6,7 @@ use afford_agent::{GraspWorld, Reason, World};
 use afford_learner::SmoothedBeta;
 use anyhow::Result;
 use rand::SeedableRng;
-use rand::rngs::StdRng;
+use rand::rngs::ChaCha12Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::Path;
@@ -131,7 +131,7 @@ pub fn table2(
 }
 
 /// The candidate of highest mean (ties broken by `rng`).
-fn best(posteriors: &[afford_learner::Posterior], rng: &mut StdRng) -> Result<usize> {
+fn best(posteriors: &[afford_learner::Posterior], rng: &mut ChaCha12Rng) -> Result<usize> {
     Ok(Greedy.choose(posteriors, 0, rng)?)
 }
 
@@ -148,7 +148,7 @@ fn run_episode(
     let candidates = world.candidates(&config.candidates)?;
     let plain = posteriors_at(world, model, &candidates)?;
     let noisy = noisy_posteriors(world, model, &candidates, &plain, config.candidates.stride)?;
-    let mut rng = StdRng::seed_from_u64(derived_seed(config.seed, Purpose::TestChoice, g, e));
+    let mut rng = ChaCha12Rng::seed_from_u64(derived_seed(config.seed, Purpose::TestChoice, g, e));
     let chosen = best(&noisy, &mut rng)?;
     let top = best(&plain, &mut rng)?;
     let pixel = candidates[chosen];
