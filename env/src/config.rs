@@ -36,13 +36,13 @@ pub struct EnvConfig {
     pub camera: CameraConfig,
     /// The light.
     pub light: LightConfig,
-    /// Physics time step, seconds (default 1/120; at most 1/120).
+    /// Physics time step, seconds (default 1/120; in [0.0001, 1/120]).
     pub dt: f64,
-    /// How far the hand lifts after closing, metres (default 0.15).
+    /// How far the hand lifts after closing, metres (default 0.15; at most 1).
     pub lift_height: f64,
-    /// Lifting speed, metres per second (default 0.3; at most 0.3).
+    /// Lifting speed, metres per second (default 0.3; in [0.01, 0.3]).
     pub lift_speed: f64,
-    /// How long the hand holds still at the top, seconds (default 0.5; at least 0.5).
+    /// How long the hand holds still at the top, seconds (default 0.5; in [0.5, 10]).
     pub hold_time: f64,
     /// The rise of the object's centre of mass that counts as lifted, metres (default 0.10; at
     /// most `lift_height`).
@@ -236,9 +236,10 @@ impl EnvConfig {
         }
     }
 
-    /// Checks every value: the catalogue file, known object names, non-negative noise, positive
-    /// sizes and forces, the trial timing limits of the design (dt at most 1/120 s, lift speed
-    /// at most 0.3 m/s, hold at least 0.5 s).
+    /// Checks every value: the catalogue file, known object names, the trial timing limits of
+    /// the design (dt at most 1/120 s, lift speed at most 0.3 m/s, hold at least 0.5 s), and
+    /// physical bounds on every size, force, speed and time (what the simulation can do, so no
+    /// step count derived from them overflows and no trial runs for ever).
     pub fn check(&self) -> Result<(), EnvError> {
         self.checked_catalogue().map(drop)
     }
@@ -264,60 +265,61 @@ impl EnvConfig {
         require(
             "noise",
             self.noise,
-            self.noise >= 0.0,
-            "must be >= 0 metres",
+            (0.0..=0.1).contains(&self.noise),
+            "must be in [0, 0.1] metres",
         )?;
         let h = &self.hand;
-        let positive = [
-            ("hand.opening", h.opening),
-            ("hand.finger_length", h.finger_length),
-            ("hand.finger_width", h.finger_width),
-            ("hand.finger_thickness", h.finger_thickness),
-            ("hand.closing_force", h.closing_force),
-            ("hand.closing_speed", h.closing_speed),
-            ("hand.finger_mass", h.finger_mass),
-            ("lift_height", self.lift_height),
-            ("success_rise", self.success_rise),
-            ("camera.distance", self.camera.distance),
+        // Physical bounds: what the simulation can do (a trial of at most about a minute of
+        // simulated time, at most 10^6 steps), so no count derived from them overflows.
+        let positive_up_to = [
+            ("hand.opening", h.opening, 0.5, "metres"),
+            ("hand.finger_length", h.finger_length, 0.5, "metres"),
+            ("hand.finger_width", h.finger_width, 0.5, "metres"),
+            ("hand.finger_thickness", h.finger_thickness, 0.1, "metres"),
+            ("hand.closing_force", h.closing_force, 1000.0, "newtons"),
+            ("hand.closing_speed", h.closing_speed, 5.0, "m/s"),
+            ("hand.finger_mass", h.finger_mass, 10.0, "kilograms"),
+            ("lift_height", self.lift_height, 1.0, "metres"),
+            ("success_rise", self.success_rise, 1.0, "metres"),
+            ("camera.distance", self.camera.distance, 5.0, "metres"),
         ];
-        for (field, value) in positive {
-            require(field, value, value > 0.0, "must be > 0")?;
+        for (field, value, high, unit) in positive_up_to {
+            require(
+                field,
+                value,
+                value > 0.0 && value <= high,
+                &format!("must be in (0, {high}] {unit}"),
+            )?;
         }
-        require(
-            "hand.opening",
-            h.opening,
-            h.opening <= 0.5,
-            "must be <= 0.5 metres",
-        )?;
         require(
             "hand.friction",
             h.friction,
-            h.friction >= 0.0,
-            "must be >= 0",
+            (0.0..=10.0).contains(&h.friction),
+            "must be in [0, 10]",
         )?;
         require(
             "hand.tip_clearance",
             h.tip_clearance,
-            h.tip_clearance >= 0.0,
-            "must be >= 0",
+            (0.0..=0.1).contains(&h.tip_clearance),
+            "must be in [0, 0.1] metres",
         )?;
         require(
             "dt",
             self.dt,
-            self.dt > 0.0 && self.dt <= 1.0 / 120.0 + 1e-12,
-            "must be in (0, 1/120] seconds",
+            self.dt >= 1e-4 && self.dt <= 1.0 / 120.0 + 1e-12,
+            "must be in [0.0001, 1/120] seconds",
         )?;
         require(
             "lift_speed",
             self.lift_speed,
-            self.lift_speed > 0.0 && self.lift_speed <= 0.3,
-            "must be in (0, 0.3] m/s",
+            self.lift_speed >= 0.01 && self.lift_speed <= 0.3,
+            "must be in [0.01, 0.3] m/s",
         )?;
         require(
             "hold_time",
             self.hold_time,
-            self.hold_time >= 0.5,
-            "must be >= 0.5 seconds",
+            (0.5..=10.0).contains(&self.hold_time),
+            "must be in [0.5, 10] seconds",
         )?;
         require(
             "success_rise",
@@ -354,14 +356,14 @@ impl EnvConfig {
         require(
             "camera.jitter_position",
             c.jitter_position,
-            c.jitter_position >= 0.0,
-            "must be >= 0",
+            (0.0..=0.1).contains(&c.jitter_position),
+            "must be in [0, 0.1] metres",
         )?;
         require(
             "camera.jitter_angle_deg",
             c.jitter_angle_deg,
-            c.jitter_angle_deg >= 0.0,
-            "must be >= 0",
+            (0.0..=10.0).contains(&c.jitter_angle_deg),
+            "must be in [0, 10] degrees",
         )?;
         let l = &self.light;
         require(
@@ -374,8 +376,8 @@ impl EnvConfig {
         require(
             "light.jitter_deg",
             l.jitter_deg,
-            l.jitter_deg >= 0.0,
-            "must be >= 0",
+            (0.0..=45.0).contains(&l.jitter_deg),
+            "must be in [0, 45] degrees",
         )?;
         require(
             "light.ambient",

@@ -87,6 +87,46 @@ fn bad_configs_name_the_value() {
             },
             "hold_time",
         ),
+        // Values the simulation cannot do: once they wrapped step counts (a 2e17 s hold was
+        // a success after 93 steps) or hung (dt = 1e-300).
+        (
+            EnvConfig {
+                hold_time: 2e17,
+                ..Default::default()
+            },
+            "hold_time",
+        ),
+        (
+            EnvConfig {
+                dt: 1e-300,
+                ..Default::default()
+            },
+            "dt",
+        ),
+        (
+            EnvConfig {
+                lift_height: 1e9,
+                ..Default::default()
+            },
+            "lift_height",
+        ),
+        (
+            EnvConfig {
+                hand: HandConfig {
+                    closing_force: 1e300,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            "hand.closing_force",
+        ),
+        (
+            EnvConfig {
+                noise: 3.0,
+                ..Default::default()
+            },
+            "noise",
+        ),
     ];
     for (config, field) in cases {
         let err = GraspEnv::new(config).unwrap_err();

@@ -177,9 +177,12 @@ pub fn read_weights(path: &Path, d: usize) -> Result<Vec<f64>> {
     }
     let names: Vec<String> = (0..d).map(|j| format!("w{j}")).collect();
     let weights = lines.numbers(*line, fields, &names)?;
-    if let Some(j) = weights.iter().position(|&w| w < 0.0) {
+    if let Some(j) = weights
+        .iter()
+        .position(|w| !(0.0..=afford_learner::MAX_MAGNITUDE).contains(w))
+    {
         bail!(
-            "{file}:{line}: weight {j} is {}; weights must be >= 0",
+            "{file}:{line}: weight {j} is {:e}; weights must be in [0, 1e100]",
             weights[j]
         );
     }

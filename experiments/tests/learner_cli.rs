@@ -373,7 +373,32 @@ fn bad_weights_queries_priors_and_models() {
     let short = write_file(d, "short.csv", "x0\n1\n");
     run(predict(&short, &q), &["short.csv:2:", "expected 2 weights"]);
     let negative = write_file(d, "neg.csv", "1,-2\n");
-    run(predict(&negative, &q), &["neg.csv:1:", "weight 1", ">= 0"]);
+    run(
+        predict(&negative, &q),
+        &["neg.csv:1:", "weight 1", "in [0, 1e100]"],
+    );
+    // Weights and values so large they would overflow the kernel (once a weight of 5e307 acted
+    // as 0 and inputs of 1e308 printed null gradients, with exit code 0).
+    let huge_w = write_file(d, "hugew.csv", "w0,w1\n5e307,1\n");
+    run(
+        predict(&huge_w, &q),
+        &["hugew.csv:2:", "weight 0 is 5e307", "1e100"],
+    );
+    let huge_x = write_file(
+        d,
+        "hugex.csv",
+        &training_text().replacen("\n-2,", "\n1e308,", 1),
+    );
+    let w1 = write_file(d, "w1.csv", "w0,w1\n1,1\n");
+    let loo = [
+        "learner",
+        "loo",
+        "--train",
+        arg(&huge_x),
+        "--weights",
+        arg(&w1),
+    ];
+    assert_refusal(&afford(&loo), &["hugex.csv", "1e308", "1e100"], "huge loo");
     let nan_w = write_file(d, "nanw.csv", "w0,w1\nnan,1\n");
     run(predict(&nan_w, &q), &["nanw.csv:2:", "not finite"]);
     let good_w = write_file(d, "w.csv", "w0,w1\n1,0\n");

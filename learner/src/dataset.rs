@@ -153,7 +153,7 @@ impl Dataset {
 }
 
 fn check_count(what: &'static str, row: usize, value: f64) -> Result<()> {
-    if !value.is_finite() {
+    if !(value.is_finite() && value.abs() <= crate::error::MAX_MAGNITUDE) {
         return Err(LearnerError::NotFinite {
             what,
             index: row,

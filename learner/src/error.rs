@@ -15,8 +15,8 @@ pub enum LearnerError {
         /// The length found.
         found: usize,
     },
-    /// A value is NaN or infinite.
-    #[error("{what} {index}: value {value} is not finite")]
+    /// A value is NaN, infinite, or beyond ±[`MAX_MAGNITUDE`].
+    #[error("{what} {index}: value {value:e} is not finite or beyond ±1e100")]
     NotFinite {
         /// What was being checked.
         what: &'static str,
@@ -35,8 +35,8 @@ pub enum LearnerError {
         /// The bad count.
         value: f64,
     },
-    /// A kernel weight is negative or not finite.
-    #[error("weight {index} is {value}; weights must be finite and >= 0")]
+    /// A kernel weight is negative, not finite, or above [`MAX_MAGNITUDE`].
+    #[error("weight {index} is {value:e}; weights must be in [0, 1e100]")]
     BadWeight {
         /// The feature index.
         index: usize,
@@ -71,8 +71,17 @@ pub enum LearnerError {
 pub type Result<T, E = LearnerError> = std::result::Result<T, E>;
 
 /// Checks that every value of `values` is finite, naming the first bad one.
+/// The largest magnitude of a feature value, a count and a kernel weight. With all three
+/// bounded so, every weighted squared distance (at most 151 · 1e100 · (2e100)²) and every
+/// kernel sum stays finite, so no value overflows into a wrong posterior.
+pub const MAX_MAGNITUDE: f64 = 1e100;
+
+/// Checks that every value is finite and within ±[`MAX_MAGNITUDE`].
 pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
+    match values
+        .iter()
+        .position(|v| !(v.is_finite() && v.abs() <= MAX_MAGNITUDE))
+    {
         Some(index) => Err(LearnerError::NotFinite {
             what,
             index,

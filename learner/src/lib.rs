@@ -51,7 +51,7 @@ mod query_sums;
 pub mod synthetic;
 
 pub use dataset::{Dataset, Prior, Standardizer};
-pub use error::LearnerError;
+pub use error::{LearnerError, MAX_MAGNITUDE};
 pub use fit::{ACTIVE_THRESHOLD, Fit, FitParams, StartReport, Stop};
 pub use loo::{loo_loss, loo_loss_grad};
 pub use loo_sample::{DEFAULT_LOO_SAMPLE, LOO_SAMPLE_ABOVE, LooSample, LooSampleUsed};

@@ -13,7 +13,7 @@
 use rayon::prelude::*;
 
 use crate::dataset::{Dataset, Prior};
-use crate::error::{LearnerError, Result, check_len};
+use crate::error::{LearnerError, MAX_MAGNITUDE, Result, check_finite, check_len};
 use crate::exp2::{coordinate_scale, kernels_in_place};
 use crate::kernel::{DOT_ROWS, kernel_row, matmul, rows_dot_columns, weight_row, weighted_sums};
 
@@ -40,7 +40,10 @@ pub fn loo_loss_grad(data: &Dataset, weights: &[f64], prior: Prior) -> Result<(f
     check_weights(weights, data.d)?;
     let problem = LooProblem::new(data, prior);
     let all: Vec<usize> = (0..data.d).collect();
-    Ok(problem.evaluate(weights, Some(&all)))
+    let (loss, gradient) = problem.evaluate(weights, Some(&all));
+    check_finite("loss", &[loss])?;
+    check_finite("gradient", &gradient)?;
+    Ok((loss, gradient))
 }
 
 /// The leave-one-out loss alone (cheaper than [`loo_loss_grad`]: no matrix product).
@@ -48,13 +51,18 @@ pub fn loo_loss(data: &Dataset, weights: &[f64], prior: Prior) -> Result<f64> {
     data.check()?;
     prior.check()?;
     check_weights(weights, data.d)?;
-    Ok(LooProblem::new(data, prior).evaluate(weights, None).0)
+    let loss = LooProblem::new(data, prior).evaluate(weights, None).0;
+    check_finite("loss", &[loss])?;
+    Ok(loss)
 }
 
 /// Weights must have length d and be finite and non-negative.
 pub(crate) fn check_weights(weights: &[f64], d: usize) -> Result<()> {
     check_len("weights", weights, d)?;
-    match weights.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
+    match weights
+        .iter()
+        .position(|w| !(w.is_finite() && (0.0..=MAX_MAGNITUDE).contains(w)))
+    {
         Some(index) => Err(LearnerError::BadWeight {
             index,
             value: weights[index],
