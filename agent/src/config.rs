@@ -71,6 +71,12 @@ impl ExplorerConfig {
     /// Checks every part, the env's config included, once: the explorer takes only the
     /// [`ValidExplorerConfig`] this returns, so nothing inside a run checks again.
     pub fn validate(self) -> Result<ValidExplorerConfig> {
+        if self.trials > MAX_TRIALS {
+            return Err(AgentError::BadParameter {
+                name: "trials",
+                problem: format!("{} is more than the most, {MAX_TRIALS}", self.trials),
+            });
+        }
         self.strategy.check()?;
         self.candidates.check()?;
         self.refit.check()?;
@@ -80,6 +86,9 @@ impl ExplorerConfig {
         Ok(ValidExplorerConfig { config: self, env })
     }
 }
+
+/// The most trials of one run (its log holds a record, with a descriptor, per trial).
+pub const MAX_TRIALS: usize = 1_000_000;
 
 /// An [`ExplorerConfig`] that passed [`ExplorerConfig::validate`], with its world's
 /// configuration checked too; it reads as the config it holds.

@@ -51,7 +51,7 @@ pub mod world;
 
 pub use acquisition::{Acquisition, StrategySpec};
 pub use candidates::CandidateParams;
-pub use config::{ExplorerConfig, LearnerParams, RefitSchedule, ValidExplorerConfig};
+pub use config::{ExplorerConfig, LearnerParams, MAX_TRIALS, RefitSchedule, ValidExplorerConfig};
 pub use error::AgentError;
 pub use explorer::{Decision, Explorer};
 pub use foreign_model::ForeignModel;

@@ -108,6 +108,20 @@ pub fn at_least<T: PartialOrd + std::fmt::Display>(
     Ok(())
 }
 
+/// Refuses `value` of `key` outside `[min, max]`: every size of a config has a documented
+/// bound, so what cannot fit is refused before anything is written.
+pub fn within<T: PartialOrd + std::fmt::Display>(
+    key: &str,
+    value: T,
+    min: T,
+    max: T,
+) -> Result<(), Invalid> {
+    if value < min || value > max {
+        return Err(invalid(key, &value, format!("must be in [{min}, {max}]")));
+    }
+    Ok(())
+}
+
 /// `key = value: problem` (`key: problem` without a value).
 impl std::fmt::Display for Invalid {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {

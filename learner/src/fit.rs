@@ -35,6 +35,13 @@ use crate::loo::{LooProblem, check_weights};
 use crate::loo_sample::{LooSample, LooSampleUsed};
 use crate::model::SmoothedBeta;
 
+/// The most random starts of a fit (each holds a weight vector and its L-BFGS memory).
+pub const MAX_RESTARTS: usize = 1_000;
+/// The most L-BFGS iterations of one start.
+pub const MAX_ITER: usize = 1_000_000;
+/// The most L-BFGS memory pairs.
+pub const MAX_MEMORY: usize = 1_000;
+
 /// A feature is active when `w_j · var(x_j)` exceeds this.
 pub const ACTIVE_THRESHOLD: f64 = 1e-6;
 
@@ -183,10 +190,24 @@ impl FitParams {
         self
     }
 
-    /// Checks the prior, tolerances (finite, ≥ 0), memory (≥ 1) and sample (≥ 1 point).
+    /// Checks the prior, tolerances (finite, ≥ 0), memory (≥ 1), sample (≥ 1 point), and the
+    /// sizes: at most [`MAX_RESTARTS`] starts of at most [`MAX_ITER`] iterations, at most
+    /// [`MAX_MEMORY`] pairs.
     pub fn check(&self) -> Result<()> {
         self.prior.check()?;
         self.loo_sample.check()?;
+        for (name, value, max) in [
+            ("restarts", self.restarts, MAX_RESTARTS),
+            ("max_iter", self.max_iter, MAX_ITER),
+            ("memory", self.memory, MAX_MEMORY),
+        ] {
+            if value > max {
+                return Err(LearnerError::BadParameter {
+                    name,
+                    problem: format!("{value} is more than the most, {max}"),
+                });
+            }
+        }
         for (name, value) in [("pgtol", self.pgtol), ("ftol", self.ftol)] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(LearnerError::BadParameter {

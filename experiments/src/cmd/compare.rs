@@ -53,6 +53,9 @@ pub struct Args {
     print_config: bool,
 }
 
+/// The most worker threads (`--jobs`): each holds a world and a model.
+const MAX_JOBS: i64 = 256;
+
 /// Runs `afford compare`.
 pub fn run(args: Args) -> Result<()> {
     if let (true, Some(out)) = (args.resume, &args.out) {
@@ -78,8 +81,8 @@ pub fn run(args: Args) -> Result<()> {
     }
     let jobs = match args.jobs {
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        Some(j) if j >= 1 => j as usize,
-        Some(j) => bail!("--jobs {j}: must be at least 1"),
+        Some(j) if (1..=MAX_JOBS).contains(&j) => j as usize,
+        Some(j) => bail!("--jobs {j}: must be in [1, {MAX_JOBS}]"),
     };
     if args.resume && args.out.is_none() {
         bail!("--resume needs --out DIR, the comparison folder to continue");

@@ -61,8 +61,9 @@ struct Summary {
 
 /// Runs `afford sinus`.
 pub fn run(args: Args) -> Result<()> {
-    if args.n < 2 {
-        bail!("--n {}: needs at least 2 points", args.n);
+    // The exact leave-one-out fit holds an n × n kernel matrix.
+    if !(2..=20_000).contains(&args.n) {
+        bail!("--n {}: must be in [2, 20000] points", args.n);
     }
     let data = sinus(args.n, args.seed);
     let fit = FitParams::default().seed(args.seed).fit(&data)?;

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use super::battery::{BatteryConfig, BatterySpec, one_or_many};
 use crate::env_config::base_dir;
 use crate::run_folder::PYTHON_KIND;
-use crate::toml_config::{Invalid, Source, at_least, invalid, locate, parse_toml};
+use crate::toml_config::{Invalid, Source, invalid, locate, parse_toml, within};
 use anyhow::{Result, bail};
 use std::path::{Path, PathBuf};
 
@@ -201,12 +201,17 @@ impl Default for AnalysisConfig {
     }
 }
 
+/// The most seeds of a comparison (its run folders are entries × seeds).
+pub const MAX_SEEDS: u64 = 10_000;
+/// The most trials of a run.
+pub const MAX_TRIALS: u64 = 1_000_000;
+
 impl CompareConfig {
     /// Checks every value that serde cannot: ranges, names, duplicates. Strategy kinds and
     /// object names are checked against the agent and the catalogue elsewhere.
     pub fn check(&self) -> Result<(), Invalid> {
-        at_least("seeds", self.seeds, 1)?;
-        at_least("trials", self.trials, 1)?;
+        within("seeds", self.seeds, 1, MAX_SEEDS)?;
+        within("trials", self.trials, 1, MAX_TRIALS)?;
         if self.base_seed.checked_add(self.seeds).is_none() {
             return Err(invalid(
                 "base_seed",
@@ -238,12 +243,22 @@ impl CompareConfig {
             if b.objects.is_empty() {
                 return Err(invalid(&key("objects"), "[]", "the list is empty"));
             }
-            at_least(&key("poses"), b.poses, 1)?;
-            at_least(&key("candidates_per_scene"), b.candidates_per_scene, 1)?;
-            at_least(&key("truth_samples"), b.truth_samples, 2)?;
+            within(&key("poses"), b.poses, 1, 1_000)?;
+            within(
+                &key("candidates_per_scene"),
+                b.candidates_per_scene,
+                1,
+                10_000,
+            )?;
+            within(&key("truth_samples"), b.truth_samples, 2, 100_000)?;
         }
         let a = &self.analysis;
-        at_least("analysis.bootstrap_resamples", a.bootstrap_resamples, 1)?;
+        within(
+            "analysis.bootstrap_resamples",
+            a.bootstrap_resamples,
+            1,
+            1_000_000,
+        )?;
         if !(a.confidence > 0.0 && a.confidence < 1.0) {
             return Err(invalid(
                 "analysis.confidence",

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 use crate::env_config::base_dir;
-use crate::toml_config::{Invalid, Source, at_least, invalid, locate};
+use crate::toml_config::{Invalid, Source, invalid, locate, within};
 
 /// The embedded, commented default configuration.
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
@@ -163,10 +163,25 @@ impl ReproduceConfig {
         if let Some(problem) = self.features.problem() {
             return Err(invalid("features.channels", "", problem));
         }
-        at_least("collect.trials", self.collect.trials, 2)?;
-        at_least("collect.candidate_stride", self.collect.candidate_stride, 1)?;
-        at_least("fit.restarts", self.fit.restarts, 1)?;
-        at_least("fit.max_iter", self.fit.max_iter, 1)?;
+        within("collect.trials", self.collect.trials, 2, 1_000_000)?;
+        within(
+            "collect.candidate_stride",
+            self.collect.candidate_stride,
+            1,
+            1_000,
+        )?;
+        within(
+            "fit.restarts",
+            self.fit.restarts,
+            1,
+            afford_learner::MAX_RESTARTS,
+        )?;
+        within(
+            "fit.max_iter",
+            self.fit.max_iter,
+            1,
+            afford_learner::MAX_ITER,
+        )?;
         let (alpha, beta) = (self.fit.prior_alpha, self.fit.prior_beta);
         afford_learner::Prior::new(alpha, beta).map_err(|e| {
             let alpha_ok = alpha.is_finite() && alpha > 0.0;
@@ -177,16 +192,27 @@ impl ReproduceConfig {
             };
             invalid(key, "", e.to_string())
         })?;
-        at_least("maps.images", self.maps.images, 1)?;
-        at_least("maps.truth_stride", self.maps.truth_stride, 1)?;
-        at_least(
+        within("maps.images", self.maps.images, 1, 1_000)?;
+        within("maps.truth_stride", self.maps.truth_stride, 1, 1_000)?;
+        within(
             "maps.truth_samples",
             self.maps.truth_samples,
             MIN_MAP_SAMPLES,
+            100_000,
         )?;
-        at_least("table2.grasps", self.table2.grasps, 1)?;
-        at_least("table2.repeats", self.table2.repeats, self.table2.grasps)?;
-        at_least("table2.truth_samples", self.table2.truth_samples, 1)?;
+        within("table2.grasps", self.table2.grasps, 1, 100_000)?;
+        within(
+            "table2.repeats",
+            self.table2.repeats,
+            self.table2.grasps,
+            1_000_000,
+        )?;
+        within(
+            "table2.truth_samples",
+            self.table2.truth_samples,
+            1,
+            100_000,
+        )?;
         let catalogue = env.catalogue();
         check_objects("env.objects", &self.env.objects, catalogue)?;
         check_objects("maps.objects", &self.maps.objects, catalogue)?;
