@@ -111,7 +111,7 @@ impl World for GraspWorld {
     }
 
     fn grasp(&mut self, pixel: [u32; 2]) -> Result<Outcome> {
-        let step = self.env.step(&Action { pixel })?;
+        let step = self.env.step(&Action::at(pixel))?;
         let info = step.info;
         Ok(Outcome {
             success: info.success,

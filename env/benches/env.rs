@@ -16,7 +16,8 @@ fn trials(c: &mut Criterion) {
         b.iter(|| {
             let (obs, _) = env.reset(None);
             let pixel = obs.mask_centre().unwrap_or([obs.width / 2, obs.height / 2]);
-            env.step(&Action { pixel }).expect("pixel inside the image")
+            env.step(&Action::at(pixel))
+                .expect("pixel inside the image")
         });
     });
 }

@@ -61,7 +61,7 @@ pub fn check_env(env: &mut GraspEnv) -> Result<(), EnvError> {
         [u32::MAX, u32::MAX],
     ];
     for pixel in outside {
-        let action = Action { pixel };
+        let action = Action::at(pixel);
         if action_space.contains(&action) {
             return Err(fail(format!("the action space contains {pixel:?}")));
         }
@@ -73,9 +73,7 @@ pub fn check_env(env: &mut GraspEnv) -> Result<(), EnvError> {
     // Step: contents and determinism.
     let step_once = |env: &mut GraspEnv| {
         env.reset(Some(321));
-        let action = Action {
-            pixel: [action_space.width / 2, action_space.height / 2],
-        };
+        let action = Action::at([action_space.width / 2, action_space.height / 2]);
         env.step(&action)
     };
     let step_a = step_once(env)?;
@@ -91,7 +89,7 @@ pub fn check_env(env: &mut GraspEnv) -> Result<(), EnvError> {
     if (step_a.reward == 1.0) != step_a.info.success {
         return Err(fail("reward and info.success disagree"));
     }
-    if env.step(&Action { pixel: [0, 0] }).is_ok() {
+    if env.step(&Action::at([0, 0])).is_ok() {
         return Err(fail(
             "step after the episode ended was accepted without reset",
         ));

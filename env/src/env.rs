@@ -37,6 +37,10 @@ pub struct Info {
     pub scene_seed: u64,
     /// The selected pixel (`None` at reset).
     pub pixel: Option<[u32; 2]>,
+    /// The hand's yaw of the grasp, radians (0 at reset); left out of the JSON when 0, so that
+    /// the unturned hand's records keep their bytes.
+    #[serde(skip_serializing_if = "is_unturned")]
+    pub yaw: f64,
     /// The point the hand actually aimed at: the 3-D point under the pixel plus the control
     /// noise on the table plane (`None` at reset, or if the pixel's ray meets nothing).
     pub actual_point: Option<[f64; 3]>,
@@ -216,6 +220,7 @@ impl GraspEnv {
                 .to_string(),
             scene_seed: self.scene.seed,
             pixel: None,
+            yaw: 0.0,
             actual_point: None,
             actual_pixel: None,
             lift: 0.0,
@@ -225,8 +230,8 @@ impl GraspEnv {
         }
     }
 
-    /// One grasp at `action`'s pixel; an error for a pixel outside the image or when the
-    /// episode is over.
+    /// One grasp at `action`'s pixel with the hand turned by its yaw; an error for a pixel
+    /// outside the image, a yaw outside [0, π) or when the episode is over.
     pub fn step(&mut self, action: &Action) -> Result<Step, EnvError> {
         self.step_observed(action, None)
     }
@@ -260,9 +265,10 @@ impl GraspEnv {
         }
         self.done = true;
         let noise = self.draw_noise_from_stream();
-        let (outcome, actual) = self.trial(action.pixel, noise, observe);
+        let (outcome, actual) = self.trial(action, noise, observe);
         let mut info = self.reset_info();
         info.pixel = Some(action.pixel);
+        info.yaw = action.yaw;
         info.actual_point = actual;
         info.actual_pixel = actual
             .and_then(|p| self.scene.camera.project(p))
@@ -308,15 +314,15 @@ impl GraspEnv {
         Some(arr3(o + d * t))
     }
 
-    /// One trial from the post-reset scene at `pixel` with control noise `noise` (metres, x
-    /// and z): the outcome and the aimed point.
+    /// One trial from the post-reset scene at `action`'s pixel and yaw with control noise
+    /// `noise` (metres, x and z): the outcome and the aimed point.
     fn trial(
         &self,
-        pixel: [u32; 2],
+        action: &Action,
         noise: [f64; 2],
         observe: Option<&mut dyn FnMut(&TrialView)>,
     ) -> (TrialOutcome, Option<[f64; 3]>) {
-        let Some(point) = self.point_at(pixel) else {
+        let Some(point) = self.point_at(action.pixel) else {
             return (
                 TrialOutcome {
                     reason: Reason::Invalid,
@@ -333,6 +339,7 @@ impl GraspEnv {
             object,
             &self.scene.pose,
             [actual[0] as f32, actual[2] as f32],
+            action.yaw as f32,
             observe,
         );
         (outcome, Some(actual))
@@ -374,14 +381,26 @@ impl GraspEnv {
     /// Ground truth: the success rate at `pixel` of the current scene over `samples` trials
     /// with independent control noise, each from the post-reset scene, run in parallel. The
     /// result depends only on the scene, `pixel`, `samples` and `seed`, not on the thread count.
-    /// Invalid samples are left out of `p` and counted.
+    /// Invalid samples are left out of `p` and counted. The hand is unturned; see
+    /// [`GraspEnv::success_probability_at`] for a turned one.
     pub fn success_probability(
         &self,
         pixel: [u32; 2],
         samples: usize,
         seed: u64,
     ) -> Result<Truth, EnvError> {
-        self.action_space().check(&Action { pixel })?;
+        self.success_probability_at(&Action::at(pixel), samples, seed)
+    }
+
+    /// [`GraspEnv::success_probability`] at `action`'s pixel with the hand turned by its yaw;
+    /// the same samples' control noise whatever the yaw.
+    pub fn success_probability_at(
+        &self,
+        action: &Action,
+        samples: usize,
+        seed: u64,
+    ) -> Result<Truth, EnvError> {
+        self.action_space().check(action)?;
         if samples == 0 {
             return Err(EnvError::InvalidArgument("samples must be > 0".into()));
         }
@@ -390,11 +409,16 @@ impl GraspEnv {
             .map(|i| {
                 let mut rng = Seed::new(seed).nth(i as u64).rng();
                 let noise = draw_noise(&mut rng, self.config.noise);
-                self.trial(pixel, noise, None).0.reason
+                self.trial(action, noise, None).0.reason
             })
             .collect();
         Ok(truth_of(&reasons))
     }
+}
+
+/// Whether a yaw is the unturned hand's (for leaving it out of the JSON).
+fn is_unturned(yaw: &f64) -> bool {
+    *yaw == 0.0
 }
 
 /// The summary of trial outcomes: success rate over the valid ones and its standard error.

@@ -1,5 +1,11 @@
 //! The grasp trial: descend by a shape cast, close the motorised fingers, lift, hold, judge.
 //!
+//! The hand is turned by the action's yaw about the vertical before it descends: the palm, the
+//! fingers (and with them their joints' axes, which live in the palm's frame) and the shape
+//! cast of the descent all take the turn; closing, lifting and judging then measure along the
+//! turned closing direction. Yaw 0 is the identity turn, whose arithmetic is exact, so the
+//! unturned hand gives the same bits as before the yaw existed.
+//!
 //! The controller only moves the palm (a kinematic body) and drives the fingers' motors; the
 //! object is a free dynamic body from start to end, so whether it comes up with the hand is
 //! decided by rapier's contacts, friction, joint motors and gravity. The controller stops as
@@ -11,7 +17,7 @@ use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{HandConfig, ValidEnvConfig};
-use crate::math::{Pose, Vec3};
+use crate::math::{Pose, Rotation, Vec3};
 use crate::world::{PreparedObject, build_world};
 
 /// Why a trial ended as it did.
@@ -81,13 +87,20 @@ impl HandGeometry {
         )
     }
 
-    /// The open hand's parts (palm, right finger, left finger) with the palm at `palm`.
-    pub(crate) fn open_parts(&self, palm: Vec3) -> [(Vec3, Vec3); 3] {
-        let mirrored = Vec3::new(-self.finger_offset.x, self.finger_offset.y, 0.0);
+    /// Offset of a finger's centre from the palm's in the palm's frame: `side` 1 for the right
+    /// (+x) finger, -1 for the left.
+    fn finger_offset_on(&self, side: f32) -> Vec3 {
+        Vec3::new(side * self.finger_offset.x, self.finger_offset.y, 0.0)
+    }
+
+    /// The open hand's parts (palm, right finger, left finger) as poses and half extents, the
+    /// palm at `palm` turned by `turn`.
+    pub(crate) fn open_parts(&self, palm: Vec3, turn: Rotation) -> [(Pose, Vec3); 3] {
+        let part = |offset: Vec3, half| (Pose::from_parts(palm + turn * offset, turn), half);
         [
-            (palm, self.palm_half),
-            (palm + self.finger_offset, self.finger_half),
-            (palm + mirrored, self.finger_half),
+            part(Vec3::ZERO, self.palm_half),
+            part(self.finger_offset_on(1.0), self.finger_half),
+            part(self.finger_offset_on(-1.0), self.finger_half),
         ]
     }
 }
@@ -113,14 +126,16 @@ pub(crate) struct TrialView<'a> {
 }
 
 /// The fingertip height the hand reaches when descending above `aim`: the tip clearance above
-/// the table, or higher where a shape cast of the palm or a finger meets the object. Also
-/// whether a finger (rather than the palm or the table) stopped the descent.
+/// the table, or higher where a shape cast of the palm or a finger (the hand turned by `turn`)
+/// meets the object. Also whether a finger (rather than the palm or the table) stopped the
+/// descent.
 fn descend(
     config: &ValidEnvConfig,
     hand: &HandGeometry,
     object: &PreparedObject,
     pose: &Pose,
     aim: [f32; 2],
+    turn: Rotation,
 ) -> (f32, bool) {
     let clearance = config.hand.tip_clearance as f32;
     let part_poses: Vec<Pose> = object.part_poses(pose).collect();
@@ -140,12 +155,12 @@ fn descend(
         stop_at_penetration: true,
         compute_impact_geometry_on_penetration: false,
     };
-    for (k, (centre, half)) in hand.open_parts(hand.palm_at(aim, start)).iter().enumerate() {
+    let parts = hand.open_parts(hand.palm_at(aim, start), turn);
+    for (k, (hand_pose, half)) in parts.iter().enumerate() {
         let cuboid = Cuboid::new(*half);
-        let hand_pose = Pose::from_translation(*centre);
         for (shape, part_pose) in object.shapes.iter().zip(&part_poses) {
             if let Ok(Some(hit)) = query::cast_shapes(
-                &hand_pose,
+                hand_pose,
                 Vec3::new(0.0, -1.0, 0.0),
                 &cuboid,
                 part_pose,
@@ -162,22 +177,27 @@ fn descend(
     (start - drop, finger_first)
 }
 
-/// Runs one grasp trial with the hand centred above `aim` (x, z on the table plane), from the
-/// object resting at `pose`. `observe` is called after every physics step.
+/// Runs one grasp trial with the hand centred above `aim` (x, z on the table plane) and turned
+/// by `yaw` radians about the vertical, from the object resting at `pose`. `observe` is called
+/// after every physics step.
 pub(crate) fn run_trial(
     config: &ValidEnvConfig,
     object: &PreparedObject,
     pose: &Pose,
     aim: [f32; 2],
+    yaw: f32,
     mut observe: Option<&mut dyn FnMut(&TrialView)>,
 ) -> TrialOutcome {
     let hand = HandGeometry::new(&config.hand);
-    let (tip, finger_first) = descend(config, &hand, object, pose, aim);
+    let turn = Rotation::from_rotation_y(yaw);
+    // The fingers close along this world direction; gaps and speeds are measured along it.
+    let closing = turn * Vec3::X;
+    let (tip, finger_first) = descend(config, &hand, object, pose, aim, turn);
     let (mut world, handles) = build_world(config, object, pose);
     let palm_start = hand.palm_at(aim, tip);
     let palm = world
         .insert(
-            RigidBodyBuilder::kinematic_position_based().translation(palm_start),
+            RigidBodyBuilder::kinematic_position_based().pose(Pose::from_parts(palm_start, turn)),
             ColliderBuilder::cuboid(hand.palm_half.x, hand.palm_half.y, hand.palm_half.z)
                 .friction(config.hand.friction as f32)
                 .friction_combine_rule(CoefficientCombineRule::Min),
@@ -187,10 +207,11 @@ pub(crate) fn run_trial(
     let travel = (0.5 * config.hand.opening as f32 - 0.5 * CLOSED_GAP).max(0.0);
     let mut fingers = [palm; 2];
     for (k, side) in [1.0f32, -1.0].into_iter().enumerate() {
-        let offset = Vec3::new(side * hand.finger_offset.x, hand.finger_offset.y, 0.0);
+        let offset = hand.finger_offset_on(side);
         let body = world
             .insert(
-                RigidBodyBuilder::dynamic().translation(palm_start + offset),
+                RigidBodyBuilder::dynamic()
+                    .pose(Pose::from_parts(palm_start + turn * offset, turn)),
                 ColliderBuilder::cuboid(hand.finger_half.x, hand.finger_half.y, hand.finger_half.z)
                     .density(config.hand.finger_mass as f32 / finger_volume)
                     .friction(config.hand.friction as f32)
@@ -238,9 +259,9 @@ pub(crate) fn run_trial(
             })
     };
     let gap = |world: &PhysicsWorld| {
-        let a = world.bodies[fingers[0]].translation().x;
-        let b = world.bodies[fingers[1]].translation().x;
-        (a - b) - 2.0 * hand.finger_half.x
+        let a = world.bodies[fingers[0]].translation();
+        let b = world.bodies[fingers[1]].translation();
+        (a - b).dot(closing) - 2.0 * hand.finger_half.x
     };
     let rise = |world: &PhysicsWorld| world.bodies[object_body].center_of_mass().y - com_start;
     let outcome = |reason, world: &PhysicsWorld, steps| TrialOutcome {
@@ -272,7 +293,7 @@ pub(crate) fn run_trial(
             return outcome(failed(Reason::Missed), &world, steps);
         }
         let stalled = fingers.iter().all(|f| {
-            let v = world.bodies[*f].linvel().x - world.bodies[palm].linvel().x;
+            let v = (world.bodies[*f].linvel() - world.bodies[palm].linvel()).dot(closing);
             v.abs() < STALL_SPEED
         });
         if i >= 2 && stalled {
@@ -299,7 +320,7 @@ pub(crate) fn run_trial(
             return outcome(failed(Reason::Slipped), &world, steps);
         }
     }
-    let held = between_fingers(&world, &hand, object_body, fingers);
+    let held = between_fingers(&world, &hand, object_body, fingers, closing);
     let reason = if rise(&world) >= config.success_rise as f32 && held {
         Reason::Success
     } else {
@@ -314,11 +335,13 @@ fn between_fingers(
     hand: &HandGeometry,
     object: RigidBodyHandle,
     fingers: [RigidBodyHandle; 2],
+    closing: Vec3,
 ) -> bool {
     let a = world.bodies[fingers[0]].position();
     let b = world.bodies[fingers[1]].position();
     let centre = (a.translation + b.translation) * 0.5;
-    let half_gap = 0.5 * ((a.translation.x - b.translation.x).abs() - 2.0 * hand.finger_half.x);
+    let half_gap =
+        0.5 * ((a.translation - b.translation).dot(closing).abs() - 2.0 * hand.finger_half.x);
     if half_gap <= 0.0 {
         return false;
     }

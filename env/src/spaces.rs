@@ -7,7 +7,8 @@ use crate::action::Action;
 use crate::error::EnvError;
 use crate::observation::Observation;
 
-/// The pixels of a `width` x `height` image (Gymnasium's `MultiDiscrete([width, height])`).
+/// The pixels of a `width` x `height` image (Gymnasium's `MultiDiscrete([width, height])`), each
+/// with a yaw in [0, π) (see [`Action`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct ActionSpace {
     /// Image width: `u < width`.
@@ -17,25 +18,27 @@ pub struct ActionSpace {
 }
 
 impl ActionSpace {
-    /// A uniformly random pixel.
+    /// A uniformly random pixel, the hand unturned.
     pub fn sample(&self, rng: &mut impl Rng) -> Action {
-        Action {
-            pixel: [
-                rng.random_range(0..self.width),
-                rng.random_range(0..self.height),
-            ],
-        }
+        Action::at([
+            rng.random_range(0..self.width),
+            rng.random_range(0..self.height),
+        ])
     }
 
-    /// Whether the action's pixel is inside the image.
+    /// Whether the action's pixel is inside the image and its yaw in [0, π).
     pub fn contains(&self, action: &Action) -> bool {
-        action.pixel[0] < self.width && action.pixel[1] < self.height
+        self.contains_pixel(action.pixel) && action.check_yaw().is_ok()
     }
 
-    /// `Ok` if the action is in the space, else an error stating the bounds.
+    fn contains_pixel(&self, pixel: [u32; 2]) -> bool {
+        pixel[0] < self.width && pixel[1] < self.height
+    }
+
+    /// `Ok` if the action is in the space, else an error stating the bounds or naming the yaw.
     pub fn check(&self, action: &Action) -> Result<(), EnvError> {
-        if self.contains(action) {
-            Ok(())
+        if self.contains_pixel(action.pixel) {
+            action.check_yaw()
         } else {
             Err(EnvError::ActionOutOfSpace {
                 u: action.pixel[0],

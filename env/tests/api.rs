@@ -16,7 +16,7 @@ fn check_env_passes() {
 #[test]
 fn invalid_actions_are_rejected() {
     let mut env = GraspEnv::new(EnvConfig::default()).unwrap();
-    let err = env.step(&Action { pixel: [160, 0] }).unwrap_err();
+    let err = env.step(&Action::at([160, 0])).unwrap_err();
     assert!(matches!(
         err,
         EnvError::ActionOutOfSpace {
@@ -26,12 +26,12 @@ fn invalid_actions_are_rejected() {
         }
     ));
     assert!(err.to_string().contains("160x120"));
-    assert!(env.step(&Action { pixel: [0, 120] }).is_err());
+    assert!(env.step(&Action::at([0, 120])).is_err());
     assert!(env.success_probability([0, 500], 4, 0).is_err());
     // A valid step still works after the rejections, once.
-    assert!(env.step(&Action { pixel: [80, 60] }).is_ok());
+    assert!(env.step(&Action::at([80, 60])).is_ok());
     assert_eq!(
-        env.step(&Action { pixel: [80, 60] }).unwrap_err(),
+        env.step(&Action::at([80, 60])).unwrap_err(),
         EnvError::NeedsReset
     );
 }
@@ -127,7 +127,7 @@ fn spaces_sample_and_contain() {
     let mut bad = env.observation().clone();
     bad.depth[0] = f32::NAN;
     assert!(!observations.contains(&bad));
-    assert!(!actions.contains(&Action { pixel: [160, 5] }));
+    assert!(!actions.contains(&Action::at([160, 5])));
 }
 
 #[test]
@@ -149,9 +149,7 @@ fn vec_env_matches_single_envs() {
     let resets = vec_env.reset(&[Some(1), Some(2), Some(3)]).unwrap();
     let actions: Vec<Action> = resets
         .iter()
-        .map(|(obs, _)| Action {
-            pixel: obs.mask_centre().unwrap(),
-        })
+        .map(|(obs, _)| Action::at(obs.mask_centre().unwrap()))
         .collect();
     let steps = vec_env.step(&actions).unwrap();
     for (i, seed) in [1u64, 2, 3].into_iter().enumerate() {

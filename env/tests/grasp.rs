@@ -20,7 +20,7 @@ fn bare_table_fails() {
         // Bottom-left corner: table, far from the workspace.
         let pixel = [2, obs.height - 3];
         assert_eq!(obs.mask[((obs.height - 3) * obs.width + 2) as usize], 0);
-        let step = env.step(&Action { pixel }).unwrap();
+        let step = env.step(&Action::at(pixel)).unwrap();
         assert!(!step.info.success);
         assert_eq!(step.info.reason, Reason::Missed);
         assert_eq!(step.reward, 0.0);
@@ -69,7 +69,7 @@ fn outcomes_are_seeded() {
     let run = |env: &mut GraspEnv, seed| {
         let (obs, _) = env.reset(Some(seed));
         let pixel = obs.mask_centre().unwrap();
-        env.step(&Action { pixel }).unwrap()
+        env.step(&Action::at(pixel)).unwrap()
     };
     let a = run(&mut env, 5);
     let b = run(&mut env, 5);
@@ -83,11 +83,11 @@ fn frames_show_the_hand() {
     let mut env = env_of("ball");
     let obs = env.reset(Some(1)).0.clone();
     let pixel = obs.mask_centre().unwrap();
-    let (step, frames) = env.step_with_frames(&Action { pixel }, 10).unwrap();
+    let (step, frames) = env.step_with_frames(&Action::at(pixel), 10).unwrap();
     assert_eq!(frames.len() as u64, step.info.steps / 10);
     assert!(frames.iter().all(|f| f.rgb.len() == obs.rgb.len()));
     assert!(frames[0].rgb != obs.rgb, "the hand is drawn in frames");
     let mut plain = env_of("ball");
     plain.reset(Some(1));
-    assert_eq!(plain.step(&Action { pixel }).unwrap(), step);
+    assert_eq!(plain.step(&Action::at(pixel)).unwrap(), step);
 }

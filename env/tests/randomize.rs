@@ -191,7 +191,7 @@ fn friction_and_mass_reach_the_physics_and_the_truth() {
     );
     let (obs, _) = env.reset(Some(2));
     let pixel = obs.mask_centre().unwrap();
-    let step = env.step(&Action { pixel }).unwrap();
+    let step = env.step(&Action::at(pixel)).unwrap();
     assert_eq!(step.info.randomization.unwrap().mass_scale, Some(10.0));
 }
 

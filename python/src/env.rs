@@ -253,7 +253,7 @@ impl NativeEnv {
         v: u32,
         record_frames: bool,
     ) -> PyResult<Stepped<'py>> {
-        let action = Action { pixel: [u, v] };
+        let action = Action::at([u, v]);
         let env = self.current_mut();
         let (step, frames) = py
             .detach(|| {

@@ -75,10 +75,7 @@ impl NativeVecEnv {
         if pixels.len() != n {
             return Err(error(format!("{} actions for {n} envs", pixels.len())));
         }
-        let actions: Vec<Action> = pixels
-            .iter()
-            .map(|&(u, v)| Action { pixel: [u, v] })
-            .collect();
+        let actions: Vec<Action> = pixels.iter().map(|&(u, v)| Action::at([u, v])).collect();
         let envs = &mut self.envs;
         let (steps, grasped, infos) = py
             .detach(|| -> Result<_, afford_env::EnvError> {

@@ -43,7 +43,7 @@ pub fn centre_successes(env: &mut GraspEnv, n: u64) -> usize {
         .filter(|seed| {
             let (obs, _) = env.reset(Some(*seed));
             let pixel = obs.mask_centre().expect("object visible");
-            env.step(&afford_env::Action { pixel })
+            env.step(&afford_env::Action::at(pixel))
                 .expect("valid action")
                 .info
                 .success

@@ -42,7 +42,7 @@ pub(super) fn rates(env: &mut GraspEnv) -> Result<(f64, f64)> {
         for _ in 0..BATCH {
             let (obs, _) = env.reset(None);
             let pixel = obs.mask_centre().unwrap_or([obs.width / 2, obs.height / 2]);
-            if let Err(e) = env.step(&Action { pixel }) {
+            if let Err(e) = env.step(&Action::at(pixel)) {
                 failure = Some(e);
             }
         }

@@ -1,10 +1,12 @@
 //! `afford grasp`: one grasp trial at a pixel of a scene, printed as JSON; optionally PNG frames
-//! of the trial with the hand drawn.
+//! of the trial with the hand drawn. `--yaw` turns the hand about the vertical (degrees here,
+//! radians in the printed JSON, which names the yaw only when it is not 0 so that the unturned
+//! hand's output keeps its bytes).
 
 use std::path::PathBuf;
 
 use afford_env::Action;
-use anyhow::{Result, anyhow};
+use anyhow::{Result, anyhow, bail};
 use serde::Serialize;
 
 use crate::env_config::{SceneArgs, check_noise, parse_pixel};
@@ -22,6 +24,14 @@ pub struct Args {
     /// The pixel to grasp at, U,V (column, row from the top left).
     #[arg(long, value_name = "U,V")]
     pixel: String,
+    /// The hand's turn about the vertical, degrees in [0, 180) (0: closing along world x).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    yaw: f64,
     /// Standard deviation of the control noise, metres (overrides the config).
     #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
     noise: Option<f64>,
@@ -39,14 +49,21 @@ struct Output<'a> {
     frames: Option<usize>,
 }
 
+/// The radians of a `--yaw` given in degrees: finite and in [0, 180), else an error naming it.
+pub(crate) fn yaw_radians(degrees: f64) -> Result<f64> {
+    if !(degrees.is_finite() && (0.0..180.0).contains(&degrees)) {
+        bail!("--yaw {degrees}: the yaw must be finite degrees in [0, 180)");
+    }
+    Ok(degrees.to_radians())
+}
+
 /// Runs `afford grasp`.
 pub fn run(args: Args) -> Result<()> {
     let noise = check_noise(args.noise)?;
+    let yaw = yaw_radians(args.yaw)?;
     let mut env = args.scene.env(noise)?;
     let (w, h) = (env.observation().width, env.observation().height);
-    let action = Action {
-        pixel: parse_pixel(&args.pixel, w, h)?,
-    };
+    let action = Action::turned(parse_pixel(&args.pixel, w, h)?, yaw);
     let (step, frames) = match &args.frames {
         Some(_) => env
             .step_with_frames(&action, FRAME_EVERY)

@@ -1,9 +1,9 @@
 //! `afford truth`: Monte-Carlo ground-truth success probability at a pixel, or a map of it over
-//! the image on a pixel stride (PNG picture and `.npy` beside it).
+//! the image on a pixel stride (PNG picture and `.npy` beside it), the hand turned by `--yaw`.
 
 use std::path::PathBuf;
 
-use afford_env::Truth;
+use afford_env::{Action, Truth};
 use anyhow::{Result, anyhow, bail};
 use rayon::prelude::*;
 
@@ -30,6 +30,14 @@ pub struct Args {
     /// Pixel stride of the map.
     #[arg(long, default_value_t = 4)]
     stride: u32,
+    /// The hand's turn about the vertical, degrees in [0, 180) (0: closing along world x).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    yaw: f64,
     /// Standard deviation of the control noise, metres (overrides the config).
     #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
     noise: Option<f64>,
@@ -55,11 +63,12 @@ pub fn run(args: Args) -> Result<()> {
         require_extension(map, "png", "--map")?;
     }
     let noise = check_noise(args.noise)?;
+    let yaw = super::grasp::yaw_radians(args.yaw)?;
     let env = args.scene.env(noise)?;
     let (w, h) = (env.observation().width, env.observation().height);
     let seed = mc_seed(args.scene.seed);
     let truth = |pixel| {
-        env.success_probability(pixel, args.samples, seed)
+        env.success_probability_at(&Action::turned(pixel, yaw), args.samples, seed)
             .map_err(|e| anyhow!("{e}"))
     };
     if let Some(text) = &args.pixel {
