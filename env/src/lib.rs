@@ -18,8 +18,9 @@
 //! - **Rendering is analytic.** The table is a plane and every part a closed-form shape (the
 //!   convex hulls are the physics' own hulls); the object is ray cast only inside its projected
 //!   bounding box and shadow rays only inside its projected shadow (module `render`).
-//! - Units are metres, kilograms, seconds; world y is up and the table top is y = 0; the hand
-//!   closes along world x, the camera looks from +z.
+//! - Units are metres, kilograms, seconds; world y is up and the table top is y = 0; the
+//!   unturned hand (yaw 0) closes along world x, a hand turned by the action's yaw along
+//!   `(cos yaw, 0, -sin yaw)`; the camera looks from +z.
 
 mod action;
 mod camera;
