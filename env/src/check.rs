@@ -56,17 +56,19 @@ pub fn check_env(env: &mut GraspEnv) -> Result<(), EnvError> {
         }
     }
     let outside = [
-        [action_space.width, 0],
-        [0, action_space.height],
-        [u32::MAX, u32::MAX],
+        Action::at([action_space.width, 0]),
+        Action::at([0, action_space.height]),
+        Action::at([u32::MAX, u32::MAX]),
+        Action::turned([0, 0], f64::NAN),
+        Action::turned([0, 0], std::f64::consts::PI),
+        Action::turned([0, 0], -0.5),
     ];
-    for pixel in outside {
-        let action = Action::at(pixel);
+    for action in outside {
         if action_space.contains(&action) {
-            return Err(fail(format!("the action space contains {pixel:?}")));
+            return Err(fail(format!("the action space contains {action:?}")));
         }
         if env.step(&action).is_ok() {
-            return Err(fail(format!("step accepted the invalid action {pixel:?}")));
+            return Err(fail(format!("step accepted the invalid action {action:?}")));
         }
     }
 
