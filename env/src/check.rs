@@ -56,26 +56,26 @@ pub fn check_env(env: &mut GraspEnv) -> Result<(), EnvError> {
         }
     }
     let outside = [
-        [action_space.width, 0],
-        [0, action_space.height],
-        [u32::MAX, u32::MAX],
+        Action::at([action_space.width, 0]),
+        Action::at([0, action_space.height]),
+        Action::at([u32::MAX, u32::MAX]),
+        Action::turned([0, 0], f64::NAN),
+        Action::turned([0, 0], std::f64::consts::PI),
+        Action::turned([0, 0], -0.5),
     ];
-    for pixel in outside {
-        let action = Action { pixel };
+    for action in outside {
         if action_space.contains(&action) {
-            return Err(fail(format!("the action space contains {pixel:?}")));
+            return Err(fail(format!("the action space contains {action:?}")));
         }
         if env.step(&action).is_ok() {
-            return Err(fail(format!("step accepted the invalid action {pixel:?}")));
+            return Err(fail(format!("step accepted the invalid action {action:?}")));
         }
     }
 
     // Step: contents and determinism.
     let step_once = |env: &mut GraspEnv| {
         env.reset(Some(321));
-        let action = Action {
-            pixel: [action_space.width / 2, action_space.height / 2],
-        };
+        let action = Action::at([action_space.width / 2, action_space.height / 2]);
         env.step(&action)
     };
     let step_a = step_once(env)?;
@@ -91,7 +91,7 @@ pub fn check_env(env: &mut GraspEnv) -> Result<(), EnvError> {
     if (step_a.reward == 1.0) != step_a.info.success {
         return Err(fail("reward and info.success disagree"));
     }
-    if env.step(&Action { pixel: [0, 0] }).is_ok() {
+    if env.step(&Action::at([0, 0])).is_ok() {
         return Err(fail(
             "step after the episode ended was accepted without reset",
         ));
