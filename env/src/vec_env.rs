@@ -42,6 +42,13 @@ impl VecEnv {
         &self.envs
     }
 
+    /// The environments, to drive each on its own thread (a step and its next reset as one
+    /// unit of parallel work, so a world with a short trial need not wait for the others
+    /// between the two).
+    pub fn envs_mut(&mut self) -> &mut [GraspEnv] {
+        &mut self.envs
+    }
+
     /// Resets environment i with `seeds[i]` (one seed per environment; `None` continues each
     /// one's stream); each observation is lent by its environment, as in [`GraspEnv::reset`].
     pub fn reset(&mut self, seeds: &[Option<u64>]) -> Result<Vec<(&Observation, Info)>, EnvError> {

@@ -9,7 +9,7 @@
 //! one. World i reset with seed `s + i` and stepped so is the single
 //! environment reset with that seed and then with `reset()` after every grasp.
 
-use afford_env::{Action, GraspEnv, Info, Observation, VecEnv};
+use afford_env::{Action, GraspEnv, Info, Observation, Step, VecEnv};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
@@ -78,28 +78,28 @@ impl NativeVecEnv {
             return Err(error(format!("{} actions for {n} envs", pixels.len())));
         }
         let actions: Vec<Action> = pixels.iter().map(|&(u, v)| Action::at([u, v])).collect();
-        let envs = &mut self.envs;
-        let (steps, grasped, next) = py
-            .detach(|| -> anyhow::Result<_> {
-                let steps = envs.step(&actions)?;
-                let grasped = prepared(envs.envs().iter().map(GraspEnv::observation))?;
-                let infos: Vec<Info> = envs
-                    .reset(&vec![None; n])?
-                    .into_iter()
-                    .map(|(_, i)| i)
-                    .collect();
-                let next = prepared(envs.envs().iter().map(GraspEnv::observation))?;
-                Ok((
-                    steps,
-                    grasped,
-                    next.into_iter().zip(infos).collect::<Vec<_>>(),
-                ))
-            })
+        let envs = self.envs.envs_mut();
+        // Per world, one unit of parallel work: the grasp, its scene's arrays, the next
+        // reset and its arrays; no barrier between a world's step and its reset.
+        let worlds = py
+            .detach(
+                || -> anyhow::Result<Vec<(Step, Prepared, Prepared, Info)>> {
+                    envs.par_iter_mut()
+                        .zip(actions.par_iter())
+                        .map(|(env, action)| {
+                            let step = env.step(action)?;
+                            let grasped = Prepared::new(env.observation())?;
+                            let (observation, info) = env.reset(None);
+                            let next = Prepared::new(observation)?;
+                            Ok((step, grasped, next, info))
+                        })
+                        .collect()
+                },
+            )
             .to_py()?;
-        steps
+        worlds
             .into_iter()
-            .zip(grasped.into_iter().zip(next))
-            .map(|(step, (last, (scene, info)))| {
+            .map(|(step, last, scene, info)| {
                 Ok((
                     step.reward,
                     last.returned(py, &step.info)?,
