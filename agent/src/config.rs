@@ -83,6 +83,16 @@ impl ExplorerConfig {
         self.learner.check()?;
         self.features.check()?;
         let env = self.env.clone().validate()?;
+        let side = env.camera.width.min(env.camera.height);
+        if self.candidates.stride > side {
+            return Err(AgentError::BadParameter {
+                name: "candidates.stride",
+                problem: format!(
+                    "{} is more than the image's smaller side ({side} pixels), so no pixel is a candidate",
+                    self.candidates.stride
+                ),
+            });
+        }
         Ok(ValidExplorerConfig { config: self, env })
     }
 }

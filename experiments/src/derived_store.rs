@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use afford_env::DerivedStore;
+use anyhow::{Context, Result, bail};
 
 use crate::io::write_atomic;
 
@@ -40,11 +41,18 @@ impl DerivedStore for FolderStore {
 }
 
 /// Keeps the env's derived mesh data in `cache` (the battery cache folder) for the rest of
-/// the process.
-pub fn keep_in(cache: &Path) {
+/// the process; the folder is made now, so a `--cache` that cannot be one (a file, say) is
+/// refused before the command writes anything.
+pub fn keep_in(cache: &Path) -> Result<()> {
+    if cache.exists() && !cache.is_dir() {
+        bail!("{}: --cache must be a folder, not a file", cache.display());
+    }
+    std::fs::create_dir_all(cache)
+        .with_context(|| format!("{}: cannot create the cache folder", cache.display()))?;
     afford_env::set_derived_store(Arc::new(FolderStore {
         dir: cache.to_path_buf(),
     }));
+    Ok(())
 }
 
 #[cfg(test)]

@@ -11,6 +11,38 @@ use std::path::{Path, PathBuf};
 /// Writes `bytes` to `path` atomically: a temporary file beside it, flushed and synced, then
 /// renamed over `path`, so a reader never sees half a file and a failure leaves no file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_all_atomic(&[(path, bytes)])
+}
+
+/// Writes every `(path, bytes)` of a command's outputs, all or none: each is staged in a
+/// temporary file beside its path first, and only when every one is staged are they renamed
+/// into place; a failure removes the staged files and leaves no output.
+pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
+    let mut staged: Vec<(PathBuf, &Path)> = Vec::with_capacity(files.len());
+    for (path, bytes) in files {
+        match stage(path, bytes) {
+            Ok(tmp) => staged.push((tmp, path)),
+            Err(e) => {
+                for (tmp, _) in &staged {
+                    let _ = fs::remove_file(tmp);
+                }
+                return Err(e);
+            }
+        }
+    }
+    for (k, (tmp, path)) in staged.iter().enumerate() {
+        if let Err(e) = fs::rename(tmp, path) {
+            for (tmp, _) in &staged[k..] {
+                let _ = fs::remove_file(tmp);
+            }
+            return Err(e).with_context(|| format!("{}: cannot write", path.display()));
+        }
+    }
+    Ok(())
+}
+
+/// `bytes` in a synced temporary file beside `path` (its folder created), whose path it returns.
+fn stage(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -27,14 +59,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let result = (|| -> std::io::Result<()> {
         let mut f = File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
+        f.sync_all()
     })();
     if let Err(e) = result {
         let _ = fs::remove_file(&tmp);
         return Err(e).with_context(|| format!("{}: cannot write", path.display()));
     }
-    Ok(())
+    Ok(tmp)
 }
 
 /// Writes `value` as pretty JSON to `path`, atomically.

@@ -89,3 +89,64 @@ fn sizes_beyond_their_bounds_are_refused_before_anything_is_written() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn what_can_be_checked_is_checked_before_the_first_byte_and_many_files_are_all_or_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_file(dir.path(), "a_file", "");
+    let out = dir.path().join("out");
+    let o = arg(&out);
+    // Once these left config.toml and meta.json behind, and the plain rerun was refused.
+    refused(
+        &[
+            "explore",
+            "--strategy",
+            "random",
+            "--stride",
+            "1000000",
+            "--trials",
+            "2",
+            "--out",
+            o,
+        ],
+        &["candidates.stride", "1000000", "smaller side"],
+    );
+    assert!(!out.exists(), "explore wrote its folder");
+    refused(
+        &[
+            "compare",
+            "--seeds",
+            "1",
+            "--trials",
+            "2",
+            "--cache",
+            arg(&file),
+            "--out",
+            o,
+        ],
+        &["a_file", "--cache must be a folder"],
+    );
+    assert!(!out.exists(), "compare wrote its folder");
+    // render: the image is not written when the mask cannot be.
+    let png = dir.path().join("rgb.png");
+    let mask = file.join("mask.png");
+    refused(
+        &[
+            "render",
+            "--object",
+            "mug",
+            "--out",
+            arg(&png),
+            "--mask",
+            arg(&mask),
+        ],
+        &["a_file"],
+    );
+    assert!(!png.exists(), "render wrote its image without its mask");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|name| name.contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "staged files left: {leftovers:?}");
+}

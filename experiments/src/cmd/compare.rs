@@ -61,7 +61,7 @@ pub fn run(args: Args) -> Result<()> {
     if let (true, Some(out)) = (args.resume, &args.out) {
         refuse_python_resume(out)?;
     }
-    crate::derived_store::keep_in(&args.cache);
+    crate::derived_store::keep_in(&args.cache)?;
     let overrides = Overrides {
         seeds: args.seeds,
         base_seed: args.base_seed,

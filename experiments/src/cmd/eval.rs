@@ -29,7 +29,7 @@ pub struct Args {
 
 /// Runs `afford eval`: prints `{"eval/<battery>/<metric>": value, ...}`.
 pub fn run(args: Args) -> Result<()> {
-    crate::derived_store::keep_in(&args.cache);
+    crate::derived_store::keep_in(&args.cache)?;
     let model: SmoothedBeta = read_json(&args.model, "model")?;
     let (config, _) = resolve(args.config.as_deref(), &Overrides::default())?;
     print_json(&export::eval(&model, &args.model, &config, &args.cache)?)

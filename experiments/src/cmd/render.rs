@@ -63,15 +63,21 @@ pub fn run(args: Args) -> Result<()> {
         )?),
         None => None,
     };
-    crate::io::write_atomic(&args.out, &rgb)?;
-    if let (Some(path), Some(bytes)) = (&args.mask, &mask) {
-        crate::io::write_atomic(path, bytes)?;
+    let camera = match &args.camera {
+        Some(_) => Some(format!("{}\n", serde_json::to_string_pretty(&obs.camera)?)),
+        None => None,
+    };
+    // All of them or none.
+    let mut files: Vec<(&std::path::Path, &[u8])> = vec![(&args.out, &rgb)];
+    for (path, bytes) in [
+        (&args.mask, mask.as_deref()),
+        (&args.depth, depth.as_deref()),
+        (&args.camera, camera.as_deref().map(str::as_bytes)),
+    ] {
+        if let (Some(path), Some(bytes)) = (path, bytes) {
+            files.push((path, bytes));
+        }
     }
-    if let (Some(path), Some(bytes)) = (&args.depth, &depth) {
-        crate::io::write_atomic(path, bytes)?;
-    }
-    if let Some(path) = &args.camera {
-        crate::io::write_json_atomic(path, &obs.camera)?;
-    }
+    crate::io::write_all_atomic(&files)?;
     Ok(())
 }

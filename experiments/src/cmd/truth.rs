@@ -89,8 +89,7 @@ pub fn run(args: Args) -> Result<()> {
     let npy = crate::npy::to_bytes(&[rows as usize, cols as usize], &p)?;
     let picture = map_picture(env.observation(), stride, cols, &p);
     let png = encode_rgb(w, h, picture)?;
-    crate::io::write_atomic(map_path, &png)?;
-    crate::io::write_atomic(&map_path.with_extension("npy"), &npy)?;
+    crate::io::write_all_atomic(&[(map_path, &png), (&map_path.with_extension("npy"), &npy)])?;
     Ok(())
 }
 
