@@ -133,12 +133,16 @@ fn bar(len: u64, what: &str) -> ProgressBar {
 pub(crate) fn obtain_battery(spec: &BatterySpec, cache: &Path) -> Result<Battery> {
     let name = &spec.battery.name;
     let (key, material) = spec.key()?;
-    if let Some(b) = battery::load_cached(cache, &key, &material)? {
-        note(&format!(
-            "battery {name} ({key}): reused from {}",
-            battery::cache_path(cache, &key).display()
-        ));
-        return Ok(b);
+    match battery::load_cached(cache, &key, &material)? {
+        battery::Cached::Valid(b) => {
+            note(&format!(
+                "battery {name} ({key}): reused from {}",
+                battery::cache_path(cache, &key).display()
+            ));
+            return Ok(b);
+        }
+        battery::Cached::Rejected(why) => note(&format!("warning: {why}; recomputing it")),
+        battery::Cached::Absent => {}
     }
     let started = std::time::Instant::now();
     let progress = bar(

@@ -265,26 +265,98 @@ pub fn cache_path(dir: &Path, key: &str) -> PathBuf {
     dir.join(format!("battery-{key}.json"))
 }
 
-/// Loads the cached battery for `key` when present and made from the same `key_material`;
-/// `None` when absent or stale.
-pub fn load_cached(dir: &Path, key: &str, key_material: &str) -> Result<Option<Battery>> {
+/// What the cache holds for a key.
+#[derive(Debug, PartialEq)]
+pub enum Cached {
+    /// A battery made from the same key material, whose checksum and values check.
+    Valid(Battery),
+    /// No battery under the key, or one made from other material (a hash collision).
+    Absent,
+    /// A file that cannot be trusted, and why (one line naming the file): it is recomputed.
+    Rejected(String),
+}
+
+/// A cache file: the battery and the FNV-1a hash of its JSON, so an edited or damaged file is
+/// found out.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CacheFile {
+    checksum: String,
+    battery: Battery,
+}
+
+/// The checksum of `battery`'s JSON, as 16 hex digits.
+fn checksum(battery: &Battery) -> Result<String> {
+    let text = serde_json::to_string(battery)?;
+    Ok(format!("{:016x}", afford_seeds::fnv1a(text.as_bytes())))
+}
+
+/// Loads the cached battery for `key`, checking that it was made from the same `key_material`,
+/// that its checksum matches, and that its values are sound (every descriptor of one length
+/// and finite, p in [0, 1] or unknown, at least 2 samples per candidate).
+pub fn load_cached(dir: &Path, key: &str, key_material: &str) -> Result<Cached> {
     let path = cache_path(dir, key);
     if !path.exists() {
-        return Ok(None);
+        return Ok(Cached::Absent);
     }
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("{}: cannot read", path.display()))?;
-    match serde_json::from_str::<Battery>(&text) {
-        Ok(b) if b.key_material == key_material => Ok(Some(b)),
-        _ => Ok(None),
+    let reject = |problem: String| Ok(Cached::Rejected(format!("{}: {problem}", path.display())));
+    let file: CacheFile = match serde_json::from_str(&text) {
+        Ok(file) => file,
+        Err(e) => return reject(format!("not a battery cache file ({e})")),
+    };
+    if file.battery.key_material != key_material {
+        return Ok(Cached::Absent);
     }
+    if checksum(&file.battery)? != file.checksum {
+        return reject("its checksum does not match its contents".into());
+    }
+    if let Some(problem) = unsound(&file.battery) {
+        return reject(problem);
+    }
+    Ok(Cached::Valid(file.battery))
 }
 
-/// Stores `battery` in `dir` atomically.
+/// The first value of `battery` that no computation gives, if any.
+fn unsound(battery: &Battery) -> Option<String> {
+    let width = battery
+        .scenes
+        .iter()
+        .flat_map(|s| &s.candidates)
+        .next()
+        .map(|c| c.descriptor.len())?;
+    for (k, scene) in battery.scenes.iter().enumerate() {
+        for (i, c) in scene.candidates.iter().enumerate() {
+            let at = format!("scene {k} candidate {i}");
+            if c.descriptor.len() != width {
+                return Some(format!(
+                    "{at}: a descriptor of {} values, not {width}",
+                    c.descriptor.len()
+                ));
+            }
+            if !c.descriptor.iter().all(|x| x.is_finite()) {
+                return Some(format!("{at}: a descriptor value is not finite"));
+            }
+            if !(c.p.is_nan() || (0.0..=1.0).contains(&c.p)) {
+                return Some(format!("{at}: p = {:e} is not a probability", c.p));
+            }
+            if c.samples < 2 {
+                return Some(format!("{at}: {} samples (at least 2)", c.samples));
+            }
+        }
+    }
+    None
+}
+
+/// Stores `battery` in `dir` atomically, with its checksum.
 pub fn store(dir: &Path, battery: &Battery) -> Result<PathBuf> {
     let path = cache_path(dir, &battery.key);
-    let text = serde_json::to_string(battery)?;
-    write_atomic(&path, text.as_bytes())?;
+    let file = CacheFile {
+        checksum: checksum(battery)?,
+        battery: battery.clone(),
+    };
+    write_atomic(&path, serde_json::to_string(&file)?.as_bytes())?;
     Ok(path)
 }
 
@@ -329,8 +401,53 @@ pub(crate) mod tests {
         let dir = tempfile::tempdir().unwrap();
         let b = battery();
         store(dir.path(), &b).unwrap();
-        assert_eq!(load_cached(dir.path(), "k", "m").unwrap(), Some(b));
-        assert_eq!(load_cached(dir.path(), "k", "other").unwrap(), None);
-        assert_eq!(load_cached(dir.path(), "absent", "m").unwrap(), None);
+        assert_eq!(load_cached(dir.path(), "k", "m").unwrap(), Cached::Valid(b));
+        assert_eq!(
+            load_cached(dir.path(), "k", "other").unwrap(),
+            Cached::Absent
+        );
+        assert_eq!(
+            load_cached(dir.path(), "absent", "m").unwrap(),
+            Cached::Absent
+        );
+    }
+
+    /// Regressions: a descriptor one value short panicked inside the learner, and a file
+    /// edited but still valid JSON (every p flipped, p = 1e308) was used silently.
+    #[test]
+    fn edited_damaged_or_unsound_cache_files_are_rejected_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = store(dir.path(), &battery()).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let rejected = |text: &str, needle: &str| {
+            std::fs::write(&path, text).unwrap();
+            match load_cached(dir.path(), "k", "m").unwrap() {
+                Cached::Rejected(why) => {
+                    assert!(
+                        why.contains("battery-k.json") && why.contains(needle),
+                        "{why}"
+                    )
+                }
+                other => panic!("{needle}: {other:?}"),
+            }
+        };
+        rejected(&text.replace("\"p\":0.9", "\"p\":0.1"), "checksum");
+        rejected(&text[..text.len() / 2], "not a battery cache file");
+        let with_checksum = |battery: Battery| {
+            let file = CacheFile {
+                checksum: checksum(&battery).unwrap(),
+                battery,
+            };
+            serde_json::to_string(&file).unwrap()
+        };
+        let mut short = battery();
+        short.scenes[1].candidates[0].descriptor.pop();
+        rejected(
+            &with_checksum(short),
+            "scene 1 candidate 0: a descriptor of 1 values",
+        );
+        let mut huge = battery();
+        huge.scenes[0].candidates[1].p = 1e308;
+        rejected(&with_checksum(huge), "p = 1e308 is not a probability");
     }
 }
