@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use afford_env::DerivedStore;
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 
 use crate::io::write_atomic;
 
@@ -41,14 +41,19 @@ impl DerivedStore for FolderStore {
 }
 
 /// Keeps the env's derived mesh data in `cache` (the battery cache folder) for the rest of
-/// the process; the folder is made now, so a `--cache` that cannot be one (a file, say) is
-/// refused before the command writes anything.
+/// the process. A `--cache` that cannot become a folder (it, or the nearest of its parents
+/// that exists, is a file) is refused now, before the command writes anything; the folder
+/// itself is made by the first write into it.
 pub fn keep_in(cache: &Path) -> Result<()> {
-    if cache.exists() && !cache.is_dir() {
-        bail!("{}: --cache must be a folder, not a file", cache.display());
+    if let Some(existing) = cache.ancestors().find(|p| p.exists())
+        && !existing.is_dir()
+    {
+        bail!(
+            "{}: --cache must be a folder, and {} is a file",
+            cache.display(),
+            existing.display()
+        );
     }
-    std::fs::create_dir_all(cache)
-        .with_context(|| format!("{}: cannot create the cache folder", cache.display()))?;
     afford_env::set_derived_store(Arc::new(FolderStore {
         dir: cache.to_path_buf(),
     }));

@@ -300,8 +300,9 @@ pub fn read_log(path: &Path) -> Result<(Vec<TrialRecord>, Vec<String>)> {
         .enumerate()
         .filter(|(_, line)| !line.trim().is_empty())
         .map(|(i, line)| {
-            serde_json::from_str(line)
-                .with_context(|| format!("{}:{}: not a trial record", path.display(), i + 1))
+            crate::io::checked_record(line).map_err(|e| {
+                anyhow::anyhow!("{}:{}: not a trial record: {e}", path.display(), i + 1)
+            })
         })
         .collect::<Result<Vec<TrialRecord>>>()?;
     Ok((records, warnings))
@@ -522,5 +523,36 @@ mod tests {
         std::fs::write(&log, format!("{{\"trial\": 0}}\n{text}")).unwrap();
         let err = read_log(&log).unwrap_err().to_string();
         assert!(err.contains("trials.jsonl:1:"), "{err}");
+    }
+
+    /// Regression: a flipped `success` in the middle of the log made a resume diverge silently.
+    #[test]
+    fn an_edited_record_is_refused_by_its_checksum_and_a_record_without_one_is_read() {
+        let dir = tempfile::tempdir().unwrap();
+        run_in(dir.path(), world(), false);
+        let log = dir.path().join(TRIALS_FILE);
+        let text = std::fs::read_to_string(&log).unwrap();
+        let (records, _) = read_log(&log).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(lines.iter().all(|l| l.contains("\"checksum\":\"")));
+        let flip = |line: &str| match records[1].success {
+            true => line.replace("\"success\":true", "\"success\":false"),
+            false => line.replace("\"success\":false", "\"success\":true"),
+        };
+        let mut edited: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+        edited[1] = flip(lines[1]);
+        std::fs::write(&log, edited.join("\n") + "\n").unwrap();
+        let err = read_log(&log).unwrap_err().to_string();
+        assert!(
+            err.contains("trials.jsonl:2:") && err.contains("checksum"),
+            "{err}"
+        );
+        // A log written before records had checksums reads as it did.
+        let legacy: Vec<String> = records
+            .iter()
+            .map(|r| serde_json::to_string(r).unwrap())
+            .collect();
+        std::fs::write(&log, legacy.join("\n") + "\n").unwrap();
+        assert_eq!(read_log(&log).unwrap().0, records);
     }
 }

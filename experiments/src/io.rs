@@ -68,6 +68,27 @@ fn stage(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
     Ok(tmp)
 }
 
+/// The key of a log record's checksum: the FNV-1a hash (16 hex digits) of the record's JSON
+/// without it, so an edited or damaged record is found out on reading.
+pub const CHECKSUM_KEY: &str = "checksum";
+
+/// The record of one log line written by [`AppendLog::append_json`], or why it cannot be
+/// trusted: not a JSON object of a `T`, or a checksum that does not match (a line without a
+/// checksum, from a log written before records had one, is read unchecked).
+pub fn checked_record<T: Serialize + DeserializeOwned>(line: &str) -> Result<T> {
+    let mut fields: serde_json::Map<String, serde_json::Value> = serde_json::from_str(line)?;
+    let stored = fields.remove(CHECKSUM_KEY);
+    let record: T = serde_json::from_value(serde_json::Value::Object(fields))?;
+    if let Some(stored) = stored {
+        let json = serde_json::to_string(&record)?;
+        let expected = format!("{:016x}", afford_seeds::fnv1a(json.as_bytes()));
+        if stored.as_str() != Some(expected.as_str()) {
+            anyhow::bail!("its checksum does not match its contents (edited or damaged)");
+        }
+    }
+    Ok(record)
+}
+
 /// Writes `value` as pretty JSON to `path`, atomically.
 pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     let mut text = serde_json::to_string_pretty(value)?;
@@ -162,9 +183,22 @@ impl AppendLog {
             .with_context(|| format!("{}: cannot append", self.path.display()))
     }
 
-    /// Serialises `record` as one JSON line and appends it.
+    /// Serialises `record` as one JSON line with its checksum ([`checked_record`]) and
+    /// appends it.
     pub fn append_json<T: Serialize>(&mut self, record: &T) -> Result<()> {
-        let line = serde_json::to_string(record)?;
+        let json = serde_json::to_string(record)?;
+        let checksum = format!(
+            "\"{CHECKSUM_KEY}\":\"{:016x}\"",
+            afford_seeds::fnv1a(json.as_bytes())
+        );
+        let line = match json.strip_suffix('}') {
+            Some("{") => format!("{{{checksum}}}"),
+            Some(body) => format!("{body},{checksum}}}"),
+            None => anyhow::bail!(
+                "{}: a log record must be a JSON object",
+                self.path.display()
+            ),
+        };
         self.append_line(&line)
     }
 }

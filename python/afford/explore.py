@@ -123,11 +123,16 @@ def qualified_name(function: Callable) -> str:
 
 
 def _read_log(folder: Path) -> list[dict]:
+    """The trial records of a run folder's log, each without the line's ``checksum`` (which
+    the native reader checks on resume), so they equal the records of an in-memory run."""
     try:
         with open(folder / "trials.jsonl", encoding="utf-8") as log:
-            return [json.loads(line) for line in log if line.endswith("\n")]
+            records = [json.loads(line) for line in log if line.endswith("\n")]
     except FileNotFoundError:
         return []
+    for record in records:
+        record.pop("checksum", None)
+    return records
 
 
 def _in_folder(args: list[str], folder: Path, resume: bool, strategy: Callable | None) -> Run:
