@@ -1,0 +1,151 @@
+//! Every parser of afford on generated malformed input: random bytes, and valid files with
+//! bytes flipped, inserted or cut. Each must return, never panic, and an error must be one
+//! line (what the CLI prints after `afford: error:`, exit code 2).
+
+use std::path::Path;
+
+use afford_agent::TrialRecord;
+use afford_experiments::compare::config::{Overrides, resolve};
+use afford_experiments::explore_run::read_log;
+use afford_experiments::learner_csv::{read_queries, read_training, read_weights};
+use afford_experiments::reproduce::config::load as load_reproduce;
+use afford_experiments::{env_config, io, npy};
+use afford_learner::SmoothedBeta;
+use proptest::prelude::*;
+
+/// A valid sample of each format, to mutate.
+const TRAINING: &str = "x0,x1,successes,failures\n0.5,1.5,1,0\n-2,3e-3,0,1\n";
+const CATALOGUE: &str = "[[object]]\nname = \"pill\"\nset = \"test\"\nmaterial = \"pp\"\n\
+                         mass = 0.06\nfriction = 0.5\nrestitution = 0.2\n\n[[object.part]]\n\
+                         geometry = { kind = \"cylinder\", half_height = 0.04, radius = 0.022 }\n\
+                         colour = [190, 100, 25]\n";
+const COMPARE: &str = "seeds = 2\ntrials = 10\n[[battery]]\nname = \"novel\"\nobjects = [\"ball\"]\n\
+                       [explore.env]\nnoise = 0.01\n";
+
+/// `text` with `edits` applied: (position, byte) replaced, inserted or cut, by the position's
+/// remainder.
+fn mutated(text: &[u8], edits: &[(usize, u8)]) -> Vec<u8> {
+    let mut bytes = text.to_vec();
+    for &(at, byte) in edits {
+        if bytes.is_empty() {
+            bytes.push(byte);
+            continue;
+        }
+        let i = at % bytes.len();
+        match at % 3 {
+            0 => bytes[i] = byte,
+            1 => bytes.insert(i, byte),
+            _ => {
+                bytes.remove(i);
+            }
+        }
+    }
+    bytes
+}
+
+/// Writes `bytes` as `name` in a fresh folder and gives `read` its path; an error must be
+/// one line.
+fn parses(name: &str, bytes: &[u8], read: impl Fn(&Path) -> anyhow::Result<()>) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, bytes).unwrap();
+    if let Err(e) = read(&path) {
+        let line = format!("{e:#}");
+        assert!(
+            !line.trim_end().contains('\n'),
+            "{name}: not one line: {line}"
+        );
+    }
+}
+
+/// Input: random bytes half the time, a mutated valid sample otherwise.
+fn input(sample: &'static str) -> impl Strategy<Value = Vec<u8>> {
+    prop_oneof![
+        proptest::collection::vec(any::<u8>(), 0..300),
+        proptest::collection::vec((any::<usize>(), any::<u8>()), 1..6)
+            .prop_map(move |edits| mutated(sample.as_bytes(), &edits)),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn learner_csv_files(bytes in input(TRAINING)) {
+        parses("t.csv", &bytes, |p| read_training(p).map(drop));
+        parses("w.csv", &bytes, |p| read_weights(p, 2).map(drop));
+        parses("q.csv", &bytes, |p| read_queries(p, 2).map(drop));
+    }
+
+    #[test]
+    fn catalogues_in_toml_and_json(bytes in input(CATALOGUE)) {
+        parses("c.toml", &bytes, |p| Ok(afford_env::Catalogue::load_file(p).map(drop)?));
+        parses("c.json", &bytes, |p| Ok(afford_env::Catalogue::load_file(p).map(drop)?));
+    }
+
+    #[test]
+    fn mesh_files(bytes in input("v 0 0 0\nv 0.05 0 0\nv 0 0.05 0\nv 0 0 0.05\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")) {
+        for name in ["m.obj", "m.stl"] {
+            let dir = tempfile::tempdir().unwrap();
+            std::fs::write(dir.path().join(name), &bytes).unwrap();
+            let catalogue = CATALOGUE.replace(
+                "{ kind = \"cylinder\", half_height = 0.04, radius = 0.022 }",
+                &format!("{{ kind = \"mesh\", file = \"{name}\" }}"),
+            );
+            parses("c.toml", catalogue.as_bytes(), |p| {
+                std::fs::copy(dir.path().join(name), p.with_file_name(name))?;
+                Ok(afford_env::Catalogue::load_file(p).map(drop)?)
+            });
+        }
+    }
+
+    #[test]
+    fn configs(bytes in input(COMPARE)) {
+        parses("compare.toml", &bytes, |p| resolve(Some(p), &Overrides::default()).map(drop));
+        parses("reproduce.toml", &bytes, |p| load_reproduce(Some(p), None, None).map(drop));
+        parses("ENV.toml", &bytes, |p| env_config::load_env_config(p).map(drop));
+    }
+
+    #[test]
+    fn trial_logs_and_model_files(bytes in input("{\"trial\":0,\"object\":\"ball\"}\n")) {
+        parses("trials.jsonl", &bytes, |p| read_log(p).map(drop));
+        parses("line", &bytes, |p| {
+            let text = String::from_utf8_lossy(&std::fs::read(p)?).to_string();
+            io::checked_record::<TrialRecord>(&text).map(drop)
+        });
+        parses("model.json", &bytes, |p| io::read_json::<SmoothedBeta>(p, "model").map(drop));
+    }
+
+    #[test]
+    fn npy_files(edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 0..6)) {
+        let valid = npy::to_bytes(&[2, 3], &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0]).unwrap();
+        parses("a.npy", &mutated(&valid, &edits), |p| npy::read(p).map(drop));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// PNG images are read by the commands themselves: through the binary, a damaged image is
+    /// refused in one line with exit code 2 and nothing written.
+    #[test]
+    fn png_images_through_the_cli(edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..6)) {
+        let valid = afford_experiments::png::encode_rgb(4, 3, vec![120; 36]).unwrap();
+        let bytes = mutated(&valid, &edits);
+        let dir = tempfile::tempdir().unwrap();
+        let image = dir.path().join("in.png");
+        let out = dir.path().join("out.npy");
+        std::fs::write(&image, &bytes).unwrap();
+        let run = afford_tests::afford(&[
+            "features",
+            "--image",
+            image.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        if !run.status.success() {
+            afford_tests::assert_refusal(&run, &["in.png"], "a damaged PNG");
+            prop_assert!(!out.exists());
+        }
+    }
+}
