@@ -47,6 +47,30 @@ impl CatalogueArg {
     }
 }
 
+/// `--yaw DEG`, the hand's turn of `grasp` and `truth`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct YawArg {
+    /// The hand's turn about the vertical, degrees in [0, 180) (0: closing along world x).
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    yaw: f64,
+}
+
+impl YawArg {
+    /// The yaw in radians: finite degrees in [0, 180), else an error naming the value.
+    pub fn radians(&self) -> Result<f64> {
+        let degrees = self.yaw;
+        if !(degrees.is_finite() && (0.0..180.0).contains(&degrees)) {
+            bail!("--yaw {degrees}: the yaw must be finite degrees in [0, 180)");
+        }
+        Ok(degrees.to_radians())
+    }
+}
+
 /// The scene options shared by `render`, `grasp` and `truth`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SceneArgs {

@@ -6,10 +6,10 @@
 use std::path::PathBuf;
 
 use afford_env::Action;
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Result, anyhow};
 use serde::Serialize;
 
-use crate::env_config::{SceneArgs, check_noise, parse_pixel};
+use crate::env_config::{SceneArgs, YawArg, check_noise, parse_pixel};
 use crate::png::encode_rgb;
 
 /// Physics steps between two frames of `--frames` (4 steps = 30 frames per simulated second at
@@ -24,14 +24,8 @@ pub struct Args {
     /// The pixel to grasp at, U,V (column, row from the top left).
     #[arg(long, value_name = "U,V")]
     pixel: String,
-    /// The hand's turn about the vertical, degrees in [0, 180) (0: closing along world x).
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 0.0,
-        allow_negative_numbers = true
-    )]
-    yaw: f64,
+    #[command(flatten)]
+    yaw: YawArg,
     /// Standard deviation of the control noise, metres (overrides the config).
     #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
     noise: Option<f64>,
@@ -49,18 +43,10 @@ struct Output<'a> {
     frames: Option<usize>,
 }
 
-/// The radians of a `--yaw` given in degrees: finite and in [0, 180), else an error naming it.
-pub(crate) fn yaw_radians(degrees: f64) -> Result<f64> {
-    if !(degrees.is_finite() && (0.0..180.0).contains(&degrees)) {
-        bail!("--yaw {degrees}: the yaw must be finite degrees in [0, 180)");
-    }
-    Ok(degrees.to_radians())
-}
-
 /// Runs `afford grasp`.
 pub fn run(args: Args) -> Result<()> {
     let noise = check_noise(args.noise)?;
-    let yaw = yaw_radians(args.yaw)?;
+    let yaw = args.yaw.radians()?;
     let mut env = args.scene.env(noise)?;
     let (w, h) = (env.observation().width, env.observation().height);
     let action = Action::turned(parse_pixel(&args.pixel, w, h)?, yaw);

@@ -7,7 +7,7 @@ use afford_env::{Action, Truth};
 use anyhow::{Result, anyhow, bail};
 use rayon::prelude::*;
 
-use crate::env_config::{SceneArgs, check_noise, parse_pixel};
+use crate::env_config::{SceneArgs, YawArg, check_noise, parse_pixel};
 use crate::io::require_extension;
 use crate::png::encode_rgb;
 
@@ -30,14 +30,8 @@ pub struct Args {
     /// Pixel stride of the map.
     #[arg(long, default_value_t = 4)]
     stride: u32,
-    /// The hand's turn about the vertical, degrees in [0, 180) (0: closing along world x).
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 0.0,
-        allow_negative_numbers = true
-    )]
-    yaw: f64,
+    #[command(flatten)]
+    yaw: YawArg,
     /// Standard deviation of the control noise, metres (overrides the config).
     #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
     noise: Option<f64>,
@@ -63,7 +57,7 @@ pub fn run(args: Args) -> Result<()> {
         require_extension(map, "png", "--map")?;
     }
     let noise = check_noise(args.noise)?;
-    let yaw = super::grasp::yaw_radians(args.yaw)?;
+    let yaw = args.yaw.radians()?;
     let env = args.scene.env(noise)?;
     let (w, h) = (env.observation().width, env.observation().height);
     let seed = mc_seed(args.scene.seed);
