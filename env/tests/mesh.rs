@@ -79,16 +79,21 @@ fn world(spec: ObjectSpec) -> GraspEnv {
     GraspEnv::with_objects(EnvConfig::default(), vec![spec]).unwrap()
 }
 
-#[test]
-fn a_box_mesh_behaves_as_the_primitive_box() {
-    let dir = tempfile::tempdir().unwrap();
+/// The pink box, and its twin whose cuboid is an OBJ box written in `dir`.
+fn box_and_mesh_twin(dir: &Path) -> (ObjectSpec, ObjectSpec) {
     let primitive = find_object("pink_box").unwrap().clone();
     let Geometry::Cuboid { half } = primitive.parts[0].geometry else {
         panic!("pink_box is a cuboid");
     };
     let mut spec = primitive.clone();
-    spec.parts[0].geometry =
-        mesh_geometry(write(dir.path(), "box.obj", &box_obj(half)), Normals::Flat);
+    spec.parts[0].geometry = mesh_geometry(write(dir, "box.obj", &box_obj(half)), Normals::Flat);
+    (primitive, spec)
+}
+
+#[test]
+fn a_box_mesh_behaves_as_the_primitive_box() {
+    let dir = tempfile::tempdir().unwrap();
+    let (primitive, spec) = box_and_mesh_twin(dir.path());
     let (mut a, mut b) = (world(primitive), world(spec));
     compare_renders(&mut a, &mut b, &[0, 1, 2], 0.98);
     compare_success(&mut a, &mut b, 0, 40);
@@ -114,13 +119,7 @@ fn the_mug_as_one_non_convex_mesh_behaves_as_the_primitive_mug() {
 #[test]
 fn a_box_mesh_scaled_by_randomisation_behaves_as_the_primitive_box_scaled_so() {
     let dir = tempfile::tempdir().unwrap();
-    let primitive = find_object("pink_box").unwrap().clone();
-    let Geometry::Cuboid { half } = primitive.parts[0].geometry else {
-        panic!("pink_box is a cuboid");
-    };
-    let mut spec = primitive.clone();
-    spec.parts[0].geometry =
-        mesh_geometry(write(dir.path(), "box.obj", &box_obj(half)), Normals::Flat);
+    let (primitive, spec) = box_and_mesh_twin(dir.path());
     let config = EnvConfig {
         randomize: afford_env::RandomizeConfig {
             scale: Some([0.8, 1.25]),
