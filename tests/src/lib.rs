@@ -93,3 +93,35 @@ pub fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
 pub fn arg(path: &Path) -> &str {
     path.to_str().expect("a UTF-8 path")
 }
+
+/// A tiny comparison's config: `head` (its top-level keys and `[[strategies]]`), then a `novel`
+/// battery of 2 scenes and a `known` one of 1 scene, 4 candidates each with 4 truth samples,
+/// 200 bootstrap resamples and a learner of one start refitted from the 4th trial.
+pub fn tiny_compare(head: &str) -> String {
+    format!("{head}\n{TINY_COMPARE_WORLD}")
+}
+
+const TINY_COMPARE_WORLD: &str = r#"[[battery]]
+name = "novel"
+objects = ["ball", "tea_box_1"]
+poses = 1
+candidates_per_scene = 4
+truth_samples = 4
+
+[[battery]]
+name = "known"
+objects = ["mug"]
+poses = 1
+candidates_per_scene = 4
+truth_samples = 4
+
+[analysis]
+bootstrap_resamples = 200
+
+[explore.refit]
+first = 4
+
+[explore.learner]
+restarts = 0
+max_iter = 30
+"#;

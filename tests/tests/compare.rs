@@ -8,7 +8,7 @@ use afford_tests::{afford, afford_ok, arg, refused, stdout_json, write_file};
 
 /// 2 strategies × 2 seeds × 6 trials; a `novel` battery of 2 scenes and a `known` one of 1
 /// scene, 4 candidates each.
-const TINY: &str = r#"
+const HEAD: &str = r#"
 seeds = 2
 trials = 6
 checkpoints = [0, 3, 6]
@@ -20,31 +20,12 @@ name = "random"
 name = "ucb-k1"
 kind = "ucb"
 kappa = 1.0
-
-[[battery]]
-name = "novel"
-objects = ["ball", "tea_box_1"]
-poses = 1
-candidates_per_scene = 4
-truth_samples = 4
-
-[[battery]]
-name = "known"
-objects = ["mug"]
-poses = 1
-candidates_per_scene = 4
-truth_samples = 4
-
-[analysis]
-bootstrap_resamples = 200
-
-[explore.refit]
-first = 4
-
-[explore.learner]
-restarts = 0
-max_iter = 30
 "#;
+
+/// The whole config: [`HEAD`] and the shared tiny world.
+fn tiny() -> String {
+    afford_tests::tiny_compare(HEAD)
+}
 
 /// A scratch folder holding the tiny config, a shared battery cache and the first comparison
 /// (run once for all tests, with two threads).
@@ -93,7 +74,7 @@ fn fixture() -> &'static Fixture {
         let fixture = Fixture {
             root: tempfile::tempdir().unwrap(),
         };
-        std::fs::write(fixture.config(), TINY).unwrap();
+        std::fs::write(fixture.config(), tiny()).unwrap();
         let screen = fixture.compare(&fixture.base(), &["--jobs", "2"]);
         assert!(screen.contains("Folder:"), "{screen}");
         fixture
@@ -632,7 +613,7 @@ fn batteries_export_with_consistent_shapes_and_a_run_model_scores_its_last_check
     let no_final_fit = write_file(
         scratch.path(),
         "no-final-fit.toml",
-        &TINY.replace("first = 4", "first = 4\nfinal_fit = false"),
+        &tiny().replace("first = 4", "first = 4\nfinal_fit = false"),
     );
     let compared = scratch.path().join("compare");
     let [config_arg, out_arg] = [&no_final_fit, &compared].map(|p| arg(p));
@@ -678,7 +659,10 @@ fn batteries_export_with_consistent_shapes_and_a_run_model_scores_its_last_check
         &["missing.json"],
     );
     let depth = scratch.path().join("depth.toml");
-    let text = format!("{TINY}\n[explore.features]\nchannels = [\"saturation\", \"depth\"]\n");
+    let text = format!(
+        "{}\n[explore.features]\nchannels = [\"saturation\", \"depth\"]\n",
+        tiny()
+    );
     std::fs::write(&depth, text).unwrap();
     let model = f.base().join("runs").join("random__0").join("model.json");
     let wrong = [

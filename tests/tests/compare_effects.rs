@@ -7,7 +7,7 @@ use afford_tests::{afford_ok, arg};
 
 /// 3 entries × 2 seeds × 6 trials, `random-again` a second `random` under another name; a
 /// `novel` battery of 2 objects and a `known` one of 1, 4 candidates per scene.
-const TINY: &str = r#"
+const HEAD: &str = r#"
 seeds = 2
 trials = 6
 checkpoints = [0, 3, 6]
@@ -23,31 +23,12 @@ kind = "random"
 name = "ucb-k1"
 kind = "ucb"
 kappa = 1.0
-
-[[battery]]
-name = "novel"
-objects = ["ball", "tea_box_1"]
-poses = 1
-candidates_per_scene = 4
-truth_samples = 4
-
-[[battery]]
-name = "known"
-objects = ["mug"]
-poses = 1
-candidates_per_scene = 4
-truth_samples = 4
-
-[analysis]
-bootstrap_resamples = 200
-
-[explore.refit]
-first = 4
-
-[explore.learner]
-restarts = 0
-max_iter = 30
 "#;
+
+/// The whole config: [`HEAD`] and the shared tiny world.
+fn tiny() -> String {
+    afford_tests::tiny_compare(HEAD)
+}
 
 fn read(path: &Path) -> Vec<u8> {
     std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
@@ -65,7 +46,7 @@ fn csv_rows(path: &Path) -> Vec<BTreeMap<String, String>> {
 /// Runs the tiny comparison into `root/<name>` with `extra` arguments and returns the folder.
 fn compare(root: &Path, name: &str, extra: &[&str]) -> PathBuf {
     let config = root.join("tiny.toml");
-    std::fs::write(&config, TINY).unwrap();
+    std::fs::write(&config, tiny()).unwrap();
     let out = root.join(name);
     let cache = root.join("cache");
     let mut args = vec!["compare", "--config", arg(&config), "--cache", arg(&cache)];
