@@ -12,7 +12,7 @@ use std::sync::Arc;
 use afford_env::DerivedStore;
 use anyhow::{Result, bail};
 
-use crate::io::write_atomic;
+use crate::io::{remove_stale_temporaries, write_atomic};
 
 /// A [`DerivedStore`] over the files of one folder.
 struct FolderStore {
@@ -43,7 +43,8 @@ impl DerivedStore for FolderStore {
 /// Keeps the env's derived mesh data in `cache` (the battery cache folder) for the rest of
 /// the process. A `--cache` that cannot become a folder (it, or the nearest of its parents
 /// that exists, is a file) is refused now, before the command writes anything; the folder
-/// itself is made by the first write into it.
+/// itself is made by the first write into it. Temporary files that killed writers left in it
+/// are removed (those of runs still writing into the shared folder are kept).
 pub fn keep_in(cache: &Path) -> Result<()> {
     if let Some(existing) = cache.ancestors().find(|p| p.exists())
         && !existing.is_dir()
@@ -54,6 +55,7 @@ pub fn keep_in(cache: &Path) -> Result<()> {
             existing.display()
         );
     }
+    remove_stale_temporaries(cache, false);
     afford_env::set_derived_store(Arc::new(FolderStore {
         dir: cache.to_path_buf(),
     }));

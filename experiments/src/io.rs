@@ -8,6 +8,8 @@ use std::fs::{self, File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::kill_point;
+
 /// Writes `bytes` to `path` atomically: a temporary file beside it, flushed and synced, then
 /// renamed over `path`, so a reader never sees half a file and a failure leaves no file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -37,6 +39,7 @@ pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
             }
             return Err(e).with_context(|| format!("{}: cannot write", path.display()));
         }
+        kill_point::point();
     }
     Ok(())
 }
@@ -52,20 +55,62 @@ fn stage(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
         .file_name()
         .with_context(|| format!("{}: not a file path", path.display()))?;
     let tmp = dir.join(format!(
-        ".{}.tmp{}",
+        ".{}{TEMPORARY_MARK}{}",
         name.to_string_lossy(),
         std::process::id()
     ));
     let result = (|| -> std::io::Result<()> {
         let mut f = File::create(&tmp)?;
-        f.write_all(bytes)?;
+        let (first, rest) = bytes.split_at(bytes.len() / 2);
+        f.write_all(first)?;
+        kill_point::point();
+        f.write_all(rest)?;
         f.sync_all()
     })();
     if let Err(e) = result {
         let _ = fs::remove_file(&tmp);
         return Err(e).with_context(|| format!("{}: cannot write", path.display()));
     }
+    kill_point::point();
     Ok(tmp)
+}
+
+/// What marks a temporary file of [`write_all_atomic`]: `.<name>.tmp<pid>` beside `<name>`.
+const TEMPORARY_MARK: &str = ".tmp";
+
+/// The writer's pid of a temporary file of [`write_all_atomic`] named `name`, or `None` when
+/// `name` is not one.
+fn temporary_writer(name: &str) -> Option<u32> {
+    let (_, pid) = name.strip_prefix('.')?.rsplit_once(TEMPORARY_MARK)?;
+    pid.parse().ok()
+}
+
+/// Removes the temporary files that killed writers left in `dir` and its subfolders (a
+/// temporary file whose rename never came). `owned`: the caller holds `dir`'s lock, so every
+/// temporary file in it is stale; otherwise (a folder that several runs share, such as the
+/// battery cache) only those whose writer no longer runs are, which is known where the system
+/// lists its processes in `/proc`, and elsewhere nothing is removed. Returns how many went.
+pub fn remove_stale_temporaries(dir: &Path, owned: bool) -> usize {
+    let processes = Path::new("/proc/self").exists();
+    let stale = |pid: u32| owned || (processes && !Path::new(&format!("/proc/{pid}")).exists());
+    let Ok(entries) = fs::read_dir(dir) else {
+        return 0;
+    };
+    entries
+        .flatten()
+        .map(|entry| {
+            let path = entry.path();
+            match entry.file_type() {
+                Ok(t) if t.is_dir() => remove_stale_temporaries(&path, owned),
+                Ok(t) if t.is_file() => {
+                    let name = entry.file_name();
+                    let writer = name.to_str().and_then(temporary_writer);
+                    usize::from(writer.is_some_and(stale) && fs::remove_file(&path).is_ok())
+                }
+                _ => 0,
+            }
+        })
+        .sum()
 }
 
 /// The key of a log record's checksum: the FNV-1a hash (16 hex digits) of the record's JSON
@@ -177,10 +222,17 @@ impl AppendLog {
         let mut buf = Vec::with_capacity(line.len() + 1);
         buf.extend_from_slice(line.as_bytes());
         buf.push(b'\n');
+        let (first, rest) = buf.split_at(buf.len() / 2);
         self.file
-            .write_all(&buf)
+            .write_all(first)
+            .and_then(|_| {
+                kill_point::point();
+                self.file.write_all(rest)
+            })
             .and_then(|_| self.file.flush())
-            .with_context(|| format!("{}: cannot append", self.path.display()))
+            .with_context(|| format!("{}: cannot append", self.path.display()))?;
+        kill_point::point();
+        Ok(())
     }
 
     /// Serialises `record` as one JSON line with its checksum ([`checked_record`]) and

@@ -19,6 +19,7 @@ pub mod explore_run;
 pub mod folder_lock;
 pub mod heatmap;
 pub mod io;
+pub mod kill_point;
 pub mod learner_csv;
 pub mod metrics;
 pub mod npy;

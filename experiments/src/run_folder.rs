@@ -15,7 +15,8 @@ pub const CONFIG_FILE: &str = "config.toml";
 pub const PYTHON_KIND: &str = "python";
 
 use crate::folder_lock::{FolderLock, LOCK_FILE};
-use crate::io::{write_atomic, write_json_atomic};
+use crate::io::{remove_stale_temporaries, write_atomic, write_json_atomic};
+use crate::kill_point;
 
 /// A run folder whose `config.toml` holds the fully resolved configuration of its run, locked
 /// against other writers while this value lives.
@@ -42,7 +43,9 @@ impl RunFolder {
     /// Opens `dir` for a run of `command` with `config`.
     ///
     /// The folder is locked first: while another process writes into it, the open is refused
-    /// naming that process, and nothing in the folder is read or changed.
+    /// naming that process, and nothing in the folder is read or changed. Then the temporary
+    /// files a killed writer left in it are removed, so a folder killed before its
+    /// `config.toml` was in place counts as new (resumed or not).
     /// A new or empty folder gets `config.toml` at once. A folder that already holds a run is
     /// reopened only with `resume`, and only if its `config.toml` equals `config`; otherwise the
     /// first differing key is named. Without `resume`, a folder holding a run is refused and
@@ -51,19 +54,21 @@ impl RunFolder {
         let wanted = toml::Value::try_from(config).context("config does not serialise to TOML")?;
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+        kill_point::point();
         let lock = FolderLock::acquire(dir)?;
         let path = dir.join(CONFIG_FILE);
+        if path.exists() && !resume {
+            bail!(
+                "{} already holds a run; pass --resume to continue it or choose another --out",
+                dir.display()
+            );
+        }
+        remove_stale_temporaries(dir, true);
         let resumed = if path.exists() {
             let text = std::fs::read_to_string(&path)
                 .with_context(|| format!("{}: cannot read", path.display()))?;
             let found: toml::Value = toml::from_str(&text)
                 .with_context(|| format!("{}: not a valid config", path.display()))?;
-            if !resume {
-                bail!(
-                    "{} already holds a run; pass --resume to continue it or choose another --out",
-                    dir.display()
-                );
-            }
             if let Some(key) = first_difference(&found, &wanted, "") {
                 bail!(
                     "{}: cannot resume: the folder's config differs at key '{key}'",

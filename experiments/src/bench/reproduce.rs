@@ -10,7 +10,7 @@ pub fn run() -> anyhow::Result<Vec<Figure>> {
     let _ = std::fs::remove_dir_all(&dir);
     let start = Instant::now();
     let config = ReproduceConfig::default().validate()?;
-    let result = crate::reproduce::run(&config, &dir, false);
+    let result = crate::reproduce::run(&config, &dir, false, false);
     let wall = start.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(&dir);
     result?;

@@ -15,9 +15,14 @@ pub struct Args {
     /// `--print-config`); unknown keys are refused.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// The run folder (default `runs/reproduce__<timestamp>`); it must not hold a run yet.
+    /// The run folder (default `runs/reproduce__<timestamp>`); it must not hold a run yet,
+    /// unless `--resume`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Continue the interrupted run in `--out` (same configuration): the logged trials are
+    /// replayed, the missing ones made, and every later step computed again.
+    #[arg(long, requires = "out")]
+    pub resume: bool,
     /// The run seed, overriding the configuration's `seed`.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -44,6 +49,6 @@ pub fn run(args: Args) -> Result<()> {
     let dir = args
         .out
         .unwrap_or_else(|| PathBuf::from(format!("runs/reproduce__{}", timestamp())));
-    let summary = crate::reproduce::run(&config, &dir, true)?;
+    let summary = crate::reproduce::run(&config, &dir, args.resume, true)?;
     print_json(&summary)
 }

@@ -38,6 +38,7 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::explore_run;
 use crate::io::{AppendLog, write_atomic, write_json_atomic};
 use crate::metrics::success_rate;
 use crate::run_folder::RunFolder;
@@ -181,11 +182,18 @@ pub struct StepTimes {
     pub table2: f64,
 }
 
-/// Runs the whole protocol into `dir` (which must not hold a run), with progress bars on
-/// standard error when `progress`.
-pub fn run(config: &ValidReproduceConfig, dir: &Path, progress: bool) -> Result<Summary> {
+/// Runs the whole protocol into `dir` (which must not hold a run, unless `resume`), with
+/// progress bars on standard error when `progress`. A resumed run replays the trials its log
+/// holds, makes the missing ones and computes every later step again, so it writes the files
+/// of an uninterrupted run.
+pub fn run(
+    config: &ValidReproduceConfig,
+    dir: &Path,
+    resume: bool,
+    progress: bool,
+) -> Result<Summary> {
     let start = Instant::now();
-    let folder = RunFolder::open(dir, COMMAND, &**config, false)?;
+    let folder = RunFolder::open(dir, COMMAND, &**config, resume)?;
     let world = GraspWorld::new(config.env().clone(), &config.features)?;
 
     let mut clock = Instant::now();
@@ -196,7 +204,19 @@ pub fn run(config: &ValidReproduceConfig, dir: &Path, progress: bool) -> Result<
     };
     let mut step_s = StepTimes::default();
     let log = folder.path("trials.jsonl");
-    let records = collect(config, world.clone(), &log, progress)?;
+    let logged = if folder.resumed() {
+        let (records, warnings) = explore_run::read_log(&log)?;
+        for warning in warnings {
+            #[allow(clippy::print_stderr)]
+            {
+                eprintln!("afford: warning: {warning}");
+            }
+        }
+        records
+    } else {
+        Vec::new()
+    };
+    let records = collect(config, world.clone(), logged, &log, progress)?;
     step_s.collect = lap();
     let (model, fit) = fit_weights(config, &records)?;
     write_json_atomic(&folder.path("model.json"), &model)?;
@@ -236,11 +256,13 @@ pub fn mean(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// Step 1: `collect.trials` random grasps on the training objects, each appended to `log_path`
-/// as it is made. The explorer runs with the `random` strategy and a refit schedule that never
-/// fires, so no model steers the collection (as in the paper, where the data came first).
+/// as it is made, after the `logged` trials of an interrupted run are replayed. The explorer
+/// runs with the `random` strategy and a refit schedule that never fires, so no model steers
+/// the collection (as in the paper, where the data came first).
 pub fn collect(
     config: &ReproduceConfig,
     world: GraspWorld,
+    logged: Vec<TrialRecord>,
     log_path: &Path,
     progress: bool,
 ) -> Result<Vec<TrialRecord>> {
@@ -258,9 +280,23 @@ pub fn collect(
         final_fit: false,
     };
     let mut explorer = Explorer::with_world(explorer_config.validate()?, world)?;
+    if logged.len() > config.collect.trials {
+        anyhow::bail!(
+            "{}: holds {} trials, more than the {} configured",
+            log_path.display(),
+            logged.len(),
+            config.collect.trials
+        );
+    }
+    for record in logged {
+        explorer
+            .replay(record)
+            .with_context(|| format!("{}: cannot resume", log_path.display()))?;
+    }
     let mut log = AppendLog::open(log_path)?;
     let bar = bar(progress, config.collect.trials, "trials");
     bar.set_prefix("1 collect");
+    bar.set_position(explorer.trials().len() as u64);
     while !explorer.is_done() {
         let record = explorer.step()?;
         log.append_json(&record)?;
