@@ -1,13 +1,17 @@
 //! `afford compare`: strategies × seeds × trials of the explorer, each model evaluated on the battery at checkpoints, aggregated across seeds into tables and learning curves (see [`crate::compare`]).
 //!
 //! The whole configuration is resolved and checked before anything is written; the work itself
-//! is [`runner::run`] over `--jobs` threads.
+//! is [`runner::run`] over `--jobs` threads. On a cluster the same work is split in two phases
+//! (see [`crate::compare::shard`]): `--only battery` builds every battery into `--cache` and
+//! writes nothing else (it takes no `--out`: there is no comparison folder), then `--shard K/N`
+//! jobs run their share of the run units, each into its own `--out`.
 
 use anyhow::{Result, bail};
 use std::path::PathBuf;
 
 use crate::compare::config::{DEFAULT_TOML, Overrides, resolve};
 use crate::compare::runner::{self, Options};
+use crate::compare::shard::Shard;
 use crate::env_config::CatalogueArg;
 use crate::io::print_text;
 use crate::run_folder::{refuse_python_resume, timestamp};
@@ -47,6 +51,15 @@ pub struct Args {
     /// Continue the comparison in --out: finished runs are kept, unfinished ones resumed.
     #[arg(long)]
     resume: bool,
+    /// Run only shard K of N (1 <= K <= N <= the number of runs): the run unit at index i
+    /// (entry by entry, seed by seed, from 0) belongs to shard (i mod N) + 1. The folder holds
+    /// those runs' metrics and no report; merge the N folders with `afford report`.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Do only one phase: `battery` builds every battery into --cache (reusing valid cache
+    /// files) and writes no comparison folder.
+    #[arg(long, value_name = "PHASE")]
+    only: Option<String>,
     /// Print the configuration and exit: the commented default when no --config and no
     /// overriding flag is given, the resolved configuration otherwise.
     #[arg(long)]
@@ -84,6 +97,23 @@ pub fn run(args: Args) -> Result<()> {
         Some(j) if (1..=MAX_JOBS).contains(&j) => j as usize,
         Some(j) => bail!("--jobs {j}: must be in [1, {MAX_JOBS}]"),
     };
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    if let Some(phase) = &args.only {
+        if phase != "battery" {
+            bail!("--only {phase}: the only phase is 'battery'");
+        }
+        if let Some(flag) = [
+            (args.out.is_some(), "--out"),
+            (args.resume, "--resume"),
+            (shard.is_some(), "--shard"),
+        ]
+        .iter()
+        .find_map(|(given, flag)| given.then_some(flag))
+        {
+            bail!("--only battery writes only the battery cache: {flag} does not apply");
+        }
+        return print_text(&runner::build_batteries(&config, &args.cache, jobs)?);
+    }
     if args.resume && args.out.is_none() {
         bail!("--resume needs --out DIR, the comparison folder to continue");
     }
@@ -98,5 +128,9 @@ pub fn run(args: Args) -> Result<()> {
         jobs,
         python: None,
     };
-    print_text(&runner::run(&config, &options)?)
+    let screen = match shard {
+        Some(shard) => runner::run_shard(&config, &options, shard)?,
+        None => runner::run(&config, &options)?,
+    };
+    print_text(&screen)
 }

@@ -18,6 +18,7 @@ mod effects_summary;
 pub mod export;
 pub mod report;
 pub mod runner;
+pub mod shard;
 pub mod stats;
 pub mod summary;
 pub mod units;

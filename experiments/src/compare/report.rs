@@ -1,4 +1,8 @@
 //! The report of a comparison: `aggregate.csv`, `summary.md` and the learning curves from its `metrics.csv`, and the merge of several comparison folders whose configurations agree apart from seeds and whose metrics have the same names (`afford report`).
+//!
+//! Shard folders ([`super::shard`]) merge by other rules: one configuration, every run unit in
+//! exactly one folder, and a merged folder that holds what one `afford compare` writes
+//! (`config.toml`, `battery.json`, `metrics.csv`, the report) apart from `runs/`.
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
@@ -11,7 +15,9 @@ use super::aggregate::{
 use super::battery::evaluate::BatterySummary;
 use super::config::CompareConfig;
 use super::curves::Curves;
+use super::shard::{SHARD_FILE, ShardRecord, check_cover};
 use super::summary::SummaryInput;
+use super::units::run_units;
 use crate::io::{write_atomic, write_json_atomic};
 use crate::metrics::{self, MSE};
 use crate::run_folder::{CONFIG_FILE, first_difference, timestamp};
@@ -32,6 +38,7 @@ struct Source {
     config: CompareConfig,
     rows: Vec<MetricRow>,
     batteries: Vec<BatterySummary>,
+    shard: Option<ShardRecord>,
 }
 
 fn read_source(dir: &Path) -> Result<Source> {
@@ -52,8 +59,12 @@ fn read_source(dir: &Path) -> Result<Source> {
         );
     }
     let rows = read_metrics(&metrics_path)?;
-    let strategies: Vec<String> = config.strategies.iter().map(|s| s.name.clone()).collect();
-    check_complete(&rows, &strategies, &config.seed_list(), &metrics_path)?;
+    let shard = ShardRecord::read(dir)?;
+    // A shard's runs are checked as a set, with the other shards'.
+    if shard.is_none() {
+        let strategies: Vec<String> = config.strategies.iter().map(|s| s.name.clone()).collect();
+        check_complete(&rows, &strategies, &config.seed_list(), &metrics_path)?;
+    }
     let battery_path = dir.join(BATTERY_FILE);
     let batteries = if battery_path.exists() {
         let text = std::fs::read_to_string(&battery_path)
@@ -69,6 +80,7 @@ fn read_source(dir: &Path) -> Result<Source> {
         config,
         rows,
         batteries,
+        shard,
     })
 }
 
@@ -215,6 +227,9 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<String> {
         .iter()
         .map(|d| read_source(d))
         .collect::<Result<Vec<_>>>()?;
+    if sources.iter().any(|s| s.shard.is_some()) {
+        return merge_shards(&sources, out);
+    }
     let first = &sources[0];
     let reference = without_seeds(&first.config)?;
     for other in &sources[1..] {
@@ -262,24 +277,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<String> {
         .iter()
         .map(|s| s.dir.display().to_string())
         .collect();
-    let out = match (out, sources.len()) {
-        (Some(out), _) => out.to_path_buf(),
-        (None, 1) => first.dir.clone(),
-        (None, _) => PathBuf::from("runs").join(format!("report__{}", timestamp())),
-    };
-    let is_source = sources.iter().any(|s| same_folder(&s.dir, &out));
-    if is_source && sources.len() > 1 {
-        bail!(
-            "--out {}: is one of the merged folders; its metrics.csv would no longer match its aggregate, choose another --out",
-            out.display()
-        );
-    }
-    if !is_source && out.join(CONFIG_FILE).exists() {
-        bail!(
-            "{}: holds a comparison of its own; choose another --out",
-            out.display()
-        );
-    }
+    let (out, is_source) = output_folder(&sources, out)?;
     if !is_source {
         write_metrics(&out.join(METRICS_FILE), &rows)?;
         if !first.batteries.is_empty() {
@@ -297,6 +295,101 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<String> {
         )?;
     }
     let (screen, _) = write_report(&out, &rows, &first.config, &first.batteries, &names)?;
+    Ok(screen)
+}
+
+/// The folder a merge of `sources` writes into, and whether it is the one source itself;
+/// refuses one of several sources or another comparison's folder.
+fn output_folder(sources: &[Source], out: Option<&Path>) -> Result<(PathBuf, bool)> {
+    let out = match (out, sources.len()) {
+        (Some(out), _) => out.to_path_buf(),
+        (None, 1) => sources[0].dir.clone(),
+        (None, _) => PathBuf::from("runs").join(format!("report__{}", timestamp())),
+    };
+    let is_source = sources.iter().any(|s| same_folder(&s.dir, &out));
+    if is_source && sources.len() > 1 {
+        bail!(
+            "--out {}: is one of the merged folders; its metrics.csv would no longer match its aggregate, choose another --out",
+            out.display()
+        );
+    }
+    if !is_source && out.join(CONFIG_FILE).exists() {
+        bail!(
+            "{}: holds a comparison of its own; choose another --out",
+            out.display()
+        );
+    }
+    Ok((out, is_source))
+}
+
+/// What `afford report` records about a merge of shards in `report.json`.
+#[derive(Serialize)]
+struct ShardMergeRecord {
+    /// Each shard (`K/N`) with its folder.
+    shards: Vec<(String, String)>,
+    runs: usize,
+}
+
+/// Merges shard folders of one comparison into `out` (see the module's documentation): the
+/// same `config.toml`, `battery.json`, `metrics.csv`, `aggregate.csv`, `summary.md` and figures
+/// as one `afford compare` of that configuration.
+fn merge_shards(sources: &[Source], out: Option<&Path>) -> Result<String> {
+    let first = &sources[0];
+    let mut folders = Vec::with_capacity(sources.len());
+    for source in sources {
+        let Some(record) = &source.shard else {
+            bail!(
+                "{}: not a shard folder (no {SHARD_FILE}); shards merge only with shards of their comparison",
+                source.dir.display()
+            );
+        };
+        if let Some(key) = first_difference(
+            &toml::Value::try_from(&first.config)?,
+            &toml::Value::try_from(&source.config)?,
+            "",
+        ) {
+            bail!(
+                "{}: not a shard of the comparison in {}: the configurations differ at key '{key}'",
+                source.dir.display(),
+                first.dir.display()
+            );
+        }
+        folders.push((source.dir.clone(), record.clone()));
+    }
+    let runs = run_units(&first.config);
+    check_cover(&runs, &folders)?;
+    let strategies: Vec<String> = first
+        .config
+        .strategies
+        .iter()
+        .map(|s| s.name.clone())
+        .collect();
+    let mut rows: Vec<MetricRow> = sources.iter().flat_map(|s| s.rows.clone()).collect();
+    sort_rows(&mut rows, &strategies);
+    let merged = PathBuf::from(METRICS_FILE);
+    check_complete(&rows, &strategies, &first.config.seed_list(), &merged)
+        .context("the shards' metrics.csv files do not hold their runs")?;
+    check_unique(&rows).context("the shards disagree")?;
+    let (out, is_source) = output_folder(sources, out)?;
+    if !is_source {
+        let config_path = first.dir.join(CONFIG_FILE);
+        let config_text = std::fs::read(&config_path)
+            .with_context(|| format!("{}: cannot read", config_path.display()))?;
+        write_atomic(&out.join(CONFIG_FILE), &config_text)?;
+        write_json_atomic(&out.join(BATTERY_FILE), &first.batteries)?;
+        write_json_atomic(
+            &out.join("report.json"),
+            &ShardMergeRecord {
+                shards: folders
+                    .iter()
+                    .map(|(dir, r)| (r.shard.to_string(), dir.display().to_string()))
+                    .collect(),
+                runs: runs.len(),
+            },
+        )?;
+    }
+    write_metrics(&out.join(METRICS_FILE), &rows)?;
+    let (screen, _) = write_report(&out, &rows, &first.config, &first.batteries, &[])?;
     Ok(screen)
 }
 

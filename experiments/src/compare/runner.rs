@@ -1,10 +1,14 @@
-//! Running a comparison: each battery from the cache or built, every run (entry × seed) in parallel, each model evaluated on every battery at checkpoints, then `metrics.csv` and the report.
+//! Running a comparison: each battery from the cache or built, the run units (entry × seed) in parallel, each model evaluated on every battery at checkpoints, then `metrics.csv` and the report.
 //!
-//! Order of work: open the comparison folder (config.toml first), obtain the batteries (each
-//! from the cache or computed in parallel), run every [`RunUnit`] in parallel, then write `metrics.csv`
-//! and the report. A run is finished when its `checkpoints.csv` exists; a resumed comparison
-//! reads finished runs back, resumes unfinished ones from their trial logs (the explorer replays
-//! the log and the evaluation sees the same models again), and starts the missing ones.
+//! The runner is one loop over [`RunUnit`]s that a whole comparison ([`run`]) and a shard of
+//! it ([`run_shard`], the units of [`Shard::select`]) share. Order of work: open the
+//! comparison folder (config.toml first), obtain the batteries (each from the cache or computed
+//! in parallel; [`build_batteries`] does only this, for a cache that shards then read), run
+//! every selected unit in parallel, then write `metrics.csv` and, for a whole comparison, the
+//! report. A run unit writes only inside its folder `runs/<id>/`, and is finished when its
+//! `checkpoints.csv` exists (written atomically, last): a finished unit is read back, never
+//! rerun, and an unfinished one is resumed from its trial log (the explorer replays the log and
+//! the evaluation sees the same models again), so running a unit twice gives the same bytes.
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -19,6 +23,7 @@ use super::battery::evaluate::BatterySummary;
 use super::battery::{self, Battery, BatterySpec};
 use super::config::Comparison;
 use super::report::{BATTERY_FILE, METRICS_FILE, write_report};
+use super::shard::{Shard, ShardRecord, check_resume};
 use super::units::{RunUnit, run_units};
 use crate::explore_run::{self, Checkpoint, ForeignStrategy};
 use crate::io::write_json_atomic;
@@ -55,6 +60,46 @@ pub type PythonStrategies<'a> = &'a (dyn Fn(&str, u64) -> Result<Box<dyn Acquisi
 
 /// Runs (or resumes) the comparison `config` and returns the one-screen summary.
 pub fn run(config: &Comparison, options: &Options) -> Result<String> {
+    run_selected(config, options, None)
+}
+
+/// Runs (or resumes) shard `shard` of the comparison `config`: only its run units, into a
+/// folder that records the shard ([`ShardRecord`]) and holds the metrics of its runs but no
+/// report (`afford report` merges the shards' folders). Returns what the shard did, in one
+/// screen.
+pub fn run_shard(config: &Comparison, options: &Options, shard: Shard) -> Result<String> {
+    run_selected(config, options, Some(shard))
+}
+
+/// Builds (or checks in the cache) every battery of every world of `config` into `cache`, with
+/// `jobs` threads, and returns one line per battery: its name, key and cache file.
+pub fn build_batteries(config: &Comparison, cache: &Path, jobs: usize) -> Result<String> {
+    let lines = pool(jobs)?.install(|| -> Result<Vec<String>> {
+        let mut lines = Vec::new();
+        for spec in config.worlds().iter().flat_map(|w| &w.specs) {
+            let battery = obtain_battery(spec, cache)?;
+            let path = battery::cache_path(cache, &battery.key);
+            lines.push(format!(
+                "battery {} ({}): {}",
+                spec.battery.name,
+                battery.key,
+                path.display()
+            ));
+        }
+        Ok(lines)
+    })?;
+    Ok(lines.join("\n") + "\n")
+}
+
+fn pool(jobs: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .context("cannot start the worker threads")
+}
+
+/// The loop of [`run`] and [`run_shard`]: every run unit, or the units of `shard`.
+fn run_selected(config: &Comparison, options: &Options, shard: Option<Shard>) -> Result<String> {
     if let (Some(entry), None) = (
         config.strategies.iter().find(|e| e.is_python()),
         options.python,
@@ -66,12 +111,19 @@ pub fn run(config: &Comparison, options: &Options) -> Result<String> {
             entry.callable.as_deref().unwrap_or("?")
         );
     }
+    let all = run_units(config);
+    let units = match shard {
+        Some(shard) => shard.select(&all)?,
+        None => all,
+    };
+    if options.resume {
+        check_resume(options.out, shard)?;
+    }
     let folder = RunFolder::open(options.out, COMMAND, &**config, options.resume)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.jobs)
-        .build()
-        .context("cannot start the worker threads")?;
-    let (summaries, rows) = pool.install(|| -> Result<_> {
+    if let Some(shard) = shard {
+        ShardRecord::new(shard, &units).write(folder.dir())?;
+    }
+    let (summaries, rows) = pool(options.jobs)?.install(|| -> Result<_> {
         let worlds = config
             .worlds()
             .iter()
@@ -85,11 +137,25 @@ pub fn run(config: &Comparison, options: &Options) -> Result<String> {
             .collect::<Result<Vec<_>>>()?;
         let summaries = world_summaries(config, &worlds);
         write_json_atomic(&folder.path(BATTERY_FILE), &summaries)?;
-        let rows = run_all(config, &worlds, folder.dir(), options.python)?;
+        let rows = run_all(config, &units, &worlds, folder.dir(), options.python)?;
         Ok((summaries, rows))
     })?;
     write_metrics(&folder.path(METRICS_FILE), &rows)?;
-    let (screen, _) = write_report(folder.dir(), &rows, config, &summaries, &[])?;
+    let screen = match shard {
+        None => write_report(folder.dir(), &rows, config, &summaries, &[])?.0,
+        Some(shard) => format!(
+            "Shard {shard}: {} of {} runs ({}) in {}\nMerge the {} shard folders with `afford report DIR... --out DIR`.\n",
+            units.len(),
+            run_units(config).len(),
+            units
+                .iter()
+                .map(|u| u.id.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            folder.dir().display(),
+            shard.count
+        ),
+    };
     folder.write_meta(COMMAND, true)?;
     Ok(screen)
 }
@@ -180,15 +246,15 @@ struct Scored<'a> {
     descriptors: Vec<f64>,
 }
 
-/// Runs (or reads back) every explorer, each scored on the batteries of its world, and
+/// Runs (or reads back) the explorers of `runs`, each scored on the batteries of its world, and
 /// returns all metric rows, sorted.
 fn run_all(
     config: &Comparison,
+    runs: &[RunUnit],
     worlds: &[Vec<Battery>],
     root: &Path,
     python: Option<PythonStrategies>,
 ) -> Result<Vec<MetricRow>> {
-    let runs = run_units(config);
     let total = runs.len() as u64 * config.trials;
     let progress = bar(total, "runs");
     let finished = AtomicUsize::new(0);
