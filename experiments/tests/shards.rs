@@ -1,0 +1,243 @@
+//! A comparison split in phases, as a batch system runs it, on one machine: `afford compare
+//! --only battery`, then `--shard 1/3`, `2/3` and `3/3` one after another, then `afford report`
+//! of the three folders gives the same `metrics.csv`, `aggregate.csv`, `summary.md`,
+//! `battery.json`, `config.toml` and figures (SVG and PNG) as one `afford compare`, byte for
+//! byte; bad shard forms and incomplete or repeated sets of shards are refused in one line.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use afford_tests::{afford_ok, arg, refused};
+
+/// 2 strategies × 2 seeds × 6 trials: 4 run units, on the shared tiny world.
+const HEAD: &str = r#"
+seeds = 2
+trials = 6
+checkpoints = [0, 3, 6]
+
+[[strategies]]
+name = "random"
+
+[[strategies]]
+name = "ucb-k1"
+kind = "ucb"
+kappa = 1.0
+"#;
+
+/// A scratch folder with the tiny config, the battery phase's cache, the three shards, their
+/// merge, and one whole comparison (all run once for every test).
+struct Fixture {
+    root: tempfile::TempDir,
+}
+
+impl Fixture {
+    fn path(&self, name: &str) -> PathBuf {
+        self.root.path().join(name)
+    }
+    fn config(&self) -> PathBuf {
+        self.path("tiny.toml")
+    }
+    fn cache(&self) -> PathBuf {
+        self.path("cache")
+    }
+    fn shard(&self, k: usize) -> PathBuf {
+        self.path(&format!("shard{k}"))
+    }
+    /// `afford compare` on the tiny config and the shared cache, followed by `extra`.
+    fn compare(&self, extra: &[&str]) -> Vec<String> {
+        let (config, cache) = (self.config(), self.cache());
+        ["compare", "--config", arg(&config), "--cache", arg(&cache)]
+            .into_iter()
+            .chain(extra.iter().copied())
+            .map(String::from)
+            .collect()
+    }
+}
+
+fn strs(args: &[String]) -> Vec<&str> {
+    args.iter().map(String::as_str).collect()
+}
+
+fn fixture() -> &'static Fixture {
+    static FIXTURE: OnceLock<Fixture> = OnceLock::new();
+    FIXTURE.get_or_init(|| {
+        let f = Fixture {
+            root: tempfile::tempdir().unwrap(),
+        };
+        std::fs::write(f.config(), afford_tests::tiny_compare(HEAD)).unwrap();
+        let built = afford_ok(&strs(&f.compare(&["--only", "battery"])));
+        let lines = String::from_utf8(built.stdout).unwrap();
+        assert_eq!(lines.lines().count(), 2, "one line per battery: {lines}");
+        assert!(!f.path("runs").exists(), "the battery phase wrote a folder");
+        for k in 1..=3 {
+            let (shard, out) = (format!("{k}/3"), f.shard(k));
+            let args = f.compare(&["--shard", &shard, "--out", arg(&out), "--jobs", "1"]);
+            afford_ok(&strs(&args));
+        }
+        let merged = f.path("merged");
+        let shards = [f.shard(1), f.shard(2), f.shard(3)];
+        let mut report = vec!["report"];
+        report.extend(shards.iter().map(|s| arg(s)));
+        report.extend(["--out", arg(&merged)]);
+        afford_ok(&report);
+        let whole = f.path("whole");
+        afford_ok(&strs(&f.compare(&["--out", arg(&whole), "--jobs", "2"])));
+        f
+    })
+}
+
+/// The files under `dir`, relative, sorted.
+fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let mut pending = vec![dir.to_path_buf()];
+    while let Some(d) = pending.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                pending.push(path);
+            } else {
+                found.push(path.strip_prefix(dir).unwrap().to_path_buf());
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+#[test]
+fn merged_shards_equal_one_compare_byte_for_byte() {
+    let f = fixture();
+    let (merged, whole) = (f.path("merged"), f.path("whole"));
+    let mut compared = vec![
+        PathBuf::from("metrics.csv"),
+        PathBuf::from("aggregate.csv"),
+        PathBuf::from("summary.md"),
+        PathBuf::from("battery.json"),
+        PathBuf::from("config.toml"),
+    ];
+    let figures: Vec<PathBuf> = files(&whole.join("figures"))
+        .into_iter()
+        .map(|p| Path::new("figures").join(p))
+        .collect();
+    assert!(
+        figures
+            .iter()
+            .any(|p| p.extension().is_some_and(|e| e == "svg"))
+    );
+    assert!(
+        figures
+            .iter()
+            .any(|p| p.extension().is_some_and(|e| e == "png"))
+    );
+    compared.extend(figures);
+    for name in &compared {
+        let (a, b) = (
+            std::fs::read(whole.join(name)),
+            std::fs::read(merged.join(name)),
+        );
+        assert_eq!(a.unwrap(), b.unwrap(), "{} differs", name.display());
+    }
+    // Each run's folder is the one the whole comparison wrote, in exactly one shard.
+    for run in files(&whole.join("runs"))
+        .iter()
+        .filter(|p| !p.ends_with("meta.json"))
+    {
+        let holders: Vec<PathBuf> = (1..=3)
+            .map(|k| f.shard(k).join("runs").join(run))
+            .filter(|p| p.exists())
+            .collect();
+        assert_eq!(holders.len(), 1, "{}", run.display());
+        let (a, b) = (
+            std::fs::read(&holders[0]),
+            std::fs::read(whole.join("runs").join(run)),
+        );
+        assert_eq!(a.unwrap(), b.unwrap(), "{} differs", run.display());
+    }
+}
+
+#[test]
+fn units_are_dealt_round_robin_and_recorded() {
+    let f = fixture();
+    let record = |k: usize| -> serde_json::Value {
+        let text = std::fs::read_to_string(f.shard(k).join("shard.json")).unwrap();
+        serde_json::from_str(&text).unwrap()
+    };
+    let runs = |k| record(k)["runs"].clone();
+    assert_eq!(runs(1), serde_json::json!(["random__0", "ucb-k1__1"]));
+    assert_eq!(runs(2), serde_json::json!(["random__1"]));
+    assert_eq!(runs(3), serde_json::json!(["ucb-k1__0"]));
+    assert_eq!(
+        record(2)["shard"],
+        serde_json::json!({"index": 2, "count": 3})
+    );
+    // A shard holds no report: only `afford report` of the set writes one.
+    assert!(!f.shard(1).join("aggregate.csv").exists());
+}
+
+#[test]
+fn bad_shard_forms_are_refused_writing_nothing() {
+    let f = fixture();
+    let out = f.path("refused");
+    for (shard, needle) in [
+        ("0/2", "expected K/N"),
+        ("3/2", "expected K/N"),
+        ("1/0", "expected K/N"),
+        ("junk", "expected K/N"),
+        ("1/5", "at most the number of runs"),
+    ] {
+        let args = f.compare(&["--shard", shard, "--out", arg(&out)]);
+        refused(&strs(&args), &[&format!("--shard {shard}"), needle]);
+        assert!(!out.exists(), "--shard {shard} wrote {}", out.display());
+    }
+    let args = f.compare(&["--only", "battery", "--out", arg(&out)]);
+    refused(&strs(&args), &["--out does not apply"]);
+    refused(&strs(&f.compare(&["--only", "runs"])), &["--only runs"]);
+    // A shard folder is resumed as that shard only.
+    let shard = f.shard(1);
+    let args = f.compare(&["--shard", "2/3", "--out", arg(&shard), "--resume"]);
+    refused(&strs(&args), &["holds shard 1/3, not 2/3"]);
+    assert!(!out.exists());
+}
+
+#[test]
+fn incomplete_repeated_or_foreign_sets_of_shards_are_refused() {
+    let f = fixture();
+    let out = f.path("report-refused");
+    let (one, two, three) = (f.shard(1), f.shard(2), f.shard(3));
+    let (one, two, three) = (arg(&one), arg(&two), arg(&three));
+    refused(
+        &["report", one, three, "--out", arg(&out)],
+        &["run random__1 is in no shard folder"],
+    );
+    refused(
+        &["report", one, two, three, one, "--out", arg(&out)],
+        &["run random__0 is in two shard folders"],
+    );
+    let whole = f.path("whole");
+    refused(
+        &["report", one, two, arg(&whole), "--out", arg(&out)],
+        &["not a shard folder"],
+    );
+    // A shard of another configuration (more trials) is not part of the set.
+    let other = f.path("other.toml");
+    let text = afford_tests::tiny_compare(&HEAD.replace("trials = 6", "trials = 7"));
+    std::fs::write(&other, text).unwrap();
+    let foreign = f.path("foreign2");
+    let (cache, config) = (f.cache(), other.clone());
+    afford_ok(&[
+        "compare",
+        "--config",
+        arg(&config),
+        "--cache",
+        arg(&cache),
+        "--shard",
+        "2/3",
+        "--out",
+        arg(&foreign),
+    ]);
+    refused(
+        &["report", one, arg(&foreign), three, "--out", arg(&out)],
+        &["configurations differ at key 'trials'"],
+    );
+    assert!(!out.exists());
+}
