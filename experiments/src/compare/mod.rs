@@ -2,7 +2,8 @@
 //!
 //! A comparison is made of units of work ([`units`]): the battery's scenes ([`battery`], built
 //! once and cached) and the runs, one per strategy entry and seed, each an explorer in its own
-//! folder ([`runner`]). The runs' metrics (`metrics.csv`, names from [`crate::metrics`]) are
+//! folder ([`runner`]), all of them or a shard's ([`shard`], merged back by [`report`]). The
+//! runs' metrics (`metrics.csv`, names from [`crate::metrics`]) are
 //! aggregated across seeds ([`aggregate`], with the statistics of [`stats`]) into
 //! `aggregate.csv`, the ranking of `summary.md` ([`summary`]) and the learning curves
 //! ([`curves`]); [`report`] writes those and merges comparison folders (`afford report`). Its
