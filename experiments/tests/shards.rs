@@ -2,7 +2,9 @@
 //! --only battery`, then `--shard 1/3`, `2/3` and `3/3` one after another, then `afford report`
 //! of the three folders gives the same `metrics.csv`, `aggregate.csv`, `summary.md`,
 //! `battery.json`, `config.toml` and figures (SVG and PNG) as one `afford compare`, byte for
-//! byte; bad shard forms and incomplete or repeated sets of shards are refused in one line.
+//! byte; bad shard forms and incomplete or repeated sets of shards are refused in one line. And
+//! the library's pieces for schedulers without a shared folder: units run apart into bytes, then
+//! stored into one folder, give the same folder as one `afford compare`.
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -240,4 +242,97 @@ fn incomplete_repeated_or_foreign_sets_of_shards_are_refused() {
         &["configurations differ at key 'trials'"],
     );
     assert!(!out.exists());
+}
+
+/// The pieces a cluster scheduler without a shared folder uses (the Ray sweep): each unit run
+/// alone from its batteries' cache-file bytes into files in memory, then every result stored
+/// into a new comparison folder, which is the one `afford compare` writes.
+#[test]
+fn units_run_apart_and_stored_give_the_folder_of_one_compare() {
+    use afford_experiments::compare::battery::{Cached, cache_path, from_cache_bytes};
+    use afford_experiments::compare::config::{Overrides, resolve};
+    use afford_experiments::compare::runner::{
+        self, Options, run_unit_files, run_with_results, unit_world,
+    };
+    use afford_experiments::compare::units::run_units;
+
+    let f = fixture();
+    let (config, _) = resolve(Some(&f.config()), &Overrides::default()).unwrap();
+    let worlds: Vec<Vec<_>> = config
+        .worlds()
+        .iter()
+        .map(|world| {
+            world
+                .specs
+                .iter()
+                .map(|spec| {
+                    let (key, material) = spec.key().unwrap();
+                    let bytes = std::fs::read(cache_path(&f.cache(), &key)).unwrap();
+                    match from_cache_bytes(&bytes, &material, &key).unwrap() {
+                        Cached::Valid(battery) => battery,
+                        other => panic!("battery {key}: {other:?}"),
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let results: Vec<_> = run_units(&config)
+        .iter()
+        .map(|unit| {
+            let batteries = &worlds[unit_world(&config, unit.entry)];
+            run_unit_files(&config, &unit.id, batteries, None).unwrap()
+        })
+        .collect();
+    let whole = f.path("whole");
+    for result in &results {
+        for (name, bytes) in result
+            .files
+            .iter()
+            .filter(|(p, _)| !p.ends_with("meta.json"))
+        {
+            let path = whole.join("runs").join(&result.id).join(name);
+            assert_eq!(&std::fs::read(&path).unwrap(), bytes, "{}", path.display());
+        }
+    }
+    let assembled = f.path("assembled");
+    let options = Options {
+        out: &assembled,
+        cache: &f.cache(),
+        resume: false,
+        jobs: 1,
+        python: None,
+    };
+    run_with_results(&config, &options, &results).unwrap();
+    let same: Vec<PathBuf> = files(&whole)
+        .into_iter()
+        .filter(|p| !p.ends_with("meta.json") && !p.ends_with(".lock"))
+        .collect();
+    assert_eq!(
+        same,
+        files(&assembled)
+            .into_iter()
+            .filter(|p| !p.ends_with("meta.json"))
+            .collect::<Vec<_>>()
+    );
+    for name in &same {
+        let (a, b) = (
+            std::fs::read(whole.join(name)),
+            std::fs::read(assembled.join(name)),
+        );
+        assert_eq!(a.unwrap(), b.unwrap(), "{} differs", name.display());
+    }
+    // A result that is no unit of the comparison is refused, naming it.
+    let mut stray = results[0].clone();
+    stray.id = "greedy__9".into();
+    let stray_out = f.path("stray");
+    let options = Options {
+        out: &stray_out,
+        ..options
+    };
+    let error = runner::run_with_results(&config, &options, &[stray]).unwrap_err();
+    assert!(
+        error.to_string().contains("unit result greedy__9"),
+        "{error}"
+    );
+    assert!(!stray_out.exists(), "a refused result wrote a folder");
 }

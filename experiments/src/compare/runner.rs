@@ -13,7 +13,7 @@
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use afford_agent::{Acquisition, GraspWorld};
@@ -26,7 +26,8 @@ use super::report::{BATTERY_FILE, METRICS_FILE, write_report};
 use super::shard::{Shard, ShardRecord, check_resume};
 use super::units::{RunUnit, run_units};
 use crate::explore_run::{self, Checkpoint, ForeignStrategy};
-use crate::io::write_json_atomic;
+use crate::folder_lock::LOCK_FILE;
+use crate::io::{write_all_atomic, write_atomic, write_json_atomic};
 use crate::metrics::{ACTIVE_FEATURES, SUCCESS_RATE, success_rate};
 use crate::run_folder::RunFolder;
 
@@ -60,7 +61,19 @@ pub type PythonStrategies<'a> = &'a (dyn Fn(&str, u64) -> Result<Box<dyn Acquisi
 
 /// Runs (or resumes) the comparison `config` and returns the one-screen summary.
 pub fn run(config: &Comparison, options: &Options) -> Result<String> {
-    run_selected(config, options, None)
+    run_selected(config, options, None, &[])
+}
+
+/// Stores `results` (run units finished elsewhere, by [`run_unit_files`]) into the comparison
+/// folder, then runs (or resumes) the comparison as [`run`] does: the stored units are read
+/// back, any others are run here. With every unit's result given, the folder is the one
+/// [`run`] writes (the runs' `meta.json` aside).
+pub fn run_with_results(
+    config: &Comparison,
+    options: &Options,
+    results: &[UnitFiles],
+) -> Result<String> {
+    run_selected(config, options, None, results)
 }
 
 /// Runs (or resumes) shard `shard` of the comparison `config`: only its run units, into a
@@ -68,7 +81,7 @@ pub fn run(config: &Comparison, options: &Options) -> Result<String> {
 /// report (`afford report` merges the shards' folders). Returns what the shard did, in one
 /// screen.
 pub fn run_shard(config: &Comparison, options: &Options, shard: Shard) -> Result<String> {
-    run_selected(config, options, Some(shard))
+    run_selected(config, options, Some(shard), &[])
 }
 
 /// Builds (or checks in the cache) every battery of every world of `config` into `cache`, with
@@ -98,8 +111,14 @@ fn pool(jobs: usize) -> Result<rayon::ThreadPool> {
         .context("cannot start the worker threads")
 }
 
-/// The loop of [`run`] and [`run_shard`]: every run unit, or the units of `shard`.
-fn run_selected(config: &Comparison, options: &Options, shard: Option<Shard>) -> Result<String> {
+/// The loop of [`run`], [`run_shard`] and [`run_with_results`]: every run unit, or the units of
+/// `shard`, with `results` stored first.
+fn run_selected(
+    config: &Comparison,
+    options: &Options,
+    shard: Option<Shard>,
+    results: &[UnitFiles],
+) -> Result<String> {
     if let (Some(entry), None) = (
         config.strategies.iter().find(|e| e.is_python()),
         options.python,
@@ -119,9 +138,15 @@ fn run_selected(config: &Comparison, options: &Options, shard: Option<Shard>) ->
     if options.resume {
         check_resume(options.out, shard)?;
     }
+    for result in results {
+        result.check(&units)?;
+    }
     let folder = RunFolder::open(options.out, COMMAND, &**config, options.resume)?;
     if let Some(shard) = shard {
         ShardRecord::new(shard, &units).write(folder.dir())?;
+    }
+    for result in results {
+        result.store(folder.dir(), &units)?;
     }
     let (summaries, rows) = pool(options.jobs)?.install(|| -> Result<_> {
         let worlds = config
@@ -272,18 +297,11 @@ fn run_all(
                 .collect()
         })
         .collect();
-    let world_of = |entry: usize| {
-        config
-            .worlds()
-            .iter()
-            .position(|w| w.entries.contains(&entry))
-            .unwrap_or(0)
-    };
     let per_run = runs
         .par_iter()
         .map(|unit| {
             let dir = run_dir(root, &unit.id);
-            let batteries = &scored[world_of(unit.entry)];
+            let batteries = &scored[unit_world(config, unit.entry)];
             let rows = run_one(config, unit, &dir, batteries, &progress, python)
                 .with_context(|| format!("run {}", unit.id))?;
             let done = finished.fetch_add(1, Ordering::Relaxed) + 1;
@@ -296,6 +314,132 @@ fn run_all(
     let order: Vec<String> = config.strategies.iter().map(|s| s.name.clone()).collect();
     sort_rows(&mut rows, &order);
     Ok(rows)
+}
+
+/// The index among `config.worlds()` of the world of entry `entry`: the batteries its runs are
+/// scored on.
+pub fn unit_world(config: &Comparison, entry: usize) -> usize {
+    config
+        .worlds()
+        .iter()
+        .position(|w| w.entries.contains(&entry))
+        .unwrap_or(0)
+}
+
+/// The files of one finished run unit, by path relative to its folder `runs/<id>/`: what a
+/// worker without the comparison folder sends back.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnitFiles {
+    /// The run unit's id.
+    pub id: String,
+    /// Every file of the unit's folder with its bytes, sorted by path.
+    pub files: Vec<(PathBuf, Vec<u8>)>,
+}
+
+impl UnitFiles {
+    /// Refuses a result that is not one of `units`, has a file outside its folder or lacks
+    /// [`CHECKPOINTS_FILE`] (an unfinished unit); returns that file's bytes.
+    fn check(&self, units: &[RunUnit]) -> Result<&[u8]> {
+        if !units.iter().any(|u| u.id == self.id) {
+            bail!("unit result {}: not a run of this comparison", self.id);
+        }
+        let finished = Path::new(CHECKPOINTS_FILE);
+        let relative = |p: &Path| p.components().all(|c| matches!(c, Component::Normal(_)));
+        if let Some((bad, _)) = self.files.iter().find(|(p, _)| !relative(p)) {
+            bail!(
+                "unit result {}: file {} is outside its folder",
+                self.id,
+                bad.display()
+            );
+        }
+        let Some((_, last)) = self.files.iter().find(|(p, _)| p == finished) else {
+            bail!(
+                "unit result {}: no {CHECKPOINTS_FILE}, so not finished",
+                self.id
+            );
+        };
+        Ok(last)
+    }
+
+    /// Writes the files into `root/runs/<id>/`, all at once, [`CHECKPOINTS_FILE`] last (the
+    /// mark of a finished unit); a unit already finished there is left as it is.
+    fn store(&self, root: &Path, units: &[RunUnit]) -> Result<()> {
+        let last = self.check(units)?;
+        let finished = Path::new(CHECKPOINTS_FILE);
+        let dir = run_dir(root, &self.id);
+        if dir.join(finished).exists() {
+            return Ok(());
+        }
+        let targets: Vec<(PathBuf, &[u8])> = self
+            .files
+            .iter()
+            .filter(|(p, _)| p != finished)
+            .map(|(p, bytes)| (dir.join(p), bytes.as_slice()))
+            .collect();
+        let staged: Vec<(&Path, &[u8])> = targets.iter().map(|(p, b)| (p.as_path(), *b)).collect();
+        write_all_atomic(&staged)?;
+        write_atomic(&dir.join(finished), last)
+    }
+}
+
+/// Runs the run unit `id` of `config` alone, in a temporary folder removed afterwards, scored
+/// on `batteries` (those of its world, [`unit_world`], in configuration order), and returns
+/// its files: the same bytes as its folder in `afford compare` (its `meta.json` aside).
+pub fn run_unit_files(
+    config: &Comparison,
+    id: &str,
+    batteries: &[Battery],
+    python: Option<PythonStrategies>,
+) -> Result<UnitFiles> {
+    static SCRATCH: AtomicUsize = AtomicUsize::new(0);
+    let units = run_units(config);
+    let unit = units
+        .iter()
+        .find(|u| u.id == id)
+        .with_context(|| format!("unit {id}: not a run of this comparison"))?;
+    let scratch = std::env::temp_dir().join(format!(
+        "afford-unit-{}-{}",
+        std::process::id(),
+        SCRATCH.fetch_add(1, Ordering::Relaxed)
+    ));
+    let scored: Vec<Scored> = batteries
+        .iter()
+        .map(|battery| Scored {
+            battery,
+            descriptors: battery.descriptors(),
+        })
+        .collect();
+    let dir = scratch.join(id);
+    let outcome = run_one(config, unit, &dir, &scored, &ProgressBar::hidden(), python)
+        .with_context(|| format!("run {id}"))
+        .and_then(|_| folder_files(&dir));
+    let _ = std::fs::remove_dir_all(&scratch);
+    Ok(UnitFiles {
+        id: id.to_string(),
+        files: outcome?,
+    })
+}
+
+/// Every file under `dir` but its lock, by relative path, sorted.
+fn folder_files(dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>)>> {
+    let mut files = Vec::new();
+    let mut pending = vec![dir.to_path_buf()];
+    while let Some(folder) = pending.pop() {
+        let entries = std::fs::read_dir(&folder)
+            .with_context(|| format!("{}: cannot read", folder.display()))?;
+        for entry in entries {
+            let path = entry?.path();
+            if path.is_dir() {
+                pending.push(path);
+            } else if path.file_name().is_some_and(|n| n != LOCK_FILE) {
+                let bytes = std::fs::read(&path)
+                    .with_context(|| format!("{}: cannot read", path.display()))?;
+                files.push((path.strip_prefix(dir)?.to_path_buf(), bytes));
+            }
+        }
+    }
+    files.sort();
+    Ok(files)
 }
 
 /// One explorer: read back when finished, otherwise run or resumed with the evaluation on

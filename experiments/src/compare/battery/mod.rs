@@ -299,10 +299,16 @@ pub fn load_cached(dir: &Path, key: &str, key_material: &str) -> Result<Cached> 
     if !path.exists() {
         return Ok(Cached::Absent);
     }
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    let reject = |problem: String| Ok(Cached::Rejected(format!("{}: {problem}", path.display())));
-    let file: CacheFile = match serde_json::from_str(&text) {
+    let bytes = std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))?;
+    from_cache_bytes(&bytes, key_material, &path.display().to_string())
+}
+
+/// The battery of a cache file's bytes (`origin` names them in a rejection), checked as
+/// [`load_cached`] checks a file: for a battery shipped as bytes rather than read from a cache
+/// folder (a cluster's object store).
+pub fn from_cache_bytes(bytes: &[u8], key_material: &str, origin: &str) -> Result<Cached> {
+    let reject = |problem: String| Ok(Cached::Rejected(format!("{origin}: {problem}")));
+    let file: CacheFile = match serde_json::from_slice(bytes) {
         Ok(file) => file,
         Err(e) => return reject(format!("not a battery cache file ({e})")),
     };
