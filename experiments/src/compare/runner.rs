@@ -104,6 +104,7 @@ pub fn build_batteries(config: &Comparison, cache: &Path, jobs: usize) -> Result
     Ok(lines.join("\n") + "\n")
 }
 
+/// A pool of `jobs` worker threads for the batteries and the runs.
 fn pool(jobs: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
