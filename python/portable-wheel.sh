@@ -26,6 +26,12 @@ cd "$(dirname "$0")/.."
 out="$(realpath -m "${1:-target/wheels-portable}")"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target/portable}"
 export RUSTFLAGS="-C target-cpu=x86-64"
+# One GEMM kernel on every x86-64 machine: matrixmultiply picks its kernel (AVX-512, FMA+AVX2,
+# AVX, or its portable fallback) from the CPU at run time unless the target fixes it at compile
+# time, as the native build's does; the kernels round differently, so a portable learner would
+# give other bits on another CPU. MMTEST_FEATURE (read when matrixmultiply is compiled) allows
+# only the features it lists, and with "sse2" alone it is the fallback kernel everywhere.
+export MMTEST_FEATURE=sse2
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 python3 -m venv "$work/build"
