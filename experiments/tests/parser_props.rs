@@ -1,4 +1,5 @@
-//! Every parser of afford on generated malformed input: random bytes, and valid files with
+//! Every parser of afford (CSV, TOML, JSON, NPY, PNG, trial logs, catalogues, OBJ, STL and MTL
+//! files) on generated malformed input: random bytes, and valid files with
 //! bytes flipped, inserted or cut. Each must return, never panic, and an error must be one
 //! line (what the CLI prints after `afford: error:`, exit code 2).
 
@@ -97,6 +98,28 @@ proptest! {
                 Ok(afford_env::Catalogue::load_file(p).map(drop)?)
             });
         }
+    }
+
+    #[test]
+    fn material_libraries(bytes in input("newmtl red\nKd 0.8 0.1 0.1\nNs 10\n\nnewmtl blue\nKd 0.1 0.1 0.9\n")) {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("m.mtl"), &bytes).unwrap();
+        std::fs::write(
+            dir.path().join("m.obj"),
+            "mtllib m.mtl\nv 0 0 0\nv 0.05 0 0\nv 0 0.05 0\nv 0 0 0.05\nusemtl red\n\
+             f 1 3 2\nf 1 2 4\nusemtl blue\nf 1 4 3\nf 2 3 4\n",
+        )
+        .unwrap();
+        let catalogue = CATALOGUE.replace(
+            "{ kind = \"cylinder\", half_height = 0.04, radius = 0.022 }",
+            "{ kind = \"mesh\", file = \"m.obj\" }",
+        );
+        parses("c.toml", catalogue.as_bytes(), |p| {
+            for name in ["m.obj", "m.mtl"] {
+                std::fs::copy(dir.path().join(name), p.with_file_name(name))?;
+            }
+            Ok(afford_env::Catalogue::load_file(p).map(drop)?)
+        });
     }
 
     #[test]
