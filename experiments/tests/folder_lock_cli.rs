@@ -2,30 +2,12 @@
 //! `reproduce` into it are refused naming that process, and change nothing there; a lock file
 //! left by a dead process blocks nothing, and a finished run leaves no lock file.
 
-use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use afford_experiments::folder_lock::LOCK_FILE;
-use afford_tests::{afford, afford_ok, arg, assert_refusal};
-
-/// Every file under `dir` with its bytes.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut files = BTreeMap::new();
-    let mut pending = vec![dir.to_path_buf()];
-    while let Some(d) = pending.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                pending.push(path);
-            } else {
-                files.insert(path.clone(), std::fs::read(&path).unwrap());
-            }
-        }
-    }
-    files
-}
+use afford_tests::{afford, afford_ok, arg, assert_refusal, files_under};
 
 /// Holds `dir`'s lock as a running afford would: the file locked, this process's pid in it.
 fn hold_lock(dir: &Path) -> File {
@@ -59,7 +41,7 @@ fn a_second_writer_is_refused_naming_the_folder_and_the_pid_and_changes_nothing(
     );
 
     let _held = hold_lock(&run);
-    let before = snapshot(&run);
+    let before = files_under(&run);
     let pid = format!("pid {}", std::process::id());
     let cache = root.path().join("cache");
     let compare = [
@@ -79,7 +61,7 @@ fn a_second_writer_is_refused_naming_the_folder_and_the_pid_and_changes_nothing(
     for args in [&explore[..], &resume, &compare, &reproduce] {
         let out = afford(args);
         assert_refusal(&out, &[arg(&run), &pid], &format!("{args:?}"));
-        assert_eq!(snapshot(&run), before, "{args:?} changed the folder");
+        assert_eq!(files_under(&run), before, "{args:?} changed the folder");
     }
     assert!(!cache.exists(), "a refused compare touched its cache");
 }

@@ -13,22 +13,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use afford_experiments::kill_point;
-use afford_tests::{afford_bin, afford_ok, arg, stderr, tiny_compare, write_file};
-
-/// 2 strategies × 1 seed × 4 trials on the tiny batteries: about 120 kill points.
-const COMPARE_HEAD: &str = r#"
-seeds = 1
-trials = 4
-checkpoints = [0, 4]
-
-[[strategies]]
-name = "random"
-
-[[strategies]]
-name = "ucb-k1"
-kind = "ucb"
-kappa = 1.0
-"#;
+use afford_tests::{
+    TINY_HEAD, afford_bin, afford_ok, arg, files_under, stderr, tiny_compare, write_file,
+};
 
 /// A reduced protocol: 8 trials, one map scene at a coarse stride, one grasp per test object.
 const REPRODUCE: &str = "\
@@ -49,35 +36,23 @@ truth_samples = 2
 figures = [\"ball\"]
 ";
 
-/// The files of the folder `root` (recursively) by their relative paths, each as the text
-/// or bytes a finished run is compared by: `meta.json` (timestamps) left out, and the wall
-/// times of `reproduce`'s `fit.json` and `report.md` masked.
+/// The files under `root` (none if it does not exist) by their relative paths, each as a
+/// finished run is compared by: `meta.json` (timestamps) left out, and the wall times of
+/// `reproduce`'s `fit.json` and `report.md` masked.
 fn contents(root: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut files = BTreeMap::new();
-    let mut pending = vec![root.to_path_buf()];
-    while let Some(dir) = pending.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue; // a command without a cache
-        };
-        for entry in entries.flatten() {
-            let path = entry.path();
-            if path.is_dir() {
-                pending.push(path);
-                continue;
-            }
-            let name = entry.file_name().into_string().unwrap();
-            if name == "meta.json" {
-                continue;
-            }
-            let bytes = std::fs::read(&path).unwrap();
-            let bytes = match name.as_str() {
-                "fit.json" | "report.md" => mask_times(&String::from_utf8(bytes).unwrap()),
-                _ => bytes,
+    files_under(root)
+        .into_iter()
+        .filter(|(path, _)| !path.ends_with("meta.json"))
+        .map(|(path, bytes)| {
+            let timed = path.ends_with("fit.json") || path.ends_with("report.md");
+            let bytes = if timed {
+                mask_times(&String::from_utf8(bytes).unwrap())
+            } else {
+                bytes
             };
-            files.insert(path.strip_prefix(root).unwrap().to_path_buf(), bytes);
-        }
-    }
-    files
+            (path, bytes)
+        })
+        .collect()
 }
 
 /// `text` with every line that tells a wall time (`"wall_s": 1.23` in `fit.json`; "wall
@@ -207,8 +182,17 @@ fn every_kill_point_resumes(case: &Case, scratch: &Path) -> u64 {
 #[test]
 fn a_compare_killed_at_any_write_resumes_to_the_uninterrupted_files() {
     let dir = tempfile::tempdir().unwrap();
-    let config = write_file(dir.path(), "tiny.toml", &tiny_compare(COMPARE_HEAD));
-    let args = ["compare", "--config", arg(&config), "--jobs", "1"];
+    let config = write_file(dir.path(), "tiny.toml", &tiny_compare(TINY_HEAD));
+    // One seed of the tiny comparison: 2 runs of 6 trials.
+    let args = [
+        "compare",
+        "--config",
+        arg(&config),
+        "--seeds",
+        "1",
+        "--jobs",
+        "1",
+    ];
     let points = every_kill_point_resumes(&Case::new("compare", &args, true), dir.path());
     assert!(points >= 50, "only {points} kill points in a compare");
 }

@@ -9,22 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use afford_tests::{afford_ok, arg, refused};
-
-/// 2 strategies × 2 seeds × 6 trials: 4 run units, on the shared tiny world.
-const HEAD: &str = r#"
-seeds = 2
-trials = 6
-checkpoints = [0, 3, 6]
-
-[[strategies]]
-name = "random"
-
-[[strategies]]
-name = "ucb-k1"
-kind = "ucb"
-kappa = 1.0
-"#;
+use afford_tests::{TINY_HEAD, afford_ok, arg, files_under, refused};
 
 /// A scratch folder with the tiny config, the battery phase's cache, the three shards, their
 /// merge, and one whole comparison (all run once for every test).
@@ -66,7 +51,7 @@ fn fixture() -> &'static Fixture {
         let f = Fixture {
             root: tempfile::tempdir().unwrap(),
         };
-        std::fs::write(f.config(), afford_tests::tiny_compare(HEAD)).unwrap();
+        std::fs::write(f.config(), afford_tests::tiny_compare(TINY_HEAD)).unwrap();
         let built = afford_ok(&strs(&f.compare(&["--only", "battery"])));
         let lines = String::from_utf8(built.stdout).unwrap();
         assert_eq!(lines.lines().count(), 2, "one line per battery: {lines}");
@@ -90,20 +75,7 @@ fn fixture() -> &'static Fixture {
 
 /// The files under `dir`, relative, sorted.
 fn files(dir: &Path) -> Vec<PathBuf> {
-    let mut found = Vec::new();
-    let mut pending = vec![dir.to_path_buf()];
-    while let Some(d) = pending.pop() {
-        for entry in std::fs::read_dir(&d).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                pending.push(path);
-            } else {
-                found.push(path.strip_prefix(dir).unwrap().to_path_buf());
-            }
-        }
-    }
-    found.sort();
-    found
+    files_under(dir).into_keys().collect()
 }
 
 #[test]
@@ -222,7 +194,7 @@ fn incomplete_repeated_or_foreign_sets_of_shards_are_refused() {
     );
     // A shard of another configuration (more trials) is not part of the set.
     let other = f.path("other.toml");
-    let text = afford_tests::tiny_compare(&HEAD.replace("trials = 6", "trials = 7"));
+    let text = afford_tests::tiny_compare(&TINY_HEAD.replace("trials = 6", "trials = 7"));
     std::fs::write(&other, text).unwrap();
     let foreign = f.path("foreign2");
     let (cache, config) = (f.cache(), other.clone());

@@ -1,6 +1,7 @@
 //! Helpers for afford's end-to-end tests: running the `afford` binary and checking how it
 //! answers, good input and bad.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -93,6 +94,45 @@ pub fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
 pub fn arg(path: &Path) -> &str {
     path.to_str().expect("a UTF-8 path")
 }
+
+/// Every file under `dir` (recursively) with its bytes, by its path relative to `dir`; empty
+/// when `dir` does not exist.
+pub fn files_under(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut files = BTreeMap::new();
+    let mut pending = vec![dir.to_path_buf()];
+    while let Some(folder) = pending.pop() {
+        let Ok(entries) = std::fs::read_dir(&folder) else {
+            continue;
+        };
+        for entry in entries {
+            let path = entry.expect("a folder entry").path();
+            if path.is_dir() {
+                pending.push(path);
+            } else {
+                let bytes = std::fs::read(&path).expect("read a file");
+                let relative = path.strip_prefix(dir).expect("under dir").to_path_buf();
+                files.insert(relative, bytes);
+            }
+        }
+    }
+    files
+}
+
+/// The head of the tiny comparison most tests run ([`tiny_compare`]): `random` and `ucb-k1`
+/// (kappa 1) × 2 seeds × 6 trials, checkpoints at 0, 3 and 6 trials.
+pub const TINY_HEAD: &str = r#"
+seeds = 2
+trials = 6
+checkpoints = [0, 3, 6]
+
+[[strategies]]
+name = "random"
+
+[[strategies]]
+name = "ucb-k1"
+kind = "ucb"
+kappa = 1.0
+"#;
 
 /// A tiny comparison's config: `head` (its top-level keys and `[[strategies]]`), then a `novel`
 /// battery of 2 scenes and a `known` one of 1 scene, 4 candidates each with 4 truth samples,

@@ -6,25 +6,10 @@ use std::sync::OnceLock;
 
 use afford_tests::{afford, afford_ok, arg, refused, stdout_json, write_file};
 
-/// 2 strategies × 2 seeds × 6 trials; a `novel` battery of 2 scenes and a `known` one of 1
-/// scene, 4 candidates each.
-const HEAD: &str = r#"
-seeds = 2
-trials = 6
-checkpoints = [0, 3, 6]
-
-[[strategies]]
-name = "random"
-
-[[strategies]]
-name = "ucb-k1"
-kind = "ucb"
-kappa = 1.0
-"#;
-
-/// The whole config: [`HEAD`] and the shared tiny world.
+/// The whole config: [`afford_tests::TINY_HEAD`] (2 strategies × 2 seeds × 6 trials) and the
+/// shared tiny world.
 fn tiny() -> String {
-    afford_tests::tiny_compare(HEAD)
+    afford_tests::tiny_compare(afford_tests::TINY_HEAD)
 }
 
 /// A scratch folder holding the tiny config, a shared battery cache and the first comparison

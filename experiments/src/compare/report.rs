@@ -260,14 +260,7 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<String> {
             );
         }
     }
-    let mut rows: Vec<MetricRow> = sources.iter().flat_map(|s| s.rows.clone()).collect();
-    let strategies: Vec<String> = first
-        .config
-        .strategies
-        .iter()
-        .map(|s| s.name.clone())
-        .collect();
-    sort_rows(&mut rows, &strategies);
+    let (mut rows, _) = pooled_rows(&sources);
     rows.dedup();
     check_unique(&rows).context("the folders disagree")?;
     if rows.is_empty() {
@@ -296,6 +289,20 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<String> {
     }
     let (screen, _) = write_report(&out, &rows, &first.config, &first.batteries, &names)?;
     Ok(screen)
+}
+
+/// Every metric row of `sources`, sorted in the first source's entry order, and the names of
+/// those entries.
+fn pooled_rows(sources: &[Source]) -> (Vec<MetricRow>, Vec<String>) {
+    let strategies: Vec<String> = sources[0]
+        .config
+        .strategies
+        .iter()
+        .map(|s| s.name.clone())
+        .collect();
+    let mut rows: Vec<MetricRow> = sources.iter().flat_map(|s| s.rows.clone()).collect();
+    sort_rows(&mut rows, &strategies);
+    (rows, strategies)
 }
 
 /// The folder a merge of `sources` writes into, and whether it is the one source itself;
@@ -358,14 +365,7 @@ fn merge_shards(sources: &[Source], out: Option<&Path>) -> Result<String> {
     }
     let runs = run_units(&first.config);
     check_cover(&runs, &folders)?;
-    let strategies: Vec<String> = first
-        .config
-        .strategies
-        .iter()
-        .map(|s| s.name.clone())
-        .collect();
-    let mut rows: Vec<MetricRow> = sources.iter().flat_map(|s| s.rows.clone()).collect();
-    sort_rows(&mut rows, &strategies);
+    let (rows, strategies) = pooled_rows(sources);
     let merged = PathBuf::from(METRICS_FILE);
     check_complete(&rows, &strategies, &first.config.seed_list(), &merged)
         .context("the shards' metrics.csv files do not hold their runs")?;
