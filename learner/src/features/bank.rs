@@ -177,7 +177,7 @@ pub struct FilterBank {
 
 /// The index that `p` reflects to in `0..n` under BORDER_REFLECT_101 applied repeatedly
 /// (period `2(n − 1)`).
-fn reflect101(p: isize, n: usize) -> usize {
+pub(super) fn reflect101(p: isize, n: usize) -> usize {
     if n == 1 {
         return 0;
     }

@@ -18,8 +18,10 @@ mod kernels;
 mod maps;
 mod pixels;
 mod scale_groups;
+mod turned;
 
 pub use bank::FilterBank;
+pub use turned::TurnedPixel;
 
 /// The number of filters in the bank, and so the length of a descriptor.
 pub const NUM_FEATURES: usize = 151;
@@ -65,6 +67,14 @@ pub enum FeatureError {
         width: usize,
         /// The image height.
         height: usize,
+    },
+    /// A turned pixel's angle is not finite.
+    #[error("the turn of pixel [{u}, {v}] is not a finite angle")]
+    NonFiniteAngle {
+        /// Column.
+        u: u32,
+        /// Row.
+        v: u32,
     },
     /// A feature index is not below [`NUM_FEATURES`].
     #[error("feature index {index} is out of range (the bank has {NUM_FEATURES} filters)")]

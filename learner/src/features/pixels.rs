@@ -300,7 +300,7 @@ fn x_pass_chunk<const N: usize>(kernel: &PassKernel, image: &[f64], column_len: 
 
 /// `Σ a[i]·b[i]` over equal-length slices, with eight independent partial sums so that it
 /// vectorises.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     const LANES: usize = 8;
     let mut acc = [0f64; LANES];
     let (a8, a_rest) = a.as_chunks::<LANES>();

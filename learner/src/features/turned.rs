@@ -1,0 +1,202 @@
+//! Descriptors in a turned frame: the bank evaluated on the image turned about a pixel.
+//!
+//! The bank is not rotation-invariant (left/right/top/bottom Gaussians, skews, Sobel
+//! orientations), so a grasp whose hand closes along some direction of the image is described
+//! in the frame where that direction is the image's x axis. [`FilterBank::turned_descriptors`]
+//! takes, for each pixel `p`, an angle `θ` (radians, from the image's +x axis towards +y, i.e.
+//! towards the rows below: image coordinates) and evaluates the asked filters at the centre of
+//! the turned patch
+//!
+//! ```text
+//! T(a, b) = I(p + a·(cos θ, sin θ) + b·(−sin θ, cos θ)),   a, b integers,
+//! ```
+//!
+//! so the image direction `θ` becomes the patch's +x axis and the patch keeps the image's
+//! handedness (at `θ = 0`, `T` is `I` about `p`). `I` at a non-integer place is bilinear in its
+//! four neighbouring pixels (pixel centres at integer coordinates), each neighbour's index taken
+//! through the bank's border rule (DESIGN.md: BORDER_REFLECT_101, applied repeatedly), so the
+//! border of a turned patch is the reflected image, as it is for the unturned bank. The patch
+//! is only as large as the asked filters' support (the largest x radius by the largest y reach
+//! among them), never a whole turned image.
+//!
+//! A pixel with `θ = 0` takes the unturned pixel path ([`FilterBank::descriptors`]), so it gets
+//! exactly today's descriptors. At any other angle the bilinear resampling smooths the image
+//! slightly: on a smooth image it changes a response by a small fraction of its range (the
+//! tests state and check the bound), and the one-pixel filters (Sobel, Laplace) feel it most.
+
+use super::bank::{FilterBank, reflect101};
+use super::pixels::dot;
+use super::{FeatureError, NUM_FEATURES};
+
+/// A pixel and the angle its patch is turned by before the bank runs on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TurnedPixel {
+    /// `[u, v]` = `[column, row]`.
+    pub pixel: [u32; 2],
+    /// Radians, from the image's +x axis towards +y (rows below); 0 is the unturned image.
+    pub angle: f64,
+}
+
+/// Which shared x passes the asked filters need, how far up and down each must reach, and the
+/// patch that covers them all.
+struct Plan {
+    /// `(horizontal, reach)` for every needed x pass.
+    passes: Vec<(usize, usize)>,
+    /// The reach of each shared x pass (0 where it is not needed).
+    reach: Vec<usize>,
+    /// Half-width and half-height of the patch.
+    half: [usize; 2],
+}
+
+impl FilterBank {
+    /// The responses of the filters `features` (indices into the 151, in the order given) on
+    /// the image turned about each of `at`'s pixels by its angle (see the module's doc), as
+    /// `at.len() × features.len()` values row-major, in `f64`. Angle 0 gives exactly
+    /// [`FilterBank::descriptors`].
+    pub fn turned_descriptors(
+        &self,
+        image: &[f32],
+        at: &[TurnedPixel],
+        features: &[usize],
+    ) -> Result<Vec<f64>, FeatureError> {
+        self.check_saturation(image)?;
+        if let Some(t) = at.iter().find(|t| !t.angle.is_finite()) {
+            let [u, v] = t.pixel;
+            return Err(FeatureError::NonFiniteAngle { u, v });
+        }
+        if let Some([u, v]) = at
+            .iter()
+            .map(|t| t.pixel)
+            .find(|[u, v]| *u as usize >= self.width || *v as usize >= self.height)
+        {
+            return Err(FeatureError::PixelOutside {
+                u,
+                v,
+                width: self.width,
+                height: self.height,
+            });
+        }
+        if let Some(&index) = features.iter().find(|&&f| f >= NUM_FEATURES) {
+            return Err(FeatureError::UnknownFeature { index });
+        }
+        let unturned: Vec<[u32; 2]> = at
+            .iter()
+            .filter(|t| t.angle == 0.0)
+            .map(|t| t.pixel)
+            .collect();
+        let exact = self.descriptors(image, &unturned, features)?;
+        let mut exact = exact.chunks_exact(features.len().max(1));
+        let plan = self.plan(features);
+        let mut patch = Vec::new();
+        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); self.horizontals.len()];
+        let mut out = Vec::with_capacity(at.len() * features.len());
+        for turn in at {
+            if features.is_empty() {
+                break;
+            }
+            if turn.angle == 0.0 {
+                out.extend_from_slice(exact.next().expect("one exact row per unturned pixel"));
+                continue;
+            }
+            self.sample_patch(image, *turn, plan.half, &mut patch);
+            let [rx, ry] = plan.half;
+            let row_len = 2 * rx + 1;
+            for &(h, reach) in &plan.passes {
+                let kernel = &self.horizontals[h];
+                let r = kernel.radius();
+                let column = &mut columns[h];
+                column.clear();
+                column.extend((ry - reach..=ry + reach).map(|b| {
+                    let row = &patch[b * row_len + rx - r..][..2 * r + 1];
+                    dot(&kernel.taps64, row)
+                }));
+            }
+            for &f in features {
+                let value = self.filters[f]
+                    .terms
+                    .iter()
+                    .map(|term| {
+                        let reach = plan.reach[term.horizontal];
+                        let ty = term.vertical.radius();
+                        let column = &columns[term.horizontal][reach - ty..][..2 * ty + 1];
+                        dot(&term.vertical.taps64, column)
+                    })
+                    .sum();
+                out.push(value);
+            }
+        }
+        Ok(out)
+    }
+
+    /// The x passes `features` need, with their reaches, and the patch covering them.
+    fn plan(&self, features: &[usize]) -> Plan {
+        let mut reach: Vec<Option<usize>> = vec![None; self.horizontals.len()];
+        for &f in features.iter().filter(|&&f| f < NUM_FEATURES) {
+            for term in &self.filters[f].terms {
+                let r = term.vertical.radius();
+                let slot = &mut reach[term.horizontal];
+                *slot = Some(slot.map_or(r, |old| old.max(r)));
+            }
+        }
+        let passes: Vec<(usize, usize)> = reach
+            .iter()
+            .enumerate()
+            .filter_map(|(h, r)| r.map(|r| (h, r)))
+            .collect();
+        let rx = passes
+            .iter()
+            .map(|&(h, _)| self.horizontals[h].radius())
+            .max()
+            .unwrap_or(0);
+        let ry = passes.iter().map(|&(_, r)| r).max().unwrap_or(0);
+        Plan {
+            reach: reach.iter().map(|r| r.unwrap_or(0)).collect(),
+            passes,
+            half: [rx, ry],
+        }
+    }
+
+    /// The turned patch `T(a, b)` for `a` in `−rx..=rx`, `b` in `−ry..=ry`, row-major (rows of
+    /// `2rx + 1`), into `patch`.
+    fn sample_patch(
+        &self,
+        image: &[f32],
+        turn: TurnedPixel,
+        half: [usize; 2],
+        patch: &mut Vec<f64>,
+    ) {
+        let (w, h) = (self.width, self.height);
+        let (sin, cos) = turn.angle.sin_cos();
+        let [u, v] = turn.pixel.map(f64::from);
+        let [rx, ry] = half.map(|r| r as isize);
+        // No sample lies farther than rx + ry from the pixel along either axis: when that
+        // square is inside the image, no index needs reflecting.
+        let reach = (rx + ry) as f64;
+        let inside = u - reach >= 0.0
+            && v - reach >= 0.0
+            && u + reach + 1.0 < w as f64
+            && v + reach + 1.0 < h as f64;
+        let pixel = |x: isize, y: isize| -> f64 {
+            let (x, y) = if inside {
+                (x as usize, y as usize)
+            } else {
+                (reflect101(x, w), reflect101(y, h))
+            };
+            f64::from(image[y * w + x])
+        };
+        patch.clear();
+        for b in -ry..=ry {
+            for a in -rx..=rx {
+                let (a, b) = (a as f64, b as f64);
+                let x = u + a * cos - b * sin;
+                let y = v + a * sin + b * cos;
+                let (x0, y0) = (x.floor(), y.floor());
+                let (fx, fy) = (x - x0, y - y0);
+                let (x0, y0) = (x0 as isize, y0 as isize);
+                let top = pixel(x0, y0) * (1.0 - fx) + pixel(x0 + 1, y0) * fx;
+                let bottom = pixel(x0, y0 + 1) * (1.0 - fx) + pixel(x0 + 1, y0 + 1) * fx;
+                patch.push(top * (1.0 - fy) + bottom * fy);
+            }
+        }
+    }
+}
