@@ -44,7 +44,7 @@ fn decisions(c: &mut Criterion) {
         .build()
         .expect("thread pool");
     for (name, active, strategy, noise_aware) in cases {
-        let mut fixture = DecisionFixture::new(500, active, 200, strategy, 1).expect("fixture");
+        let mut fixture = DecisionFixture::new(500, active, 200, 1, strategy, 1).expect("fixture");
         fixture.noise_aware = noise_aware;
         let mut trial = 0;
         c.bench_function(name, |b| {

@@ -5,10 +5,28 @@
 //! to look. The env's segmentation mask is used instead only when asked for
 //! ([`CandidateParams::use_mask`]), for experiments that want to separate "where is the object"
 //! from "where can it be grasped".
+//!
+//! A candidate grasp is a pixel and the hand's yaw (issue 18): the candidate pixels ×
+//! [`CandidateParams::yaws`] evenly spaced yaws `k·π/K` ([`CandidateParams::actions`], pixel
+//! by pixel, each pixel's yaws in increasing order). `K = 1`, the default, is the paper's
+//! fixed hand: yaw 0 alone, and the key is not written out, so configs and battery keys keep
+//! their bytes.
 
+use afford_env::Action;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{AgentError, Result, check_range};
+
+/// The most hand orientations a candidate pixel may be tried at.
+pub const MAX_YAWS: u32 = 16;
+
+fn one_yaw() -> u32 {
+    1
+}
+
+fn is_one_yaw(yaws: &u32) -> bool {
+    *yaws == 1
+}
 
 /// How candidates are picked from an image.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -21,6 +39,9 @@ pub struct CandidateParams {
     pub stride: u32,
     /// Use the env's segmentation mask instead of the saturation test (default false).
     pub use_mask: bool,
+    /// Hand orientations per candidate pixel, `1..=`[`MAX_YAWS`] (default 1: yaw 0 alone).
+    #[serde(default = "one_yaw", skip_serializing_if = "is_one_yaw")]
+    pub yaws: u32,
 }
 
 impl Default for CandidateParams {
@@ -29,13 +50,20 @@ impl Default for CandidateParams {
             threshold: 0.25,
             stride: 2,
             use_mask: false,
+            yaws: 1,
         }
     }
 }
 
 impl CandidateParams {
-    /// Checks the threshold range and a positive stride.
+    /// Checks the threshold range, a positive stride and `1..=`[`MAX_YAWS`] yaws.
     pub fn check(&self) -> Result<()> {
+        if !(1..=MAX_YAWS).contains(&self.yaws) {
+            return Err(AgentError::BadParameter {
+                name: "candidates.yaws",
+                problem: format!("{} is not in 1..={MAX_YAWS}", self.yaws),
+            });
+        }
         check_range("candidates.threshold", f64::from(self.threshold), 0.0, 1.0)?;
         if self.stride == 0 {
             return Err(AgentError::BadParameter {
@@ -44,6 +72,24 @@ impl CandidateParams {
             });
         }
         Ok(())
+    }
+
+    /// The yaws every candidate pixel is tried at: `k·π/K` for `k = 0..K`, radians.
+    pub fn yaw_angles(&self) -> Vec<f64> {
+        let k = self.yaws.max(1);
+        (0..k)
+            .map(|i| f64::from(i) * std::f64::consts::PI / f64::from(k))
+            .collect()
+    }
+
+    /// The candidate grasps at `pixels`: each pixel at every yaw of [`Self::yaw_angles`],
+    /// pixel by pixel.
+    pub fn actions(&self, pixels: &[[u32; 2]]) -> Vec<Action> {
+        let yaws = self.yaw_angles();
+        pixels
+            .iter()
+            .flat_map(|&p| yaws.iter().map(move |&yaw| Action::turned(p, yaw)))
+            .collect()
     }
 
     /// The grid pixels, row by row, of a `width`×`height` image.
@@ -172,12 +218,36 @@ mod tests {
     }
 
     #[test]
+    fn yaws_are_evenly_spaced_over_a_half_turn() {
+        let one = CandidateParams::default();
+        assert_eq!(one.actions(&[[3, 4]]), vec![Action::at([3, 4])]);
+        let four = CandidateParams {
+            yaws: 4,
+            ..Default::default()
+        };
+        let actions = four.actions(&[[3, 4], [5, 6]]);
+        assert_eq!(actions.len(), 8);
+        assert_eq!(actions[0], Action::at([3, 4]));
+        assert_eq!(actions[2].yaw, std::f64::consts::FRAC_PI_2);
+        assert_eq!(actions[4].pixel, [5, 6]);
+        assert!(actions.iter().all(|a| a.check_yaw().is_ok()));
+    }
+
+    #[test]
     fn bad_parameters_and_shapes_are_refused() {
         let bad = CandidateParams {
             stride: 0,
             ..Default::default()
         };
         assert!(bad.check().is_err());
+        for yaws in [0, MAX_YAWS + 1] {
+            let bad = CandidateParams {
+                yaws,
+                ..Default::default()
+            };
+            let e = bad.check().unwrap_err().to_string();
+            assert!(e.contains("candidates.yaws"), "{e}");
+        }
         assert!(
             CandidateParams::default()
                 .select(&[0.0; 5], None, 10, 6)

@@ -2,10 +2,13 @@
 //! add to the model → refit on schedule.
 //!
 //! A trial `t` of a run with seed `s` resets the world to scene `seeds::scene_seed(s, t)`,
-//! picks the candidates, describes them on the model's active features (all of them before the
+//! picks the candidates (pixels × the configured yaws of the hand, see [`crate::candidates`]),
+//! describes them in the hand's frame on the model's active features (all of them before the
 //! first fit), asks the model for a posterior at each (averaged over the control noise with
 //! `noise_aware`), lets the strategy choose with the generator of `(s, t, Choice)`, grasps,
-//! and records the outcome with the raw descriptor at the pixel the hand actually reached.
+//! and records the outcome with the raw descriptor at the pixel the hand actually reached (in
+//! the frame of the hand's yaw, which the world does not perturb: the yaw reached is the yaw
+//! chosen).
 //! A valid trial is added to the model in O(d); when the model reaches a scheduled size the
 //! bandwidths are refitted with the seed of `(s, points, Fit)`. An invalid trial is recorded
 //! and never added.
@@ -29,7 +32,7 @@ use crate::model::{ExplorerModel, FitSummary};
 use crate::noise_aware::{moment_matched, offsets};
 use crate::record::TrialRecord;
 use crate::seeds::{self, Stream};
-use crate::world::World;
+use crate::world::{Action, World};
 
 /// The outcome of one decision on the current scene.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,25 +41,27 @@ pub struct Decision {
     pub index: usize,
     /// The chosen pixel.
     pub pixel: [u32; 2],
+    /// The chosen yaw of the hand, radians.
+    pub yaw: f64,
     /// The model's posterior at the chosen pixel.
     pub posterior: Posterior,
     /// With noise-aware choice, the noise-averaged posterior the strategy scored there.
     pub noisy: Option<Posterior>,
 }
 
-/// The model's posteriors at `pixels` of the world's current image, describing only the
-/// model's active features.
+/// The model's posteriors for the grasps `actions` on the world's current image, describing
+/// only the model's active features (in each grasp's hand frame).
 pub fn posteriors_at<W: World + ?Sized>(
     world: &W,
     model: &SmoothedBeta,
-    pixels: &[[u32; 2]],
+    actions: &[Action],
 ) -> Result<Vec<Posterior>> {
     let active = model.active_features();
     if active.is_empty() {
         // No feature separates any two points: every query sees every trial with K = 1.
-        return Ok(vec![model.posterior_active(&[]); pixels.len()]);
+        return Ok(vec![model.posterior_active(&[]); actions.len()]);
     }
-    let xs = world.describe(pixels, &active)?;
+    let xs = world.describe_at(actions, &active)?;
     Ok(model.posteriors_active(&xs))
 }
 
@@ -67,11 +72,12 @@ pub fn posteriors_at<W: World + ?Sized>(
 /// (see [`crate::CandidateParams::grid`]; 1 keeps them exact), so that most of them are
 /// candidates already described: with the default spacing 2 this adds at most one pixel of
 /// rounding (σ of about 0.6 px) to a noise of several pixels, and cuts the extra descriptors
-/// several-fold.
+/// several-fold. A landing keeps its candidate's yaw (the control noise moves the hand, it
+/// does not turn it).
 pub fn noisy_posteriors<W: World + ?Sized>(
     world: &W,
     model: &SmoothedBeta,
-    candidates: &[[u32; 2]],
+    candidates: &[Action],
     plain: &[Posterior],
     grid: u32,
 ) -> Result<Vec<Posterior>> {
@@ -81,21 +87,23 @@ pub fn noisy_posteriors<W: World + ?Sized>(
     }
     let nodes = offsets();
     let size = world.size();
-    let mut index: HashMap<[u32; 2], usize> = candidates
+    let key = |a: &Action| (a.pixel, a.yaw.to_bits());
+    let mut index: HashMap<([u32; 2], u64), usize> = candidates
         .iter()
         .enumerate()
-        .map(|(i, &p)| (p, i))
+        .map(|(i, a)| (key(a), i))
         .collect();
-    let mut extra: Vec<[u32; 2]> = Vec::new();
+    let mut extra: Vec<Action> = Vec::new();
     let landings: Vec<Vec<usize>> = candidates
         .iter()
-        .map(|&c| {
+        .map(|c| {
             nodes
                 .iter()
                 .map(|&[x, y]| {
-                    let p = snap(world.offset_pixel(c, [sigma * x, sigma * y]), grid, size);
-                    *index.entry(p).or_insert_with(|| {
-                        extra.push(p);
+                    let p = world.offset_pixel(c.pixel, [sigma * x, sigma * y]);
+                    let landing = Action::turned(snap(p, grid, size), c.yaw);
+                    *index.entry(key(&landing)).or_insert_with(|| {
+                        extra.push(landing);
                         candidates.len() + extra.len() - 1
                     })
                 })
@@ -140,7 +148,7 @@ pub fn decide<W: World + ?Sized>(
     model: &SmoothedBeta,
     strategy: &dyn Acquisition,
     noise_aware: Option<u32>,
-    candidates: &[[u32; 2]],
+    candidates: &[Action],
     trial: usize,
     rng: &mut dyn Rng,
 ) -> Result<Decision> {
@@ -149,10 +157,12 @@ pub fn decide<W: World + ?Sized>(
         Some(grid) => Some(noisy_posteriors(world, model, candidates, &plain, grid)?),
         None => None,
     };
-    let index = strategy.choose_at(noisy.as_deref().unwrap_or(&plain), candidates, trial, rng)?;
+    let pixels: Vec<[u32; 2]> = candidates.iter().map(|a| a.pixel).collect();
+    let index = strategy.choose_at(noisy.as_deref().unwrap_or(&plain), &pixels, trial, rng)?;
     Ok(Decision {
         index,
-        pixel: candidates[index],
+        pixel: candidates[index].pixel,
+        yaw: candidates[index].yaw,
         posterior: plain[index],
         noisy: noisy.map(|n| n[index]),
     })
@@ -203,9 +213,9 @@ impl<W: World> Explorer<W> {
         strategy: Box<dyn Acquisition>,
     ) -> Result<Self> {
         world.reset(seeds::scene_seed(config.seed, 0))?;
-        let candidates = world.candidates(&config.candidates)?;
+        let candidates = world.candidate_actions(&config.candidates)?;
         let features: Vec<usize> = (0..world.num_features()).collect();
-        let xs = world.describe(&candidates, &features)?;
+        let xs = world.describe_at(&candidates, &features)?;
         let scale = Standardizer::fit_rows(&xs, features.len());
         let model = ExplorerModel::unfitted(scale, config.refit, config.learner)?;
         Ok(Self {
@@ -258,17 +268,17 @@ impl<W: World> Explorer<W> {
         let seed = self.config.seed;
         let scene_seed = seeds::scene_seed(seed, trial);
         let object = self.world.reset(scene_seed)?;
-        let candidates = self.world.candidates(&self.config.candidates)?;
+        let candidates = self.world.candidate_actions(&self.config.candidates)?;
         let mut rng = seeds::rng(seed, trial, Stream::Choice);
         let decision = match &self.foreign {
             Some(foreign) => {
                 let plain = foreign.posteriors_at(&self.world, &candidates)?;
-                let index = self
-                    .strategy
-                    .choose_at(&plain, &candidates, trial, &mut rng)?;
+                let pixels: Vec<[u32; 2]> = candidates.iter().map(|a| a.pixel).collect();
+                let index = self.strategy.choose_at(&plain, &pixels, trial, &mut rng)?;
                 Decision {
                     index,
-                    pixel: candidates[index],
+                    pixel: candidates[index].pixel,
+                    yaw: candidates[index].yaw,
                     posterior: plain[index],
                     noisy: None,
                 }
@@ -285,11 +295,16 @@ impl<W: World> Explorer<W> {
                 &mut rng,
             )?,
         };
-        let outcome = self.world.grasp(decision.pixel)?;
+        let outcome = self
+            .world
+            .grasp(Action::turned(decision.pixel, decision.yaw))?;
         let descriptor = match outcome.actual_pixel {
             Some(p) => {
                 let all: Vec<usize> = (0..self.world.num_features()).collect();
-                Some(self.world.describe(&[p], &all)?)
+                Some(
+                    self.world
+                        .describe_at(&[Action::turned(p, decision.yaw)], &all)?,
+                )
             }
             None => None,
         };
@@ -301,6 +316,7 @@ impl<W: World> Explorer<W> {
             strategy: self.strategy.name().to_string(),
             candidates: candidates.len(),
             pixel: decision.pixel,
+            yaw: (self.config.candidates.yaws > 1).then_some(decision.yaw),
             actual_pixel: outcome.actual_pixel,
             success: outcome.success,
             reason: outcome.reason,

@@ -13,7 +13,7 @@ use crate::error::Result;
 use crate::explorer::{Decision, decide};
 use crate::grasp_world::GraspWorld;
 use crate::perception::FeatureParams;
-use crate::world::World;
+use crate::world::{Action, World};
 
 /// One scene of the default env, `candidates` candidate pixels on it, and a model of `points`
 /// trials at random pixels of that scene with `active` features of equal weight (all 151 when
@@ -21,8 +21,8 @@ use crate::world::World;
 pub struct DecisionFixture {
     /// The world, showing the scene.
     pub world: GraspWorld,
-    /// The candidate pixels.
-    pub candidates: Vec<[u32; 2]>,
+    /// The candidate grasps.
+    pub candidates: Vec<Action>,
     /// The model.
     pub model: SmoothedBeta,
     /// The strategy.
@@ -32,11 +32,13 @@ pub struct DecisionFixture {
 }
 
 impl DecisionFixture {
-    /// Builds the fixture from `seed` (scene, training pixels and outcomes).
+    /// Builds the fixture from `seed` (scene, training pixels and outcomes); each candidate
+    /// pixel is tried at `yaws` orientations of the hand (see [`CandidateParams::actions`]).
     pub fn new(
         points: usize,
         active: Option<usize>,
         candidates: usize,
+        yaws: u32,
         strategy: StrategySpec,
         seed: u64,
     ) -> Result<Self> {
@@ -50,9 +52,14 @@ impl DecisionFixture {
                 ..Default::default()
             })?;
         }
-        let chosen = (0..candidates)
+        let chosen: Vec<[u32; 2]> = (0..candidates)
             .map(|i| pool[i * pool.len() / candidates.max(1) % pool.len()])
             .collect();
+        let grasps = CandidateParams {
+            yaws,
+            ..Default::default()
+        };
+        grasps.check()?;
         let (w, h) = world.size();
         let mut rng = ChaCha12Rng::seed_from_u64(seed);
         let pixels: Vec<[u32; 2]> = (0..points)
@@ -74,7 +81,7 @@ impl DecisionFixture {
         let model = SmoothedBeta::new(data, weights, Prior::default(), Some(scale))?;
         Ok(Self {
             world,
-            candidates: chosen,
+            candidates: grasps.actions(&chosen),
             model,
             strategy: strategy.build()?,
             noise_aware: false,

@@ -14,7 +14,7 @@ use afford_learner::Posterior;
 
 use crate::config::RefitSchedule;
 use crate::error::{AgentError, Result};
-use crate::world::World;
+use crate::world::{Action, World};
 
 /// A model of grasp success written outside the agent (see the module documentation).
 pub trait ForeignModel: Send + Sync + std::fmt::Debug {
@@ -44,24 +44,25 @@ impl ForeignLearner {
         }
     }
 
-    /// The posteriors of the world's current image at `pixels`, on every feature; a posterior
-    /// whose shapes are not finite and positive is refused.
+    /// The posteriors of the world's current image for the grasps `actions` (in the hand's
+    /// frame), on every feature; a posterior whose shapes are not finite and positive is
+    /// refused.
     pub fn posteriors_at<W: World + ?Sized>(
         &self,
         world: &W,
-        pixels: &[[u32; 2]],
+        actions: &[Action],
     ) -> Result<Vec<Posterior>> {
         let d = world.num_features();
         let all: Vec<usize> = (0..d).collect();
-        let xs = world.describe(pixels, &all)?;
+        let xs = world.describe_at(actions, &all)?;
         let posteriors = self.model.posteriors(&xs, d)?;
-        if posteriors.len() != pixels.len() {
+        if posteriors.len() != actions.len() {
             return Err(AgentError::BadParameter {
                 name: "model",
                 problem: format!(
                     "{} posteriors for {} candidates",
                     posteriors.len(),
-                    pixels.len()
+                    actions.len()
                 ),
             });
         }

@@ -79,6 +79,10 @@ impl World for GraspWorld {
         self.perception.describe(&self.view, pixels, features)
     }
 
+    fn describe_at(&self, actions: &[Action], features: &[usize]) -> Result<Vec<f64>> {
+        self.perception.describe_at(&self.view, actions, features)
+    }
+
     fn control_noise(&self) -> f64 {
         self.env.config().noise
     }
@@ -110,8 +114,8 @@ impl World for GraspWorld {
         }
     }
 
-    fn grasp(&mut self, pixel: [u32; 2]) -> Result<Outcome> {
-        let step = self.env.step(&Action::at(pixel))?;
+    fn grasp(&mut self, action: Action) -> Result<Outcome> {
+        let step = self.env.step(&action)?;
         let info = step.info;
         Ok(Outcome {
             success: info.success,

@@ -18,9 +18,23 @@
 //! saturation is always kept, because the candidate rule reads it whatever the channels.
 //! Descriptors come either at a few pixels on a subset of features ([`Perception::describe`],
 //! exact f64) or as whole response maps ([`Perception::response_maps`], f32, every pixel).
+//!
+//! Descriptors in the hand's frame ([`Perception::describe_at`], issue 18): a grasp with the
+//! hand turned by a yaw is described by the bank on every channel's image turned about the
+//! pixel (the learner's [`FilterBank::turned_descriptors`]: bilinear, the border reflected) so
+//! that the hand's closing direction appears there as the unturned hand's does. The angle is
+//! measured, not assumed: the closing direction `(cos yaw, 0, −sin yaw)` and the unturned one
+//! `(1, 0, 0)` are projected through the view's camera at the 3-D point under the pixel (its
+//! depth, or the table plane where the ray misses), and the image is turned by the difference
+//! of their image angles ([`hand_turn`]). The camera looks down from the front, so world −z
+//! (yaw 90°) appears foreshortened towards the top of the image (−v), and the perspective
+//! makes the angle vary from pixel to pixel. Yaw 0 turns by exactly 0, which takes the
+//! unturned path: today's descriptors bit for bit.
 
-use afford_env::{Camera, Observation};
-use afford_learner::features::{FeatureError, FilterBank, NUM_FEATURES, feature_names, saturation};
+use afford_env::{Action, Camera, Observation};
+use afford_learner::features::{
+    FeatureError, FilterBank, NUM_FEATURES, TurnedPixel, feature_names, saturation,
+};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::error::{AgentError, Result};
@@ -208,7 +222,57 @@ pub fn height_map(depth: &[f32], camera: &Camera) -> Result<Vec<f32>> {
         .collect())
 }
 
-/// One image, seen: its size, each channel's image and (from the env) the object mask.
+/// The 3-D point under the centre of `pixel`: at its depth, or where its ray meets the table
+/// plane (y = 0) when the depth is a miss; `None` when neither exists.
+fn point_under(camera: &Camera, depth: &[f32], pixel: [u32; 2]) -> Option<[f64; 3]> {
+    let index = pixel[1] as usize * camera.width as usize + pixel[0] as usize;
+    let (dir, cosine) = camera.ray_at(f64::from(pixel[0]) + 0.5, f64::from(pixel[1]) + 0.5);
+    let d = f64::from(*depth.get(index)?);
+    let distance = if d.is_finite() {
+        d / cosine
+    } else if dir[1] < 0.0 {
+        -camera.position[1] / dir[1]
+    } else {
+        return None;
+    };
+    Some(std::array::from_fn(|k| {
+        camera.position[k] + dir[k] * distance
+    }))
+}
+
+/// The image angle (radians from +u towards +v) of the world's horizontal direction
+/// `(cos yaw, 0, −sin yaw)` at `point`: the two points a millimetre either side, projected.
+fn image_angle(camera: &Camera, point: [f64; 3], yaw: f64) -> Option<f64> {
+    const STEP: f64 = 1e-3;
+    let (sin, cos) = yaw.sin_cos();
+    let direction = [cos, 0.0, -sin];
+    let [a, b] =
+        [-STEP, STEP].map(|s| camera.project(std::array::from_fn(|k| point[k] + s * direction[k])));
+    let (a, b) = (a?, b?);
+    Some((b[1] - a[1]).atan2(b[0] - a[0]))
+}
+
+/// The angle by which the image is turned about `pixel` to describe a grasp at `yaw` in the
+/// hand's frame (see the module's doc): the image angle of the closing direction at `yaw`
+/// minus that of the unturned hand's, exactly 0 at yaw 0; `None` where no 3-D point lies under
+/// the pixel or the camera does not see it.
+pub fn hand_turn(camera: &Camera, depth: &[f32], pixel: [u32; 2], yaw: f64) -> Option<f64> {
+    if yaw == 0.0 {
+        return Some(0.0);
+    }
+    let point = point_under(camera, depth, pixel)?;
+    Some(image_angle(camera, point, yaw)? - image_angle(camera, point, 0.0)?)
+}
+
+/// The camera and depth image of a view, which turn a yaw into an image angle.
+#[derive(Debug, Clone, PartialEq)]
+struct Geometry {
+    camera: Camera,
+    depth: Vec<f32>,
+}
+
+/// One image, seen: its size, each channel's image, (from the env) the object mask, and the
+/// camera and depth where they are known.
 #[derive(Debug, Clone, PartialEq)]
 pub struct View {
     width: u32,
@@ -216,6 +280,7 @@ pub struct View {
     saturation: Vec<f32>,
     heights: Option<Vec<f32>>,
     mask: Option<Vec<bool>>,
+    geometry: Option<Geometry>,
 }
 
 impl View {
@@ -245,6 +310,34 @@ impl View {
     /// The saturation channel, given up (for pictures drawn over it).
     pub fn into_saturation(self) -> Vec<f32> {
         self.saturation
+    }
+
+    /// The turn of the image about each action's pixel that describes it in the hand's frame
+    /// (see [`hand_turn`]); an error for a turned hand where the view has no camera and depth
+    /// or no point lies under the pixel.
+    pub fn turns(&self, actions: &[Action]) -> Result<Vec<TurnedPixel>> {
+        actions
+            .iter()
+            .map(|action| {
+                let angle = match &self.geometry {
+                    _ if action.yaw == 0.0 => Some(0.0),
+                    Some(g) => hand_turn(&g.camera, &g.depth, action.pixel, action.yaw),
+                    None => None,
+                };
+                let angle = angle.ok_or_else(|| AgentError::BadParameter {
+                    name: "yaw",
+                    problem: format!(
+                        "a hand turned by {} rad at pixel {:?} needs the camera and a point \
+                         under the pixel",
+                        action.yaw, action.pixel
+                    ),
+                })?;
+                Ok(TurnedPixel {
+                    pixel: action.pixel,
+                    angle,
+                })
+            })
+            .collect()
     }
 }
 
@@ -324,12 +417,19 @@ impl Perception {
         } else {
             None
         };
+        let geometry = depth
+            .filter(|d| d.depth.len() == width * height)
+            .map(|d| Geometry {
+                camera: d.camera.clone(),
+                depth: d.depth.to_vec(),
+            });
         Ok(View {
             width: width as u32,
             height: height as u32,
             saturation: saturation(rgb, width, height)?,
             heights,
             mask: None,
+            geometry,
         })
     }
 
@@ -346,16 +446,46 @@ impl Perception {
         pixels: &[[u32; 2]],
         features: &[usize],
     ) -> Result<Vec<f64>> {
+        self.per_channel(view, pixels.len(), features, |image, local| {
+            self.bank.descriptors(image, pixels, local)
+        })
+    }
+
+    /// Raw descriptors of `view` for grasps `actions` in the hand's frame (see the module's
+    /// doc), restricted to `features`, row-major: `actions.len() × features.len()`. Every
+    /// channel turns alike; actions at yaw 0 get exactly [`Perception::describe`]'s values.
+    pub fn describe_at(
+        &self,
+        view: &View,
+        actions: &[Action],
+        features: &[usize],
+    ) -> Result<Vec<f64>> {
+        if actions.iter().all(|a| a.yaw == 0.0) {
+            let pixels: Vec<[u32; 2]> = actions.iter().map(|a| a.pixel).collect();
+            return self.describe(view, &pixels, features);
+        }
+        let turns = view.turns(actions)?;
+        self.per_channel(view, actions.len(), features, |image, local| {
+            self.bank.turned_descriptors(image, &turns, local)
+        })
+    }
+
+    /// The descriptors of `rows` places on `features`: `bank(image, local features)` on each
+    /// channel's own features, the columns put back in order.
+    fn per_channel(
+        &self,
+        view: &View,
+        rows: usize,
+        features: &[usize],
+        bank: impl Fn(&[f32], &[usize]) -> std::result::Result<Vec<f64>, FeatureError>,
+    ) -> Result<Vec<f64>> {
         if let Some(&index) = features.iter().find(|&&f| f >= self.num_features()) {
             return Err(FeatureError::UnknownFeature { index }.into());
         }
         if let [channel] = self.channels()[..] {
-            return Ok(self
-                .bank
-                .descriptors(self.image(view, channel)?, pixels, features)?);
+            return Ok(bank(self.image(view, channel)?, features)?);
         }
-        // Each channel's bank runs on its own features, then the columns go back in order.
-        let mut out = vec![0.0; pixels.len() * features.len()];
+        let mut out = vec![0.0; rows * features.len()];
         for (c, &channel) in self.channels().iter().enumerate() {
             let (columns, local): (Vec<usize>, Vec<usize>) = features
                 .iter()
@@ -366,9 +496,7 @@ impl Perception {
             if local.is_empty() {
                 continue;
             }
-            let values = self
-                .bank
-                .descriptors(self.image(view, channel)?, pixels, &local)?;
+            let values = bank(self.image(view, channel)?, &local)?;
             for (p, row) in values.chunks_exact(local.len()).enumerate() {
                 for (&column, &value) in columns.iter().zip(row) {
                     out[p * features.len() + column] = value;

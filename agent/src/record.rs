@@ -22,6 +22,11 @@ pub struct TrialRecord {
     pub candidates: usize,
     /// The selected pixel `[u, v]`.
     pub pixel: [u32; 2],
+    /// The hand's yaw, radians in [0, π), when the candidates carry more than one (absent at
+    /// `yaws = 1`, where it is 0, so those logs keep their bytes). The world does not perturb
+    /// it: the yaw reached is this one, and the descriptor is in its frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yaw: Option<f64>,
     /// The pixel of the point the hand actually reached, after control noise (absent when the
     /// trial never got that far or the point left the image).
     pub actual_pixel: Option<[u32; 2]>,

@@ -13,7 +13,7 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::candidates::CandidateParams;
 use crate::error::{AgentError, Result, check_range};
 
-pub use afford_env::{Randomization, Reason};
+pub use afford_env::{Action, Randomization, Reason};
 
 /// The outcome of one grasp.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,6 +52,21 @@ pub trait World {
     /// the full descriptor), row-major: `pixels.len() × features.len()`.
     fn describe(&self, pixels: &[[u32; 2]], features: &[usize]) -> Result<Vec<f64>>;
 
+    /// Raw descriptors of the current image for the grasps `actions`, in the hand's frame
+    /// (see [`crate::Perception::describe_at`]), restricted to `features`, row-major:
+    /// `actions.len() × features.len()`. At yaw 0 these are [`World::describe`]'s; a world
+    /// with no hand orientation (the default) refuses any other yaw.
+    fn describe_at(&self, actions: &[Action], features: &[usize]) -> Result<Vec<f64>> {
+        if let Some(turned) = actions.iter().find(|a| a.yaw != 0.0) {
+            return Err(AgentError::BadParameter {
+                name: "yaw",
+                problem: format!("{} rad: this world's hand does not turn", turned.yaw),
+            });
+        }
+        let pixels: Vec<[u32; 2]> = actions.iter().map(|a| a.pixel).collect();
+        self.describe(&pixels, features)
+    }
+
     /// Standard deviation of the control noise, metres on the table plane.
     fn control_noise(&self) -> f64;
 
@@ -59,13 +74,20 @@ pub trait World {
     /// plane, along the world's horizontal axes), clamped into the image.
     fn offset_pixel(&self, pixel: [u32; 2], offset: [f64; 2]) -> [u32; 2];
 
-    /// Grasps at `pixel` in the current scene.
-    fn grasp(&mut self, pixel: [u32; 2]) -> Result<Outcome>;
+    /// Grasps at `action`'s pixel with the hand turned by its yaw, in the current scene; a
+    /// world with no hand orientation refuses a yaw other than 0.
+    fn grasp(&mut self, action: Action) -> Result<Outcome>;
 
     /// The candidate pixels of the current scene (see [`CandidateParams::select`]).
     fn candidates(&self, params: &CandidateParams) -> Result<Vec<[u32; 2]>> {
         let (w, h) = self.size();
         params.select(self.saturation(), self.mask(), w, h)
+    }
+
+    /// The candidate grasps of the current scene: the candidate pixels at every yaw of
+    /// `params` (see [`CandidateParams::actions`]).
+    fn candidate_actions(&self, params: &CandidateParams) -> Result<Vec<Action>> {
+        Ok(params.actions(&self.candidates(params)?))
     }
 }
 
@@ -249,7 +271,14 @@ impl World for SyntheticWorld {
         )
     }
 
-    fn grasp(&mut self, pixel: [u32; 2]) -> Result<Outcome> {
+    fn grasp(&mut self, action: Action) -> Result<Outcome> {
+        if action.yaw != 0.0 {
+            return Err(AgentError::BadParameter {
+                name: "yaw",
+                problem: format!("{} rad: the synthetic hand does not turn", action.yaw),
+            });
+        }
+        let pixel = action.pixel;
         let (w, h) = self.size();
         if pixel[0] >= w || pixel[1] >= h {
             return Err(AgentError::World(format!(
@@ -300,7 +329,10 @@ mod tests {
         a.reset(5).unwrap();
         b.reset(5).unwrap();
         assert_eq!(a.saturation(), b.saturation());
-        assert_eq!(a.grasp([20, 15]).unwrap(), b.grasp([20, 15]).unwrap());
+        assert_eq!(
+            a.grasp(Action::at([20, 15])).unwrap(),
+            b.grasp(Action::at([20, 15])).unwrap()
+        );
         b.reset(6).unwrap();
         assert_ne!(a.saturation(), b.saturation());
     }

@@ -160,7 +160,7 @@ fn choices_without_noise(strategy: StrategySpec) -> (Vec<[u32; 2]>, Vec<[u32; 2]
     let (mut plain, mut aware) = (Vec::new(), Vec::new());
     for scene in 100..120 {
         e.world_mut().reset(scene).unwrap();
-        let candidates = e.world().candidates(&e.config().candidates).unwrap();
+        let candidates = e.world().candidate_actions(&e.config().candidates).unwrap();
         let grid = Some(e.config().candidates.stride);
         for (noise_aware, out) in [(None, &mut plain), (grid, &mut aware)] {
             let mut rng = ChaCha12Rng::seed_from_u64(scene);
@@ -228,7 +228,7 @@ fn noise_aware_choice_leaves_a_peak_narrower_than_the_noise() {
         });
         for scene in 0..5 {
             world.reset(scene).unwrap();
-            let candidates = world.candidates(&candidates_params).unwrap();
+            let candidates = world.candidate_actions(&candidates_params).unwrap();
             let mut rng = ChaCha12Rng::seed_from_u64(scene);
             let d = decide(&world, &model, &Greedy, Some(1), &candidates, 0, &mut rng).unwrap();
             let dx = world.describe(&[d.pixel], &[1]).unwrap()[0];

@@ -363,7 +363,7 @@ mod tests {
     use super::*;
     use afford_agent::{
         CandidateParams, Outcome, StrategySpec, SyntheticParams, SyntheticWorld,
-        world::SYNTHETIC_FEATURES,
+        world::{Action, SYNTHETIC_FEATURES},
     };
 
     /// A synthetic world that counts its grasps.
@@ -397,9 +397,9 @@ mod tests {
         fn offset_pixel(&self, pixel: [u32; 2], offset: [f64; 2]) -> [u32; 2] {
             self.inner.offset_pixel(pixel, offset)
         }
-        fn grasp(&mut self, pixel: [u32; 2]) -> afford_agent::error::Result<Outcome> {
+        fn grasp(&mut self, action: Action) -> afford_agent::error::Result<Outcome> {
             self.grasps += 1;
-            self.inner.grasp(pixel)
+            self.inner.grasp(action)
         }
         fn candidates(
             &self,

@@ -1,5 +1,6 @@
 //! The `agent` section of `afford bench`: the cost of one decision (describe the candidates on
-//! the model's active features, posterior at each, choose) on one core.
+//! the model's active features, posterior at each, choose) on one core; with the hand's yaw,
+//! the candidates are pixels × K orientations, each described in its hand's frame.
 
 use anyhow::Result;
 
@@ -21,17 +22,20 @@ struct Case {
     active: Option<usize>,
     strategy: StrategySpec,
     noise_aware: bool,
+    /// Hand orientations per candidate pixel.
+    yaws: u32,
     target: Option<&'static str>,
 }
 
 /// Measures the agent figures.
 pub fn run() -> Result<Vec<Figure>> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
-    let case = |key, active, strategy, noise_aware, target| Case {
+    let case = |key, active, strategy, noise_aware, yaws, target| Case {
         key,
         active,
         strategy,
         noise_aware,
+        yaws,
         target,
     };
     let cases = [
@@ -40,6 +44,7 @@ pub fn run() -> Result<Vec<Figure>> {
             Some(ACTIVE),
             StrategySpec::Thompson,
             false,
+            1,
             Some("<= 2"),
         ),
         case(
@@ -47,6 +52,7 @@ pub fn run() -> Result<Vec<Figure>> {
             None,
             StrategySpec::Thompson,
             false,
+            1,
             None,
         ),
         case(
@@ -54,6 +60,7 @@ pub fn run() -> Result<Vec<Figure>> {
             Some(ACTIVE),
             StrategySpec::BayesUcb,
             false,
+            1,
             None,
         ),
         case(
@@ -61,12 +68,22 @@ pub fn run() -> Result<Vec<Figure>> {
             Some(ACTIVE),
             StrategySpec::Thompson,
             true,
+            1,
             None,
+        ),
+        case(
+            "agent.decision_ms_k8",
+            Some(ACTIVE),
+            StrategySpec::Thompson,
+            false,
+            8,
+            Some("<= 10"),
         ),
     ];
     let mut figures = Vec::new();
     for c in cases {
-        let mut fixture = DecisionFixture::new(POINTS, c.active, CANDIDATES, c.strategy, 1)?;
+        let mut fixture =
+            DecisionFixture::new(POINTS, c.active, CANDIDATES, c.yaws, c.strategy, 1)?;
         fixture.noise_aware = c.noise_aware;
         let mut trial = 0;
         let mut failure = None;

@@ -3,6 +3,7 @@
 use afford_agent::acquisition::{Acquisition, Greedy};
 use afford_agent::explorer::{noisy_posteriors, posteriors_at};
 use afford_agent::{GraspWorld, Reason, World};
+use afford_env::Action;
 use afford_learner::SmoothedBeta;
 use anyhow::Result;
 use rand::SeedableRng;
@@ -146,8 +147,9 @@ fn run_episode(
     let scene_seed = derived_seed(config.seed, Purpose::TestScene, g, e);
     let object = world.reset(scene_seed)?;
     let candidates = world.candidates(&config.candidates)?;
-    let plain = posteriors_at(world, model, &candidates)?;
-    let noisy = noisy_posteriors(world, model, &candidates, &plain, config.candidates.stride)?;
+    let actions: Vec<Action> = candidates.iter().map(|&p| Action::at(p)).collect();
+    let plain = posteriors_at(world, model, &actions)?;
+    let noisy = noisy_posteriors(world, model, &actions, &plain, config.candidates.stride)?;
     let mut rng = ChaCha12Rng::seed_from_u64(derived_seed(config.seed, Purpose::TestChoice, g, e));
     let chosen = best(&noisy, &mut rng)?;
     let top = best(&plain, &mut rng)?;
@@ -163,7 +165,7 @@ fn run_episode(
     } else {
         None
     };
-    let outcome = world.grasp(pixel)?;
+    let outcome = world.grasp(Action::at(pixel))?;
     Ok(Episode {
         object,
         episode: e,

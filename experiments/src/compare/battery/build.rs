@@ -1,5 +1,12 @@
 //! Building a battery: each scene (a unit of work, see [`crate::compare::units`]) from its own
 //! seed, its candidates drawn by a seeded shuffle, their descriptors and Monte-Carlo truth.
+//!
+//! With `[explore.candidates] yaws = K > 1` every kept pixel is a candidate at each of the K
+//! yaws of the hand (pixel by pixel, yaws in increasing order), each described in its hand's
+//! frame and with a ground truth of its own. The pixels kept are those of `K = 1` (the same
+//! seeded shuffle), and a candidate's truth seed is its pixel's whatever its yaw, so the yaw-0
+//! candidates of a `K > 1` battery are the `K = 1` battery's and the yaws of one pixel are
+//! judged on the same control-noise samples (common random numbers).
 
 use anyhow::{Result, anyhow, bail};
 use indicatif::ProgressBar;
@@ -83,25 +90,27 @@ impl BatterySpec {
         }
         pixels.truncate(keep);
         pixels.sort_by_key(|p| (p[1], p[0]));
+        let actions = self.candidates.actions(&pixels);
         let num_features = world.num_features();
         let features: Vec<usize> = (0..num_features).collect();
         let descriptors = world
-            .describe(&pixels, &features)
+            .describe_at(&actions, &features)
             .map_err(|e| scene_error(&e))?;
         let env = world.env();
         let samples = self.battery.truth_samples as usize;
-        let candidates = pixels
+        let candidates = actions
             .par_iter()
             .zip(descriptors.par_chunks(num_features))
-            .map(|(&pixel, descriptor)| {
-                let truth_seed =
-                    Seed::labelled(&format!("truth/{seed}/{},{}", pixel[0], pixel[1])).value();
+            .map(|(action, descriptor)| {
+                let [u, v] = action.pixel;
+                let truth_seed = Seed::labelled(&format!("truth/{seed}/{u},{v}")).value();
                 let truth = env
-                    .success_probability(pixel, samples, truth_seed)
+                    .success_probability_at(action, samples, truth_seed)
                     .map_err(|e| scene_error(&e))?;
                 progress.inc(1);
                 Ok(Candidate {
-                    pixel,
+                    pixel: action.pixel,
+                    yaw: action.yaw,
                     p: truth.p,
                     stderr: truth.stderr,
                     samples: truth.samples as u64,

@@ -21,11 +21,15 @@ use afford_env::{Catalogue, EnvConfig, Geometry, ObjectSpec, TEST_OBJECTS, TRAIN
 
 use crate::io::write_atomic;
 
-/// One candidate pixel of a battery scene.
+/// One candidate grasp of a battery scene: a pixel and the hand's yaw.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Candidate {
     /// `[u, v]`: column and row.
     pub pixel: [u32; 2],
+    /// The hand's yaw, radians in [0, π) (left out of the file when 0, so a battery of one
+    /// yaw keeps its bytes).
+    #[serde(default, skip_serializing_if = "is_unturned")]
+    pub yaw: f64,
     /// Monte-Carlo estimate of the success probability.
     pub p: f64,
     /// Its standard error.
@@ -36,6 +40,11 @@ pub struct Candidate {
     pub invalid: u64,
     /// The raw descriptor at the pixel.
     pub descriptor: Vec<f64>,
+}
+
+/// Whether a yaw is the unturned hand's.
+fn is_unturned(yaw: &f64) -> bool {
+    *yaw == 0.0
 }
 
 /// One battery scene: an object at a seeded pose, with its candidates.
@@ -224,9 +233,13 @@ impl BatterySpec {
         ))
     }
 
-    /// The number of candidates asked for (an upper bound: a scene may offer fewer).
+    /// The number of candidates asked for (an upper bound: a scene may offer fewer): pixels
+    /// kept × yaws.
     pub fn total_candidates(&self) -> u64 {
-        self.battery.objects.len() as u64 * self.battery.poses * self.battery.candidates_per_scene
+        self.battery.objects.len() as u64
+            * self.battery.poses
+            * self.battery.candidates_per_scene
+            * u64::from(self.candidates.yaws)
     }
 }
 
@@ -367,6 +380,7 @@ pub(crate) mod tests {
     fn candidate(p: f64, stderr: f64) -> Candidate {
         Candidate {
             pixel: [1, 2],
+            yaw: 0.0,
             p,
             stderr,
             samples: 10,
