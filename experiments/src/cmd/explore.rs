@@ -46,6 +46,10 @@ pub struct Args {
     /// Grid stride of the candidate pixels (default 2).
     #[arg(long)]
     stride: Option<u32>,
+    /// Orientations of the hand tried at every candidate pixel, evenly spaced over a half
+    /// turn (1 to 16, default 1: the paper's fixed hand).
+    #[arg(long)]
+    yaws: Option<u32>,
     /// Use the env's object mask for the candidates instead of the saturation threshold.
     #[arg(long)]
     use_mask: bool,
@@ -160,6 +164,9 @@ fn resolve(args: &Args) -> Result<ValidExplorerConfig> {
     }
     if let Some(stride) = args.stride {
         config.candidates.stride = stride;
+    }
+    if let Some(yaws) = args.yaws {
+        config.candidates.yaws = yaws;
     }
     config.noise_aware |= args.noise_aware;
     config.candidates.use_mask |= args.use_mask;

@@ -206,4 +206,38 @@ mod tests {
         other.simulation_code.push('x');
         assert_ne!(other.key().unwrap().0, key);
     }
+
+    #[test]
+    fn yaws_enter_the_key_and_the_unturned_candidates_are_those_of_one_yaw() {
+        let one = tiny_spec();
+        let mut two = tiny_spec();
+        two.candidates.yaws = 2;
+        let (key_one, material_one) = one.key().unwrap();
+        let (key_two, material_two) = two.key().unwrap();
+        // One yaw leaves the key's text as it was before yaws existed.
+        assert!(!material_one.contains("yaws"), "{material_one}");
+        assert!(material_two.contains("yaws = 2"), "{material_two}");
+        assert_ne!(key_one, key_two);
+        let bar = ProgressBar::hidden();
+        let a = one.build(&key_one, &material_one, &bar).unwrap();
+        let b = two.build(&key_two, &material_two, &bar).unwrap();
+        for (plain, turned) in a.scenes.iter().zip(&b.scenes) {
+            assert_eq!(turned.candidates.len(), 2 * plain.candidates.len());
+            let (unturned, quarter): (Vec<_>, Vec<_>) =
+                turned.candidates.iter().partition(|c| c.yaw == 0.0);
+            assert_eq!(
+                unturned.into_iter().cloned().collect::<Vec<_>>(),
+                plain.candidates
+            );
+            assert!(quarter.iter().all(|c| c.yaw == std::f64::consts::FRAC_PI_2));
+            assert!(
+                quarter
+                    .iter()
+                    .zip(&plain.candidates)
+                    .all(|(q, p)| q.pixel == p.pixel && q.descriptor != p.descriptor)
+            );
+        }
+        // A battery file of one yaw writes no yaw.
+        assert!(!serde_json::to_string(&a).unwrap().contains("yaw"));
+    }
 }
