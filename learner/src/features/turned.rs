@@ -37,6 +37,15 @@ pub struct TurnedPixel {
     pub angle: f64,
 }
 
+impl Plan {
+    /// The reflected border a turned patch needs: no sample lies farther from its pixel than
+    /// the patch's half-diagonal, and bilinear reads one pixel beyond.
+    fn pad(&self) -> usize {
+        let [rx, ry] = self.half.map(|r| r as f64);
+        rx.hypot(ry).ceil() as usize + 2
+    }
+}
+
 /// Which shared x passes the asked filters need, how far up and down each must reach, and the
 /// patch that covers them all.
 struct Plan {
@@ -87,6 +96,14 @@ impl FilterBank {
         let exact = self.descriptors(image, &unturned, features)?;
         let mut exact = exact.chunks_exact(features.len().max(1));
         let plan = self.plan(features);
+        let padded = match at.iter().any(|t| t.angle != 0.0) && !features.is_empty() {
+            true => self.padded(image, plan.pad()),
+            false => Padded {
+                data: Vec::new(),
+                stride: 0,
+                pad: 0,
+            },
+        };
         let mut patch = Vec::new();
         let mut columns: Vec<Vec<f64>> = vec![Vec::new(); self.horizontals.len()];
         let mut out = Vec::with_capacity(at.len() * features.len());
@@ -98,7 +115,7 @@ impl FilterBank {
                 out.extend_from_slice(exact.next().expect("one exact row per unturned pixel"));
                 continue;
             }
-            self.sample_patch(image, *turn, plan.half, &mut patch);
+            Self::sample_patch(&padded, *turn, plan.half, &mut patch);
             let [rx, ry] = plan.half;
             let row_len = 2 * rx + 1;
             for &(h, reach) in &plan.passes {
@@ -156,47 +173,54 @@ impl FilterBank {
         }
     }
 
-    /// The turned patch `T(a, b)` for `a` in `−rx..=rx`, `b` in `−ry..=ry`, row-major (rows of
-    /// `2rx + 1`), into `patch`.
-    fn sample_patch(
-        &self,
-        image: &[f32],
-        turn: TurnedPixel,
-        half: [usize; 2],
-        patch: &mut Vec<f64>,
-    ) {
+    /// `image` in `f64` with a border of `pad` reflected pixels on every side (row-major,
+    /// rows of `width + 2·pad`), so that a turned patch samples it without index checks.
+    fn padded(&self, image: &[f32], pad: usize) -> Padded {
         let (w, h) = (self.width, self.height);
+        let stride = w + 2 * pad;
+        let columns: Vec<usize> = (0..stride)
+            .map(|x| reflect101(x as isize - pad as isize, w))
+            .collect();
+        let mut data = Vec::with_capacity(stride * (h + 2 * pad));
+        for y in 0..h + 2 * pad {
+            let row = &image[reflect101(y as isize - pad as isize, h) * w..][..w];
+            data.extend(columns.iter().map(|&x| f64::from(row[x])));
+        }
+        Padded { data, stride, pad }
+    }
+
+    /// The turned patch `T(a, b)` for `a` in `−rx..=rx`, `b` in `−ry..=ry`, row-major (rows of
+    /// `2rx + 1`), into `patch`, sampled from the padded image (whose border covers every
+    /// sample: see [`Plan::pad`]).
+    fn sample_patch(image: &Padded, turn: TurnedPixel, half: [usize; 2], patch: &mut Vec<f64>) {
         let (sin, cos) = turn.angle.sin_cos();
-        let [u, v] = turn.pixel.map(f64::from);
-        let [rx, ry] = half.map(|r| r as isize);
-        // No sample lies farther than rx + ry from the pixel along either axis: when that
-        // square is inside the image, no index needs reflecting.
-        let reach = (rx + ry) as f64;
-        let inside = u - reach >= 0.0
-            && v - reach >= 0.0
-            && u + reach + 1.0 < w as f64
-            && v + reach + 1.0 < h as f64;
-        let pixel = |x: isize, y: isize| -> f64 {
-            let (x, y) = if inside {
-                (x as usize, y as usize)
-            } else {
-                (reflect101(x, w), reflect101(y, h))
-            };
-            f64::from(image[y * w + x])
-        };
+        let pad = image.pad as f64;
+        let [u, v] = turn.pixel.map(|c| f64::from(c) + pad);
+        let [rx, ry] = half.map(|r| r as f64);
         patch.clear();
-        for b in -ry..=ry {
-            for a in -rx..=rx {
-                let (a, b) = (a as f64, b as f64);
-                let x = u + a * cos - b * sin;
-                let y = v + a * sin + b * cos;
-                let (x0, y0) = (x.floor(), y.floor());
-                let (fx, fy) = (x - x0, y - y0);
-                let (x0, y0) = (x0 as isize, y0 as isize);
-                let top = pixel(x0, y0) * (1.0 - fx) + pixel(x0 + 1, y0) * fx;
-                let bottom = pixel(x0, y0 + 1) * (1.0 - fx) + pixel(x0 + 1, y0 + 1) * fx;
-                patch.push(top * (1.0 - fy) + bottom * fy);
-            }
+        for b in 0..=2 * half[1] {
+            let b = b as f64 - ry;
+            // Row b starts at a = −rx and steps by (cos, sin) per column.
+            let (x0, y0) = (u - rx * cos - b * sin, v - rx * sin + b * cos);
+            patch.extend((0..=2 * half[0]).map(|a| {
+                let a = a as f64;
+                let (x, y) = (x0 + a * cos, y0 + a * sin);
+                let (fx, fy) = (x.floor(), y.floor());
+                let (tx, ty) = (x - fx, y - fy);
+                let i = fy as usize * image.stride + fx as usize;
+                let top = &image.data[i..i + 2];
+                let bottom = &image.data[i + image.stride..i + image.stride + 2];
+                let upper = top[0] + tx * (top[1] - top[0]);
+                let lower = bottom[0] + tx * (bottom[1] - bottom[0]);
+                upper + ty * (lower - upper)
+            }));
         }
     }
+}
+
+/// An image in `f64` with a reflected border (see [`FilterBank::padded`]).
+struct Padded {
+    data: Vec<f64>,
+    stride: usize,
+    pad: usize,
 }
