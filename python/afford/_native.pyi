@@ -36,7 +36,7 @@ class NativeEnv:
         dict[str, Any],
     ]: ...
     def step(
-        self, u: int, v: int, record_frames: bool = False
+        self, u: int, v: int, record_frames: bool = False, yaw: float = 0.0
     ) -> tuple[
         float,
         tuple[

@@ -15,12 +15,17 @@ Observation, a ``Dict``:
 * ``mask``: ``Box(0, 255, (H, W), uint8)``, the object's id (catalogue index + 1), 0 on the
   table and background.
 
-Action: ``MultiDiscrete([W, H])``, the pixel ``(u, v)`` (column, row from the top left).
+Action: ``MultiDiscrete([W, H])``, the pixel ``(u, v)`` (column, row from the top left). With
+``yaws=K > 1`` the hand's orientation is part of the action: ``MultiDiscrete([W, H, K])``,
+``(u, v, k)`` grasping with the hand turned by ``k·π/K`` radians about the vertical (``k = 0`` is
+the paper's hand, closing along world x), and ``action_mask`` is (K, H, W): the candidate pixels
+at every yaw. ``yaws=1`` (the default) keeps the two-part action and the (H, W) mask.
 
 ``step`` returns reward 1.0 on success and 0.0 otherwise, ``terminated=True``,
 ``truncated=False`` and an info dict: ``success``, ``reason`` (``success``, ``missed``,
 ``slipped``, ``blocked``, ``invalid``), ``pixel``, ``actual_pixel`` (the pixel the hand reached
-after the control noise, or ``None``), ``actual_point``, ``lift``, ``steps``, ``object``,
+after the control noise, or ``None``), ``actual_point``, ``lift``, ``steps``, ``yaw`` (the
+hand's, radians), ``object``,
 ``rest``, ``scene_seed`` and ``action_mask``: the agent's candidate pixels as an (H, W) bool
 array (also in ``reset``'s info). With ``record_frames=True`` the step's ``info["frames"]`` is
 the (T, H, W, 3) uint8 grasp film ``afford grasp --frames`` writes. The observation ``step``
@@ -96,8 +101,20 @@ def check_seed(seed: Any) -> int | None:
     return int(seed)
 
 
-def observation_spaces(width: int, height: int) -> tuple[spaces.Dict, spaces.MultiDiscrete]:
-    """The observation and action spaces of a ``width`` x ``height`` camera."""
+def check_yaws(yaws: Any) -> int:
+    """The number of hand orientations ``K``: an integer in [1, 16]."""
+    if isinstance(yaws, bool) or not isinstance(yaws, (int, np.integer)):
+        raise TypeError(f"yaws: expected an integer, got {type(yaws).__name__}")
+    if not 1 <= int(yaws) <= 16:
+        raise ValueError(f"yaws: {yaws} is not in [1, 16]")
+    return int(yaws)
+
+
+def observation_spaces(
+    width: int, height: int, yaws: int = 1
+) -> tuple[spaces.Dict, spaces.MultiDiscrete]:
+    """The observation and action spaces of a ``width`` x ``height`` camera whose hand takes
+    ``yaws`` orientations."""
     observation = spaces.Dict(
         {
             "rgb": spaces.Box(0, 255, (height, width, 3), np.uint8),
@@ -105,6 +122,8 @@ def observation_spaces(width: int, height: int) -> tuple[spaces.Dict, spaces.Mul
             "mask": spaces.Box(0, 255, (height, width), np.uint8),
         }
     )
+    if yaws > 1:
+        return observation, spaces.MultiDiscrete([width, height, yaws])
     return observation, spaces.MultiDiscrete([width, height])
 
 
@@ -120,6 +139,8 @@ class GraspEnv(gym.Env):
         record_frames: put the grasp's frames in ``info["frames"]``.
         catalogue: a catalogue file (TOML or JSON) laid over the built-in objects, as
             ``afford --catalogue`` takes it (overrides the config's ``catalogue``).
+        yaws: orientations of the hand, ``K`` in [1, 16]: with ``K > 1`` the action is
+            ``(u, v, k)``, the hand turned by ``k·π/K`` (see the module documentation).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -132,14 +153,18 @@ class GraspEnv(gym.Env):
         render_mode: str | None = None,
         record_frames: bool = False,
         catalogue=None,
+        yaws: int = 1,
     ):
+        self.yaws = check_yaws(yaws)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: {render_mode!r}; known: None, 'rgb_array'")
         self.render_mode = render_mode
         self.record_frames = bool(record_frames)
         self._native = _native.NativeEnv(**native_config(objects, noise, config, catalogue))
         self.width, self.height = self._native.width, self._native.height
-        self.observation_space, self.action_space = observation_spaces(self.width, self.height)
+        self.observation_space, self.action_space = observation_spaces(
+            self.width, self.height, self.yaws
+        )
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new scene from ``seed`` (or the stream), of ``options["object"]`` alone if given."""
@@ -153,16 +178,37 @@ class GraspEnv(gym.Env):
         if obj is not None and not isinstance(obj, str):
             raise TypeError(f"options['object']: expected a catalogue name, got {type(obj).__name__}")
         rgb, depth, mask, action_mask, info = self._native.reset(seed, obj)
-        info["action_mask"] = action_mask
+        info["action_mask"] = self._mask(action_mask)
         return {"rgb": rgb, "depth": depth, "mask": mask}, info
 
+    def _mask(self, action_mask):
+        """The candidate pixels' (H, W) mask, or (K, H, W) at every yaw when ``K > 1``."""
+        if self.yaws == 1:
+            return action_mask
+        return np.broadcast_to(action_mask, (self.yaws, *action_mask.shape)).copy()
+
     def step(self, action):
-        """One grasp at the pixel ``action = (u, v)``; the episode ends."""
+        """One grasp at ``action = (u, v)``, or ``(u, v, k)`` with ``K > 1`` yaws (the hand
+        turned by ``k·π/K``); the episode ends."""
+        yaw = 0.0
+        if self.yaws > 1:
+            array = np.asarray(action)
+            if array.shape != (3,):
+                raise ValueError(
+                    f"action: expected (u, v, k) of shape (3,) with {self.yaws} yaws, "
+                    f"got shape {array.shape}")
+            if not np.issubdtype(array.dtype, np.integer):
+                raise TypeError(f"action: expected integers, got dtype {array.dtype}")
+            k = int(array[2])
+            if not 0 <= k < self.yaws:
+                raise _native.Error(f"yaw index {k} is outside 0..{self.yaws}")
+            yaw = k * np.pi / self.yaws
+            action = array[:2]
         u, v = check_pixel(action, self.width, self.height)
         reward, (rgb, depth, mask, action_mask, info), frames = self._native.step(
-            u, v, self.record_frames
+            u, v, self.record_frames, yaw
         )
-        info["action_mask"] = action_mask
+        info["action_mask"] = self._mask(action_mask)
         if frames is not None:
             info["frames"] = frames
         return {"rgb": rgb, "depth": depth, "mask": mask}, reward, True, False, info

@@ -157,7 +157,7 @@ impl Prepared {
 }
 
 /// An `Info` as a Python dict: `success`, `reason`, `object`, `rest`, `scene_seed`, `pixel`,
-/// `actual_pixel`, `actual_point`, `lift`, `steps` (pixels as `(u, v)` tuples or `None`), and in
+/// `actual_pixel`, `actual_point`, `lift`, `steps`, `yaw` (the hand's, radians; pixels as `(u, v)` tuples or `None`), and in
 /// a randomised world `randomization`, the scene's drawn values by key (numbers, the table's
 /// colour an `(r, g, b)` tuple).
 pub fn info_dict<'py>(py: Python<'py>, info: &Info) -> PyResult<Bound<'py, PyDict>> {
@@ -176,6 +176,7 @@ pub fn info_dict<'py>(py: Python<'py>, info: &Info) -> PyResult<Bound<'py, PyDic
     dict.set_item("actual_point", info.actual_point.map(|[x, y, z]| (x, y, z)))?;
     dict.set_item("lift", info.lift)?;
     dict.set_item("steps", info.steps)?;
+    dict.set_item("yaw", info.yaw)?;
     if let Some(drawn) = &info.randomization {
         let values = PyDict::new(py);
         if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(drawn) {
@@ -277,17 +278,19 @@ impl NativeEnv {
         returned(py, self.current().observation(), &info)
     }
 
-    /// One grasp at pixel `(u, v)` of the current scene, the GIL released; with
-    /// `record_frames`, also the (T, H, W, 3) frames `afford grasp --frames` writes.
-    #[pyo3(signature = (u, v, record_frames=false))]
+    /// One grasp at pixel `(u, v)` of the current scene with the hand turned by `yaw` radians
+    /// (in [0, π)), the GIL released; with `record_frames`, also the (T, H, W, 3) frames
+    /// `afford grasp --frames` writes.
+    #[pyo3(signature = (u, v, record_frames=false, yaw=0.0))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         u: u32,
         v: u32,
         record_frames: bool,
+        yaw: f64,
     ) -> PyResult<Stepped<'py>> {
-        let action = Action::at([u, v]);
+        let action = Action::turned([u, v], yaw);
         let env = self.current_mut();
         let (step, frames) = py
             .detach(|| {

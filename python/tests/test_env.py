@@ -140,3 +140,29 @@ def test_a_randomised_world_reports_what_each_scene_drew():
     _, again = make(config=config, objects=["mug"]).reset(seed=3)
     assert again["randomization"] == drawn
     assert "randomization" not in make(config=SMALL).reset(seed=3)[1]
+
+
+def test_the_yaw_is_part_of_the_action_with_more_than_one_orientation(cli):
+    env = make(objects=["bat"], yaws=2)
+    assert env.action_space.nvec.tolist() == [160, 120, 2]
+    _, info = env.reset(seed=3)
+    mask = info["action_mask"]
+    assert mask.shape == (2, 120, 160) and np.array_equal(mask[0], mask[1]) and mask.any()
+    # The bat of scene 3 lies along world x under pixel 80,60: the hand turned a quarter
+    # (k = 1 of 2) grasps it as `afford grasp --yaw 90` does.
+    _, reward, _, _, info = env.step(np.array([80, 60, 1]))
+    out = json.loads(cli("grasp", "--object", "bat", "--seed", 3, "--pixel", "80,60",
+                         "--yaw", 90))
+    assert reward == out["reward"] == 1.0
+    assert info["yaw"] == out["yaw"] == np.pi / 2
+    env.reset(seed=3)
+    with pytest.raises(afford.Error, match="yaw index 2"):
+        env.step(np.array([80, 60, 2]))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.array([80, 60]))
+    # One orientation keeps the two-part action and the (H, W) mask.
+    plain = make(objects=["bat"])
+    assert plain.action_space.nvec.tolist() == [160, 120]
+    assert plain.reset(seed=3)[1]["action_mask"].shape == (120, 160)
+    with pytest.raises(ValueError, match="yaws: 0"):
+        make(yaws=0)
