@@ -6,7 +6,8 @@
 //!   descriptors a model is queried with, bit for bit.
 //! - `truth.npy`: `float64`, one Monte-Carlo success probability per candidate.
 //! - `candidates.csv`: `index,scene,object,scene_seed,u,v,p,stderr,samples,invalid`, one row per
-//!   candidate in the rows' order (`scene` counts scenes from 0; `u,v` is column, row).
+//!   candidate in the rows' order (`scene` counts scenes from 0; `u,v` is column, row); a
+//!   battery of several yaws has a `yaw` column (radians) after `v`.
 //! - `features.csv`: `index,name`, the descriptor columns (`log_s3`, or `depth/log_s3` with
 //!   several channels).
 //!
@@ -103,29 +104,37 @@ fn write_battery(battery: &Battery, feature_names: &[String], dir: &Path) -> Res
         .iter()
         .flat_map(|s| s.candidates.iter().map(|c| c.p))
         .collect();
+    // A battery of turned hands gets a `yaw` column (radians) after `v`; one of the fixed
+    // hand keeps today's columns.
+    let turned = battery
+        .scenes
+        .iter()
+        .flat_map(|s| &s.candidates)
+        .any(|c| c.yaw != 0.0);
     let mut candidates = csv::Writer::from_writer(Vec::new());
-    candidates.write_record([
-        "index",
-        "scene",
-        "object",
-        "scene_seed",
-        "u",
-        "v",
-        "p",
-        "stderr",
-        "samples",
-        "invalid",
-    ])?;
+    let header = ["index", "scene", "object", "scene_seed", "u", "v"];
+    let tail = ["p", "stderr", "samples", "invalid"];
+    let yaw: &[&str] = if turned { &["yaw"] } else { &[] };
+    candidates.write_record(header.iter().chain(yaw).chain(&tail))?;
     let all = battery
         .scenes
         .iter()
         .enumerate()
         .flat_map(|(i, s)| s.candidates.iter().map(move |c| (i, s, c)));
     for (index, (scene, s, c)) in all.enumerate() {
-        candidates.serialize((
-            index, scene, &s.object, s.seed, c.pixel[0], c.pixel[1], c.p, c.stderr, c.samples,
-            c.invalid,
-        ))?;
+        let [u, v] = c.pixel;
+        let (p, stderr, samples, invalid) = (c.p, c.stderr, c.samples, c.invalid);
+        if turned {
+            let row = (
+                index, scene, &s.object, s.seed, u, v, c.yaw, p, stderr, samples, invalid,
+            );
+            candidates.serialize(row)?;
+        } else {
+            let row = (
+                index, scene, &s.object, s.seed, u, v, p, stderr, samples, invalid,
+            );
+            candidates.serialize(row)?;
+        }
     }
     let mut features = csv::Writer::from_writer(Vec::new());
     features.write_record(["index", "name"])?;
@@ -214,6 +223,20 @@ mod tests {
         let bytes = std::fs::read(dir.path().join("descriptors.npy")).unwrap();
         assert!(String::from_utf8_lossy(&bytes).contains("'shape': (4, 2)"));
         assert!(write_battery(&b, &names[..1], dir.path()).is_err());
+        assert!(
+            csv.starts_with("index,scene,object,scene_seed,u,v,p,"),
+            "{csv}"
+        );
+        // A battery of turned hands names each candidate's yaw after its pixel.
+        let mut turned = battery();
+        turned.scenes[1].candidates[1].yaw = 0.5;
+        write_battery(&turned, &names, dir.path()).unwrap();
+        let csv = std::fs::read_to_string(dir.path().join("candidates.csv")).unwrap();
+        assert!(
+            csv.starts_with("index,scene,object,scene_seed,u,v,yaw,p,"),
+            "{csv}"
+        );
+        assert!(csv.contains("\n3,1,can,2,1,2,0.5,0.6,0.2,10,0\n"), "{csv}");
     }
 
     #[test]

@@ -11,7 +11,9 @@
 //! anisotropic, LoG and top/bottom filters at once, so each loaded row serves many outputs. The
 //! map path works in `f32` on the image minus its mean (which keeps the rounding error of the
 //! sum-zero filters far below their responses); the pixel path works in `f64` and computes, for
-//! each asked pixel, only the rows and columns the asked filters reach.
+//! each asked pixel, only the rows and columns the asked filters reach. The turned path
+//! ([`FilterBank::turned_descriptors`]) evaluates the filters on a patch of the image turned
+//! about each pixel (bilinear, the border reflected), for descriptors in a grasp's own frame.
 
 mod bank;
 mod kernels;

@@ -37,15 +37,6 @@ pub struct TurnedPixel {
     pub angle: f64,
 }
 
-impl Plan {
-    /// The reflected border a turned patch needs: no sample lies farther from its pixel than
-    /// the patch's half-diagonal, and bilinear reads one pixel beyond.
-    fn pad(&self) -> usize {
-        let [rx, ry] = self.half.map(|r| r as f64);
-        rx.hypot(ry).ceil() as usize + 2
-    }
-}
-
 /// Which shared x passes the asked filters need, how far up and down each must reach, and the
 /// patch that covers them all.
 struct Plan {
@@ -55,6 +46,15 @@ struct Plan {
     reach: Vec<usize>,
     /// Half-width and half-height of the patch.
     half: [usize; 2],
+}
+
+impl Plan {
+    /// The reflected border a turned patch needs: no sample lies farther from its pixel than
+    /// the patch's half-diagonal, and bilinear reads one pixel beyond.
+    fn pad(&self) -> usize {
+        let [rx, ry] = self.half.map(|r| r as f64);
+        rx.hypot(ry).ceil() as usize + 2
+    }
 }
 
 impl FilterBank {
@@ -96,14 +96,9 @@ impl FilterBank {
         let exact = self.descriptors(image, &unturned, features)?;
         let mut exact = exact.chunks_exact(features.len().max(1));
         let plan = self.plan(features);
-        let padded = match at.iter().any(|t| t.angle != 0.0) && !features.is_empty() {
-            true => self.padded(image, plan.pad()),
-            false => Padded {
-                data: Vec::new(),
-                stride: 0,
-                pad: 0,
-            },
-        };
+        // Only turned pixels read the padded copy; with none, an empty one is never read.
+        let turned = at.iter().any(|t| t.angle != 0.0) && !features.is_empty();
+        let padded = self.padded(image, if turned { plan.pad() } else { 0 }, turned);
         let mut patch = Vec::new();
         let mut columns: Vec<Vec<f64>> = vec![Vec::new(); self.horizontals.len()];
         let mut out = Vec::with_capacity(at.len() * features.len());
@@ -174,10 +169,18 @@ impl FilterBank {
     }
 
     /// `image` in `f64` with a border of `pad` reflected pixels on every side (row-major,
-    /// rows of `width + 2·pad`), so that a turned patch samples it without index checks.
-    fn padded(&self, image: &[f32], pad: usize) -> Padded {
+    /// rows of `width + 2·pad`), so that a turned patch samples it without index checks; no
+    /// pixels unless `needed`.
+    fn padded(&self, image: &[f32], pad: usize, needed: bool) -> Padded {
         let (w, h) = (self.width, self.height);
         let stride = w + 2 * pad;
+        if !needed {
+            return Padded {
+                data: Vec::new(),
+                stride,
+                pad,
+            };
+        }
         let columns: Vec<usize> = (0..stride)
             .map(|x| reflect101(x as isize - pad as isize, w))
             .collect();
