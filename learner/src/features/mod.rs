@@ -11,15 +11,19 @@
 //! anisotropic, LoG and top/bottom filters at once, so each loaded row serves many outputs. The
 //! map path works in `f32` on the image minus its mean (which keeps the rounding error of the
 //! sum-zero filters far below their responses); the pixel path works in `f64` and computes, for
-//! each asked pixel, only the rows and columns the asked filters reach.
+//! each asked pixel, only the rows and columns the asked filters reach. The turned path
+//! ([`FilterBank::turned_descriptors`]) evaluates the filters on a patch of the image turned
+//! about each pixel (bilinear, the border reflected), for descriptors in a grasp's own frame.
 
 mod bank;
 mod kernels;
 mod maps;
 mod pixels;
 mod scale_groups;
+mod turned;
 
 pub use bank::FilterBank;
+pub use turned::TurnedPixel;
 
 /// The number of filters in the bank, and so the length of a descriptor.
 pub const NUM_FEATURES: usize = 151;
@@ -65,6 +69,14 @@ pub enum FeatureError {
         width: usize,
         /// The image height.
         height: usize,
+    },
+    /// A turned pixel's angle is not finite.
+    #[error("the turn of pixel [{u}, {v}] is not a finite angle")]
+    NonFiniteAngle {
+        /// Column.
+        u: u32,
+        /// Row.
+        v: u32,
     },
     /// A feature index is not below [`NUM_FEATURES`].
     #[error("feature index {index} is out of range (the bank has {NUM_FEATURES} filters)")]
