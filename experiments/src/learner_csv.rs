@@ -65,10 +65,16 @@ impl Lines {
             .zip(names)
             .map(|(field, name)| match field.parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(v),
-                Ok(v) => bail!("{}:{line}: column {name}: {v} is not finite", self.file),
+                Ok(v) => bail!(
+                    "{}:{line}: column {}: {v} is not finite",
+                    self.file,
+                    shown(name)
+                ),
                 Err(_) => bail!(
-                    "{}:{line}: column {name}: '{field}' is not a number",
-                    self.file
+                    "{}:{line}: column {}: '{}' is not a number",
+                    self.file,
+                    shown(name),
+                    shown(field)
                 ),
             })
             .collect()
@@ -86,13 +92,19 @@ impl Lines {
     }
 }
 
+/// A field as an error shows it: on one line, a quoted field's line breaks escaped.
+fn shown(field: &str) -> String {
+    field.escape_debug().to_string()
+}
+
 /// `x0,…,x{d-1}` for the first `d` header fields, or an error naming the first wrong one.
 fn check_feature_header(file: &str, header: &[String], d: usize) -> Result<()> {
     for (j, name) in header.iter().take(d).enumerate() {
         if *name != format!("x{j}") {
             bail!(
-                "{file}:1: header field {} is '{name}', expected 'x{j}'",
-                j + 1
+                "{file}:1: header field {} is '{}', expected 'x{j}'",
+                j + 1,
+                shown(name)
             );
         }
     }
@@ -246,6 +258,24 @@ mod tests {
     }
 
     const ROWS: &str = "0.1,-0,1,0\n2.2250738585072014e-308, 1e-310 ,0.5,2\n";
+
+    /// A regression test (found by the parser property tests): a quoted header field left
+    /// open runs over the following lines, and the error showing it spanned them too.
+    #[test]
+    fn a_field_with_line_breaks_is_shown_on_one_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = write(
+            dir.path(),
+            "q.csv",
+            "x0,x1,\"uccesses,failures\n0.5,1.5,1,0\n",
+        );
+        let error = read_queries(&path, 2).unwrap_err().to_string();
+        assert!(!error.contains('\n'), "{error}");
+        assert!(
+            error.contains("header field 3 is 'uccesses,failures\\n0.5,1.5,1,0"),
+            "{error}"
+        );
+    }
 
     #[test]
     fn spreadsheet_and_r_files_read_like_plain_ones() {

@@ -13,6 +13,17 @@ use afford_experiments::reproduce::config::load as load_reproduce;
 use afford_experiments::{env_config, io, npy};
 use afford_learner::SmoothedBeta;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// `cases` cases drawn from one fixed seed, so that every run tests the same inputs (the
+/// cases that once failed are replayed first from `parser_props.proptest-regressions`).
+fn config(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases,
+        rng_seed: RngSeed::Fixed(20_261_215),
+        ..ProptestConfig::default()
+    }
+}
 
 /// A valid sample of each format, to mutate.
 const TRAINING: &str = "x0,x1,successes,failures\n0.5,1.5,1,0\n-2,3e-3,0,1\n";
@@ -69,7 +80,7 @@ fn input(sample: &'static str) -> impl Strategy<Value = Vec<u8>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+    #![proptest_config(config(256))]
 
     #[test]
     fn learner_csv_files(bytes in input(TRAINING)) {
@@ -147,7 +158,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(config(24))]
 
     /// PNG images are read by the commands themselves: through the binary, a damaged image is
     /// refused in one line with exit code 2 and nothing written.
