@@ -8,7 +8,9 @@ afford's native (Rust) code.
 * ``afford.SmoothedBeta`` (fit, posterior, add, save/load of the CLI's ``model.json``);
 * ``afford.explore(strategy=..., trials=..., seed=..., out=None, **options)``;
 * ``afford.compare(config=..., out=..., strategies={"mine": callable})`` and
-  ``afford.load_metrics(folder)`` (see ``afford.study``).
+  ``afford.load_metrics(folder)`` (see ``afford.study``);
+* ``afford.sweep(config=..., out=..., address=None)``: the same comparison as Ray tasks, on a
+  cluster or a local Ray (see ``afford.ray_sweep``; ``python -m afford.sweep``; needs ``ray``).
 
 Bad input raises ``afford.Error`` (a ``ValueError``) with the CLI's one-line message, or a
 ``TypeError`` for a wrong type.
@@ -22,6 +24,7 @@ from .env import DEPTH_FAR, GraspEnv
 from .explore import ExploreError, Run, explore
 from .learner import Posteriors, SmoothedBeta
 from .study import Study, compare, load_metrics
+from .ray_sweep import sweep
 
 __all__ = [
     "DEPTH_FAR",
@@ -35,6 +38,7 @@ __all__ = [
     "compare",
     "explore",
     "load_metrics",
+    "sweep",
     "features",
 ]
 

@@ -61,19 +61,25 @@ def compare(
         if not callable(function):
             raise TypeError(f"strategies['{name}']: expected a callable, got {type(function).__name__}")
         entries.append((str(name), qualified_name(function), function))
-    kwargs: dict[str, Any] = {}
-    if isinstance(config, dict):
-        kwargs["config_json"] = json.dumps(config)
-    elif isinstance(config, (str, os.PathLike)):
-        kwargs["config_path"] = os.fspath(config)
-    elif config is not None:
-        raise TypeError(f"config: expected a dict or a path, got {type(config).__name__}")
+    kwargs = config_arguments(config)
     if cache is not None:
         kwargs["cache"] = os.fspath(cache)
     summary = _native.compare(
         os.fspath(out), strategies=entries, resume=bool(resume), jobs=jobs, **kwargs
     )
     return Study(Path(out), summary)
+
+
+def config_arguments(config: dict | str | os.PathLike | None) -> dict[str, Any]:
+    """The native calls' keyword arguments for a configuration: ``config_json`` for a dict,
+    ``config_path`` for a path, none for ``None`` (the embedded default)."""
+    if isinstance(config, dict):
+        return {"config_json": json.dumps(config)}
+    if isinstance(config, (str, os.PathLike)):
+        return {"config_path": os.fspath(config)}
+    if config is not None:
+        raise TypeError(f"config: expected a dict or a path, got {type(config).__name__}")
+    return {}
 
 
 def load_metrics(folder: str | os.PathLike):

@@ -5,7 +5,8 @@
 //! The gym contract, the spaces and the keyword arguments live in the pure-Python layer; this
 //! module exposes the calls it needs: [`env`] (the world), [`learner`] (the filter bank and
 //! the smoothed Beta model) and [`explore`] (the explorer, with strategies or models written
-//! in Python) and [`compare`] (studies with Python entries). Errors are `afford.Error` ([`errors`]) with the CLI's one-line message.
+//! in Python) and [`compare`] (studies with Python entries) and [`sweep`] (a comparison as tasks that carry
+//! their inputs, for Ray). Errors are `afford.Error` ([`errors`]) with the CLI's one-line message.
 
 mod bench;
 mod compare;
@@ -14,6 +15,7 @@ mod errors;
 mod explore;
 mod learner;
 mod model;
+mod sweep;
 mod vector;
 
 use pyo3::prelude::*;
@@ -33,5 +35,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_function(wrap_pyfunction!(bench::decision_seconds, m)?)?;
     explore::register(m)?;
+    sweep::register(m)?;
     Ok(())
 }

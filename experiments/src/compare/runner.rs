@@ -363,8 +363,9 @@ impl UnitFiles {
     }
 
     /// Writes the files into `root/runs/<id>/`, all at once, [`CHECKPOINTS_FILE`] last (the
-    /// mark of a finished unit); a unit already finished there is left as it is.
-    fn store(&self, root: &Path, units: &[RunUnit]) -> Result<()> {
+    /// mark of a finished unit); a unit already finished there is left as it is. A scheduler
+    /// that keeps each result as it arrives (the Ray sweep, resumable) calls it directly.
+    pub fn store(&self, root: &Path, units: &[RunUnit]) -> Result<()> {
         let last = self.check(units)?;
         let finished = Path::new(CHECKPOINTS_FILE);
         let dir = run_dir(root, &self.id);

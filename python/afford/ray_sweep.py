@@ -1,0 +1,213 @@
+"""A comparison swept on Ray (``afford.sweep``, ``python -m afford.sweep``): the run units of ``afford compare`` as Ray tasks, on a cluster or
+on a local Ray started for the sweep, into the folder ``afford compare`` writes.
+
+``python -m afford.sweep --config compare.toml --out DIR [--address auto] [--resume]
+[--cpus-per-task N] [--cache DIR]`` and ``afford.sweep.sweep(config, out, address=None,
+resume=False, cpus_per_task=1, cache=None)`` (``config`` as ``afford.compare`` takes it).
+Ray is optional: ``pip install 'afford[ray]'`` (or ``ray==2.61.0``); it is imported here only.
+
+No shared file system is needed: each task carries its inputs (the resolved configuration's
+text, the batteries' bytes) and returns its result. Each battery missing from the driver's
+cache is built once, by one task (a whole battery, not its scenes), and shared through the
+object store; each run unit is one task scored on its world's batteries; each task asks for
+``cpus_per_task`` CPUs and runs on that many threads. The driver alone writes DIR: it stores
+each unit's files as they arrive, then writes ``metrics.csv`` and the report as ``afford
+compare`` does, so DIR equals that folder (``meta.json`` aside). Progress goes to standard
+error.
+
+Faults: a task whose worker dies is retried (``max_retries``); a unit is stored once, whatever
+the attempts. ``resume=True`` continues DIR after a killed driver and runs only the units not
+already finished there. A task failing for a reason retrying cannot fix (a bad config, a
+damaged battery) stops the sweep with an ``afford.Error`` carrying that unit's one-line
+message (exit 2 from ``-m``). Configurations naming a catalogue file are swept on a local Ray
+only (a cluster's workers do not share the driver's disk; such files are not shipped yet), and
+Python strategies are refused (use ``afford.compare``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+import time
+from pathlib import Path
+
+from . import _native
+from ._native import Error
+from .study import Study, config_arguments
+
+MAX_RETRIES = 3
+"""How many times a task whose worker died is run again."""
+
+CRASH_ONCE_ENV = "AFFORD_SWEEP_TEST_CRASH_ONCE"
+"""Test hook: a marker path; the first unit task to create it ends its own worker."""
+
+DEFAULT_CACHE = Path("runs") / ".cache"
+
+
+def sweep(
+    config: dict | str | os.PathLike | None = None,
+    out: str | os.PathLike | None = None,
+    address: str | None = None,
+    resume: bool = False,
+    cpus_per_task: int = 1,
+    cache: str | os.PathLike | None = None,
+) -> Study:
+    """Sweeps a comparison on Ray; see the module documentation. Joins the Ray of ``address``
+    (``"auto"``: the cluster this machine belongs to), or uses the Ray already initialised in
+    this process, or starts a local one with every CPU of the machine and stops it at the end."""
+    if out is None:
+        raise TypeError("sweep: out= (the comparison folder) is required")
+    if int(cpus_per_task) < 1:
+        raise Error(f"cpus_per_task {cpus_per_task}: must be at least 1")
+    ray = import_ray()
+    plan = _native.SweepPlan(**config_arguments(config))
+    if plan.python:
+        raise Error(
+            f"strategies: '{plan.python[0]}' is a Python strategy; sweep it with afford.compare"
+        )
+    if plan.files and address is not None:
+        raise Error(
+            f"{plan.files[0]}: a catalogue file is not shipped to a cluster's workers yet; "
+            "sweep on a local Ray (no address) or use afford compare --shard"
+        )
+    folder = _native.SweepFolder(plan, os.fspath(out), bool(resume))
+    started_here = not ray.is_initialized()
+    if started_here:
+        began = time.monotonic()
+        if address is None:
+            ray.init(num_cpus=os.cpu_count(), include_dashboard=False, logging_level=logging.WARNING)
+        else:
+            ray.init(address=address, logging_level=logging.WARNING)
+        note(f"Ray started in {time.monotonic() - began:.1f} s")
+    try:
+        cache = Path(cache if cache is not None else DEFAULT_CACHE)
+        summary = run_tasks(ray, plan, folder, cache, int(cpus_per_task))
+    finally:
+        if started_here:
+            ray.shutdown()
+    return Study(Path(out), summary)
+
+
+def import_ray():
+    """The ``ray`` module, or an ``afford.Error`` saying how to install it."""
+    try:
+        import ray
+    except ImportError:
+        raise Error("afford.sweep needs Ray: pip install 'afford[ray]' (or ray==2.61.0)") from None
+    return ray
+
+
+def build_battery(config: str, world: int, index: int, threads: int) -> bytes:
+    """Task: one battery's cache-file bytes."""
+    return _native.sweep_battery(config, world, index, threads)
+
+
+def run_unit(config: str, unit: str, threads: int, crash_marker: str | None, *batteries: bytes):
+    """Task: one run unit's files, ``[(relative path, bytes)]``. With ``crash_marker`` (the
+    test hook), the first task to create that file ends its worker instead."""
+    if crash_marker:
+        try:
+            open(crash_marker, "x").close()
+            os._exit(1)
+        except FileExistsError:
+            pass
+    return _native.sweep_unit(config, unit, list(batteries), threads)
+
+
+def run_tasks(ray, plan, folder, cache: Path, cpus: int) -> str:
+    """Submits the battery and unit tasks, stores each unit's files as they arrive, then
+    finishes the folder; returns its summary."""
+    remote = ray.remote(max_retries=MAX_RETRIES, retry_exceptions=False)
+    battery_task = remote(build_battery).options(num_cpus=cpus)
+    unit_task = remote(run_unit).options(num_cpus=cpus)
+    batteries = {}
+    for world, index, _name, _key in plan.batteries:
+        cached = plan.cached(os.fspath(cache), world, index)
+        batteries[world, index] = (
+            ray.put(cached)
+            if cached is not None
+            else battery_task.remote(plan.config, world, index, cpus)
+        )
+    finished = set(folder.finished())
+    crash_marker = os.environ.get(CRASH_ONCE_ENV)
+    tasks = {}
+    for unit, world in plan.units:
+        if unit in finished:
+            continue
+        inputs = [ref for (w, _), ref in batteries.items() if w == world]
+        tasks[unit_task.remote(plan.config, unit, cpus, crash_marker, *inputs)] = unit
+    total, done, ran, began = len(plan.units), len(finished), 0, time.monotonic()
+    note(f"{total} units, {done} already done, {len(tasks)} to run in tasks of {cpus} CPU(s)")
+    while tasks:
+        ready, _ = ray.wait(list(tasks), num_returns=1)
+        for ref in ready:
+            unit = tasks.pop(ref)
+            files = get(ray, ref, f"unit {unit}", tasks)
+            folder.store(unit, files)
+            done, ran = done + 1, ran + 1
+            note(progress(done, total, ran, len(tasks), time.monotonic() - began))
+    shipped = [get(ray, ref, "battery", tasks) for ref in batteries.values()]
+    return folder.finish(shipped, os.fspath(cache), os.cpu_count() or 1)
+
+
+def get(ray, ref, what: str, pending: dict):
+    """The value of task ``ref``, or (the other ``pending`` tasks cancelled) an ``afford.Error``
+    with the task's one-line error."""
+    try:
+        return ray.get(ref)
+    except ray.exceptions.RayError as e:
+        for other in pending:
+            ray.cancel(other)
+        raise Error(f"{what}: {one_line(e)}") from None
+
+
+def one_line(e: Exception) -> str:
+    """The message of a task's error: afford's own one line, or the first line of another."""
+    cause = getattr(e, "cause", None)
+    if isinstance(cause, Error):
+        return str(cause)
+    if cause is not None:
+        e = cause
+    lines = str(e).strip().splitlines()
+    return f"{type(e).__name__}: {lines[0] if lines else ''}"
+
+
+def progress(done: int, total: int, ran: int, left: int, seconds: float) -> str:
+    """``units done / total`` with the time so far and the estimate of the rest, from the
+    ``ran`` units this sweep ran in ``seconds``."""
+    eta = seconds / ran * left if ran else 0.0
+    return f"{done}/{total} units done, {seconds:.1f} s elapsed, ETA {eta:.0f} s"
+
+
+def note(text: str) -> None:
+    """A line of progress on standard error."""
+    print(f"afford: sweep: {text}", file=sys.stderr, flush=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m afford.sweep``: exit 0, or 2 with ``afford: error: ...`` on bad input or a
+    failed unit."""
+    parser = argparse.ArgumentParser(prog="python -m afford.sweep", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--config", help="the comparison file (the embedded default without one)")
+    parser.add_argument("--out", required=True, help="the comparison folder")
+    parser.add_argument("--address", help="the Ray cluster to join ('auto': this machine's)")
+    parser.add_argument("--resume", action="store_true", help="continue DIR")
+    parser.add_argument("--cpus-per-task", type=int, default=1, help="CPUs (threads) per task")
+    parser.add_argument("--cache", help=f"the driver's battery cache (default {DEFAULT_CACHE})")
+    args = parser.parse_args(argv)
+    try:
+        study = sweep(
+            args.config,
+            args.out,
+            address=args.address,
+            resume=args.resume,
+            cpus_per_task=args.cpus_per_task,
+            cache=args.cache,
+        )
+    except Error as e:
+        print(f"afford: error: {e}", file=sys.stderr)
+        return 2
+    sys.stdout.write(study.summary)
+    return 0

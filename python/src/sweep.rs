@@ -1,0 +1,385 @@
+//! The native half of `afford.sweep`: a comparison cut into tasks that carry their inputs, for
+//! a scheduler without a shared file system (Ray).
+//!
+//! The driver resolves the configuration once ([`SweepPlan`]); a task receives the resolved
+//! configuration as the TOML text a comparison folder's `config.toml` holds (paths already
+//! absolute), so every task resolves exactly the comparison the driver did. A battery task
+//! ([`sweep_battery`]) returns the battery's cache-file bytes, a run task ([`sweep_unit`]) the
+//! files of one run unit given those bytes; the driver alone writes the comparison folder: it
+//! stores each result as it arrives ([`SweepFolder`], so a killed driver resumes with what it
+//! had) and then finishes the folder as `afford compare` does ([`SweepFolder::finish`]). Each
+//! call runs with the GIL released on a rayon pool of the threads it is given: the CPUs its
+//! task asked for, so tasks never oversubscribe a node.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use afford_experiments::compare::battery::{self, Battery, BatterySpec, Cached};
+use afford_experiments::compare::config::{Comparison, Overrides, resolve, resolve_source};
+use afford_experiments::compare::runner::{
+    self, CHECKPOINTS_FILE, COMMAND, Options, UnitFiles, run_unit_files, unit_world,
+};
+use afford_experiments::compare::units::{RunUnit, run_units};
+use afford_experiments::run_folder::RunFolder;
+use afford_experiments::toml_config::Source;
+use anyhow::{Context, Result, anyhow, bail};
+use indicatif::ProgressBar;
+use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedBytes;
+use pyo3::types::PyBytes;
+
+use crate::errors::{ToPy, error};
+
+/// The name a task's configuration text carries in error messages.
+const TASK_CONFIG: &str = "sweep config.toml";
+
+/// A resolved comparison, as the driver of a sweep sees it: the configuration text every task
+/// receives, the run units and the batteries of every world.
+#[pyclass(frozen, module = "afford._native")]
+pub struct SweepPlan {
+    comparison: Comparison,
+    /// The resolved configuration as TOML (what `config.toml` holds).
+    #[pyo3(get)]
+    config: String,
+    /// Every run unit, in the comparison's order: `(id, world)`, the world being the index of
+    /// the batteries it is scored on.
+    #[pyo3(get)]
+    units: Vec<(String, usize)>,
+    /// Every battery: `(world, index within the world, name, cache key)`.
+    #[pyo3(get)]
+    batteries: Vec<(usize, usize, String, String)>,
+    /// The files the configuration names (catalogues): a task reads them from its own disk.
+    #[pyo3(get)]
+    files: Vec<String>,
+    /// The Python strategies the configuration names (entries of kind `python`).
+    #[pyo3(get)]
+    python: Vec<String>,
+}
+
+#[pymethods]
+impl SweepPlan {
+    /// The resolved comparison of `config_json` (a dict's JSON, relative paths relative to the
+    /// working directory), `config_path` (a TOML file) or neither (the embedded default).
+    #[new]
+    #[pyo3(signature = (config_json=None, config_path=None))]
+    fn new(config_json: Option<&str>, config_path: Option<PathBuf>) -> PyResult<Self> {
+        let overrides = Overrides::default();
+        let (comparison, _) = match (config_json, &config_path) {
+            (Some(json), _) => resolve_source(
+                Some(Source::from_json("config", json).to_py()?),
+                Some(Path::new("")),
+                &overrides,
+            ),
+            (None, Some(path)) => resolve(Some(path), &overrides),
+            (None, None) => resolve(None, &overrides),
+        }
+        .to_py()?;
+        let value = toml::Value::try_from(&*comparison).to_py()?;
+        let config = toml::to_string_pretty(&value).to_py()?;
+        let units = run_units(&comparison)
+            .into_iter()
+            .map(|u| {
+                let world = unit_world(&comparison, u.entry);
+                (u.id, world)
+            })
+            .collect();
+        let mut batteries = Vec::new();
+        for (w, world) in comparison.worlds().iter().enumerate() {
+            for (i, spec) in world.specs.iter().enumerate() {
+                let (key, _) = spec.key().to_py()?;
+                batteries.push((w, i, spec.battery.name.clone(), key));
+            }
+        }
+        let mut files = Vec::new();
+        named_files(&value, &mut files);
+        let python = comparison
+            .strategies
+            .iter()
+            .filter(|e| e.is_python())
+            .map(|e| e.name.clone())
+            .collect();
+        Ok(Self {
+            comparison,
+            config,
+            units,
+            batteries,
+            files,
+            python,
+        })
+    }
+
+    /// The cache-file bytes of battery `index` of world `world` if `cache` holds it, sound and
+    /// made from the same material (then no task needs to build it), else `None`.
+    fn cached<'py>(
+        &self,
+        py: Python<'py>,
+        cache: PathBuf,
+        world: usize,
+        index: usize,
+    ) -> PyResult<Option<Bound<'py, PyBytes>>> {
+        let spec = spec_of(&self.comparison, world, index).to_py()?;
+        let (key, material) = spec.key().to_py()?;
+        if !matches!(
+            battery::load_cached(&cache, &key, &material).to_py()?,
+            Cached::Valid(_)
+        ) {
+            return Ok(None);
+        }
+        let bytes = std::fs::read(battery::cache_path(&cache, &key)).to_py()?;
+        Ok(Some(PyBytes::new(py, &bytes)))
+    }
+}
+
+/// Collects every string value under a key `catalogue` in `value`.
+fn named_files(value: &toml::Value, files: &mut Vec<String>) {
+    match value {
+        toml::Value::Table(table) => {
+            for (key, item) in table {
+                match item {
+                    toml::Value::String(path) if key == "catalogue" => files.push(path.clone()),
+                    other => named_files(other, files),
+                }
+            }
+        }
+        toml::Value::Array(items) => items.iter().for_each(|item| named_files(item, files)),
+        _ => {}
+    }
+}
+
+/// The comparison of a task's configuration text (a [`SweepPlan`]'s `config`).
+fn task_comparison(config: &str) -> Result<Comparison> {
+    let source = Source::embedded(TASK_CONFIG, config);
+    Ok(resolve_source(Some(source), None, &Overrides::default())?.0)
+}
+
+/// Battery `index` of world `world`.
+fn spec_of(comparison: &Comparison, world: usize, index: usize) -> Result<&BatterySpec> {
+    comparison
+        .worlds()
+        .get(world)
+        .and_then(|w| w.specs.get(index))
+        .ok_or_else(|| anyhow!("battery {index} of world {world}: no such battery"))
+}
+
+/// A pool of `threads` workers for one task.
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    if threads == 0 {
+        bail!("threads 0: must be at least 1");
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the worker threads")
+}
+
+/// The cache-file bytes of a freshly built battery: stored in a scratch cache folder, read
+/// back, the folder removed (the cache file's format has one writer, [`battery::store`]).
+fn battery_bytes(battery: &Battery) -> Result<Vec<u8>> {
+    static SCRATCH: AtomicUsize = AtomicUsize::new(0);
+    let scratch = std::env::temp_dir().join(format!(
+        "afford-sweep-battery-{}-{}",
+        std::process::id(),
+        SCRATCH.fetch_add(1, Ordering::Relaxed)
+    ));
+    let bytes = battery::store(&scratch, battery).and_then(|path| {
+        std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))
+    });
+    let _ = std::fs::remove_dir_all(&scratch);
+    bytes
+}
+
+/// Task: builds battery `index` of world `world` of the comparison `config` with `threads`
+/// threads and returns its cache-file bytes.
+#[pyfunction]
+pub fn sweep_battery<'py>(
+    py: Python<'py>,
+    config: &str,
+    world: usize,
+    index: usize,
+    threads: usize,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let bytes = py
+        .detach(|| -> Result<Vec<u8>> {
+            let comparison = task_comparison(config)?;
+            let spec = spec_of(&comparison, world, index)?;
+            let (key, material) = spec.key()?;
+            let built =
+                pool(threads)?.install(|| spec.build(&key, &material, &ProgressBar::hidden()))?;
+            battery_bytes(&built)
+        })
+        .to_py()?;
+    Ok(PyBytes::new(py, &bytes))
+}
+
+/// Task: runs the run unit `id` of the comparison `config`, scored on `batteries` (the
+/// cache-file bytes of its world's batteries, in order), with `threads` threads; returns its
+/// files as `(path relative to runs/<id>/, bytes)`, sorted.
+#[pyfunction]
+pub fn sweep_unit<'py>(
+    py: Python<'py>,
+    config: &str,
+    id: &str,
+    batteries: Vec<PyBackedBytes>,
+    threads: usize,
+) -> PyResult<Vec<(String, Bound<'py, PyBytes>)>> {
+    let files = py
+        .detach(|| -> Result<UnitFiles> {
+            let comparison = task_comparison(config)?;
+            let unit = find_unit(&comparison, id)?;
+            let world = unit_world(&comparison, unit.entry);
+            let specs = &comparison.worlds()[world].specs;
+            if specs.len() != batteries.len() {
+                bail!(
+                    "unit {id}: {} batteries given, its world has {}",
+                    batteries.len(),
+                    specs.len()
+                );
+            }
+            let loaded = specs
+                .iter()
+                .zip(&batteries)
+                .map(|(spec, bytes)| shipped_battery(spec, bytes))
+                .collect::<Result<Vec<_>>>()?;
+            pool(threads)?.install(|| run_unit_files(&comparison, id, &loaded, None))
+        })
+        .to_py()?;
+    Ok(files
+        .files
+        .iter()
+        .map(|(path, bytes)| (path.display().to_string(), PyBytes::new(py, bytes)))
+        .collect())
+}
+
+/// The run unit `id` of `comparison`.
+fn find_unit(comparison: &Comparison, id: &str) -> Result<RunUnit> {
+    run_units(comparison)
+        .into_iter()
+        .find(|u| u.id == id)
+        .ok_or_else(|| anyhow!("unit {id}: not a run of this comparison"))
+}
+
+/// The battery of `spec` from cache-file bytes shipped to a task or back to the driver.
+fn shipped_battery(spec: &BatterySpec, bytes: &[u8]) -> Result<Battery> {
+    let (key, material) = spec.key()?;
+    match battery::from_cache_bytes(bytes, &material, &format!("battery {}", spec.battery.name))? {
+        Cached::Valid(battery) => Ok(battery),
+        Cached::Absent => bail!(
+            "battery {} ({key}): bytes of another battery",
+            spec.battery.name
+        ),
+        Cached::Rejected(why) => bail!("{why}"),
+    }
+}
+
+/// The comparison folder of a sweep, held (locked) by the driver while results arrive.
+#[pyclass(module = "afford._native")]
+pub struct SweepFolder {
+    comparison: Comparison,
+    folder: Option<RunFolder>,
+    out: PathBuf,
+}
+
+#[pymethods]
+impl SweepFolder {
+    /// Opens `out` for the comparison of `plan` (refused if it holds a run, unless `resume`
+    /// and its `config.toml` is the plan's).
+    #[new]
+    #[pyo3(signature = (plan, out, resume=false))]
+    fn new(plan: &SweepPlan, out: PathBuf, resume: bool) -> PyResult<Self> {
+        let folder = RunFolder::open(&out, COMMAND, &*plan.comparison, resume).to_py()?;
+        Ok(Self {
+            comparison: plan.comparison.clone(),
+            folder: Some(folder),
+            out,
+        })
+    }
+
+    /// The ids of the run units already finished in the folder (kept by a resume).
+    fn finished(&self) -> Vec<String> {
+        run_units(&self.comparison)
+            .into_iter()
+            .filter(|u| {
+                self.out
+                    .join("runs")
+                    .join(&u.id)
+                    .join(CHECKPOINTS_FILE)
+                    .exists()
+            })
+            .map(|u| u.id)
+            .collect()
+    }
+
+    /// Stores the files of finished run unit `id` into `runs/<id>/` (its `checkpoints.csv`
+    /// last), checked first.
+    fn store(
+        &self,
+        py: Python<'_>,
+        id: String,
+        files: Vec<(PathBuf, PyBackedBytes)>,
+    ) -> PyResult<()> {
+        let files = files
+            .into_iter()
+            .map(|(path, bytes)| (path, bytes.to_vec()))
+            .collect();
+        let result = UnitFiles { id, files };
+        let units = run_units(&self.comparison);
+        py.detach(|| result.store(&self.out, &units)).to_py()
+    }
+
+    /// Stores the cache-file bytes of every battery (as the plan lists them) into `cache`,
+    /// releases the folder, and finishes it as `afford compare` does with `jobs` threads:
+    /// `metrics.csv` and the report, from the stored units (a unit missing is run here).
+    /// Returns the summary `afford compare` prints.
+    fn finish(
+        &mut self,
+        py: Python<'_>,
+        batteries: Vec<PyBackedBytes>,
+        cache: PathBuf,
+        jobs: usize,
+    ) -> PyResult<String> {
+        if self.folder.take().is_none() {
+            return Err(error(format!("{}: already finished", self.out.display())));
+        }
+        let comparison = &self.comparison;
+        let out = &self.out;
+        py.detach(|| -> Result<String> {
+            let specs: Vec<&BatterySpec> =
+                comparison.worlds().iter().flat_map(|w| &w.specs).collect();
+            if specs.len() != batteries.len() {
+                bail!(
+                    "{} batteries given, the comparison has {}",
+                    batteries.len(),
+                    specs.len()
+                );
+            }
+            afford_experiments::derived_store::keep_in(&cache)?;
+            for (spec, bytes) in specs.into_iter().zip(&batteries) {
+                let (key, material) = spec.key()?;
+                if !matches!(
+                    battery::load_cached(&cache, &key, &material)?,
+                    Cached::Valid(_)
+                ) {
+                    battery::store(&cache, &shipped_battery(spec, bytes)?)?;
+                }
+            }
+            let options = Options {
+                out,
+                cache: &cache,
+                resume: true,
+                jobs,
+                python: None,
+            };
+            runner::run_with_results(comparison, &options, &[])
+        })
+        .to_py()
+    }
+}
+
+/// Registers the sweep's classes and functions in `m`.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<SweepPlan>()?;
+    m.add_class::<SweepFolder>()?;
+    m.add_function(wrap_pyfunction!(sweep_battery, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_unit, m)?)?;
+    Ok(())
+}
