@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -42,6 +43,9 @@ MAX_RETRIES = 3
 
 CRASH_ONCE_ENV = "AFFORD_SWEEP_TEST_CRASH_ONCE"
 """Test hook: a marker path; the first unit task to create it ends its own worker."""
+
+KILL_AFTER_ENV = "AFFORD_SWEEP_TEST_KILL_AFTER"
+"""Test hook: a count k; the driver kills itself (SIGKILL) once it has stored k units."""
 
 DEFAULT_CACHE = Path("runs") / ".cache"
 
@@ -132,6 +136,7 @@ def run_tasks(ray, plan, folder, cache: Path, cpus: int) -> str:
         )
     finished = set(folder.finished())
     crash_marker = os.environ.get(CRASH_ONCE_ENV)
+    kill_after = int(os.environ.get(KILL_AFTER_ENV, "0"))
     tasks = {}
     for unit, world in plan.units:
         if unit in finished:
@@ -147,6 +152,8 @@ def run_tasks(ray, plan, folder, cache: Path, cpus: int) -> str:
             files = get(ray, ref, f"unit {unit}", tasks)
             folder.store(unit, files)
             done, ran = done + 1, ran + 1
+            if ran == kill_after:
+                os.kill(os.getpid(), signal.SIGKILL)
             note(progress(done, total, ran, len(tasks), time.monotonic() - began))
     shipped = [get(ray, ref, "battery", tasks) for ref in batteries.values()]
     return folder.finish(shipped, os.fspath(cache), os.cpu_count() or 1)

@@ -4,9 +4,10 @@
 //!
 //! The gym contract, the spaces and the keyword arguments live in the pure-Python layer; this
 //! module exposes the calls it needs: [`env`] (the world), [`learner`] (the filter bank and
-//! the smoothed Beta model) and [`explore`] (the explorer, with strategies or models written
-//! in Python) and [`compare`] (studies with Python entries) and [`sweep`] (a comparison as tasks that carry
-//! their inputs, for Ray). Errors are `afford.Error` ([`errors`]) with the CLI's one-line message.
+//! the smoothed Beta model), [`explore`] (the explorer, with strategies or models written in
+//! Python), [`compare`] (studies with Python entries) and [`sweep`] (a comparison as tasks
+//! that carry their inputs, for Ray). Errors are `afford.Error` ([`errors`]) with the CLI's
+//! one-line message.
 
 mod bench;
 mod compare;

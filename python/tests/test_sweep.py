@@ -1,0 +1,155 @@
+"""afford.sweep on a local Ray of 2 CPUs (loopback only; one Ray for the module, stopped at its
+end): the swept folder equals `afford compare`'s but for meta.json, after a worker that dies
+(retried), after a driver killed mid-sweep (resumed), and a bad config or a failing task gives
+one line."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
+ray = pytest.importorskip("ray")
+
+import afford  # noqa: E402
+from afford import ray_sweep  # noqa: E402
+
+# The world of afford_tests::tiny_compare with 2 entries × 2 seeds of 6 trials: 4 run units.
+TINY = """seeds = 2
+trials = 6
+checkpoints = [0, 3, 6]
+
+[[strategies]]
+name = "random"
+
+[[strategies]]
+name = "ucb-k1"
+kind = "ucb"
+kappa = 1.0
+
+[[battery]]
+name = "novel"
+objects = ["ball", "tea_box_1"]
+poses = 1
+candidates_per_scene = 4
+truth_samples = 4
+
+[[battery]]
+name = "known"
+objects = ["mug"]
+poses = 1
+candidates_per_scene = 4
+truth_samples = 4
+
+[analysis]
+bootstrap_resamples = 200
+
+[explore.refit]
+first = 4
+
+[explore.learner]
+restarts = 0
+max_iter = 30
+"""
+UNITS = 4
+
+
+def tree(folder):
+    """Every file of a folder but the meta.json files (wall times), by relative path."""
+    return {
+        p.relative_to(folder): p.read_bytes()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and p.name != "meta.json"
+    }
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING")
+    try:
+        yield ray.get_runtime_context().gcs_address
+    finally:
+        ray.shutdown()
+
+
+@pytest.fixture(scope="module")
+def config(tmp_path_factory):
+    path = tmp_path_factory.mktemp("config") / "tiny.toml"
+    path.write_text(TINY)
+    return path
+
+
+@pytest.fixture(scope="module")
+def expected(config, afford_bin, tmp_path_factory):
+    """The folder `afford compare` writes for the tiny config."""
+    root = tmp_path_factory.mktemp("cli")
+    done = subprocess.run(
+        [afford_bin, "compare", "--config", config, "--out", root / "cli", "--cache", root / "cache"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    return tree(root / "cli")
+
+
+def test_sweep_equals_compare(local_ray, config, expected, tmp_path, capfd):
+    study = afford.sweep(config, tmp_path / "swept", cache=tmp_path / "cache")
+    assert tree(tmp_path / "swept") == expected
+    assert study.dir == tmp_path / "swept" and study.summary
+    err = capfd.readouterr().err
+    assert f"{UNITS}/{UNITS} units done" in err
+    # A second sweep reuses the driver's cache: no battery task, the same folder.
+    afford.sweep(config, tmp_path / "again", cache=tmp_path / "cache")
+    assert tree(tmp_path / "again") == expected
+
+
+def test_a_dead_worker_is_retried(local_ray, config, expected, tmp_path, monkeypatch):
+    marker = tmp_path / "crashed"
+    monkeypatch.setenv(ray_sweep.CRASH_ONCE_ENV, str(marker))
+    afford.sweep(config, tmp_path / "swept", cache=tmp_path / "cache")
+    assert marker.exists()
+    assert tree(tmp_path / "swept") == expected
+
+
+def test_a_killed_driver_resumes(local_ray, config, expected, tmp_path, capfd):
+    out = tmp_path / "swept"
+    env = dict(os.environ, **{ray_sweep.KILL_AFTER_ENV: "2"})
+    command = [sys.executable, "-m", "afford.sweep", "--config", config, "--out", out]
+    command += ["--cache", tmp_path / "cache", "--address", local_ray]
+    killed = subprocess.run(command, env=env, capture_output=True, text=True)
+    assert killed.returncode == -9, killed.stderr
+    assert not (out / "metrics.csv").exists()
+    finished = sorted(p.parent.name for p in out.glob("runs/*/checkpoints.csv"))
+    assert len(finished) == 2
+    capfd.readouterr()
+    afford.sweep(config, out, resume=True, cache=tmp_path / "cache")
+    assert f"{UNITS} units, 2 already done, 2 to run" in capfd.readouterr().err
+    assert tree(out) == expected
+
+
+def test_a_folder_holding_a_run_needs_resume(local_ray, config, tmp_path):
+    afford.sweep(config, tmp_path / "swept", cache=tmp_path / "cache")
+    with pytest.raises(afford.Error, match="already holds a run"):
+        afford.sweep(config, tmp_path / "swept", cache=tmp_path / "cache")
+
+
+def test_a_bad_config_is_one_line_exit_2(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(TINY.replace("seeds = 2", "seeds = -1"))
+    done = subprocess.run(
+        [sys.executable, "-m", "afford.sweep", "--config", bad, "--out", tmp_path / "out"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 2
+    assert done.stderr.startswith("afford: error: ") and done.stderr.count("\n") == 1, done.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_failing_task_stops_with_its_one_line(local_ray):
+    task = ray.remote(max_retries=0)(ray_sweep.run_unit).remote("seeds = -1", "random__0", 1, None)
+    with pytest.raises(afford.Error) as stopped:
+        ray_sweep.get(ray, task, "unit random__0", {})
+    message = str(stopped.value)
+    assert message.startswith("unit random__0: sweep config.toml") and "\n" not in message, message
