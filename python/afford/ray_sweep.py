@@ -1,5 +1,6 @@
-"""A comparison swept on Ray (``afford.sweep``, ``python -m afford.sweep``): the run units of ``afford compare`` as Ray tasks, on a cluster or
-on a local Ray started for the sweep, into the folder ``afford compare`` writes.
+"""A comparison swept on Ray (``afford.sweep``, ``python -m afford.sweep``): the run units of
+``afford compare`` as Ray tasks, on a cluster or on a local Ray started for the sweep, into
+the folder ``afford compare`` writes.
 
 ``python -m afford.sweep --config compare.toml --out DIR [--address auto] [--resume]
 [--cpus-per-task N] [--cache DIR]`` and ``afford.sweep.sweep(config, out, address=None,
@@ -81,7 +82,9 @@ def sweep(
     if started_here:
         began = time.monotonic()
         if address is None:
-            ray.init(num_cpus=os.cpu_count(), include_dashboard=False, logging_level=logging.WARNING)
+            ray.init(
+                num_cpus=os.cpu_count(), include_dashboard=False, logging_level=logging.WARNING
+            )
         else:
             ray.init(address=address, logging_level=logging.WARNING)
         note(f"Ray started in {time.monotonic() - began:.1f} s")
@@ -144,6 +147,7 @@ def run_tasks(ray, plan, folder, cache: Path, cpus: int) -> str:
         inputs = [ref for (w, _), ref in batteries.items() if w == world]
         tasks[unit_task.remote(plan.config, unit, cpus, crash_marker, *inputs)] = unit
     total, done, ran, began = len(plan.units), len(finished), 0, time.monotonic()
+    first = None
     note(f"{total} units, {done} already done, {len(tasks)} to run in tasks of {cpus} CPU(s)")
     while tasks:
         ready, _ = ray.wait(list(tasks), num_returns=1)
@@ -154,7 +158,10 @@ def run_tasks(ray, plan, folder, cache: Path, cpus: int) -> str:
             done, ran = done + 1, ran + 1
             if ran == kill_after:
                 os.kill(os.getpid(), signal.SIGKILL)
-            note(progress(done, total, ran, len(tasks), time.monotonic() - began))
+            now = time.monotonic() - began
+            first = now if first is None else first
+            per_unit = (now - first) / (ran - 1) if ran > 1 else None
+            note(progress(done, total, len(tasks), now, per_unit))
     shipped = [get(ray, ref, "battery", tasks) for ref in batteries.values()]
     return folder.finish(shipped, os.fspath(cache), os.cpu_count() or 1)
 
@@ -181,11 +188,11 @@ def one_line(e: Exception) -> str:
     return f"{type(e).__name__}: {lines[0] if lines else ''}"
 
 
-def progress(done: int, total: int, ran: int, left: int, seconds: float) -> str:
+def progress(done: int, total: int, left: int, seconds: float, per_unit: float | None) -> str:
     """``units done / total`` with the time so far and the estimate of the rest, from the
-    ``ran`` units this sweep ran in ``seconds``."""
-    eta = seconds / ran * left if ran else 0.0
-    return f"{done}/{total} units done, {seconds:.1f} s elapsed, ETA {eta:.0f} s"
+    time between units since the first one finished (the first waits for the batteries)."""
+    eta = "?" if per_unit is None else f"{per_unit * left:.0f} s"
+    return f"{done}/{total} units done, {seconds:.1f} s elapsed, ETA {eta}"
 
 
 def note(text: str) -> None:
@@ -196,7 +203,10 @@ def note(text: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     """``python -m afford.sweep``: exit 0, or 2 with ``afford: error: ...`` on bad input or a
     failed unit."""
-    parser = argparse.ArgumentParser(prog="python -m afford.sweep", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m afford.sweep",
+        description="A comparison swept on Ray into the folder `afford compare` writes.",
+    )
     parser.add_argument("--config", help="the comparison file (the embedded default without one)")
     parser.add_argument("--out", required=True, help="the comparison folder")
     parser.add_argument("--address", help="the Ray cluster to join ('auto': this machine's)")

@@ -85,7 +85,8 @@ def expected(config, afford_bin, tmp_path_factory):
     """The folder `afford compare` writes for the tiny config."""
     root = tmp_path_factory.mktemp("cli")
     done = subprocess.run(
-        [afford_bin, "compare", "--config", config, "--out", root / "cli", "--cache", root / "cache"],
+        [afford_bin, "compare", "--config", config, "--out", root / "cli"]
+        + ["--cache", root / "cache"],
         capture_output=True,
         text=True,
     )
