@@ -369,7 +369,7 @@ impl SweepFolder {
                 jobs,
                 python: None,
             };
-            runner::run_with_results(comparison, &options, &[])
+            runner::run(comparison, &options)
         })
         .to_py()
     }
