@@ -21,8 +21,11 @@ the attempts. ``resume=True`` continues DIR after a killed driver and runs only 
 already finished there. A task failing for a reason retrying cannot fix (a bad config, a
 damaged battery) stops the sweep with an ``afford.Error`` carrying that unit's one-line
 message (exit 2 from ``-m``). Configurations naming a catalogue file are swept on a local Ray
-only (a cluster's workers do not share the driver's disk; such files are not shipped yet), and
-Python strategies are refused (use ``afford.compare``).
+only (a cluster's workers do not share the driver's disk; such files are not shipped yet).
+
+``strategies={"mine": callable}`` adds Python entries as ``afford.compare`` does; each callable
+goes to the tasks pickled by Ray's cloudpickle: by value when defined in the driver's script or
+inside a function, by reference (its module must be importable on every node) otherwise.
 """
 
 from __future__ import annotations
@@ -34,10 +37,11 @@ import signal
 import sys
 import time
 from pathlib import Path
+from typing import Callable
 
 from . import _native
 from ._native import Error
-from .study import Study, config_arguments
+from .study import Study, config_arguments, python_entries
 
 MAX_RETRIES = 3
 """How many times a task whose worker died is run again."""
@@ -58,6 +62,7 @@ def sweep(
     resume: bool = False,
     cpus_per_task: int = 1,
     cache: str | os.PathLike | None = None,
+    strategies: dict[str, Callable] | None = None,
 ) -> Study:
     """Sweeps a comparison on Ray; see the module documentation. Joins the Ray of ``address``
     (``"auto"``: the cluster this machine belongs to), or uses the Ray already initialised in
@@ -67,11 +72,8 @@ def sweep(
     if int(cpus_per_task) < 1:
         raise Error(f"cpus_per_task {cpus_per_task}: must be at least 1")
     ray = import_ray()
-    plan = _native.SweepPlan(**config_arguments(config))
-    if plan.python:
-        raise Error(
-            f"strategies: '{plan.python[0]}' is a Python strategy; sweep it with afford.compare"
-        )
+    entries = python_entries(strategies)
+    plan = _native.SweepPlan(**config_arguments(config), strategies=entries)
     if plan.files and address is not None:
         raise Error(
             f"{plan.files[0]}: a catalogue file is not shipped to a cluster's workers yet; "
@@ -90,7 +92,7 @@ def sweep(
         note(f"Ray started in {time.monotonic() - began:.1f} s")
     try:
         cache = Path(cache if cache is not None else DEFAULT_CACHE)
-        summary = run_tasks(ray, plan, folder, cache, int(cpus_per_task))
+        summary = run_tasks(ray, plan, folder, cache, int(cpus_per_task), entries)
     finally:
         if started_here:
             ray.shutdown()
@@ -111,19 +113,20 @@ def build_battery(config: str, world: int, index: int, threads: int) -> bytes:
     return _native.sweep_battery(config, world, index, threads)
 
 
-def run_unit(config: str, unit: str, threads: int, crash_marker: str | None, *batteries: bytes):
-    """Task: one run unit's files, ``[(relative path, bytes)]``. With ``crash_marker`` (the
-    test hook), the first task to create that file ends its worker instead."""
+def run_unit(config: str, unit: str, threads: int, entries, crash_marker, *batteries: bytes):
+    """Task: one run unit's files, ``[(relative path, bytes)]``, with the Python entries
+    ``entries``. With ``crash_marker`` (the test hook), the first task to create that file ends
+    its worker instead."""
     if crash_marker:
         try:
             open(crash_marker, "x").close()
             os._exit(1)
         except FileExistsError:
             pass
-    return _native.sweep_unit(config, unit, list(batteries), threads)
+    return _native.sweep_unit(config, unit, list(batteries), threads, entries)
 
 
-def run_tasks(ray, plan, folder, cache: Path, cpus: int) -> str:
+def run_tasks(ray, plan, folder, cache: Path, cpus: int, entries: list) -> str:
     """Submits the battery and unit tasks, stores each unit's files as they arrive, then
     finishes the folder; returns its summary."""
     remote = ray.remote(max_retries=MAX_RETRIES, retry_exceptions=False)
@@ -138,6 +141,7 @@ def run_tasks(ray, plan, folder, cache: Path, cpus: int) -> str:
             else battery_task.remote(plan.config, world, index, cpus)
         )
     finished = set(folder.finished())
+    entries_ref = ray.put(entries)
     crash_marker = os.environ.get(CRASH_ONCE_ENV)
     kill_after = int(os.environ.get(KILL_AFTER_ENV, "0"))
     tasks = {}
@@ -145,7 +149,8 @@ def run_tasks(ray, plan, folder, cache: Path, cpus: int) -> str:
         if unit in finished:
             continue
         inputs = [ref for (w, _), ref in batteries.items() if w == world]
-        tasks[unit_task.remote(plan.config, unit, cpus, crash_marker, *inputs)] = unit
+        task = unit_task.remote(plan.config, unit, cpus, entries_ref, crash_marker, *inputs)
+        tasks[task] = unit
     total, done, ran, began = len(plan.units), len(finished), 0, time.monotonic()
     first = None
     note(f"{total} units, {done} already done, {len(tasks)} to run in tasks of {cpus} CPU(s)")
@@ -163,7 +168,7 @@ def run_tasks(ray, plan, folder, cache: Path, cpus: int) -> str:
             per_unit = (now - first) / (ran - 1) if ran > 1 else None
             note(progress(done, total, len(tasks), now, per_unit))
     shipped = [get(ray, ref, "battery", tasks) for ref in batteries.values()]
-    return folder.finish(shipped, os.fspath(cache), os.cpu_count() or 1)
+    return folder.finish(shipped, os.fspath(cache), os.cpu_count() or 1, entries)
 
 
 def get(ray, ref, what: str, pending: dict):

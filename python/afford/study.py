@@ -56,11 +56,7 @@ def compare(
     """Runs (or continues) a comparison; see the module documentation."""
     if out is None:
         raise TypeError("compare: out= (the comparison folder) is required")
-    entries = []
-    for name, function in (strategies or {}).items():
-        if not callable(function):
-            raise TypeError(f"strategies['{name}']: expected a callable, got {type(function).__name__}")
-        entries.append((str(name), qualified_name(function), function))
+    entries = python_entries(strategies)
     kwargs = config_arguments(config)
     if cache is not None:
         kwargs["cache"] = os.fspath(cache)
@@ -68,6 +64,16 @@ def compare(
         os.fspath(out), strategies=entries, resume=bool(resume), jobs=jobs, **kwargs
     )
     return Study(Path(out), summary)
+
+
+def python_entries(strategies: dict[str, Callable] | None) -> list[tuple[str, str, Callable]]:
+    """``(entry name, qualified name, callable)`` of each Python strategy."""
+    entries = []
+    for name, function in (strategies or {}).items():
+        if not callable(function):
+            raise TypeError(f"strategies['{name}']: expected a callable, got {type(function).__name__}")
+        entries.append((str(name), qualified_name(function), function))
+    return entries
 
 
 def config_arguments(config: dict | str | os.PathLike | None) -> dict[str, Any]:

@@ -32,18 +32,12 @@ pub fn compare(
     out: PathBuf,
     config_json: Option<&str>,
     config_path: Option<PathBuf>,
-    strategies: Vec<(String, String, Py<PyAny>)>,
+    strategies: Vec<Strategy>,
     resume: bool,
     jobs: Option<usize>,
     cache: Option<PathBuf>,
 ) -> PyResult<String> {
-    let overrides = Overrides {
-        python: strategies
-            .iter()
-            .map(|(name, callable, _)| (name.clone(), callable.clone()))
-            .collect(),
-        ..Overrides::default()
-    };
+    let overrides = python_overrides(&strategies);
     let (config, _) = match (config_json, &config_path) {
         (Some(json), _) => resolve_source(
             Some(Source::from_json("config", json).to_py()?),
@@ -62,7 +56,39 @@ pub fn compare(
     let cache = cache.unwrap_or_else(|| PathBuf::from("runs").join(".cache"));
     afford_experiments::derived_store::keep_in(&cache).to_py()?;
     let failure = Failure::default();
-    let make = |name: &str, seed: u64| -> anyhow::Result<Box<dyn Acquisition>> {
+    let make = strategy_maker(&strategies, &failure);
+    let options = Options {
+        out: &out,
+        cache: &cache,
+        resume,
+        jobs,
+        python: Some(&make),
+    };
+    py.detach(|| runner::run(&config, &options))
+        .map_err(|e| stopped(py, &e, &failure))
+}
+
+/// A Python strategy given to the runner: `(entry name, qualified name, callable)`.
+pub type Strategy = (String, String, Py<PyAny>);
+
+/// The overrides that add or complete the entries of `strategies` (kind `python`).
+pub fn python_overrides(strategies: &[Strategy]) -> Overrides {
+    Overrides {
+        python: strategies
+            .iter()
+            .map(|(name, callable, _)| (name.clone(), callable.clone()))
+            .collect(),
+        ..Overrides::default()
+    }
+}
+
+/// The runner's maker of each run's strategy for the Python entries `strategies`; a failed
+/// call is kept in `failure` (see [`stopped`]).
+pub fn strategy_maker<'a>(
+    strategies: &'a [Strategy],
+    failure: &'a Failure,
+) -> impl Fn(&str, u64) -> anyhow::Result<Box<dyn Acquisition>> + Sync + 'a {
+    move |name: &str, seed: u64| -> anyhow::Result<Box<dyn Acquisition>> {
         let callable = strategies
             .iter()
             .find(|(entry, _, _)| entry == name)
@@ -73,19 +99,14 @@ pub fn compare(
             seed,
             failure.clone(),
         )))
-    };
-    let options = Options {
-        out: &out,
-        cache: &cache,
-        resume,
-        jobs,
-        python: Some(&make),
-    };
-    py.detach(|| runner::run(&config, &options)).map_err(|e| {
-        let stopped = error(format!("{e:#}"));
-        if let Some(cause) = failure.lock().ok().and_then(|mut slot| slot.take()) {
-            stopped.set_cause(py, Some(cause));
-        }
-        stopped
-    })
+    }
+}
+
+/// The `afford.Error` of a stopped comparison, caused by the failed Python call if any.
+pub fn stopped(py: Python<'_>, e: &anyhow::Error, failure: &Failure) -> PyErr {
+    let stopped = error(format!("{e:#}"));
+    if let Some(cause) = failure.lock().ok().and_then(|mut slot| slot.take()) {
+        stopped.set_cause(py, Some(cause));
+    }
+    stopped
 }

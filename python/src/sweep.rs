@@ -28,7 +28,9 @@ use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedBytes;
 use pyo3::types::PyBytes;
 
+use crate::compare::{Strategy, python_overrides, stopped, strategy_maker};
 use crate::errors::{ToPy, error};
+use crate::explore::Failure;
 
 /// The name a task's configuration text carries in error messages.
 const TASK_CONFIG: &str = "sweep config.toml";
@@ -59,11 +61,16 @@ pub struct SweepPlan {
 #[pymethods]
 impl SweepPlan {
     /// The resolved comparison of `config_json` (a dict's JSON, relative paths relative to the
-    /// working directory), `config_path` (a TOML file) or neither (the embedded default).
+    /// working directory), `config_path` (a TOML file) or neither (the embedded default), with
+    /// the Python entries `strategies` as `afford.compare` takes them.
     #[new]
-    #[pyo3(signature = (config_json=None, config_path=None))]
-    fn new(config_json: Option<&str>, config_path: Option<PathBuf>) -> PyResult<Self> {
-        let overrides = Overrides::default();
+    #[pyo3(signature = (config_json=None, config_path=None, strategies=Vec::new()))]
+    fn new(
+        config_json: Option<&str>,
+        config_path: Option<PathBuf>,
+        strategies: Vec<Strategy>,
+    ) -> PyResult<Self> {
+        let overrides = python_overrides(&strategies);
         let (comparison, _) = match (config_json, &config_path) {
             (Some(json), _) => resolve_source(
                 Some(Source::from_json("config", json).to_py()?),
@@ -212,16 +219,21 @@ pub fn sweep_battery<'py>(
 }
 
 /// Task: runs the run unit `id` of the comparison `config`, scored on `batteries` (the
-/// cache-file bytes of its world's batteries, in order), with `threads` threads; returns its
-/// files as `(path relative to runs/<id>/, bytes)`, sorted.
+/// cache-file bytes of its world's batteries, in order), with `threads` threads and the
+/// Python entries' `strategies`; returns its files as `(path relative to runs/<id>/, bytes)`,
+/// sorted. A failed Python call is the error's cause, as in `afford.compare`.
 #[pyfunction]
+#[pyo3(signature = (config, id, batteries, threads, strategies=Vec::new()))]
 pub fn sweep_unit<'py>(
     py: Python<'py>,
     config: &str,
     id: &str,
     batteries: Vec<PyBackedBytes>,
     threads: usize,
+    strategies: Vec<Strategy>,
 ) -> PyResult<Vec<(String, Bound<'py, PyBytes>)>> {
+    let failure = Failure::default();
+    let make = strategy_maker(&strategies, &failure);
     let files = py
         .detach(|| -> Result<UnitFiles> {
             let comparison = task_comparison(config)?;
@@ -240,9 +252,9 @@ pub fn sweep_unit<'py>(
                 .zip(&batteries)
                 .map(|(spec, bytes)| shipped_battery(spec, bytes))
                 .collect::<Result<Vec<_>>>()?;
-            pool(threads)?.install(|| run_unit_files(&comparison, id, &loaded, None))
+            pool(threads)?.install(|| run_unit_files(&comparison, id, &loaded, Some(&make)))
         })
-        .to_py()?;
+        .map_err(|e| stopped(py, &e, &failure))?;
     Ok(files
         .files
         .iter()
@@ -329,19 +341,24 @@ impl SweepFolder {
     /// Stores the cache-file bytes of every battery (as the plan lists them) into `cache`,
     /// releases the folder, and finishes it as `afford compare` does with `jobs` threads:
     /// `metrics.csv` and the report, from the stored units (a unit missing is run here).
-    /// Returns the summary `afford compare` prints.
+    /// Returns the summary `afford compare` prints. `strategies` are the Python entries' (for
+    /// a unit missing, never the case after a sweep).
+    #[pyo3(signature = (batteries, cache, jobs, strategies=Vec::new()))]
     fn finish(
         &mut self,
         py: Python<'_>,
         batteries: Vec<PyBackedBytes>,
         cache: PathBuf,
         jobs: usize,
+        strategies: Vec<Strategy>,
     ) -> PyResult<String> {
         if self.folder.take().is_none() {
             return Err(error(format!("{}: already finished", self.out.display())));
         }
         let comparison = &self.comparison;
         let out = &self.out;
+        let failure = Failure::default();
+        let make = strategy_maker(&strategies, &failure);
         py.detach(|| -> Result<String> {
             let specs: Vec<&BatterySpec> =
                 comparison.worlds().iter().flat_map(|w| &w.specs).collect();
@@ -367,11 +384,11 @@ impl SweepFolder {
                 cache: &cache,
                 resume: true,
                 jobs,
-                python: None,
+                python: Some(&make),
             };
             runner::run(comparison, &options)
         })
-        .to_py()
+        .map_err(|e| stopped(py, &e, &failure))
     }
 }
 

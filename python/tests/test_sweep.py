@@ -1,7 +1,7 @@
 """afford.sweep on a local Ray of 2 CPUs (loopback only; one Ray for the module, stopped at its
 end): the swept folder equals `afford compare`'s but for meta.json, after a worker that dies
-(retried), after a driver killed mid-sweep (resumed), and a bad config or a failing task gives
-one line."""
+(retried), after a driver killed mid-sweep (resumed), with a Python strategy (as
+afford.compare), and a bad config or a failing task gives one line."""
 
 import os
 import subprocess
@@ -149,8 +149,20 @@ def test_a_bad_config_is_one_line_exit_2(tmp_path):
 
 
 def test_a_failing_task_stops_with_its_one_line(local_ray):
-    task = ray.remote(max_retries=0)(ray_sweep.run_unit).remote("seeds = -1", "random__0", 1, None)
+    task_of = ray.remote(max_retries=0)(ray_sweep.run_unit)
+    task = task_of.remote("seeds = -1", "random__0", 1, [], None)
     with pytest.raises(afford.Error) as stopped:
         ray_sweep.get(ray, task, "unit random__0", {})
     message = str(stopped.value)
     assert message.startswith("unit random__0: sweep config.toml") and "\n" not in message, message
+
+
+def test_a_python_strategy_is_swept_as_compare_runs_it(local_ray, config, tmp_path):
+    def noisy_greedy(posteriors, candidates, trial, rng):
+        return int((posteriors.mean + 1e-3 * rng.random(len(posteriors.mean))).argmax())
+
+    strategies = {"noisy": noisy_greedy}
+    afford.compare(config, tmp_path / "compared", strategies=strategies, cache=tmp_path / "c1")
+    afford.sweep(config, tmp_path / "swept", strategies=strategies, cache=tmp_path / "c2")
+    assert (tmp_path / "swept" / "runs" / "noisy__0" / "checkpoints.csv").exists()
+    assert tree(tmp_path / "swept") == tree(tmp_path / "compared")
