@@ -14,7 +14,7 @@
 use std::path::{Path, PathBuf};
 
 use afford_agent::Acquisition;
-use afford_experiments::compare::config::{Overrides, resolve, resolve_source};
+use afford_experiments::compare::config::{Comparison, Overrides, resolve, resolve_source};
 use afford_experiments::compare::runner::{self, Options};
 use afford_experiments::toml_config::Source;
 use pyo3::prelude::*;
@@ -37,17 +37,7 @@ pub fn compare(
     jobs: Option<usize>,
     cache: Option<PathBuf>,
 ) -> PyResult<String> {
-    let overrides = python_overrides(&strategies);
-    let (config, _) = match (config_json, &config_path) {
-        (Some(json), _) => resolve_source(
-            Some(Source::from_json("config", json).to_py()?),
-            Some(Path::new("")),
-            &overrides,
-        ),
-        (None, Some(path)) => resolve(Some(path), &overrides),
-        (None, None) => resolve(None, &overrides),
-    }
-    .to_py()?;
+    let config = resolve_config(config_json, config_path.as_deref(), &strategies)?;
     let jobs = match jobs {
         Some(0) => return Err(error("jobs 0: must be at least 1")),
         Some(j) => j,
@@ -71,8 +61,29 @@ pub fn compare(
 /// A Python strategy given to the runner: `(entry name, qualified name, callable)`.
 pub type Strategy = (String, String, Py<PyAny>);
 
+/// The comparison of `config_json` (a dict's JSON, relative paths relative to the working
+/// directory), `config_path` (a TOML file) or neither (the embedded default), with the Python
+/// entries `strategies`.
+pub fn resolve_config(
+    config_json: Option<&str>,
+    config_path: Option<&Path>,
+    strategies: &[Strategy],
+) -> PyResult<Comparison> {
+    let overrides = python_overrides(strategies);
+    let (config, _) = match (config_json, config_path) {
+        (Some(json), _) => resolve_source(
+            Some(Source::from_json("config", json).to_py()?),
+            Some(Path::new("")),
+            &overrides,
+        ),
+        (None, path) => resolve(path, &overrides),
+    }
+    .to_py()?;
+    Ok(config)
+}
+
 /// The overrides that add or complete the entries of `strategies` (kind `python`).
-pub fn python_overrides(strategies: &[Strategy]) -> Overrides {
+fn python_overrides(strategies: &[Strategy]) -> Overrides {
     Overrides {
         python: strategies
             .iter()

@@ -11,24 +11,23 @@
 //! call runs with the GIL released on a rayon pool of the threads it is given: the CPUs its
 //! task asked for, so tasks never oversubscribe a node.
 
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::path::PathBuf;
 
 use afford_experiments::compare::battery::{self, Battery, BatterySpec, Cached};
-use afford_experiments::compare::config::{Comparison, Overrides, resolve, resolve_source};
+use afford_experiments::compare::config::{Comparison, Overrides, resolve_source};
 use afford_experiments::compare::runner::{
-    self, CHECKPOINTS_FILE, COMMAND, Options, UnitFiles, run_unit_files, unit_world,
+    self, CHECKPOINTS_FILE, COMMAND, Options, UnitFiles, pool, run_unit_files, unit_world,
 };
 use afford_experiments::compare::units::{RunUnit, run_units};
 use afford_experiments::run_folder::RunFolder;
 use afford_experiments::toml_config::Source;
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Result, anyhow, bail};
 use indicatif::ProgressBar;
 use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedBytes;
 use pyo3::types::PyBytes;
 
-use crate::compare::{Strategy, python_overrides, stopped, strategy_maker};
+use crate::compare::{Strategy, resolve_config, stopped, strategy_maker};
 use crate::errors::{ToPy, error};
 use crate::explore::Failure;
 
@@ -70,17 +69,7 @@ impl SweepPlan {
         config_path: Option<PathBuf>,
         strategies: Vec<Strategy>,
     ) -> PyResult<Self> {
-        let overrides = python_overrides(&strategies);
-        let (comparison, _) = match (config_json, &config_path) {
-            (Some(json), _) => resolve_source(
-                Some(Source::from_json("config", json).to_py()?),
-                Some(Path::new("")),
-                &overrides,
-            ),
-            (None, Some(path)) => resolve(Some(path), &overrides),
-            (None, None) => resolve(None, &overrides),
-        }
-        .to_py()?;
+        let comparison = resolve_config(config_json, config_path.as_deref(), &strategies)?;
         let value = toml::Value::try_from(&*comparison).to_py()?;
         let config = toml::to_string_pretty(&value).to_py()?;
         let units = run_units(&comparison)
@@ -168,33 +157,6 @@ fn spec_of(comparison: &Comparison, world: usize, index: usize) -> Result<&Batte
         .ok_or_else(|| anyhow!("battery {index} of world {world}: no such battery"))
 }
 
-/// A pool of `threads` workers for one task.
-fn pool(threads: usize) -> Result<rayon::ThreadPool> {
-    if threads == 0 {
-        bail!("threads 0: must be at least 1");
-    }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("cannot start the worker threads")
-}
-
-/// The cache-file bytes of a freshly built battery: stored in a scratch cache folder, read
-/// back, the folder removed (the cache file's format has one writer, [`battery::store`]).
-fn battery_bytes(battery: &Battery) -> Result<Vec<u8>> {
-    static SCRATCH: AtomicUsize = AtomicUsize::new(0);
-    let scratch = std::env::temp_dir().join(format!(
-        "afford-sweep-battery-{}-{}",
-        std::process::id(),
-        SCRATCH.fetch_add(1, Ordering::Relaxed)
-    ));
-    let bytes = battery::store(&scratch, battery).and_then(|path| {
-        std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))
-    });
-    let _ = std::fs::remove_dir_all(&scratch);
-    bytes
-}
-
 /// Task: builds battery `index` of world `world` of the comparison `config` with `threads`
 /// threads and returns its cache-file bytes.
 #[pyfunction]
@@ -212,7 +174,7 @@ pub fn sweep_battery<'py>(
             let (key, material) = spec.key()?;
             let built =
                 pool(threads)?.install(|| spec.build(&key, &material, &ProgressBar::hidden()))?;
-            battery_bytes(&built)
+            battery::cache_bytes(&built)
         })
         .to_py()?;
     Ok(PyBytes::new(py, &bytes))

@@ -104,8 +104,11 @@ pub fn build_batteries(config: &Comparison, cache: &Path, jobs: usize) -> Result
     Ok(lines.join("\n") + "\n")
 }
 
-/// A pool of `jobs` worker threads for the batteries and the runs.
-fn pool(jobs: usize) -> Result<rayon::ThreadPool> {
+/// A pool of `jobs` worker threads (at least 1) for the batteries and the runs.
+pub fn pool(jobs: usize) -> Result<rayon::ThreadPool> {
+    if jobs == 0 {
+        bail!("threads 0: must be at least 1");
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
@@ -132,6 +135,7 @@ fn run_selected(
         );
     }
     let all = run_units(config);
+    let total = all.len();
     let units = match shard {
         Some(shard) => shard.select(&all)?,
         None => all,
@@ -172,7 +176,7 @@ fn run_selected(
         Some(shard) => format!(
             "Shard {shard}: {} of {} runs ({}) in {}\nMerge the {} shard folders with `afford report DIR... --out DIR`.\n",
             units.len(),
-            run_units(config).len(),
+            total,
             units
                 .iter()
                 .map(|u| u.id.as_str())

@@ -371,12 +371,18 @@ fn unsound(battery: &Battery) -> Option<String> {
 /// Stores `battery` in `dir` atomically, with its checksum.
 pub fn store(dir: &Path, battery: &Battery) -> Result<PathBuf> {
     let path = cache_path(dir, &battery.key);
+    write_atomic(&path, &cache_bytes(battery)?)?;
+    Ok(path)
+}
+
+/// The bytes of `battery`'s cache file (what [`store`] writes and [`from_cache_bytes`] reads):
+/// the battery with its checksum, as JSON.
+pub fn cache_bytes(battery: &Battery) -> Result<Vec<u8>> {
     let file = CacheFile {
         checksum: checksum(battery)?,
         battery: battery.clone(),
     };
-    write_atomic(&path, serde_json::to_string(&file)?.as_bytes())?;
-    Ok(path)
+    Ok(serde_json::to_vec(&file)?)
 }
 
 #[cfg(test)]
