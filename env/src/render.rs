@@ -324,23 +324,28 @@ impl LocalShape {
         }
     }
 
-    /// [`LocalShape::intersect`], with the colour of the material hit where the shape's surface
-    /// has materials of its own (a mesh's `.mtl`).
+    /// [`LocalShape::intersect`], with the triangle hit on a mesh (0 on a primitive), which
+    /// [`LocalShape::material`] turns into a colour once the closest hit is known.
     #[inline]
-    fn intersect_coloured(
+    fn intersect_surface(
         &self,
         o: Vec3,
         d: Vec3,
         t_min: f32,
         t_max: f32,
-    ) -> Option<(f32, Vec3, Option<[u8; 3]>)> {
+    ) -> Option<(f32, Vec3, u32)> {
         match self {
-            Self::Mesh { model } => model
-                .intersect(o, d, t_min, t_max)
-                .map(|(t, n, triangle)| (t, n, model.colour_of(triangle))),
-            _ => self
-                .intersect(o, d, t_min, t_max)
-                .map(|(t, n)| (t, n, None)),
+            Self::Mesh { model } => model.intersect(o, d, t_min, t_max),
+            _ => self.intersect(o, d, t_min, t_max).map(|(t, n)| (t, n, 0)),
+        }
+    }
+
+    /// The colour of the material of `triangle` where the surface has materials of its own
+    /// (a mesh's `.mtl`).
+    fn material(&self, triangle: u32) -> Option<[u8; 3]> {
+        match self {
+            Self::Mesh { model } => model.colour_of(triangle),
+            _ => None,
         }
     }
 }
@@ -451,27 +456,26 @@ fn cast_some(
     t_max: f32,
     keep: impl Fn(usize) -> bool,
 ) -> Option<Hit> {
-    let mut best: Option<Hit> = None;
+    // The material is looked up once, for the closest hit: the loop stays as light as a
+    // primitive's test.
+    let mut best: Option<(f32, usize, Vec3, Vec3, u32)> = None;
     let mut limit = t_max;
     for (i, s) in solids.iter().enumerate() {
         if !keep(i) {
             continue;
         }
         let (lo, ld) = s.local_ray(o, d);
-        if let Some((t, normal, material)) = s.shape.intersect_coloured(lo, ld, 0.0, limit) {
+        if let Some((t, normal, triangle)) = s.shape.intersect_surface(lo, ld, 0.0, limit) {
             limit = t;
-            best = Some(Hit {
-                t,
-                solid: i,
-                local: lo + ld * t,
-                normal,
-                material,
-            });
+            best = Some((t, i, lo + ld * t, normal, triangle));
         }
     }
-    best.map(|hit| Hit {
-        normal: solids[hit.solid].rot * hit.normal,
-        ..hit
+    best.map(|(t, i, local, normal, triangle)| Hit {
+        t,
+        solid: i,
+        local,
+        normal: solids[i].rot * normal,
+        material: solids[i].shape.material(triangle),
     })
 }
 
