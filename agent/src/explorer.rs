@@ -157,8 +157,7 @@ pub fn decide<W: World + ?Sized>(
         Some(grid) => Some(noisy_posteriors(world, model, candidates, &plain, grid)?),
         None => None,
     };
-    let pixels: Vec<[u32; 2]> = candidates.iter().map(|a| a.pixel).collect();
-    let index = strategy.choose_at(noisy.as_deref().unwrap_or(&plain), &pixels, trial, rng)?;
+    let index = strategy.choose_at(noisy.as_deref().unwrap_or(&plain), candidates, trial, rng)?;
     Ok(Decision {
         index,
         pixel: candidates[index].pixel,
@@ -273,8 +272,9 @@ impl<W: World> Explorer<W> {
         let decision = match &self.foreign {
             Some(foreign) => {
                 let plain = foreign.posteriors_at(&self.world, &candidates)?;
-                let pixels: Vec<[u32; 2]> = candidates.iter().map(|a| a.pixel).collect();
-                let index = self.strategy.choose_at(&plain, &pixels, trial, &mut rng)?;
+                let index = self
+                    .strategy
+                    .choose_at(&plain, &candidates, trial, &mut rng)?;
                 Decision {
                     index,
                     pixel: candidates[index].pixel,

@@ -14,27 +14,9 @@ use std::process::Command;
 
 use afford_experiments::kill_point;
 use afford_tests::{
-    TINY_HEAD, afford_bin, afford_ok, arg, files_under, stderr, tiny_compare, write_file,
+    TINY_HEAD, TINY_REPRODUCE, afford_bin, afford_ok, arg, files_under, stderr, tiny_compare,
+    write_file,
 };
-
-/// A reduced protocol: 8 trials, one map scene at a coarse stride, one grasp per test object.
-const REPRODUCE: &str = "\
-seed = 3
-[collect]
-trials = 8
-[fit]
-restarts = 1
-max_iter = 20
-[maps]
-images = 1
-truth_stride = 16
-truth_samples = 16
-[table2]
-grasps = 1
-repeats = 1
-truth_samples = 2
-figures = [\"ball\"]
-";
 
 /// The files under `root` (none if it does not exist) by their relative paths, each as a
 /// finished run is compared by: `meta.json` (timestamps) left out, and the wall times of
@@ -217,7 +199,7 @@ fn an_explore_killed_at_any_write_resumes_to_the_uninterrupted_files() {
 #[test]
 fn a_reproduce_killed_at_any_write_resumes_to_the_uninterrupted_files() {
     let dir = tempfile::tempdir().unwrap();
-    let config = write_file(dir.path(), "small.toml", REPRODUCE);
+    let config = write_file(dir.path(), "small.toml", TINY_REPRODUCE);
     let args = ["reproduce", "--config", arg(&config)];
     let points = every_kill_point_resumes(&Case::new("reproduce", &args, false), dir.path());
     assert!(points >= 30, "only {points} kill points in a reproduce");

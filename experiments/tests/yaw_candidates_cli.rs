@@ -1,11 +1,14 @@
 //! Candidates as (pixel, yaw) on the command line (issue 18, item 2): `explore --yaws K` tries
 //! every candidate pixel at K yaws and logs the yaw chosen, resumes exactly, and refuses a K
-//! outside 1..=16 in one line naming `candidates.yaws`; a comparison's config refuses it too,
-//! and the reproduction (the paper's fixed hand) refuses any K but 1.
+//! outside 1..=16 in one line naming `candidates.yaws`; a comparison's config and the
+//! reproduction's refuse it too. The reproduction keeps the paper's fixed hand unless its
+//! config asks for more yaws, and then chooses, grasps and logs (pixel, yaw) pairs.
 
 use std::path::Path;
 
-use afford_tests::{afford, afford_ok, arg, refused, stderr, tiny_compare, write_file};
+use afford_tests::{
+    TINY_REPRODUCE, afford, afford_ok, arg, refused, stderr, tiny_compare, write_file,
+};
 
 const RUN: [&str; 8] = [
     "--strategy",
@@ -96,14 +99,42 @@ fn a_bad_number_of_yaws_is_refused_in_one_line() {
         &["candidates.yaws", "compare.toml"],
     );
     assert!(!out.exists());
-    let file = write_file(root.path(), "reproduce.toml", "[candidates]\nyaws = 4\n");
+    let file = write_file(root.path(), "reproduce.toml", "[candidates]\nyaws = 0\n");
     let out = root.path().join("rep");
-    let line = refused(
+    refused(
         &["reproduce", "--config", arg(&file), "--out", arg(&out)],
         &["candidates.yaws", "reproduce.toml"],
     );
-    assert!(line.contains("fixed orientation"), "{line}");
     assert!(!out.exists());
+}
+
+#[test]
+fn the_reproduction_chooses_and_grasps_at_the_configured_yaws() {
+    let root = tempfile::tempdir().unwrap();
+    let config = format!("{TINY_REPRODUCE}[candidates]\nyaws = 2\n");
+    let file = write_file(root.path(), "reproduce.toml", &config);
+    let out = root.path().join("rep");
+    afford_ok(&["reproduce", "--config", arg(&file), "--out", arg(&out)]);
+    let grasps = std::fs::read_to_string(out.join("table2_grasps.csv")).unwrap();
+    let mut lines = grasps.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        header[4..10],
+        ["u", "v", "yaw", "max_u", "max_v", "max_yaw"]
+    );
+    let half_turn = std::f64::consts::FRAC_PI_2.to_string();
+    let yaws: Vec<&str> = lines.map(|l| l.split(',').nth(6).unwrap()).collect();
+    assert_eq!(yaws.len(), 9, "one grasp per test object");
+    assert!(
+        yaws.iter().all(|y| *y == "0" || *y == half_turn),
+        "{yaws:?}"
+    );
+    let log = std::fs::read_to_string(out.join("trials.jsonl")).unwrap();
+    assert_eq!(log.lines().count(), 8);
+    assert!(
+        log.lines().all(|l| l.contains("\"yaw\":")),
+        "the collected trials log their yaw"
+    );
 }
 
 #[test]

@@ -110,6 +110,31 @@ def check_yaws(yaws: Any) -> int:
     return int(yaws)
 
 
+def check_action(action: Any, width: int, height: int, yaws: int) -> tuple[int, int, float]:
+    """The pixel and the hand's yaw (radians) of an action of the space ``observation_spaces``
+    gives for ``yaws``: ``(u, v)`` at yaw 0 when ``yaws == 1``, else ``(u, v, k)`` at
+    ``k·π/yaws``; or the error."""
+    if yaws == 1:
+        return (*check_pixel(action, width, height), 0.0)
+    array = np.asarray(action)
+    if array.shape != (3,):
+        raise ValueError(
+            f"action: expected (u, v, k) of shape (3,) with {yaws} yaws, got shape {array.shape}")
+    if not np.issubdtype(array.dtype, np.integer):
+        raise TypeError(f"action: expected integers, got dtype {array.dtype}")
+    k = int(array[2])
+    if not 0 <= k < yaws:
+        raise _native.Error(f"yaw index {k} is outside 0..{yaws}")
+    return (*check_pixel(array[:2], width, height), k * np.pi / yaws)
+
+
+def yaw_mask(action_mask: np.ndarray, yaws: int) -> np.ndarray:
+    """The candidate pixels' (H, W) mask, or (K, H, W) at every yaw when ``yaws = K > 1``."""
+    if yaws == 1:
+        return action_mask
+    return np.broadcast_to(action_mask, (yaws, *action_mask.shape)).copy()
+
+
 def observation_spaces(
     width: int, height: int, yaws: int = 1
 ) -> tuple[spaces.Dict, spaces.MultiDiscrete]:
@@ -178,37 +203,17 @@ class GraspEnv(gym.Env):
         if obj is not None and not isinstance(obj, str):
             raise TypeError(f"options['object']: expected a catalogue name, got {type(obj).__name__}")
         rgb, depth, mask, action_mask, info = self._native.reset(seed, obj)
-        info["action_mask"] = self._mask(action_mask)
+        info["action_mask"] = yaw_mask(action_mask, self.yaws)
         return {"rgb": rgb, "depth": depth, "mask": mask}, info
-
-    def _mask(self, action_mask):
-        """The candidate pixels' (H, W) mask, or (K, H, W) at every yaw when ``K > 1``."""
-        if self.yaws == 1:
-            return action_mask
-        return np.broadcast_to(action_mask, (self.yaws, *action_mask.shape)).copy()
 
     def step(self, action):
         """One grasp at ``action = (u, v)``, or ``(u, v, k)`` with ``K > 1`` yaws (the hand
         turned by ``k·π/K``); the episode ends."""
-        yaw = 0.0
-        if self.yaws > 1:
-            array = np.asarray(action)
-            if array.shape != (3,):
-                raise ValueError(
-                    f"action: expected (u, v, k) of shape (3,) with {self.yaws} yaws, "
-                    f"got shape {array.shape}")
-            if not np.issubdtype(array.dtype, np.integer):
-                raise TypeError(f"action: expected integers, got dtype {array.dtype}")
-            k = int(array[2])
-            if not 0 <= k < self.yaws:
-                raise _native.Error(f"yaw index {k} is outside 0..{self.yaws}")
-            yaw = k * np.pi / self.yaws
-            action = array[:2]
-        u, v = check_pixel(action, self.width, self.height)
+        u, v, yaw = check_action(action, self.width, self.height, self.yaws)
         reward, (rgb, depth, mask, action_mask, info), frames = self._native.step(
             u, v, self.record_frames, yaw
         )
-        info["action_mask"] = self._mask(action_mask)
+        info["action_mask"] = yaw_mask(action_mask, self.yaws)
         if frames is not None:
             info["frames"] = frames
         return {"rgb": rgb, "depth": depth, "mask": mask}, reward, True, False, info

@@ -9,9 +9,11 @@ add, refit), choosing with a built-in strategy or with a Python callable.
 A strategy is a built-in name (``random``, ``greedy``, ``thompson``, ``ucb``, ``bayes-ucb``,
 ``max-variance``, ``epsilon-greedy``) or a callable ``(posteriors, candidates, trial, rng) ->
 index``: ``posteriors`` an ``afford.Posteriors`` of (m,) arrays ``alpha, beta, mean, var``,
-``candidates`` the (m, 2) int64 pixels ``(u, v)``, ``trial`` the trial's index and ``rng`` a
-fresh ``numpy.random.Generator`` seeded from that trial's branch of the run's seed tree, so the
-same seed gives the same run. Its trial records carry the strategy name ``python``.
+``candidates`` the (m, 2) int64 pixels ``(u, v)`` (with the hand's orientation as a choice,
+``yaws = K > 1`` in the config's ``[candidates]``, the (m, 3) float64 rows ``(u, v, yaw)``, the
+yaw in radians, each pixel at its K yaws), ``trial`` the trial's index and ``rng`` a fresh
+``numpy.random.Generator`` seeded from that trial's branch of the run's seed tree, so the same
+seed gives the same run. Its trial records carry the strategy name ``python``.
 
 With ``out``, the run folder is the one ``afford explore --out`` writes, byte for byte apart
 from ``meta.json``'s times, and ``resume=True`` continues it. A Python strategy's

@@ -8,7 +8,9 @@ Every step is a grasp and ends every world's episode, so the autoreset mode is `
 ``truncations`` (all false) are (N,) arrays. ``reset(seed=s)`` seeds world i with ``s + i``
 (or with ``seed[i]`` given a list), so world i runs exactly as a single ``afford/Grasp-v0``
 reset with that seed and then with ``reset()`` after every grasp. The keyword arguments are
-the single environment's (``objects``, ``noise``, ``config``; no ``record_frames``).
+the single environment's (``objects``, ``noise``, ``config``, ``catalogue``, ``yaws``; no
+``record_frames``): with ``yaws=K > 1`` world i's action is ``(u, v, k)``, the hand turned by
+``k·π/K``, and its ``action_mask`` is (K, H, W).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _native
-from .env import check_pixel, check_seed, native_config, observation_spaces
+from .env import check_action, check_seed, check_yaws, native_config, observation_spaces, yaw_mask
 
 
 class GraspVectorEnv(VectorEnv):
@@ -27,19 +29,20 @@ class GraspVectorEnv(VectorEnv):
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.SAME_STEP}
 
     def __init__(self, num_envs: int = 1, objects=None, noise=None, config=None,
-                 render_mode: str | None = None, catalogue=None):
+                 render_mode: str | None = None, catalogue=None, yaws: int = 1):
         if render_mode is not None:
             raise ValueError("render_mode: the vector environment does not render")
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs!r}")
         self.num_envs = num_envs
+        self.yaws = check_yaws(yaws)
         self.render_mode = None
         world = native_config(objects, noise, config, catalogue)
         self._native = _native.NativeVecEnv(num_envs, **world)
         probe = _native.NativeEnv(**world)
         self.width, self.height = probe.width, probe.height
         self.single_observation_space, self.single_action_space = observation_spaces(
-            self.width, self.height)
+            self.width, self.height, self.yaws)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
 
@@ -54,7 +57,7 @@ class GraspVectorEnv(VectorEnv):
     def _info(self, returned) -> list[dict]:
         infos = []
         for rgb, depth, mask, action_mask, info in returned:
-            info["action_mask"] = action_mask
+            info["action_mask"] = yaw_mask(action_mask, self.yaws)
             # Stream seeds use all 64 bits: batched, they need uint64 (Gymnasium's int64 is too small).
             info["scene_seed"] = np.uint64(info["scene_seed"])
             infos.append(info)
@@ -81,13 +84,15 @@ class GraspVectorEnv(VectorEnv):
         return self._batch(returned), infos
 
     def step(self, actions):
-        """World i grasps at ``actions[i] = (u, v)`` and draws its next scene."""
+        """World i grasps at ``actions[i] = (u, v)`` (``(u, v, k)`` with ``K > 1`` yaws) and
+        draws its next scene."""
         actions = np.asarray(actions)
-        if actions.shape != (self.num_envs, 2):
+        parts = 2 if self.yaws == 1 else 3
+        if actions.shape != (self.num_envs, parts):
             raise ValueError(
-                f"actions: expected shape ({self.num_envs}, 2), got {actions.shape}")
-        pixels = [check_pixel(a, self.width, self.height) for a in actions]
-        results = self._native.step(pixels)
+                f"actions: expected shape ({self.num_envs}, {parts}), got {actions.shape}")
+        grasps = [check_action(a, self.width, self.height, self.yaws) for a in actions]
+        results = self._native.step(grasps)
         rewards = np.array([r[0] for r in results], dtype=np.float64)
         grasped = [r[1] for r in results]
         following = [r[2] for r in results]

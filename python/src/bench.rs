@@ -9,6 +9,7 @@ use std::time::Instant;
 
 use afford_agent::seeds::{self, Stream};
 use afford_agent::{Acquisition, StrategySpec};
+use afford_env::Action;
 use afford_learner::Posterior;
 use pyo3::prelude::*;
 
@@ -32,7 +33,9 @@ pub fn decision_seconds(
     let posteriors: Vec<Posterior> = (0..candidates)
         .map(|i| Posterior::new(1.0 + (i % 7) as f64, 1.0 + (i % 5) as f64))
         .collect();
-    let pixels: Vec<[u32; 2]> = (0..candidates as u32).map(|i| [i % 160, i / 160]).collect();
+    let pixels: Vec<Action> = (0..candidates as u32)
+        .map(|i| Action::at([i % 160, i / 160]))
+        .collect();
     let timed = |strategy: &dyn Acquisition, trial: usize| -> anyhow::Result<f64> {
         let start = Instant::now();
         for t in trial..trial + 10 {

@@ -18,6 +18,7 @@ use std::sync::{Arc, Mutex};
 use afford_agent::error::Result as AgentResult;
 use afford_agent::seeds::foreign_strategy_seed;
 use afford_agent::{Acquisition, AgentError, Explorer, GraspWorld};
+use afford_env::Action;
 use afford_experiments::cmd::explore::config_from_flags;
 use afford_experiments::explore_run::{self, Bars, ForeignStrategy};
 use afford_learner::Posterior;
@@ -73,7 +74,7 @@ impl PythonStrategy {
         &self,
         py: Python<'_>,
         posteriors: &[Posterior],
-        candidates: &[[u32; 2]],
+        candidates: &[Action],
         trial: usize,
     ) -> PyResult<usize> {
         let (alpha, beta, mean, var) = posterior_arrays(py, posteriors);
@@ -81,13 +82,7 @@ impl PythonStrategy {
             .import("afford.learner")?
             .getattr("Posteriors")?
             .call1((alpha, beta, mean, var))?;
-        let pixels: Vec<i64> = candidates
-            .iter()
-            .flat_map(|&[u, v]| [i64::from(u), i64::from(v)])
-            .collect();
-        let pixels = Array2::from_shape_vec((candidates.len(), 2), pixels)
-            .map_err(|e| error(e.to_string()))?
-            .into_pyarray(py);
+        let pixels = candidate_array(py, candidates)?;
         let rng = py
             .import("numpy.random")?
             .getattr("default_rng")?
@@ -122,6 +117,28 @@ impl PythonStrategy {
     }
 }
 
+/// The candidates as a Python strategy sees them: the (m, 2) int64 pixels `(u, v)` when the
+/// hand keeps the paper's orientation (every yaw 0), else (m, 3) float64 rows `(u, v, yaw)`,
+/// the yaw in radians.
+fn candidate_array<'py>(py: Python<'py>, candidates: &[Action]) -> PyResult<Bound<'py, PyAny>> {
+    let m = candidates.len();
+    let shaped = |e: numpy::ndarray::ShapeError| error(e.to_string());
+    if candidates.iter().all(|a| a.yaw == 0.0) {
+        let pixels: Vec<i64> = candidates
+            .iter()
+            .flat_map(|a| a.pixel.map(i64::from))
+            .collect();
+        let array = Array2::from_shape_vec((m, 2), pixels).map_err(shaped)?;
+        return Ok(array.into_pyarray(py).into_any());
+    }
+    let rows: Vec<f64> = candidates
+        .iter()
+        .flat_map(|a| [f64::from(a.pixel[0]), f64::from(a.pixel[1]), a.yaw])
+        .collect();
+    let array = Array2::from_shape_vec((m, 3), rows).map_err(shaped)?;
+    Ok(array.into_pyarray(py).into_any())
+}
+
 impl Acquisition for PythonStrategy {
     fn name(&self) -> &'static str {
         afford_agent::seeds::FOREIGN_STRATEGY_LABEL
@@ -137,7 +154,7 @@ impl Acquisition for PythonStrategy {
     fn choose_at(
         &self,
         posteriors: &[Posterior],
-        candidates: &[[u32; 2]],
+        candidates: &[Action],
         trial: usize,
         _: &mut dyn Rng,
     ) -> AgentResult<usize> {

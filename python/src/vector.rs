@@ -65,19 +65,22 @@ impl NativeVecEnv {
             .collect()
     }
 
-    /// World i grasps at `pixels[i]` and draws its next scene, all in parallel; per world:
-    /// the reward, the grasped scene with the step's info, and the next scene with its reset
-    /// info.
+    /// World i grasps at `grasps[i] = (u, v, yaw)` (radians) and draws its next scene, all in
+    /// parallel; per world: the reward, the grasped scene with the step's info, and the next
+    /// scene with its reset info.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        pixels: Vec<(u32, u32)>,
+        grasps: Vec<(u32, u32, f64)>,
     ) -> PyResult<Vec<Grasped<'py>>> {
         let n = self.envs.len();
-        if pixels.len() != n {
-            return Err(error(format!("{} actions for {n} envs", pixels.len())));
+        if grasps.len() != n {
+            return Err(error(format!("{} actions for {n} envs", grasps.len())));
         }
-        let actions: Vec<Action> = pixels.iter().map(|&(u, v)| Action::at([u, v])).collect();
+        let actions: Vec<Action> = grasps
+            .iter()
+            .map(|&(u, v, yaw)| Action::turned([u, v], yaw))
+            .collect();
         let envs = self.envs.envs_mut();
         // Per world, one unit of parallel work: the grasp, its scene's arrays, the next
         // reset and its arrays; no barrier between a world's step and its reset.

@@ -41,6 +41,19 @@ def test_a_python_strategy_is_reproducible_and_draws_per_trial():
     assert other != draws
 
 
+def test_a_python_strategy_sees_each_candidate_yaw_and_its_choice_is_grasped():
+    seen = []
+
+    def most_turned(posteriors, candidates, trial, rng):
+        assert candidates.shape == (len(posteriors.mean), 3) and candidates.dtype == np.float64
+        seen.append(sorted(set(candidates[:, 2])))
+        return int(np.argmax(candidates[:, 2]))
+
+    run = afford.explore(most_turned, yaws=4, **SMALL)
+    assert seen == [[k * np.pi / 4 for k in range(4)]] * 4
+    assert [t["yaw"] for t in run.trials] == [3 * np.pi / 4] * 4
+
+
 @pytest.mark.parametrize(
     "strategy, message",
     [

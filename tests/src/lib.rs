@@ -118,6 +118,25 @@ pub fn files_under(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     files
 }
 
+/// A reduced `afford reproduce` protocol: 8 trials, one map scene at a coarse stride, one grasp per test object.
+pub const TINY_REPRODUCE: &str = "\
+seed = 3
+[collect]
+trials = 8
+[fit]
+restarts = 1
+max_iter = 20
+[maps]
+images = 1
+truth_stride = 16
+truth_samples = 16
+[table2]
+grasps = 1
+repeats = 1
+truth_samples = 2
+figures = [\"ball\"]
+";
+
 /// The head of the tiny comparison most tests run ([`tiny_compare`]): `random` and `ucb-k1`
 /// (kappa 1) × 2 seeds × 6 trials, checkpoints at 0, 3 and 6 trials.
 pub const TINY_HEAD: &str = r#"

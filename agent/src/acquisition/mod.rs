@@ -23,6 +23,7 @@ pub use random::Random;
 pub use thompson::Thompson;
 pub use ucb::Ucb;
 
+use afford_env::Action;
 use afford_learner::Posterior;
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -39,12 +40,12 @@ pub trait Acquisition: Send + Sync + std::fmt::Debug {
     fn choose(&self, posteriors: &[Posterior], trial: usize, rng: &mut dyn Rng) -> Result<usize>;
 
     /// [`Acquisition::choose`] for a strategy that also looks at where the candidates are
-    /// (`candidates[i]` is the pixel of `posteriors[i]`), as one written in Python may; the
-    /// built-in strategies see posteriors only, so by default this is `choose`.
+    /// (`candidates[i]` is the grasp, pixel and yaw, of `posteriors[i]`), as one written in
+    /// Python may; the built-in strategies see posteriors only, so by default this is `choose`.
     fn choose_at(
         &self,
         posteriors: &[Posterior],
-        candidates: &[[u32; 2]],
+        candidates: &[Action],
         trial: usize,
         rng: &mut dyn Rng,
     ) -> Result<usize> {

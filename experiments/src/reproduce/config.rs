@@ -160,14 +160,6 @@ impl ReproduceConfig {
         self.candidates
             .check()
             .map_err(|e| invalid("candidates", "", e.to_string()))?;
-        // The paper's hand has one orientation; the reproduction keeps it.
-        if self.candidates.yaws != 1 {
-            return Err(invalid(
-                "candidates.yaws",
-                self.candidates.yaws,
-                "the reproduction keeps the paper's fixed orientation of the hand (1 yaw)",
-            ));
-        }
         if let Some(problem) = self.features.problem() {
             return Err(invalid("features.channels", "", problem));
         }

@@ -3,7 +3,6 @@
 use afford_agent::acquisition::{Acquisition, Greedy};
 use afford_agent::explorer::{noisy_posteriors, posteriors_at};
 use afford_agent::{GraspWorld, Reason, World};
-use afford_env::Action;
 use afford_learner::SmoothedBeta;
 use anyhow::Result;
 use rand::SeedableRng;
@@ -32,8 +31,12 @@ pub struct Episode {
     pub candidates: usize,
     /// The chosen pixel: highest noise-aware predicted p (the paper's asterisk).
     pub pixel: [u32; 2],
+    /// The hand's yaw there, radians (0 unless `candidates.yaws` > 1).
+    pub yaw: f64,
     /// The candidate of highest plain predicted p (the paper's triangle).
     pub max_pixel: [u32; 2],
+    /// The hand's yaw at the triangle, radians.
+    pub max_yaw: f64,
     /// Noise-aware predicted p at the chosen pixel.
     pub predicted: f64,
     /// Plain posterior mean at the chosen pixel.
@@ -60,9 +63,6 @@ pub struct Table2 {
     /// The Fig. 8 pictures: object and file.
     pub files: Vec<(String, String)>,
 }
-
-/// The `CSV` header of `table2_grasps.csv`.
-const GRASPS_HEADER: &str = "object,episode,scene_seed,candidates,u,v,max_u,max_v,predicted,plain_mean,plain_var,max_mean,truth,success,reason\n";
 
 /// Runs Table II on `table2.objects` and writes `table2.csv`, `table2.md`, `table2_grasps.csv`
 /// and `maps/fig8_<object>.png` into `dir`.
@@ -122,7 +122,7 @@ pub fn table2(
     )?;
     write_atomic(
         &dir.join("table2_grasps.csv"),
-        grasps_csv(&episodes).as_bytes(),
+        grasps_csv(&episodes, config.candidates.yaws > 1).as_bytes(),
     )?;
     Ok(Table2 {
         rows,
@@ -146,33 +146,34 @@ fn run_episode(
 ) -> Result<Episode> {
     let scene_seed = derived_seed(config.seed, Purpose::TestScene, g, e);
     let object = world.reset(scene_seed)?;
-    let candidates = world.candidates(&config.candidates)?;
-    let actions: Vec<Action> = candidates.iter().map(|&p| Action::at(p)).collect();
+    let actions = world.candidate_actions(&config.candidates)?;
     let plain = posteriors_at(world, model, &actions)?;
     let noisy = noisy_posteriors(world, model, &actions, &plain, config.candidates.stride)?;
     let mut rng = ChaCha12Rng::seed_from_u64(derived_seed(config.seed, Purpose::TestChoice, g, e));
     let chosen = best(&noisy, &mut rng)?;
     let top = best(&plain, &mut rng)?;
-    let pixel = candidates[chosen];
+    let action = actions[chosen];
     let truth = if e < config.table2.grasps {
         let seed = derived_seed(config.seed, Purpose::TestTruth, g, e);
         Some(
             world
                 .env()
-                .success_probability(pixel, config.table2.truth_samples, seed)?
+                .success_probability_at(&action, config.table2.truth_samples, seed)?
                 .p,
         )
     } else {
         None
     };
-    let outcome = world.grasp(Action::at(pixel))?;
+    let outcome = world.grasp(action)?;
     Ok(Episode {
         object,
         episode: e,
         scene_seed,
-        candidates: candidates.len(),
-        pixel,
-        max_pixel: candidates[top],
+        candidates: actions.len(),
+        pixel: action.pixel,
+        yaw: action.yaw,
+        max_pixel: actions[top].pixel,
+        max_yaw: actions[top].yaw,
         predicted: noisy[chosen].mean(),
         plain_mean: plain[chosen].mean(),
         plain_var: plain[chosen].variance(),
@@ -230,32 +231,56 @@ fn fig8(
 }
 
 /// Every episode as CSV rows (shortest round-trip floats; empty truth beyond the first
-/// `grasps`).
-fn grasps_csv(episodes: &[Episode]) -> String {
-    let mut out = String::from(GRASPS_HEADER);
+/// `grasps`), with the hand's yaws (radians) after each pixel when `turned` (the candidates had
+/// more than one), so that the paper's fixed hand keeps its file.
+fn grasps_csv(episodes: &[Episode], turned: bool) -> String {
+    let yaw = |name: &'static str| turned.then_some(name);
+    let header: Vec<&str> = ["object", "episode", "scene_seed", "candidates", "u", "v"]
+        .into_iter()
+        .chain(yaw("yaw"))
+        .chain(["max_u", "max_v"])
+        .chain(yaw("max_yaw"))
+        .chain([
+            "predicted",
+            "plain_mean",
+            "plain_var",
+            "max_mean",
+            "truth",
+            "success",
+            "reason",
+        ])
+        .collect();
+    let mut out = header.join(",") + "\n";
     for e in episodes {
         let reason = serde_json::to_value(e.reason)
             .ok()
             .and_then(|v| v.as_str().map(String::from))
             .unwrap_or_default();
-        out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            e.object,
-            e.episode,
-            e.scene_seed,
-            e.candidates,
-            e.pixel[0],
-            e.pixel[1],
-            e.max_pixel[0],
-            e.max_pixel[1],
-            e.predicted,
-            e.plain_mean,
-            e.plain_var,
-            e.max_mean,
+        let turn = |yaw: f64| turned.then(|| yaw.to_string());
+        let fields: Vec<String> = [
+            e.object.clone(),
+            e.episode.to_string(),
+            e.scene_seed.to_string(),
+            e.candidates.to_string(),
+            e.pixel[0].to_string(),
+            e.pixel[1].to_string(),
+        ]
+        .into_iter()
+        .chain(turn(e.yaw))
+        .chain([e.max_pixel[0].to_string(), e.max_pixel[1].to_string()])
+        .chain(turn(e.max_yaw))
+        .chain([
+            e.predicted.to_string(),
+            e.plain_mean.to_string(),
+            e.plain_var.to_string(),
+            e.max_mean.to_string(),
             e.truth.map_or(String::new(), |t| t.to_string()),
-            e.success,
-            reason
-        ));
+            e.success.to_string(),
+            reason,
+        ])
+        .collect();
+        out.push_str(&fields.join(","));
+        out.push('\n');
     }
     out
 }
