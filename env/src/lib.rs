@@ -29,6 +29,7 @@ mod check;
 mod config;
 mod env;
 mod error;
+mod files;
 mod frames;
 mod grasp;
 mod math;
@@ -50,6 +51,7 @@ pub use check::check_env;
 pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig, ValidEnvConfig};
 pub use env::{GraspEnv, Info, Step, Truth};
 pub use error::EnvError;
+pub use files::{Shipped, input_files, ship};
 pub use grasp::Reason;
 pub use mesh::{
     Decomposition, DerivedStore, MeshGeometry, MeshSummary, Normals, box_obj,

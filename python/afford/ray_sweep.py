@@ -8,10 +8,12 @@ resume=False, cpus_per_task=1, cache=None)`` (``config`` as ``afford.compare`` t
 Ray is optional: ``pip install 'afford[ray]'`` (or ``ray==2.61.0``); it is imported here only.
 
 No shared file system is needed: each task carries its inputs (the resolved configuration's
-text, the batteries' bytes) and returns its result. Each battery missing from the driver's
-cache is built once, by one task (a whole battery, not its scenes), and shared through the
-object store; each run unit is one task scored on its world's batteries; each task asks for
-``cpus_per_task`` CPUs and runs on that many threads. The driver alone writes DIR: it stores
+text, the bytes of every file it makes a world read: catalogue files, their meshes and material
+libraries, read once by the driver; the batteries' bytes) and returns its result. Each battery
+missing from the driver's cache is built once, as one task per scene whose results one more
+task joins into the battery's bytes, shared through the object store; each run unit is one
+task scored on its world's batteries; each task asks for ``cpus_per_task`` CPUs and runs on
+that many threads. The driver alone writes DIR: it stores
 each unit's files as they arrive, then writes ``metrics.csv`` and the report as ``afford
 compare`` does, so DIR equals that folder (``meta.json`` aside). Progress goes to standard
 error.
@@ -20,8 +22,7 @@ Faults: a task whose worker dies is retried (``max_retries``); a unit is stored 
 the attempts. ``resume=True`` continues DIR after a killed driver and runs only the units not
 already finished there. A task failing for a reason retrying cannot fix (a bad config, a
 damaged battery) stops the sweep with an ``afford.Error`` carrying that unit's one-line
-message (exit 2 from ``-m``). Configurations naming a catalogue file are swept on a local Ray
-only (a cluster's workers do not share the driver's disk; such files are not shipped yet).
+message (exit 2 from ``-m``).
 
 ``strategies={"mine": callable}`` adds Python entries as ``afford.compare`` does; each callable
 goes to the tasks pickled by Ray's cloudpickle: by value when defined in the driver's script or
@@ -74,11 +75,6 @@ def sweep(
     ray = import_ray()
     entries = python_entries(strategies)
     plan = _native.SweepPlan(**config_arguments(config), strategies=entries)
-    if plan.files and address is not None:
-        raise Error(
-            f"{plan.files[0]}: a catalogue file is not shipped to a cluster's workers yet; "
-            "sweep on a local Ray (no address) or use afford compare --shard"
-        )
     folder = _native.SweepFolder(plan, os.fspath(out), bool(resume))
     started_here = not ray.is_initialized()
     if started_here:
@@ -108,12 +104,18 @@ def import_ray():
     return ray
 
 
-def build_battery(config: str, world: int, index: int, threads: int) -> bytes:
-    """Task: one battery's cache-file bytes."""
-    return _native.sweep_battery(config, world, index, threads)
+def build_scene(config: str, world: int, index: int, scene: int, threads: int, files) -> bytes:
+    """Task: scene ``scene`` of a battery, for ``join_battery``."""
+    return _native.sweep_battery_scenes(config, world, index, [scene], threads, files)
 
 
-def run_unit(config: str, unit: str, threads: int, entries, crash_marker, *batteries: bytes):
+def join_battery(config: str, world: int, index: int, files, *scenes: bytes) -> bytes:
+    """Task: a battery's cache-file bytes from its scenes (in order)."""
+    return _native.sweep_battery(config, world, index, list(scenes), files)
+
+
+def run_unit(config: str, unit: str, threads: int, entries, files, crash_marker,
+             *batteries: bytes):
     """Task: one run unit's files, ``[(relative path, bytes)]``, with the Python entries
     ``entries``. With ``crash_marker`` (the test hook), the first task to create that file ends
     its worker instead."""
@@ -123,23 +125,26 @@ def run_unit(config: str, unit: str, threads: int, entries, crash_marker, *batte
             os._exit(1)
         except FileExistsError:
             pass
-    return _native.sweep_unit(config, unit, list(batteries), threads, entries)
+    return _native.sweep_unit(config, unit, list(batteries), threads, entries, files)
 
 
 def run_tasks(ray, plan, folder, cache: Path, cpus: int, entries: list) -> str:
     """Submits the battery and unit tasks, stores each unit's files as they arrive, then
     finishes the folder; returns its summary."""
     remote = ray.remote(max_retries=MAX_RETRIES, retry_exceptions=False)
-    battery_task = remote(build_battery).options(num_cpus=cpus)
+    scene_task = remote(build_scene).options(num_cpus=cpus)
+    join_task = remote(join_battery).options(num_cpus=1)
     unit_task = remote(run_unit).options(num_cpus=cpus)
+    files_ref = ray.put(plan.file_bytes())
     batteries = {}
-    for world, index, _name, _key in plan.batteries:
+    for world, index, _name, _key, scenes in plan.batteries:
         cached = plan.cached(os.fspath(cache), world, index)
-        batteries[world, index] = (
-            ray.put(cached)
-            if cached is not None
-            else battery_task.remote(plan.config, world, index, cpus)
-        )
+        if cached is not None:
+            batteries[world, index] = ray.put(cached)
+            continue
+        parts = [scene_task.remote(plan.config, world, index, s, cpus, files_ref)
+                 for s in range(scenes)]
+        batteries[world, index] = join_task.remote(plan.config, world, index, files_ref, *parts)
     finished = set(folder.finished())
     entries_ref = ray.put(entries)
     crash_marker = os.environ.get(CRASH_ONCE_ENV)
@@ -149,7 +154,8 @@ def run_tasks(ray, plan, folder, cache: Path, cpus: int, entries: list) -> str:
         if unit in finished:
             continue
         inputs = [ref for (w, _), ref in batteries.items() if w == world]
-        task = unit_task.remote(plan.config, unit, cpus, entries_ref, crash_marker, *inputs)
+        task = unit_task.remote(plan.config, unit, cpus, entries_ref, files_ref, crash_marker,
+                                *inputs)
         tasks[task] = unit
     total, done, ran, began = len(plan.units), len(finished), 0, time.monotonic()
     first = None

@@ -3,9 +3,13 @@
 //!
 //! The driver resolves the configuration once ([`SweepPlan`]); a task receives the resolved
 //! configuration as the TOML text a comparison folder's `config.toml` holds (paths already
-//! absolute), so every task resolves exactly the comparison the driver did. A battery task
-//! ([`sweep_battery`]) returns the battery's cache-file bytes, a run task ([`sweep_unit`]) the
-//! files of one run unit given those bytes; the driver alone writes the comparison folder: it
+//! absolute), so every task resolves exactly the comparison the driver did, and the bytes of
+//! every file that configuration makes a world read (catalogue files, their meshes and
+//! material libraries), shipped for the task's duration under the driver's paths
+//! (`afford_env::ship`), so a task needs no shared file system. A battery is built as shards
+//! of its scenes ([`sweep_battery_scenes`]) joined into its cache-file bytes
+//! ([`sweep_battery`]); a run task ([`sweep_unit`]) returns the files of one run unit given
+//! its world's batteries' bytes; the driver alone writes the comparison folder: it
 //! stores each result as it arrives ([`SweepFolder`], so a killed driver resumes with what it
 //! had) and then finishes the folder as `afford compare` does ([`SweepFolder::finish`]). Each
 //! call runs with the GIL released on a rayon pool of the threads it is given: the CPUs its
@@ -13,12 +17,12 @@
 
 use std::path::PathBuf;
 
-use afford_experiments::compare::battery::{self, Battery, BatterySpec, Cached};
+use afford_experiments::compare::battery::{self, Battery, BatterySpec, Cached, Scene};
 use afford_experiments::compare::config::{Comparison, Overrides, resolve_source};
 use afford_experiments::compare::runner::{
     self, CHECKPOINTS_FILE, COMMAND, Options, UnitFiles, pool, run_unit_files, unit_world,
 };
-use afford_experiments::compare::units::{RunUnit, run_units};
+use afford_experiments::compare::units::{RunUnit, run_units, scene_units};
 use afford_experiments::run_folder::RunFolder;
 use afford_experiments::toml_config::Source;
 use anyhow::{Result, anyhow, bail};
@@ -46,10 +50,11 @@ pub struct SweepPlan {
     /// the batteries it is scored on.
     #[pyo3(get)]
     units: Vec<(String, usize)>,
-    /// Every battery: `(world, index within the world, name, cache key)`.
+    /// Every battery: `(world, index within the world, name, cache key, scenes)`.
     #[pyo3(get)]
-    batteries: Vec<(usize, usize, String, String)>,
-    /// The files the configuration names (catalogues): a task reads them from its own disk.
+    batteries: Vec<(usize, usize, String, String, usize)>,
+    /// The files the configuration makes a world read (catalogue files, their meshes and
+    /// material libraries), which every task is shipped.
     #[pyo3(get)]
     files: Vec<String>,
     /// The Python strategies the configuration names (entries of kind `python`).
@@ -83,11 +88,21 @@ impl SweepPlan {
         for (w, world) in comparison.worlds().iter().enumerate() {
             for (i, spec) in world.specs.iter().enumerate() {
                 let (key, _) = spec.key().to_py()?;
-                batteries.push((w, i, spec.battery.name.clone(), key));
+                let scenes = scene_units(&spec.battery).len();
+                batteries.push((w, i, spec.battery.name.clone(), key, scenes));
             }
         }
-        let mut files = Vec::new();
-        named_files(&value, &mut files);
+        let mut catalogues = Vec::new();
+        named_files(&value, &mut catalogues);
+        let mut files: Vec<String> = Vec::new();
+        for catalogue in catalogues {
+            for file in afford_env::input_files(catalogue.as_ref()).to_py()? {
+                let file = file.display().to_string();
+                if !files.contains(&file) {
+                    files.push(file);
+                }
+            }
+        }
         let python = comparison
             .strategies
             .iter()
@@ -102,6 +117,18 @@ impl SweepPlan {
             files,
             python,
         })
+    }
+
+    /// The bytes of every file of `files`, read from the driver's disk, for the tasks.
+    fn file_bytes<'py>(&self, py: Python<'py>) -> PyResult<Vec<(String, Bound<'py, PyBytes>)>> {
+        self.files
+            .iter()
+            .map(|file| {
+                let bytes = std::fs::read(file)
+                    .map_err(|e| error(format!("{file}: cannot read the file: {e}")))?;
+                Ok((file.clone(), PyBytes::new(py, &bytes)))
+            })
+            .collect()
     }
 
     /// The cache-file bytes of battery `index` of world `world` if `cache` holds it, sound and
@@ -157,24 +184,72 @@ fn spec_of(comparison: &Comparison, world: usize, index: usize) -> Result<&Batte
         .ok_or_else(|| anyhow!("battery {index} of world {world}: no such battery"))
 }
 
-/// Task: builds battery `index` of world `world` of the comparison `config` with `threads`
-/// threads and returns its cache-file bytes.
+/// The files a task is shipped (`SweepPlan::file_bytes`), for [`afford_env::ship`].
+type ShippedFiles = Vec<(PathBuf, PyBackedBytes)>;
+
+/// Ships `files` to this process while `work` runs.
+fn with_files<T>(files: &ShippedFiles, work: impl FnOnce() -> Result<T>) -> Result<T> {
+    let shipped = files
+        .iter()
+        .map(|(path, bytes)| (path.clone(), bytes.to_vec()))
+        .collect();
+    let _shipped = afford_env::ship(shipped);
+    work()
+}
+
+/// Task: builds the scenes `scenes` (indices in the battery's scene order) of battery
+/// `index` of world `world` of the comparison `config` with `threads` threads; returns them
+/// as JSON, for [`sweep_battery`].
 #[pyfunction]
+#[pyo3(signature = (config, world, index, scenes, threads, files=Vec::new()))]
+pub fn sweep_battery_scenes<'py>(
+    py: Python<'py>,
+    config: &str,
+    world: usize,
+    index: usize,
+    scenes: Vec<usize>,
+    threads: usize,
+    files: ShippedFiles,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let bytes = py
+        .detach(|| {
+            with_files(&files, || -> Result<Vec<u8>> {
+                let comparison = task_comparison(config)?;
+                let spec = spec_of(&comparison, world, index)?;
+                let built = pool(threads)?
+                    .install(|| spec.build_scenes(&scenes, &ProgressBar::hidden()))?;
+                Ok(serde_json::to_vec(&built)?)
+            })
+        })
+        .to_py()?;
+    Ok(PyBytes::new(py, &bytes))
+}
+
+/// Task: the cache-file bytes of battery `index` of world `world` of the comparison `config`
+/// from its scene shards `parts` ([`sweep_battery_scenes`]' results, in scene order): the
+/// battery one machine builds, byte for byte.
+#[pyfunction]
+#[pyo3(signature = (config, world, index, parts, files=Vec::new()))]
 pub fn sweep_battery<'py>(
     py: Python<'py>,
     config: &str,
     world: usize,
     index: usize,
-    threads: usize,
+    parts: Vec<PyBackedBytes>,
+    files: ShippedFiles,
 ) -> PyResult<Bound<'py, PyBytes>> {
     let bytes = py
-        .detach(|| -> Result<Vec<u8>> {
-            let comparison = task_comparison(config)?;
-            let spec = spec_of(&comparison, world, index)?;
-            let (key, material) = spec.key()?;
-            let built =
-                pool(threads)?.install(|| spec.build(&key, &material, &ProgressBar::hidden()))?;
-            battery::cache_bytes(&built)
+        .detach(|| {
+            with_files(&files, || -> Result<Vec<u8>> {
+                let comparison = task_comparison(config)?;
+                let spec = spec_of(&comparison, world, index)?;
+                let (key, material) = spec.key()?;
+                let mut scenes: Vec<Scene> = Vec::new();
+                for part in &parts {
+                    scenes.extend(serde_json::from_slice::<Vec<Scene>>(part)?);
+                }
+                battery::cache_bytes(&spec.assemble(&key, &material, scenes)?)
+            })
         })
         .to_py()?;
     Ok(PyBytes::new(py, &bytes))
@@ -185,7 +260,7 @@ pub fn sweep_battery<'py>(
 /// Python entries' `strategies`; returns its files as `(path relative to runs/<id>/, bytes)`,
 /// sorted. A failed Python call is the error's cause, as in `afford.compare`.
 #[pyfunction]
-#[pyo3(signature = (config, id, batteries, threads, strategies=Vec::new()))]
+#[pyo3(signature = (config, id, batteries, threads, strategies=Vec::new(), files=Vec::new()))]
 pub fn sweep_unit<'py>(
     py: Python<'py>,
     config: &str,
@@ -193,31 +268,34 @@ pub fn sweep_unit<'py>(
     batteries: Vec<PyBackedBytes>,
     threads: usize,
     strategies: Vec<Strategy>,
+    files: ShippedFiles,
 ) -> PyResult<Vec<(String, Bound<'py, PyBytes>)>> {
     let failure = Failure::default();
     let make = strategy_maker(&strategies, &failure);
-    let files = py
-        .detach(|| -> Result<UnitFiles> {
-            let comparison = task_comparison(config)?;
-            let unit = find_unit(&comparison, id)?;
-            let world = unit_world(&comparison, unit.entry);
-            let specs = &comparison.worlds()[world].specs;
-            if specs.len() != batteries.len() {
-                bail!(
-                    "unit {id}: {} batteries given, its world has {}",
-                    batteries.len(),
-                    specs.len()
-                );
-            }
-            let loaded = specs
-                .iter()
-                .zip(&batteries)
-                .map(|(spec, bytes)| shipped_battery(spec, bytes))
-                .collect::<Result<Vec<_>>>()?;
-            pool(threads)?.install(|| run_unit_files(&comparison, id, &loaded, Some(&make)))
+    let unit = py
+        .detach(|| {
+            with_files(&files, || -> Result<UnitFiles> {
+                let comparison = task_comparison(config)?;
+                let unit = find_unit(&comparison, id)?;
+                let world = unit_world(&comparison, unit.entry);
+                let specs = &comparison.worlds()[world].specs;
+                if specs.len() != batteries.len() {
+                    bail!(
+                        "unit {id}: {} batteries given, its world has {}",
+                        batteries.len(),
+                        specs.len()
+                    );
+                }
+                let loaded = specs
+                    .iter()
+                    .zip(&batteries)
+                    .map(|(spec, bytes)| shipped_battery(spec, bytes))
+                    .collect::<Result<Vec<_>>>()?;
+                pool(threads)?.install(|| run_unit_files(&comparison, id, &loaded, Some(&make)))
+            })
         })
         .map_err(|e| stopped(py, &e, &failure))?;
-    Ok(files
+    Ok(unit
         .files
         .iter()
         .map(|(path, bytes)| (path.display().to_string(), PyBytes::new(py, bytes)))
@@ -358,6 +436,7 @@ impl SweepFolder {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<SweepPlan>()?;
     m.add_class::<SweepFolder>()?;
+    m.add_function(wrap_pyfunction!(sweep_battery_scenes, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_battery, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_unit, m)?)?;
     Ok(())

@@ -4,8 +4,10 @@ end): the swept folder equals `afford compare`'s but for meta.json, after a work
 afford.compare), and a bad config or a failing task gives one line."""
 
 import os
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -13,7 +15,9 @@ os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
 ray = pytest.importorskip("ray")
 
 import afford  # noqa: E402
-from afford import ray_sweep  # noqa: E402
+from afford import _native, ray_sweep  # noqa: E402
+
+OBJECTS = Path(__file__).resolve().parents[2] / "experiments" / "examples" / "objects"
 
 # The world of afford_tests::tiny_compare with 2 entries × 2 seeds of 6 trials: 4 run units.
 TINY = """seeds = 2
@@ -150,7 +154,7 @@ def test_a_bad_config_is_one_line_exit_2(tmp_path):
 
 def test_a_failing_task_stops_with_its_one_line(local_ray):
     task_of = ray.remote(max_retries=0)(ray_sweep.run_unit)
-    task = task_of.remote("seeds = -1", "random__0", 1, [], None)
+    task = task_of.remote("seeds = -1", "random__0", 1, [], [], None)
     with pytest.raises(afford.Error) as stopped:
         ray_sweep.get(ray, task, "unit random__0", {})
     message = str(stopped.value)
@@ -166,3 +170,50 @@ def test_a_python_strategy_is_swept_as_compare_runs_it(local_ray, config, tmp_pa
     afford.sweep(config, tmp_path / "swept", strategies=strategies, cache=tmp_path / "c2")
     assert (tmp_path / "swept" / "runs" / "noisy__0" / "checkpoints.csv").exists()
     assert tree(tmp_path / "swept") == tree(tmp_path / "compared")
+
+
+@pytest.fixture(scope="module")
+def mesh_config(tmp_path_factory):
+    """The tiny config on a user catalogue with a mesh object (an OBJ naming a material
+    library), in a folder of its own."""
+    root = tmp_path_factory.mktemp("mesh")
+    shutil.copytree(OBJECTS, root / "objects")
+    obj = root / "objects" / "mug.obj"
+    obj.write_text("mtllib mug.mtl\nusemtl glaze\n" + obj.read_text())
+    (root / "objects" / "mug.mtl").write_text("newmtl glaze\nKd 0.8 0.2 0.1\n")
+    text = TINY.replace('objects = ["mug"]', 'objects = ["mesh_mug"]')
+    text += '\n[explore.env]\ncatalogue = "objects/catalogue.toml"\n'
+    path = root / "mesh.toml"
+    path.write_text(text)
+    return path
+
+
+def test_a_task_reads_the_files_it_is_shipped_not_the_disk(mesh_config, tmp_path):
+    plan = _native.SweepPlan(config_path=mesh_config)
+    objects = mesh_config.parent / "objects"
+    assert plan.files == [str(objects / "catalogue.toml"), str(objects / "mug.obj"),
+                          str(objects / "mug.mtl")]
+    files = plan.file_bytes()
+    known = next(b for b in plan.batteries if b[2] == "known")
+    built = _native.sweep_battery_scenes(plan.config, known[0], known[1], [0], 1, files)
+    # A worker without the driver's disk: the files are gone, the shipped bytes suffice.
+    objects.rename(tmp_path / "elsewhere")
+    try:
+        assert _native.sweep_battery_scenes(
+            plan.config, known[0], known[1], [0], 1, files) == built
+        with pytest.raises(afford.Error, match="catalogue.toml.*cannot read"):
+            _native.sweep_battery_scenes(plan.config, known[0], known[1], [0], 1)
+    finally:
+        (tmp_path / "elsewhere").rename(objects)
+
+
+def test_a_sweep_with_a_user_mesh_equals_compare(local_ray, mesh_config, afford_bin, tmp_path):
+    done = subprocess.run(
+        [afford_bin, "compare", "--config", mesh_config, "--out", tmp_path / "cli"]
+        + ["--cache", tmp_path / "c1"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    afford.sweep(mesh_config, tmp_path / "swept", cache=tmp_path / "c2")
+    assert tree(tmp_path / "swept") == tree(tmp_path / "cli")

@@ -210,8 +210,10 @@ impl Catalogue {
                 ));
             }
         };
-        let text =
-            std::fs::read_to_string(path).map_err(|e| refuse(format!("cannot read: {e}")))?;
+        let bytes = crate::files::read(path).map_err(|e| refuse(format!("cannot read: {e}")))?;
+        // The words of `read_to_string`'s error, which this message had before shipped files.
+        let text = String::from_utf8(bytes)
+            .map_err(|_| refuse("cannot read: stream did not contain valid UTF-8".into()))?;
         file::parse(path, &text, format)
     }
 

@@ -70,7 +70,7 @@ fn read_obj(file: &Path, bytes: &[u8]) -> Result<RawMesh, EnvError> {
     };
     let libraries = material_libraries(file, bytes);
     for library in &libraries {
-        let text = std::fs::read(library).map_err(|e| {
+        let text = crate::files::read(library).map_err(|e| {
             let problem = format!("material library {}: cannot read: {e}", library.display());
             error(file, None, problem)
         })?;
@@ -84,7 +84,8 @@ fn read_obj(file: &Path, bytes: &[u8]) -> Result<RawMesh, EnvError> {
     }
     let folder = file.parent().unwrap_or(Path::new("")).to_path_buf();
     let (models, materials) = tobj::load_obj_buf(&mut Cursor::new(bytes), &options, |name| {
-        let text = std::fs::read(folder.join(name)).map_err(|_| tobj::LoadError::OpenFileFailed)?;
+        let text =
+            crate::files::read(&folder.join(name)).map_err(|_| tobj::LoadError::OpenFileFailed)?;
         tobj::load_mtl_buf(&mut Cursor::new(text))
     })
     .map_err(|e| error(file, None, format!("not a Wavefront OBJ file: {e}")))?;

@@ -20,7 +20,7 @@
 
 mod decompose;
 mod generate;
-mod load;
+pub(crate) mod load;
 mod mass;
 mod ray;
 mod rest;
@@ -174,7 +174,7 @@ impl MeshModel {
 pub(crate) fn model(geometry: &MeshGeometry) -> Result<Arc<MeshModel>, EnvError> {
     type Slot = Arc<OnceLock<Result<Arc<MeshModel>, EnvError>>>;
     static CACHE: OnceLock<Mutex<HashMap<String, Slot>>> = OnceLock::new();
-    let bytes = std::fs::read(&geometry.file)
+    let bytes = crate::files::read(&geometry.file)
         .map_err(|e| error(&geometry.file, None, format!("cannot read the file: {e}")))?;
     let key = format!(
         "{}\u{1f}{}\u{1f}{:?}\u{1f}{:?}",
@@ -198,15 +198,15 @@ pub(crate) fn model(geometry: &MeshGeometry) -> Result<Arc<MeshModel>, EnvError>
 /// `+<library>:<hash>`, a missing one as `+<library>:missing`), so that editing either makes
 /// another model and another battery.
 pub fn fingerprint(file: &Path) -> Result<String, EnvError> {
-    let bytes =
-        std::fs::read(file).map_err(|e| error(file, None, format!("cannot read the file: {e}")))?;
+    let bytes = crate::files::read(file)
+        .map_err(|e| error(file, None, format!("cannot read the file: {e}")))?;
     Ok(fingerprint_of(file, &bytes))
 }
 
 fn fingerprint_of(file: &Path, bytes: &[u8]) -> String {
     let mut text = format!("{}:{:016x}", file.display(), afford_seeds::fnv1a(bytes));
     for library in load::material_libraries(file, bytes) {
-        let hash = std::fs::read(&library).map_or("missing".to_string(), |b| {
+        let hash = crate::files::read(&library).map_or("missing".to_string(), |b| {
             format!("{:016x}", afford_seeds::fnv1a(&b))
         });
         text.push_str(&format!("+{}:{hash}", library.display()));

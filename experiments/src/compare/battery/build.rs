@@ -44,10 +44,36 @@ impl BatterySpec {
     /// Computes the battery: scenes in parallel, ground truth at their candidates in parallel
     /// (each with its own seed, so the result does not depend on the thread count).
     pub fn build(&self, key: &str, material: &str, progress: &ProgressBar) -> Result<Battery> {
-        let scenes = scene_units(&self.battery)
+        let all: Vec<usize> = (0..scene_units(&self.battery).len()).collect();
+        self.assemble(key, material, self.build_scenes(&all, progress)?)
+    }
+
+    /// The scenes `indices` (into [`scene_units`]' order) in parallel: a shard of the
+    /// battery, built where it is scheduled ([`BatterySpec::assemble`] joins the shards).
+    pub fn build_scenes(&self, indices: &[usize], progress: &ProgressBar) -> Result<Vec<Scene>> {
+        let units = scene_units(&self.battery);
+        indices
             .par_iter()
-            .map(|unit| self.build_scene(&unit.object, unit.pose, progress))
-            .collect::<Result<Vec<Scene>>>()?;
+            .map(|&i| {
+                let unit = units
+                    .get(i)
+                    .ok_or_else(|| anyhow!("battery {}: no scene {i}", self.battery.name))?;
+                self.build_scene(&unit.object, unit.pose, progress)
+            })
+            .collect()
+    }
+
+    /// The battery of every one of its scenes, in [`scene_units`]' order (those without a
+    /// candidate left out): what [`BatterySpec::build`] gives, however they were built.
+    pub fn assemble(&self, key: &str, material: &str, scenes: Vec<Scene>) -> Result<Battery> {
+        let expected = scene_units(&self.battery).len();
+        if scenes.len() != expected {
+            bail!(
+                "battery {}: {} scenes given, it has {expected}",
+                self.battery.name,
+                scenes.len()
+            );
+        }
         let scenes: Vec<Scene> = scenes
             .into_iter()
             .filter(|s| !s.candidates.is_empty())
