@@ -6,7 +6,11 @@
 * ``vector.speedup_2``: trials per second of the native vector env with 2 worlds over 1 world
   (target on 2 cores: at least 1.7), with ``vector.native_share_N``, the share of the step
   time spent in the native call (the worlds' grasps, resets and arrays, in parallel with the
-  GIL released; the rest is Python: stacking the batch and the info dicts);
+  GIL released; the rest is Python: stacking the batch and the info dicts), and
+  ``vector.lockstep_bound_2``, the most 2 worlds stepped in lock-step could give on 2 cores:
+  ``2·mean(T)/mean(max(T1, T2))`` over consecutive pairs of the 1-world run's trials, T a
+  trial's physics steps (a world whose grasp ends early waits for the other's: a lift and hold
+  takes far more steps than a miss);
 * ``strategy.python_overhead_ms``: the extra time per decision of a Python strategy (a
   trivial callback, ``rng.integers``) over the built-in ``greedy``, timed on the decisions
   alone (``_native.decision_seconds``: 1000 candidates, 2000 decisions interleaved in blocks
@@ -64,8 +68,9 @@ def env_trials_per_s() -> float:
     return BATCH / median_seconds(batch)
 
 
-def vector_trials_per_s(num_envs: int) -> tuple[float, float]:
-    """Trials per second, and the share of the step time spent in the native call."""
+def vector_trials_per_s(num_envs: int) -> tuple[float, float, list[int]]:
+    """Trials per second, the share of the step time spent in the native call, and every
+    trial's physics steps."""
     vec = gym.make_vec("afford/Grasp-v0", num_envs=num_envs,
                        vectorization_mode="vector_entry_point")
     obs, _ = vec.reset(seed=0)
@@ -81,14 +86,23 @@ def vector_trials_per_s(num_envs: int) -> tuple[float, float]:
 
     vec.unwrapped._native = _Timed(vec.unwrapped._native, timed_step)
 
+    lengths: list[int] = []
+
     def batch():
         nonlocal obs
         for _ in range(steps):
             actions = np.stack([mask_centre(m) for m in obs["mask"]])
-            obs, *_ = vec.step(actions)
+            obs, _, _, _, infos = vec.step(actions)
+            lengths.extend(int(s) for s in infos["final_info"]["steps"])
 
     total = median_seconds(batch)
-    return steps * num_envs / total, native_s[0] / REPS / total
+    return steps * num_envs / total, native_s[0] / REPS / total, lengths
+
+
+def lockstep_bound(lengths: list[int]) -> float:
+    """``2·mean(T)/mean(max(T1, T2))`` over consecutive pairs of trial lengths ``T``."""
+    t = np.array(lengths[: len(lengths) // 2 * 2], dtype=np.float64)
+    return float(2 * t.mean() / np.maximum(t[0::2], t[1::2]).mean())
 
 
 class _Timed:
@@ -124,11 +138,12 @@ def main() -> None:
         return value
 
     figures["env.trials_per_s"] = measured("env", env_trials_per_s)
-    one, share_1 = measured("vector_1", lambda: vector_trials_per_s(1))
-    two, share_2 = measured("vector_2", lambda: vector_trials_per_s(2))
+    one, share_1, lengths = measured("vector_1", lambda: vector_trials_per_s(1))
+    two, share_2, _ = measured("vector_2", lambda: vector_trials_per_s(2))
     figures["vector.trials_per_s_1"] = one
     figures["vector.trials_per_s_2"] = two
     figures["vector.speedup_2"] = two / one
+    figures["vector.lockstep_bound_2"] = lockstep_bound(lengths)
     figures["vector.native_share_1"] = share_1
     figures["vector.native_share_2"] = share_2
     overhead, python, greedy = measured("strategy", strategy_overhead_ms)
