@@ -40,3 +40,10 @@ impl Action {
         }
     }
 }
+
+/// Whether `yaw` is the unturned hand's, for leaving it out of JSON
+/// (`#[serde(skip_serializing_if = "afford_env::is_unturned")]`), so unturned outputs keep
+/// the bytes they had before the hand turned.
+pub fn is_unturned(yaw: &f64) -> bool {
+    *yaw == 0.0
+}

@@ -39,7 +39,7 @@ pub struct Info {
     pub pixel: Option<[u32; 2]>,
     /// The hand's yaw of the grasp, radians (0 at reset); left out of the JSON when 0, so that
     /// the unturned hand's records keep their bytes.
-    #[serde(skip_serializing_if = "is_unturned")]
+    #[serde(skip_serializing_if = "crate::is_unturned")]
     pub yaw: f64,
     /// The point the hand actually aimed at: the 3-D point under the pixel plus the control
     /// noise on the table plane (`None` at reset, or if the pixel's ray meets nothing).
@@ -414,11 +414,6 @@ impl GraspEnv {
             .collect();
         Ok(truth_of(&reasons))
     }
-}
-
-/// Whether a yaw is the unturned hand's (for leaving it out of the JSON).
-fn is_unturned(yaw: &f64) -> bool {
-    *yaw == 0.0
 }
 
 /// The summary of trial outcomes: success rate over the valid ones and its standard error.

@@ -41,7 +41,7 @@ mod spaces;
 mod vec_env;
 mod world;
 
-pub use action::Action;
+pub use action::{Action, is_unturned};
 pub use camera::Camera;
 pub use catalogue::{
     Catalogue, Geometry, MAX_OBJECTS, ObjectSpec, Part, Pattern, Rest, TEST_OBJECTS, TRAIN_OBJECTS,

@@ -54,6 +54,11 @@ fn truth_turns_the_hand_at_a_pixel_and_over_a_map() {
     };
     assert_eq!(truth("0"), 0.0);
     assert!(truth("90") >= 0.5, "{}", truth("90"));
+    // The turned hand's yaw is echoed (radians), the unturned hand's left out as by `grasp`.
+    let echoed =
+        |yaw: &str| stdout_json(&afford(&with("truth", &["--samples", "2", "--yaw", yaw])));
+    assert_eq!(echoed("90")["yaw"], std::f64::consts::FRAC_PI_2);
+    assert!(echoed("0").get("yaw").is_none());
     let dir = tempfile::tempdir().unwrap();
     let map_at = |yaw: &str| {
         let map = dir.path().join(format!("map{yaw}.png"));

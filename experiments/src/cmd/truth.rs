@@ -67,7 +67,10 @@ pub fn run(args: Args) -> Result<()> {
     };
     if let Some(text) = &args.pixel {
         let pixel = parse_pixel(text, w, h)?;
-        return crate::io::print_json(&truth(pixel)?);
+        return crate::io::print_json(&TruthAt {
+            truth: truth(pixel)?,
+            yaw,
+        });
     }
     let Some(map_path) = &args.map else {
         bail!("give --pixel U,V or --map OUT.png");
@@ -111,4 +114,14 @@ fn map_picture(obs: &afford_env::Observation, stride: u32, cols: u32, p: &[f32])
         }
     }
     out
+}
+
+/// The truth at a pixel as printed: the hand's yaw (radians) beside it when turned, as
+/// `afford grasp` prints it.
+#[derive(serde::Serialize)]
+struct TruthAt {
+    #[serde(flatten)]
+    truth: Truth,
+    #[serde(skip_serializing_if = "afford_env::is_unturned")]
+    yaw: f64,
 }
