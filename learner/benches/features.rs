@@ -1,6 +1,8 @@
-//! Criterion benchmarks of the filter bank: whole maps at two sizes, descriptors at 64 pixels.
+//! Criterion benchmarks of the filter bank: whole maps at two sizes, descriptors at 64 pixels,
+//! and turned descriptors as a decision with the hand's yaw asks for them (200 pixels at 8
+//! angles, one of them 0, on 12 features spread over the 151).
 
-use afford_learner::features::{FilterBank, NUM_FEATURES};
+use afford_learner::features::{FilterBank, NUM_FEATURES, TurnedPixel};
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
@@ -31,6 +33,24 @@ fn bench_bank(c: &mut Criterion) {
     let all: Vec<usize> = (0..NUM_FEATURES).collect();
     c.bench_function("features/pixels64_all", |b| {
         b.iter(|| black_box(bank.descriptors(&sat, &pixels, &all).expect("valid pixels")))
+    });
+    let turns: Vec<TurnedPixel> = (0..200)
+        .flat_map(|_| {
+            let pixel = [rng.random_range(0..w as u32), rng.random_range(0..h as u32)];
+            (0..8).map(move |k| TurnedPixel {
+                pixel,
+                angle: k as f64 * std::f64::consts::PI / 8.0,
+            })
+        })
+        .collect();
+    let active: Vec<usize> = (0..12).map(|i| i * NUM_FEATURES / 12).collect();
+    c.bench_function("features/turned200x8_active12", |b| {
+        b.iter(|| {
+            black_box(
+                bank.turned_descriptors(&sat, &turns, &active)
+                    .expect("valid pixels"),
+            )
+        })
     });
 }
 

@@ -24,9 +24,15 @@
 //! slightly: on a smooth image it changes a response by a small fraction of its range (the
 //! tests state and check the bound), and the one-pixel filters (Sobel, Laplace) feel it most.
 
-use super::bank::{FilterBank, reflect101};
-use super::pixels::dot;
+use super::bank::FilterBank;
 use super::{FeatureError, NUM_FEATURES};
+
+mod avx512;
+mod patch;
+#[cfg(test)]
+mod tests;
+
+use patch::{Padded, Path, Workspace};
 
 /// A pixel and the angle its patch is turned by before the bank runs on it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,14 +44,17 @@ pub struct TurnedPixel {
 }
 
 /// Which shared x passes the asked filters need, how far up and down each must reach, and the
-/// patch that covers them all.
+/// part of the patch that covers them all.
 struct Plan {
     /// `(horizontal, reach)` for every needed x pass.
     passes: Vec<(usize, usize)>,
     /// The reach of each shared x pass (0 where it is not needed).
     reach: Vec<usize>,
-    /// Half-width and half-height of the patch.
+    /// Half-width and half-height of the patch's bounding box.
     half: [usize; 2],
+    /// For each patch column `a + rx` (`a` in `−rx..=rx`), how many rows above and below the
+    /// centre row the passes reading that column reach: the union of their rectangles.
+    column_reach: Vec<usize>,
 }
 
 impl Plan {
@@ -64,6 +73,17 @@ impl FilterBank {
     /// [`FilterBank::descriptors`].
     pub fn turned_descriptors(
         &self,
+        image: &[f32],
+        at: &[TurnedPixel],
+        features: &[usize],
+    ) -> Result<Vec<f64>, FeatureError> {
+        self.turned_descriptors_on(Path::detect(), image, at, features)
+    }
+
+    /// [`FilterBank::turned_descriptors`] with the turned patches on `path`.
+    fn turned_descriptors_on(
+        &self,
+        path: Path,
         image: &[f32],
         at: &[TurnedPixel],
         features: &[usize],
@@ -98,9 +118,8 @@ impl FilterBank {
         let plan = self.plan(features);
         // Only turned pixels read the padded copy; with none, an empty one is never read.
         let turned = at.iter().any(|t| t.angle != 0.0) && !features.is_empty();
-        let padded = self.padded(image, if turned { plan.pad() } else { 0 }, turned);
-        let mut patch = Vec::new();
-        let mut columns: Vec<Vec<f64>> = vec![Vec::new(); self.horizontals.len()];
+        let padded = Padded::new(self, image, if turned { plan.pad() } else { 0 }, turned);
+        let mut work = Workspace::new(self, &plan);
         let mut out = Vec::with_capacity(at.len() * features.len());
         for turn in at {
             if features.is_empty() {
@@ -110,32 +129,8 @@ impl FilterBank {
                 out.extend_from_slice(exact.next().expect("one exact row per unturned pixel"));
                 continue;
             }
-            Self::sample_patch(&padded, *turn, plan.half, &mut patch);
-            let [rx, ry] = plan.half;
-            let row_len = 2 * rx + 1;
-            for &(h, reach) in &plan.passes {
-                let kernel = &self.horizontals[h];
-                let r = kernel.radius();
-                let column = &mut columns[h];
-                column.clear();
-                column.extend((ry - reach..=ry + reach).map(|b| {
-                    let row = &patch[b * row_len + rx - r..][..2 * r + 1];
-                    dot(&kernel.taps64, row)
-                }));
-            }
-            for &f in features {
-                let value = self.filters[f]
-                    .terms
-                    .iter()
-                    .map(|term| {
-                        let reach = plan.reach[term.horizontal];
-                        let ty = term.vertical.radius();
-                        let column = &columns[term.horizontal][reach - ty..][..2 * ty + 1];
-                        dot(&term.vertical.taps64, column)
-                    })
-                    .sum();
-                out.push(value);
-            }
+            work.x_passes(path, self, &plan, &padded, *turn);
+            out.extend(features.iter().map(|&f| work.y_passes(self, &plan, f)));
         }
         Ok(out)
     }
@@ -161,69 +156,22 @@ impl FilterBank {
             .max()
             .unwrap_or(0);
         let ry = passes.iter().map(|&(_, r)| r).max().unwrap_or(0);
+        let column_reach = (0..=2 * rx)
+            .map(|column| {
+                let a = column.abs_diff(rx);
+                passes
+                    .iter()
+                    .filter(|&&(h, _)| self.horizontals[h].radius() >= a)
+                    .map(|&(_, reach)| reach)
+                    .max()
+                    .unwrap_or(0)
+            })
+            .collect();
         Plan {
             reach: reach.iter().map(|r| r.unwrap_or(0)).collect(),
             passes,
             half: [rx, ry],
+            column_reach,
         }
     }
-
-    /// `image` in `f64` with a border of `pad` reflected pixels on every side (row-major,
-    /// rows of `width + 2·pad`), so that a turned patch samples it without index checks; no
-    /// pixels unless `needed`.
-    fn padded(&self, image: &[f32], pad: usize, needed: bool) -> Padded {
-        let (w, h) = (self.width, self.height);
-        let stride = w + 2 * pad;
-        if !needed {
-            return Padded {
-                data: Vec::new(),
-                stride,
-                pad,
-            };
-        }
-        let columns: Vec<usize> = (0..stride)
-            .map(|x| reflect101(x as isize - pad as isize, w))
-            .collect();
-        let mut data = Vec::with_capacity(stride * (h + 2 * pad));
-        for y in 0..h + 2 * pad {
-            let row = &image[reflect101(y as isize - pad as isize, h) * w..][..w];
-            data.extend(columns.iter().map(|&x| f64::from(row[x])));
-        }
-        Padded { data, stride, pad }
-    }
-
-    /// The turned patch `T(a, b)` for `a` in `−rx..=rx`, `b` in `−ry..=ry`, row-major (rows of
-    /// `2rx + 1`), into `patch`, sampled from the padded image (whose border covers every
-    /// sample: see [`Plan::pad`]).
-    fn sample_patch(image: &Padded, turn: TurnedPixel, half: [usize; 2], patch: &mut Vec<f64>) {
-        let (sin, cos) = turn.angle.sin_cos();
-        let pad = image.pad as f64;
-        let [u, v] = turn.pixel.map(|c| f64::from(c) + pad);
-        let [rx, ry] = half.map(|r| r as f64);
-        patch.clear();
-        for b in 0..=2 * half[1] {
-            let b = b as f64 - ry;
-            // Row b starts at a = −rx and steps by (cos, sin) per column.
-            let (x0, y0) = (u - rx * cos - b * sin, v - rx * sin + b * cos);
-            patch.extend((0..=2 * half[0]).map(|a| {
-                let a = a as f64;
-                let (x, y) = (x0 + a * cos, y0 + a * sin);
-                let (fx, fy) = (x.floor(), y.floor());
-                let (tx, ty) = (x - fx, y - fy);
-                let i = fy as usize * image.stride + fx as usize;
-                let top = &image.data[i..i + 2];
-                let bottom = &image.data[i + image.stride..i + image.stride + 2];
-                let upper = top[0] + tx * (top[1] - top[0]);
-                let lower = bottom[0] + tx * (bottom[1] - bottom[0]);
-                upper + ty * (lower - upper)
-            }));
-        }
-    }
-}
-
-/// An image in `f64` with a reflected border (see [`FilterBank::padded`]).
-struct Padded {
-    data: Vec<f64>,
-    stride: usize,
-    pad: usize,
 }

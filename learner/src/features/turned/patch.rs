@@ -1,0 +1,230 @@
+//! The turned patch of one pixel and the x passes over it, on the portable path or on
+//! AVX-512 ([`super::avx512`]).
+//!
+//! The patch is stored column by column, so that eight consecutive rows of one column are one
+//! vector: the samples are taken eight rows at a time down each column (only the rows the
+//! passes reading that column reach), and each x pass runs on eight rows at once. Every value
+//! is computed by the same operations in the same order as the one-sample definition (the
+//! bilinear formula, then [`dot`] along the row), so both paths give the same bits; the
+//! buffers live in a [`Workspace`] reused from pixel to pixel.
+
+use super::super::bank::{FilterBank, reflect101};
+use super::super::pixels::dot;
+use super::{Plan, TurnedPixel};
+
+/// Which implementation of the patch loops runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Path {
+    /// Scalar code, on any CPU.
+    Portable,
+    /// 512-bit vectors, where the CPU has AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl Path {
+    /// The fastest path this CPU runs.
+    pub(super) fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return Path::Avx512;
+        }
+        Path::Portable
+    }
+
+    /// `out[k]` = the image at `(x[k] + step[0], y[k] + step[1])`: a run of one patch column.
+    fn sample_column(self, image: &Padded, origin: [&[f64]; 2], step: [f64; 2], out: &mut [f64]) {
+        match self {
+            Path::Portable => sample_column(image, origin, step, out),
+            #[cfg(target_arch = "x86_64")]
+            #[allow(unsafe_code)]
+            // SAFETY: `Avx512` is only detected on a CPU with AVX-512F, the function's feature.
+            Path::Avx512 => unsafe { super::avx512::sample_column(image, origin, step, out) },
+        }
+    }
+
+    /// `out[k] = dot(taps, row first + k of patch)`, where `patch` is column-major with columns
+    /// of `rows` values and starts at the kernel's leftmost column.
+    fn x_pass(self, taps: &[f64], patch: &[f64], rows: usize, first: usize, out: &mut [f64]) {
+        match self {
+            Path::Portable => x_pass(taps, patch, rows, first, out),
+            #[cfg(target_arch = "x86_64")]
+            #[allow(unsafe_code)]
+            // SAFETY: `Avx512` is only detected on a CPU with AVX-512F, the function's feature.
+            Path::Avx512 => unsafe { super::avx512::x_pass(taps, patch, rows, first, out) },
+        }
+    }
+}
+
+/// The portable [`Path::sample_column`]: one [`Padded::bilinear`] per value.
+pub(super) fn sample_column(image: &Padded, origin: [&[f64]; 2], step: [f64; 2], out: &mut [f64]) {
+    let [xs, ys] = origin;
+    for ((value, &x), &y) in out.iter_mut().zip(xs).zip(ys) {
+        *value = image.bilinear(x + step[0], y + step[1]);
+    }
+}
+
+/// The portable [`Path::x_pass`]: each row gathered, then [`dot`].
+pub(super) fn x_pass(taps: &[f64], patch: &[f64], rows: usize, first: usize, out: &mut [f64]) {
+    let mut row = vec![0.0; taps.len()];
+    for (k, value) in out.iter_mut().enumerate() {
+        for (j, sample) in row.iter_mut().enumerate() {
+            *sample = patch[j * rows + first + k];
+        }
+        *value = dot(taps, &row);
+    }
+}
+
+/// An image in `f64` with a reflected border, so that a turned patch samples it without
+/// reflecting indices.
+pub(super) struct Padded {
+    data: Vec<f64>,
+    /// Row length: the width plus twice the border.
+    pub(super) stride: usize,
+    /// The border, pixels on every side.
+    pub(super) pad: usize,
+    /// The largest index a bilinear sample starts at (its four pixels stay inside `data`).
+    pub(super) last: usize,
+}
+
+impl Padded {
+    /// `image` (of `bank`'s size) in `f64` with a border of `pad` reflected pixels on every
+    /// side (rows of `width + 2·pad`); no pixels unless `needed`.
+    pub(super) fn new(bank: &FilterBank, image: &[f32], pad: usize, needed: bool) -> Self {
+        let (w, h) = (bank.width, bank.height);
+        let stride = w + 2 * pad;
+        let mut data = Vec::new();
+        if needed {
+            let columns: Vec<usize> = (0..stride)
+                .map(|x| reflect101(x as isize - pad as isize, w))
+                .collect();
+            data.reserve(stride * (h + 2 * pad));
+            for y in 0..h + 2 * pad {
+                let row = &image[reflect101(y as isize - pad as isize, h) * w..][..w];
+                data.extend(columns.iter().map(|&x| f64::from(row[x])));
+            }
+        }
+        let last = data.len().saturating_sub(stride + 2);
+        Self {
+            data,
+            stride,
+            pad,
+            last,
+        }
+    }
+
+    /// The pixels, row-major.
+    pub(super) fn data(&self) -> &[f64] {
+        &self.data
+    }
+
+    /// The image at `(x, y)` (padded coordinates), bilinear in its four neighbouring pixels.
+    /// The border covers every sample of a patch ([`Plan::pad`]); the index is clamped only so
+    /// that no input can read outside, as on the vector path.
+    #[inline(always)]
+    pub(super) fn bilinear(&self, x: f64, y: f64) -> f64 {
+        let (fx, fy) = (x.floor(), y.floor());
+        let (tx, ty) = (x - fx, y - fy);
+        let i = (fy as usize * self.stride + fx as usize).min(self.last);
+        let top = &self.data[i..i + 2];
+        let bottom = &self.data[i + self.stride..i + self.stride + 2];
+        let upper = top[0] + tx * (top[1] - top[0]);
+        let lower = bottom[0] + tx * (bottom[1] - bottom[0]);
+        upper + ty * (lower - upper)
+    }
+}
+
+/// The buffers of one pixel's turned patch and x passes, sized once per call.
+pub(super) struct Workspace {
+    /// The patch `T(a, b)`, column-major: column `a + rx` holds rows `b + ry`, `b` in
+    /// `−ry..=ry`; only the rows of [`Plan::column_reach`] are written.
+    patch: Vec<f64>,
+    /// Values per patch column: `2ry + 1`.
+    rows: usize,
+    /// `a·cos θ` and `a·sin θ` for `a` in `0..=2rx`: the steps from a row's start.
+    along: [Vec<f64>; 2],
+    /// The start (column `a = −rx`) of each patch row, x and y in padded coordinates.
+    origins: [Vec<f64>; 2],
+    /// The x pass of each shared horizontal, rows `−reach..=reach` (empty where not needed).
+    columns: Vec<Vec<f64>>,
+}
+
+impl Workspace {
+    /// Buffers for `plan`'s patch and passes.
+    pub(super) fn new(bank: &FilterBank, plan: &Plan) -> Self {
+        let [rx, ry] = plan.half;
+        let rows = 2 * ry + 1;
+        let mut columns = vec![Vec::new(); bank.horizontals.len()];
+        for &(h, reach) in &plan.passes {
+            columns[h] = vec![0.0; 2 * reach + 1];
+        }
+        Self {
+            patch: vec![0.0; (2 * rx + 1) * rows],
+            rows,
+            along: [vec![0.0; 2 * rx + 1], vec![0.0; 2 * rx + 1]],
+            origins: [vec![0.0; rows], vec![0.0; rows]],
+            columns,
+        }
+    }
+
+    /// Samples the patch of `turn` (only the union of the passes' rectangles) and runs the
+    /// plan's x passes on it.
+    pub(super) fn x_passes(
+        &mut self,
+        path: Path,
+        bank: &FilterBank,
+        plan: &Plan,
+        image: &Padded,
+        turn: TurnedPixel,
+    ) {
+        let (sin, cos) = turn.angle.sin_cos();
+        let pad = image.pad as f64;
+        let [u, v] = turn.pixel.map(|c| f64::from(c) + pad);
+        let [rx, ry] = plan.half;
+        let [rxf, ryf] = plan.half.map(|r| r as f64);
+        // T(a, b) = I(origin(b) + a'·(cos, sin)) with a' = a + rx counted from the row start.
+        let [along_x, along_y] = &mut self.along;
+        for (a, (x, y)) in along_x.iter_mut().zip(along_y.iter_mut()).enumerate() {
+            let a = a as f64;
+            (*x, *y) = (a * cos, a * sin);
+        }
+        let [origin_x, origin_y] = &mut self.origins;
+        for (b, (x, y)) in origin_x.iter_mut().zip(origin_y.iter_mut()).enumerate() {
+            let b = b as f64 - ryf;
+            (*x, *y) = (u - rxf * cos - b * sin, v - rxf * sin + b * cos);
+        }
+        let rows = self.rows;
+        for (column, &reach) in plan.column_reach.iter().enumerate() {
+            let run = ry - reach..ry + reach + 1;
+            let origin = [&self.origins[0][run.clone()], &self.origins[1][run.clone()]];
+            let step = [self.along[0][column], self.along[1][column]];
+            let out = &mut self.patch[column * rows..][run];
+            path.sample_column(image, origin, step, out);
+        }
+        for &(h, reach) in &plan.passes {
+            let kernel = &bank.horizontals[h];
+            let patch = &self.patch[(rx - kernel.radius()) * rows..];
+            path.x_pass(
+                &kernel.taps64,
+                patch,
+                rows,
+                ry - reach,
+                &mut self.columns[h],
+            );
+        }
+    }
+
+    /// Filter `f` at the patch's centre, from the x passes of the last [`Workspace::x_passes`].
+    pub(super) fn y_passes(&self, bank: &FilterBank, plan: &Plan, f: usize) -> f64 {
+        bank.filters[f]
+            .terms
+            .iter()
+            .map(|term| {
+                let reach = plan.reach[term.horizontal];
+                let ty = term.vertical.radius();
+                let column = &self.columns[term.horizontal][reach - ty..][..2 * ty + 1];
+                dot(&term.vertical.taps64, column)
+            })
+            .sum()
+    }
+}
