@@ -87,16 +87,15 @@ pub(super) fn sample_column(image: &Padded, origin: [&[f64]; 2], step: [f64; 2],
 
 /// [`patch::x_pass`] on eight rows at a time: lane by lane the operations of
 /// [`super::super::pixels::dot`] (eight fused partial sums over the taps' chunks of eight,
-/// the rest multiplied and summed apart, the partial sums added in order, then the rest).
+/// the rest multiplied and summed apart, the partial sums added in order, then the rest). The
+/// vectors start at multiples of eight rows, so each load is one cache line of an aligned
+/// patch; lanes outside the run compute on rows that were not sampled and are dropped.
 #[target_feature(enable = "avx512f")]
 pub(super) fn x_pass(taps: &[f64], patch: &[f64], rows: usize, first: usize, out: &mut [f64]) {
-    if out.len() < LANES {
-        return patch::x_pass(taps, patch, rows, first, out);
-    }
     let (chunks, rest) = taps.as_chunks::<LANES>();
     let rest_from = chunks.len() * LANES;
-    for start in vector_starts(out.len()) {
-        let at = first + start;
+    let end = first + out.len();
+    for at in (first / LANES * LANES..end).step_by(LANES) {
         let mut acc = [_mm512_setzero_pd(); LANES];
         for (c, chunk) in chunks.iter().enumerate() {
             for (l, (sum, &tap)) in acc.iter_mut().zip(chunk).enumerate() {
@@ -113,6 +112,9 @@ pub(super) fn x_pass(taps: &[f64], patch: &[f64], rows: usize, first: usize, out
         let total = acc.iter().fold(_mm512_set1_pd(-0.0), |total, &sum| {
             _mm512_add_pd(total, sum)
         });
-        store(out, start, _mm512_add_pd(total, tail));
+        let values: [f64; LANES] = bytemuck::cast(_mm512_add_pd(total, tail));
+        let lanes = at.max(first)..(at + LANES).min(end);
+        out[lanes.start - first..lanes.end - first]
+            .copy_from_slice(&values[lanes.start - at..lanes.end - at]);
     }
 }

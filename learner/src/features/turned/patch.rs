@@ -44,7 +44,8 @@ impl Path {
     }
 
     /// `out[k] = dot(taps, row first + k of patch)`, where `patch` is column-major with columns
-    /// of `rows` values and starts at the kernel's leftmost column.
+    /// of `rows` values (a multiple of [`COLUMN_ALIGN`]) and starts at the kernel's leftmost
+    /// column.
     fn x_pass(self, taps: &[f64], patch: &[f64], rows: usize, first: usize, out: &mut [f64]) {
         match self {
             Path::Portable => x_pass(taps, patch, rows, first, out),
@@ -136,10 +137,13 @@ impl Padded {
 
 /// The buffers of one pixel's turned patch and x passes, sized once per call.
 pub(super) struct Workspace {
-    /// The patch `T(a, b)`, column-major: column `a + rx` holds rows `b + ry`, `b` in
-    /// `−ry..=ry`; only the rows of [`Plan::column_reach`] are written.
+    /// The patch `T(a, b)`, column-major from `start`: column `a + rx` holds rows `b + ry`,
+    /// `b` in `−ry..=ry`; only the rows of [`Plan::column_reach`] are written.
     patch: Vec<f64>,
-    /// Values per patch column: `2ry + 1`.
+    /// Where the patch begins in `patch`: a 64-byte boundary, so that with `rows` a multiple
+    /// of eight every vector of eight rows from a multiple of eight is one cache line.
+    start: usize,
+    /// Values per patch column: `2ry + 1` rounded up to a multiple of [`COLUMN_ALIGN`].
     rows: usize,
     /// `a·cos θ` and `a·sin θ` for `a` in `0..=2rx`: the steps from a row's start.
     along: [Vec<f64>; 2],
@@ -149,20 +153,28 @@ pub(super) struct Workspace {
     columns: Vec<Vec<f64>>,
 }
 
+/// Patch columns hold a whole number of this many values (one 512-bit vector).
+pub(super) const COLUMN_ALIGN: usize = 8;
+
 impl Workspace {
     /// Buffers for `plan`'s patch and passes.
     pub(super) fn new(bank: &FilterBank, plan: &Plan) -> Self {
         let [rx, ry] = plan.half;
-        let rows = 2 * ry + 1;
+        let rows = (2 * ry + 1).next_multiple_of(COLUMN_ALIGN);
         let mut columns = vec![Vec::new(); bank.horizontals.len()];
         for &(h, reach) in &plan.passes {
             columns[h] = vec![0.0; 2 * reach + 1];
         }
+        let patch = vec![0.0; (2 * rx + 1) * rows + COLUMN_ALIGN];
+        // An offset of less than a vector; an allocator that gives no such boundary leaves
+        // the patch unaligned, which costs only speed.
+        let start = patch.as_ptr().align_offset(64).min(COLUMN_ALIGN);
         Self {
-            patch: vec![0.0; (2 * rx + 1) * rows],
+            patch,
+            start,
             rows,
             along: [vec![0.0; 2 * rx + 1], vec![0.0; 2 * rx + 1]],
-            origins: [vec![0.0; rows], vec![0.0; rows]],
+            origins: [vec![0.0; 2 * ry + 1], vec![0.0; 2 * ry + 1]],
             columns,
         }
     }
@@ -198,12 +210,12 @@ impl Workspace {
             let run = ry - reach..ry + reach + 1;
             let origin = [&self.origins[0][run.clone()], &self.origins[1][run.clone()]];
             let step = [self.along[0][column], self.along[1][column]];
-            let out = &mut self.patch[column * rows..][run];
+            let out = &mut self.patch[self.start + column * rows..][run];
             path.sample_column(image, origin, step, out);
         }
         for &(h, reach) in &plan.passes {
             let kernel = &bank.horizontals[h];
-            let patch = &self.patch[(rx - kernel.radius()) * rows..];
+            let patch = &self.patch[self.start + (rx - kernel.radius()) * rows..];
             path.x_pass(
                 &kernel.taps64,
                 patch,
