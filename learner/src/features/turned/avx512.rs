@@ -26,7 +26,7 @@ fn vector_starts(n: usize) -> impl Iterator<Item = usize> {
     let whole = n / LANES;
     (0..whole)
         .map(|c| c * LANES)
-        .chain((n % LANES != 0).then_some(n - LANES))
+        .chain((!n.is_multiple_of(LANES)).then_some(n - LANES))
 }
 
 /// The eight values of `values` from `at`.
