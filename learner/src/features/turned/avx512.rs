@@ -1,9 +1,10 @@
 //! The AVX-512F path of the turned patch ([`super::patch`]): eight rows of a patch column
 //! per vector, the same IEEE operations per lane as the portable path, so the same bits.
 //!
-//! A run of fewer than eight rows takes the portable code; a longer run whose length is not a
-//! multiple of eight ends with a vector that overlaps the one before, recomputing a few values
-//! to the same bits.
+//! Sampling: a run of fewer than eight rows takes the portable code; a longer run whose length
+//! is not a multiple of eight ends with a vector that overlaps the one before, recomputing a
+//! few values to the same bits. The x passes start their vectors at multiples of eight rows
+//! instead (see [`x_pass`]).
 #![cfg(target_arch = "x86_64")]
 
 use std::arch::x86_64::{

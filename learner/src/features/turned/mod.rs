@@ -16,8 +16,14 @@
 //! four neighbouring pixels (pixel centres at integer coordinates), each neighbour's index taken
 //! through the bank's border rule (DESIGN.md: BORDER_REFLECT_101, applied repeatedly), so the
 //! border of a turned patch is the reflected image, as it is for the unturned bank. The patch
-//! is only as large as the asked filters' support (the largest x radius by the largest y reach
-//! among them), never a whole turned image.
+//! is only as large as the asked filters' support, never a whole turned image, and only the
+//! samples they read are taken: each needed x pass reads its own rectangle (its kernel's
+//! columns by its reach in rows), and the patch is the union of those rectangles.
+//!
+//! The samples and the x passes run eight patch rows per vector ([`patch`]; AVX-512 where the
+//! CPU has it, else a portable twin), each value by the same IEEE operations in the same order
+//! as one sample at a time, so every path gives the same bits (the unit tests hold the
+//! one-sample definition and compare bit for bit).
 //!
 //! A pixel with `θ = 0` takes the unturned pixel path ([`FilterBank::descriptors`]), so it gets
 //! exactly today's descriptors. At any other angle the bilinear resampling smooths the image
