@@ -213,6 +213,24 @@ fn incomplete_repeated_or_foreign_sets_of_shards_are_refused() {
         &["report", one, arg(&foreign), three, "--out", arg(&out)],
         &["configurations differ at key 'trials'"],
     );
+    // A shard scored on another battery (its battery.json edited) is refused, naming it.
+    let edited = f.path("edited2");
+    for (name, bytes) in files_under(&f.shard(2)) {
+        let path = edited.join(&name);
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        let bytes = if name == Path::new("battery.json") {
+            text.replacen("\"scenes\": ", "\"scenes\": 1", 1).into_bytes()
+        } else {
+            bytes
+        };
+        std::fs::write(path, bytes).unwrap();
+    }
+    let line = refused(
+        &["report", one, arg(&edited), three, "--out", arg(&out)],
+        &["edited2", "battery.json differs"],
+    );
+    assert!(line.contains("different batteries"), "{line}");
     assert!(!out.exists());
 }
 

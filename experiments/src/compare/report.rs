@@ -361,6 +361,13 @@ fn merge_shards(sources: &[Source], out: Option<&Path>) -> Result<String> {
                 first.dir.display()
             );
         }
+        if source.batteries != first.batteries {
+            bail!(
+                "{}: its {BATTERY_FILE} differs from that of {}: the shards were scored on different batteries",
+                source.dir.display(),
+                first.dir.display()
+            );
+        }
         folders.push((source.dir.clone(), record.clone()));
     }
     let runs = run_units(&first.config);
