@@ -220,7 +220,8 @@ fn incomplete_repeated_or_foreign_sets_of_shards_are_refused() {
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
         let text = String::from_utf8_lossy(&bytes);
         let bytes = if name == Path::new("battery.json") {
-            text.replacen("\"scenes\": ", "\"scenes\": 1", 1).into_bytes()
+            text.replacen("\"scenes\": ", "\"scenes\": 1", 1)
+                .into_bytes()
         } else {
             bytes
         };
