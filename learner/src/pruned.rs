@@ -6,15 +6,20 @@
 //! by a k-d split (the widest active feature at a median rounded to whole blocks, recursively)
 //! into blocks of [`BLOCK`] points, each with its bounding box and its total successes S_b
 //! and failures U_b. For a query q, every kernel in block b is at most `2^(−g_b/16)`, with g_b
-//! the squared distance from q to the box. A first pass sums the blocks within
-//! [`CORE_GAP`] of q, giving α1 ≤ α and β1 ≤ β (prior included); the second visits the
-//! others except those with `2^(−g_b/16) (S_b/α1 + U_b/β1) ≤ 10⁻⁹ / blocks`. Summed over the
-//! skipped blocks, the neglected mass is then at most 10⁻⁹ α1 ≤ 10⁻⁹ α in α and
-//! 10⁻⁹ β1 ≤ 10⁻⁹ β in β. The test is one comparison per block, `g_b > limit_b − relief`,
-//! with `limit_b = 16 log2((S_b/α0 + U_b/β0)·blocks/10⁻⁹)` computed once per block (plus a
-//! margin far above the few ulps of the kernel's polynomial and of the box distance) and
+//! the squared distance from q to the box (the boxes are stored feature-major, so a query's
+//! gaps to all the blocks run in vector code). A first pass sums the blocks within
+//! [`CORE_GAP`] of q, giving α1 ≤ α and β1 ≤ β (prior included). Every other block's share
+//! of the query's α and β, `2^(−g_b/16) (S_b/α1 + U_b/β1)`, is then at most
+//! `10⁻⁹ · 2^(−j_b)` with `j_b = ⌊(g_b − limit_b + relief)/16⌋`, from
+//! `limit_b = 16 log2((S_b/α0 + U_b/β0)/10⁻⁹)` computed once per block (plus a margin far
+//! above the few ulps of the kernel's polynomial and of the box distance) and
 //! `relief = 16 log2 min(α1/α0, β1/β0)` once per query (since
-//! `S_b/α1 + U_b/β1 ≤ (S_b/α0 + U_b/β0) / min(α1/α0, β1/β0)`).
+//! `S_b/α1 + U_b/β1 ≤ (S_b/α0 + U_b/β0) / min(α1/α0, β1/β0)`). The second pass skips the
+//! blocks with `j_b ≥ j` for the least j ≥ 0 at which at most 2^j blocks have `j_b ≥ j`:
+//! their neglected mass is at most `2^j · 10⁻⁹ · 2^(−j)`, that is 10⁻⁹ α1 ≤ 10⁻⁹ α in α and
+//! 10⁻⁹ β1 ≤ 10⁻⁹ β in β. With j = log2(blocks) this is the even split of the bound over
+//! all blocks; a query with few blocks near its reach gives each of them a larger share.
+//! The choice costs a histogram of the j_b (one pass over the blocks) per query.
 //!
 //! Only models of more than [`PRUNE_ABOVE`] points prune, so the studies' models keep their
 //! bits; above it the sums run in the k-d order, which differs from the plain sums by rounding
@@ -43,10 +48,12 @@ const LIMIT_MARGIN: f64 = 1e-6;
 pub(crate) struct PrunedPoints {
     features: usize,
     points: ScaledPoints,
-    /// Per block, `lo[features]` then `hi[features]`.
-    boxes: Vec<f64>,
-    /// Per block, the squared distance beyond which it is skipped (−∞ with no trials), for
-    /// a query whose α and β are the prior's.
+    /// The blocks' boxes, feature-major (`lows[k · blocks + b]`): a query's gaps to all the
+    /// blocks then run over contiguous values, one feature at a time, in vector code.
+    lows: Vec<f64>,
+    highs: Vec<f64>,
+    /// Per block, the squared distance beyond which its share of a query's α and β, were
+    /// they the prior's, is below 10⁻⁹ (−∞ with no trials).
     limits: Vec<f64>,
     prior: Prior,
 }
@@ -66,19 +73,10 @@ impl PrunedPoints {
         if features > 0 {
             kd_order(rows, features, &mut order);
         }
-        let mut points = ScaledPoints::empty(features);
-        for &i in &order {
-            points.push(
-                &rows[i * features..(i + 1) * features],
-                successes[i],
-                failures[i],
-            );
-        }
         let blocks = n.div_ceil(BLOCK);
-        let budget = NEGLECTED_FRACTION / blocks.max(1) as f64;
-        let mut boxes = Vec::with_capacity(2 * features * blocks);
+        let (mut lows, mut highs) = (vec![0.0; features * blocks], vec![0.0; features * blocks]);
         let mut limits = Vec::with_capacity(blocks);
-        for members in order.chunks(BLOCK) {
+        for (b, members) in order.chunks(BLOCK).enumerate() {
             let row = |i: usize| &rows[i * features..(i + 1) * features];
             let mut lo = row(members[0]).to_vec();
             let mut hi = lo.clone();
@@ -88,23 +86,34 @@ impl PrunedPoints {
                     *h = h.max(z);
                 }
             }
-            boxes.extend(lo);
-            boxes.extend(hi);
+            for (k, (l, h)) in lo.into_iter().zip(hi).enumerate() {
+                lows[k * blocks + b] = l;
+                highs[k * blocks + b] = h;
+            }
             let weight: f64 = members
                 .iter()
                 .map(|&i| successes[i] / prior.alpha + failures[i] / prior.beta)
                 .sum();
-            // 2^(−g/16) · weight ≤ budget  ⇔  g ≥ 16 log2(weight / budget).
+            // 2^(−g/16) · weight ≤ 10⁻⁹ · 2^(−j)  ⇔  g ≥ 16 log2(weight / 10⁻⁹) + 16 j.
             limits.push(if weight > 0.0 {
-                16.0 * (weight / budget).log2() + LIMIT_MARGIN
+                16.0 * (weight / NEGLECTED_FRACTION).log2() + LIMIT_MARGIN
             } else {
                 f64::NEG_INFINITY
             });
         }
+        let mut points = ScaledPoints::empty(features);
+        for &i in &order {
+            points.push(
+                &rows[i * features..(i + 1) * features],
+                successes[i],
+                failures[i],
+            );
+        }
         Self {
             features,
             points,
-            boxes,
+            lows,
+            highs,
             limits,
             prior,
         }
@@ -118,21 +127,18 @@ impl PrunedPoints {
     /// The squared distance from every query (rows of `queries`) to every block's box,
     /// query-major.
     fn gaps(&self, queries: &[f64]) -> Vec<f64> {
-        let a = self.features;
-        let m = queries.len().checked_div(a).unwrap_or(0);
-        let mut gaps = Vec::with_capacity(m * self.blocks());
-        for z in queries.chunks_exact(a) {
-            for bounds in self.boxes.chunks_exact(2 * a) {
-                let (lo, hi) = bounds.split_at(a);
-                let gap: f64 = z
-                    .iter()
-                    .zip(lo.iter().zip(hi))
-                    .map(|(&z, (&l, &h))| {
-                        let g = (l - z).max(z - h).max(0.0);
-                        g * g
-                    })
-                    .sum();
-                gaps.push(gap);
+        let (a, blocks) = (self.features, self.blocks());
+        let mut gaps = vec![0.0; queries.len() / a * blocks];
+        for (z, row) in queries.chunks_exact(a).zip(gaps.chunks_exact_mut(blocks)) {
+            let bounds = self
+                .lows
+                .chunks_exact(blocks)
+                .zip(self.highs.chunks_exact(blocks));
+            for (&z, (lows, highs)) in z.iter().zip(bounds) {
+                for (gap, (&l, &h)) in row.iter_mut().zip(lows.iter().zip(highs)) {
+                    let g = (l - z).max(z - h).max(0.0);
+                    *gap += g * g;
+                }
             }
         }
         gaps
@@ -151,19 +157,41 @@ impl PrunedPoints {
         kernel_sums_visiting(&self.points, queries, Some(&core), sums);
         let mut rest = vec![false; core.len()];
         let mut skipped = 0;
-        for (q, (&(ks, ku), row)) in sums.iter().zip(rest.chunks_exact_mut(blocks)).enumerate() {
-            // The core's sums are a lower bound of the query's α and β: every block may leave
-            // out 10⁻⁹/blocks of them, min(α/α0, β/β0) times its share of the prior's.
+        // Level j holds up to 2^j blocks: enough levels for all of them.
+        let levels = blocks.next_power_of_two().trailing_zeros() as usize + 1;
+        // Per block its j_b (capped at the last level; `usize::MAX` without trials, skipped
+        // at no cost), or `None` for the core and the blocks that may not be skipped; and the
+        // number of blocks at each level.
+        let mut level_of = vec![None; blocks];
+        let mut at_level = vec![0_usize; levels];
+        let rows = rest.chunks_exact_mut(blocks).zip(gaps.chunks_exact(blocks));
+        for (&(ks, ku), (row, gaps)) in sums.iter().zip(rows) {
+            // The core's sums are a lower bound of the query's α and β, min(α/α0, β/β0)
+            // times the prior's.
             let ratio = ((self.prior.alpha + ks) / self.prior.alpha)
                 .min((self.prior.beta + ku) / self.prior.beta);
             let relief = 16.0 * ratio.log2();
-            for (b, visit) in row.iter_mut().enumerate() {
-                let gap = gaps[q * blocks + b];
-                if gap > CORE_GAP {
-                    *visit = gap <= self.limits[b] - relief;
-                    if !*visit {
-                        skipped += BLOCK.min(self.points.len() - b * BLOCK);
-                    }
+            at_level.fill(0);
+            for ((level, &gap), &limit) in level_of.iter_mut().zip(gaps).zip(&self.limits) {
+                let j = ((gap - limit + relief) / 16.0).floor();
+                *level = if gap <= CORE_GAP || j < 0.0 {
+                    None
+                } else if limit == f64::NEG_INFINITY {
+                    Some(usize::MAX)
+                } else {
+                    let j = (j as usize).min(levels - 1);
+                    at_level[j] += 1;
+                    Some(j)
+                };
+            }
+            let least = least_level(&at_level);
+            for (b, (visit, (&level, &gap))) in
+                row.iter_mut().zip(level_of.iter().zip(gaps)).enumerate()
+            {
+                let skip = level.is_some_and(|j| j >= least);
+                *visit = gap > CORE_GAP && !skip;
+                if skip {
+                    skipped += BLOCK.min(self.points.len() - b * BLOCK);
                 }
             }
         }
@@ -186,6 +214,20 @@ impl PrunedPoints {
         let m = queries.len().checked_div(self.features).unwrap_or(0);
         self.sums(queries, &mut vec![(0.0, 0.0); m])
     }
+}
+
+/// The least level j at which at most 2^j blocks lie at j or beyond (`at_level[i]` blocks at
+/// level i, fewer than 2^levels in all): skipping them all neglects at most
+/// `2^j · 10⁻⁹ · 2^(−j)` of a query's α and β.
+fn least_level(at_level: &[usize]) -> usize {
+    let mut at_or_beyond: usize = at_level.iter().sum();
+    for (j, &count) in at_level.iter().enumerate() {
+        if at_or_beyond <= 1 << j {
+            return j;
+        }
+        at_or_beyond -= count;
+    }
+    at_level.len()
 }
 
 /// Orders `order` (indices of `rows`, `a` features wide) so that every run of [`BLOCK`]
@@ -290,15 +332,27 @@ mod tests {
     }
 
     #[test]
+    fn the_least_level_holds_at_most_its_power_of_two() {
+        assert_eq!(least_level(&[0, 0, 0]), 0);
+        assert_eq!(least_level(&[1, 0, 0]), 0);
+        assert_eq!(least_level(&[2, 0, 0]), 1);
+        assert_eq!(least_level(&[0, 3, 1]), 2);
+        assert_eq!(least_level(&[0, 0, 4]), 2);
+        assert_eq!(least_level(&[0, 0, 5, 0]), 3);
+    }
+
+    #[test]
     fn the_order_keeps_every_point_once_and_blocks_are_compact() {
         let (rows, s, u) = planted(1000, 30, 2, 3);
         let pruned = PrunedPoints::new(&rows, 2, &s, &u, Prior::default());
         assert_eq!(pruned.points.len(), 1030);
         // A box holds the coordinates of at most a couple of clusters (width 8 each).
-        let widths: Vec<f64> = pruned
-            .boxes
-            .chunks_exact(4)
-            .map(|b| (b[2] - b[0]).max(b[3] - b[1]))
+        let blocks = pruned.blocks();
+        let widths: Vec<f64> = (0..blocks)
+            .map(|b| {
+                let width = |k: usize| pruned.highs[k * blocks + b] - pruned.lows[k * blocks + b];
+                width(0).max(width(1))
+            })
             .collect();
         assert!(widths.iter().filter(|&&w| w < 40.0).count() >= widths.len() - 2);
     }
