@@ -1,8 +1,13 @@
 //! Criterion benchmarks of the learner on the synthetic data: one loss+gradient
-//! evaluation, the 5-start fit at n = 2000, d = 151, and 20,000 posterior queries.
+//! evaluation, the 5-start fit at n = 2000, d = 151, and 20,000 posterior queries; and at
+//! scale, one evaluation of the sampled fit's objective (2048 held-out points against
+//! 50,000) and 10⁴ pruned posterior queries against 20,000 points.
 
-use afford_learner::synthetic::three_feature;
-use afford_learner::{FitParams, Prior, SmoothedBeta, loo_loss_grad};
+use afford_learner::synthetic::{relevant_features, three_feature};
+use afford_learner::{
+    DEFAULT_LOO_SAMPLE, FitParams, LooSample, PRUNE_ABOVE, Prior, SmoothedBeta, loo_loss_grad,
+    loo_loss_grad_sampled,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -39,5 +44,50 @@ fn predict(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, gradient, predict, fit);
+/// The weights of the three relevant features (kernel width 1/√2 in their units) and none
+/// of the others.
+fn relevant_weights(d: usize) -> Vec<f64> {
+    let mut w = vec![0.0; d];
+    for j in relevant_features(d) {
+        w[j] = 2.0;
+    }
+    w
+}
+
+fn sampled_gradient(c: &mut Criterion) {
+    let d = 3;
+    let data = three_feature(50_000, d, 4);
+    let w = relevant_weights(d);
+    let sample = LooSample::Points(DEFAULT_LOO_SAMPLE);
+    let mut group = c.benchmark_group("scale");
+    group.sample_size(10);
+    group.bench_function("sampled loo_loss_grad 2048 of n50000 d3", |b| {
+        b.iter(|| loo_loss_grad_sampled(black_box(&data), &w, Prior::default(), sample, 1))
+    });
+    group.finish();
+}
+
+fn pruned_predict(c: &mut Criterion) {
+    let d = 3;
+    let data = three_feature(20_000, d, 5);
+    assert!(data.n() > PRUNE_ABOVE);
+    let model =
+        SmoothedBeta::new(data, relevant_weights(d), Prior::default(), None).expect("valid model");
+    let queries = three_feature(10_000, d, 6).x;
+    let mut group = c.benchmark_group("scale");
+    group.sample_size(10);
+    group.bench_function("pruned posteriors 10000 x 20000, 3 active", |b| {
+        b.iter(|| model.posteriors_active(black_box(&queries)))
+    });
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    gradient,
+    predict,
+    fit,
+    sampled_gradient,
+    pruned_predict
+);
 criterion_main!(benches);

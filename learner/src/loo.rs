@@ -16,6 +16,7 @@ use crate::dataset::{Dataset, Prior};
 use crate::error::{LearnerError, MAX_MAGNITUDE, Result, check_finite, check_len};
 use crate::exp2::{coordinate_scale, kernels_in_place};
 use crate::kernel::{DOT_ROWS, kernel_row, matmul, rows_dot_columns, weight_row, weighted_sums};
+use crate::loo_sample::LooSample;
 
 /// Rows per work block: fixed, so the reduction order never depends on the thread count.
 const BLOCK_ROWS: usize = 128;
@@ -35,10 +36,28 @@ const DIRECT_PRODUCT_MAX_FEATURES: usize = 16;
 /// conventions of the crate documentation: only index i is left out of its own prediction
 /// (duplicates at other indices count with K = 1) and points without trials are ignored.
 pub fn loo_loss_grad(data: &Dataset, weights: &[f64], prior: Prior) -> Result<(f64, Vec<f64>)> {
+    loo_loss_grad_sampled(data, weights, prior, LooSample::All, 0)
+}
+
+/// The objective of a fit with `sample` and `seed` ([`crate::FitParams::loo_sample`]) and its
+/// gradient: the leave-one-out loss summed over the held-out points that fit draws (every
+/// point still in every kernel sum), scaled up to all points with trials, so an unbiased
+/// estimate of [`loo_loss_grad`], which it equals when the sample holds every point.
+pub fn loo_loss_grad_sampled(
+    data: &Dataset,
+    weights: &[f64],
+    prior: Prior,
+    sample: LooSample,
+    seed: u64,
+) -> Result<(f64, Vec<f64>)> {
     data.check()?;
     prior.check()?;
     check_weights(weights, data.d)?;
-    let problem = LooProblem::new(data, prior);
+    sample.check()?;
+    let mut problem = LooProblem::new(data, prior);
+    if let Some((positions, _)) = sample.draw(problem.points_with_trials(), seed) {
+        problem = problem.subsampled(&positions);
+    }
     let all: Vec<usize> = (0..data.d).collect();
     let (loss, gradient) = problem.evaluate(weights, Some(&all));
     check_finite("loss", &[loss])?;

@@ -133,3 +133,25 @@ fn pruned_posteriors_agree_with_the_direct_sums() {
     let small = SmoothedBeta::new(data.subset(&[0, 1, 2]), weights, prior, None).unwrap();
     assert_eq!(small.pruned_fraction(&active), 0.0);
 }
+
+#[test]
+fn the_sampled_objective_is_the_fit_s_and_exact_with_every_point() {
+    let data = afford_learner::synthetic::three_feature(300, 4, 9);
+    let w = [0.7, 0.0, 1.3, 0.2];
+    let prior = Prior::default();
+    let exact = afford_learner::loo_loss_grad(&data, &w, prior).expect("valid");
+    let all = afford_learner::loo_loss_grad_sampled(&data, &w, prior, LooSample::Points(300), 5)
+        .expect("valid");
+    assert_eq!(all, exact);
+    let sampled = |seed| {
+        afford_learner::loo_loss_grad_sampled(&data, &w, prior, LooSample::Points(60), seed)
+            .expect("valid")
+    };
+    assert_eq!(sampled(5), sampled(5));
+    assert_ne!(sampled(5).0, sampled(6).0);
+    // An estimate of the full loss, not a fraction of it.
+    assert!((sampled(5).0 / exact.0 - 1.0).abs() < 0.5);
+    assert!(
+        afford_learner::loo_loss_grad_sampled(&data, &w, prior, LooSample::Points(0), 5).is_err()
+    );
+}
