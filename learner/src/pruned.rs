@@ -136,7 +136,9 @@ impl PrunedPoints {
                 .zip(self.highs.chunks_exact(blocks));
             for (&z, (lows, highs)) in z.iter().zip(bounds) {
                 for (gap, (&l, &h)) in row.iter_mut().zip(lows.iter().zip(highs)) {
-                    let g = (l - z).max(z - h).max(0.0);
+                    // `a > b ? a : b`, which vector code does in one instruction; no NaN here.
+                    let larger = |a: f64, b: f64| if a > b { a } else { b };
+                    let g = larger(larger(l - z, z - h), 0.0);
                     *gap += g * g;
                 }
             }
@@ -158,12 +160,11 @@ impl PrunedPoints {
         let mut rest = vec![false; core.len()];
         let mut skipped = 0;
         // Level j holds up to 2^j blocks: enough levels for all of them.
-        let levels = blocks.next_power_of_two().trailing_zeros() as usize + 1;
-        // Per block its j_b (capped at the last level; `usize::MAX` without trials, skipped
-        // at no cost), or `None` for the core and the blocks that may not be skipped; and the
-        // number of blocks at each level.
-        let mut level_of = vec![None; blocks];
-        let mut at_level = vec![0_usize; levels];
+        let levels = blocks.next_power_of_two().trailing_zeros() + 1;
+        let last_block = self.points.len() - (blocks - 1) * BLOCK;
+        // Per block its j_b, or −1 in the core (which the first pass summed); +∞ without
+        // trials (skipped at no cost); below 0 where it may not be skipped.
+        let mut level_of = vec![0.0; blocks];
         let rows = rest.chunks_exact_mut(blocks).zip(gaps.chunks_exact(blocks));
         for (&(ks, ku), (row, gaps)) in sums.iter().zip(rows) {
             // The core's sums are a lower bound of the query's α and β, min(α/α0, β/β0)
@@ -171,28 +172,18 @@ impl PrunedPoints {
             let ratio = ((self.prior.alpha + ks) / self.prior.alpha)
                 .min((self.prior.beta + ku) / self.prior.beta);
             let relief = 16.0 * ratio.log2();
-            at_level.fill(0);
             for ((level, &gap), &limit) in level_of.iter_mut().zip(gaps).zip(&self.limits) {
-                let j = ((gap - limit + relief) / 16.0).floor();
-                *level = if gap <= CORE_GAP || j < 0.0 {
-                    None
-                } else if limit == f64::NEG_INFINITY {
-                    Some(usize::MAX)
-                } else {
-                    let j = (j as usize).min(levels - 1);
-                    at_level[j] += 1;
-                    Some(j)
-                };
+                let j = ((gap - limit + relief) * 0.0625).floor();
+                *level = if gap > CORE_GAP { j } else { -1.0 };
             }
-            let least = least_level(&at_level);
-            for (b, (visit, (&level, &gap))) in
-                row.iter_mut().zip(level_of.iter().zip(gaps)).enumerate()
-            {
-                let skip = level.is_some_and(|j| j >= least);
-                *visit = gap > CORE_GAP && !skip;
-                if skip {
-                    skipped += BLOCK.min(self.points.len() - b * BLOCK);
-                }
+            let least = least_level(&level_of, levels);
+            for ((visit, &level), &gap) in row.iter_mut().zip(&level_of).zip(gaps) {
+                *visit = gap > CORE_GAP && level < least;
+            }
+            let skipped_blocks = level_of.iter().filter(|&&level| level >= least).count();
+            skipped += skipped_blocks * BLOCK;
+            if level_of[blocks - 1] >= least {
+                skipped -= BLOCK - last_block;
             }
         }
         let mut far = vec![(0.0, 0.0); sums.len()];
@@ -216,18 +207,20 @@ impl PrunedPoints {
     }
 }
 
-/// The least level j at which at most 2^j blocks lie at j or beyond (`at_level[i]` blocks at
-/// level i, fewer than 2^levels in all): skipping them all neglects at most
-/// `2^j · 10⁻⁹ · 2^(−j)` of a query's α and β.
-fn least_level(at_level: &[usize]) -> usize {
-    let mut at_or_beyond: usize = at_level.iter().sum();
-    for (j, &count) in at_level.iter().enumerate() {
-        if at_or_beyond <= 1 << j {
-            return j;
-        }
-        at_or_beyond -= count;
-    }
-    at_level.len()
+/// The least level j at which at most 2^j blocks have `j ≤ j_b < ∞` (`level_of` holds the
+/// j_b, fewer than 2^(levels − 1) blocks in all): skipping those, and the blocks without
+/// trials, neglects at most `2^j · 10⁻⁹ · 2^(−j)` of a query's α and β.
+fn least_level(level_of: &[f64], levels: u32) -> f64 {
+    (0..levels)
+        .map(f64::from)
+        .find(|&j| {
+            let at_or_beyond = level_of
+                .iter()
+                .filter(|&&level| level >= j && level < f64::INFINITY)
+                .count();
+            at_or_beyond as f64 <= j.exp2()
+        })
+        .unwrap_or(f64::from(levels))
 }
 
 /// Orders `order` (indices of `rows`, `a` features wide) so that every run of [`BLOCK`]
@@ -333,12 +326,13 @@ mod tests {
 
     #[test]
     fn the_least_level_holds_at_most_its_power_of_two() {
-        assert_eq!(least_level(&[0, 0, 0]), 0);
-        assert_eq!(least_level(&[1, 0, 0]), 0);
-        assert_eq!(least_level(&[2, 0, 0]), 1);
-        assert_eq!(least_level(&[0, 3, 1]), 2);
-        assert_eq!(least_level(&[0, 0, 4]), 2);
-        assert_eq!(least_level(&[0, 0, 5, 0]), 3);
+        let least = |levels: &[f64]| least_level(levels, 4);
+        assert_eq!(least(&[-1.0, -3.0, f64::INFINITY]), 0.0);
+        assert_eq!(least(&[0.0, -1.0]), 0.0);
+        assert_eq!(least(&[0.0, 0.0, f64::INFINITY]), 1.0);
+        assert_eq!(least(&[1.0, 1.0, 1.0, 2.0]), 2.0);
+        assert_eq!(least(&[7.0, 2.0, 5.0, 2.0, -0.5]), 2.0);
+        assert_eq!(least(&[2.0; 5]), 3.0);
     }
 
     #[test]
