@@ -98,34 +98,64 @@ pub enum StrategySpec {
 
 /// [`StrategySpec`] as read from a file. serde ignores `deny_unknown_fields` on the unit
 /// variants of an internally tagged enum (`kappa` on thompson would be dropped), so every
-/// variant here is a struct variant, which refuses keys it does not know.
+/// variant here refuses keys it does not know: those with parameters as struct variants, those
+/// without through [`NoParameters`].
 #[derive(Deserialize)]
 #[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
 enum StrategySpecFile {
-    Random {},
-    Greedy {},
-    Thompson {},
+    Random(NoParameters),
+    Greedy(NoParameters),
+    Thompson(NoParameters),
     Ucb {
         #[serde(default = "default_kappa")]
         kappa: f64,
     },
-    BayesUcb {},
-    MaxVariance {},
+    BayesUcb(NoParameters),
+    MaxVariance(NoParameters),
     EpsilonGreedy {
         #[serde(default = "default_epsilon")]
         epsilon: f64,
     },
 }
 
+/// The body of a strategy without parameters: any key beside `name` is refused as unknown,
+/// saying that the strategy takes none (serde's own words for an empty struct variant,
+/// "there are no fields", read oddly in a config).
+struct NoParameters;
+
+impl<'de> Deserialize<'de> for NoParameters {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Keys;
+        impl<'de> serde::de::Visitor<'de> for Keys {
+            type Value = NoParameters;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a strategy without parameters")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> std::result::Result<NoParameters, A::Error> {
+                match map.next_key::<String>()? {
+                    Some(key) => Err(serde::de::Error::custom(format!(
+                        "unknown field `{key}`: this strategy takes no parameters"
+                    ))),
+                    None => Ok(NoParameters),
+                }
+            }
+        }
+        d.deserialize_map(Keys)
+    }
+}
+
 impl From<StrategySpecFile> for StrategySpec {
     fn from(file: StrategySpecFile) -> Self {
         match file {
-            StrategySpecFile::Random {} => Self::Random,
-            StrategySpecFile::Greedy {} => Self::Greedy,
-            StrategySpecFile::Thompson {} => Self::Thompson,
+            StrategySpecFile::Random(NoParameters) => Self::Random,
+            StrategySpecFile::Greedy(NoParameters) => Self::Greedy,
+            StrategySpecFile::Thompson(NoParameters) => Self::Thompson,
             StrategySpecFile::Ucb { kappa } => Self::Ucb { kappa },
-            StrategySpecFile::BayesUcb {} => Self::BayesUcb,
-            StrategySpecFile::MaxVariance {} => Self::MaxVariance,
+            StrategySpecFile::BayesUcb(NoParameters) => Self::BayesUcb,
+            StrategySpecFile::MaxVariance(NoParameters) => Self::MaxVariance,
             StrategySpecFile::EpsilonGreedy { epsilon } => Self::EpsilonGreedy { epsilon },
         }
     }
@@ -304,7 +334,13 @@ mod tests {
         ] {
             let err = serde_json::from_str::<StrategySpec>(text).unwrap_err();
             assert!(err.to_string().contains("unknown field"), "{text}: {err}");
+            assert!(
+                err.to_string().contains("takes no parameters"),
+                "{text}: {err}"
+            );
         }
+        let bare: StrategySpec = serde_json::from_str(r#"{"name":"thompson"}"#).unwrap();
+        assert_eq!(bare, StrategySpec::Thompson);
         for name in StrategySpec::KNOWN {
             let spec = StrategySpec::from_name(name).unwrap();
             let back: StrategySpec =
