@@ -231,8 +231,7 @@ impl EnvConfig {
     /// anywhere (a run folder's `config.toml`) and still name the same file.
     pub fn resolve_paths(&mut self, base_dir: &Path) {
         if let Some(path) = &mut self.catalogue {
-            let joined = base_dir.join(&*path);
-            *path = std::path::absolute(&joined).unwrap_or(joined);
+            *path = resolve_path(base_dir, path);
         }
     }
 
@@ -387,4 +386,11 @@ impl EnvConfig {
         )?;
         self.randomize.check()
     }
+}
+
+/// `path` as a configuration file in `base_dir` names it: relative to that folder, made
+/// absolute (the one rule for every path a config holds).
+pub fn resolve_path(base_dir: &Path, path: &Path) -> PathBuf {
+    let joined = base_dir.join(path);
+    std::path::absolute(&joined).unwrap_or(joined)
 }

@@ -48,7 +48,7 @@ pub use catalogue::{
     catalogue, find_object, object_index,
 };
 pub use check::check_env;
-pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig, ValidEnvConfig};
+pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig, ValidEnvConfig, resolve_path};
 pub use env::{GraspEnv, Info, Step, Truth};
 pub use error::EnvError;
 pub use files::{Shipped, input_files, ship};

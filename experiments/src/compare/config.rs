@@ -122,9 +122,9 @@ impl StrategyEntry {
             .as_mut()
             .and_then(|t| t.get_mut("env")?.as_table_mut()?.get_mut("catalogue"));
         if let Some(toml::Value::String(file)) = catalogue {
-            let joined = base_dir.join(&*file);
-            let absolute = std::path::absolute(&joined).unwrap_or(joined);
-            *file = absolute.display().to_string();
+            *file = afford_env::resolve_path(base_dir, Path::new(file))
+                .display()
+                .to_string();
         }
     }
 
