@@ -197,6 +197,27 @@ fn with_files<T>(files: &ShippedFiles, work: impl FnOnce() -> Result<T>) -> Resu
     work()
 }
 
+/// A battery task's bytes: `work` on battery `index` of world `world` of the comparison
+/// `config`, with `files` shipped and the GIL released.
+fn battery_task<'py>(
+    py: Python<'py>,
+    config: &str,
+    world: usize,
+    index: usize,
+    files: &ShippedFiles,
+    work: impl FnOnce(&BatterySpec) -> Result<Vec<u8>> + Send,
+) -> PyResult<Bound<'py, PyBytes>> {
+    let bytes = py
+        .detach(|| {
+            with_files(files, || {
+                let comparison = task_comparison(config)?;
+                work(spec_of(&comparison, world, index)?)
+            })
+        })
+        .to_py()?;
+    Ok(PyBytes::new(py, &bytes))
+}
+
 /// Task: builds the scenes `scenes` (indices in the battery's scene order) of battery
 /// `index` of world `world` of the comparison `config` with `threads` threads; returns them
 /// as JSON, for [`sweep_battery`].
@@ -211,18 +232,11 @@ pub fn sweep_battery_scenes<'py>(
     threads: usize,
     files: ShippedFiles,
 ) -> PyResult<Bound<'py, PyBytes>> {
-    let bytes = py
-        .detach(|| {
-            with_files(&files, || -> Result<Vec<u8>> {
-                let comparison = task_comparison(config)?;
-                let spec = spec_of(&comparison, world, index)?;
-                let built = pool(threads)?
-                    .install(|| spec.build_scenes(&scenes, &ProgressBar::hidden()))?;
-                Ok(serde_json::to_vec(&built)?)
-            })
-        })
-        .to_py()?;
-    Ok(PyBytes::new(py, &bytes))
+    battery_task(py, config, world, index, &files, |spec| {
+        let built =
+            pool(threads)?.install(|| spec.build_scenes(&scenes, &ProgressBar::hidden()))?;
+        Ok(serde_json::to_vec(&built)?)
+    })
 }
 
 /// Task: the cache-file bytes of battery `index` of world `world` of the comparison `config`
@@ -238,21 +252,14 @@ pub fn sweep_battery<'py>(
     parts: Vec<PyBackedBytes>,
     files: ShippedFiles,
 ) -> PyResult<Bound<'py, PyBytes>> {
-    let bytes = py
-        .detach(|| {
-            with_files(&files, || -> Result<Vec<u8>> {
-                let comparison = task_comparison(config)?;
-                let spec = spec_of(&comparison, world, index)?;
-                let (key, material) = spec.key()?;
-                let mut scenes: Vec<Scene> = Vec::new();
-                for part in &parts {
-                    scenes.extend(serde_json::from_slice::<Vec<Scene>>(part)?);
-                }
-                battery::cache_bytes(&spec.assemble(&key, &material, scenes)?)
-            })
-        })
-        .to_py()?;
-    Ok(PyBytes::new(py, &bytes))
+    battery_task(py, config, world, index, &files, |spec| {
+        let (key, material) = spec.key()?;
+        let mut scenes: Vec<Scene> = Vec::new();
+        for part in &parts {
+            scenes.extend(serde_json::from_slice::<Vec<Scene>>(part)?);
+        }
+        battery::cache_bytes(&spec.assemble(&key, &material, scenes)?)
+    })
 }
 
 /// Task: runs the run unit `id` of the comparison `config`, scored on `batteries` (the

@@ -84,10 +84,9 @@ def config(tmp_path_factory):
     return path
 
 
-@pytest.fixture(scope="module")
-def expected(config, afford_bin, tmp_path_factory):
-    """The folder `afford compare` writes for the tiny config."""
-    root = tmp_path_factory.mktemp("cli")
+def compared(afford_bin, config, root):
+    """The files (as `tree` gives them) of the folder `afford compare` writes for `config`,
+    run in `root` with a cache of its own."""
     done = subprocess.run(
         [afford_bin, "compare", "--config", config, "--out", root / "cli"]
         + ["--cache", root / "cache"],
@@ -96,6 +95,12 @@ def expected(config, afford_bin, tmp_path_factory):
     )
     assert done.returncode == 0, done.stderr
     return tree(root / "cli")
+
+
+@pytest.fixture(scope="module")
+def expected(config, afford_bin, tmp_path_factory):
+    """The folder `afford compare` writes for the tiny config."""
+    return compared(afford_bin, config, tmp_path_factory.mktemp("cli"))
 
 
 def test_sweep_equals_compare(local_ray, config, expected, tmp_path, capfd):
@@ -208,12 +213,6 @@ def test_a_task_reads_the_files_it_is_shipped_not_the_disk(mesh_config, tmp_path
 
 
 def test_a_sweep_with_a_user_mesh_equals_compare(local_ray, mesh_config, afford_bin, tmp_path):
-    done = subprocess.run(
-        [afford_bin, "compare", "--config", mesh_config, "--out", tmp_path / "cli"]
-        + ["--cache", tmp_path / "c1"],
-        capture_output=True,
-        text=True,
-    )
-    assert done.returncode == 0, done.stderr
+    expected = compared(afford_bin, mesh_config, tmp_path)
     afford.sweep(mesh_config, tmp_path / "swept", cache=tmp_path / "c2")
-    assert tree(tmp_path / "swept") == tree(tmp_path / "cli")
+    assert tree(tmp_path / "swept") == expected
