@@ -1,4 +1,4 @@
-//! The kernel as a power of two: `2^(T/16)` by a 16-entry table and a degree-6 polynomial, on AVX-512 and in portable code that give the same bits.
+//! The kernel as a power of two: `2^(T/16)` by a 16-entry table and a degree-6 polynomial, on AVX-512, on AVX2 and in portable code that give the same bits.
 //!
 //! Coordinates are scaled so that the kernel is `2^(T/16)` with `T = −‖q − z‖²`
 //! ([`coordinate_scale`]): the factors ½ and log2(e) of `exp(−½ d²)` cost nothing per pair.
@@ -7,9 +7,9 @@
 //! `|T − k| ≤ ½`, where a degree-6 polynomial is accurate to 8e-18: 6 multiply-adds and eight
 //! other operations per value, all branch-free, and relative error within a few ulps of libm.
 //!
-//! Every operation of both paths is a correctly rounded IEEE operation (fused multiply-add,
-//! multiply, add, min, max, scaling by a power of two) in the same order, so the portable path
-//! reproduces the AVX-512 bits exactly and a machine without AVX-512 gets the same numbers.
+//! Every operation of every path is a correctly rounded IEEE operation (fused multiply-add,
+//! multiply, add, min, max, scaling by a power of two) in the same order, so the portable and
+//! the AVX2 paths reproduce the AVX-512 bits exactly and every machine gets the same numbers.
 
 use std::f64::consts::LOG2_E;
 
@@ -69,20 +69,54 @@ pub(crate) fn coordinate_scale(w: f64) -> f64 {
     (UNITS * w).sqrt()
 }
 
-/// Replaces every negative squared distance `t` (scaled coordinates) of `values` by its kernel
-/// `2^(min(t, 0)/16)`, on AVX-512 when the CPU has it.
-pub(crate) fn kernels_in_place(values: &mut [f64]) {
+/// Which vector path the CPU runs: AVX-512F, else AVX2 with FMA, else none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Vectors {
+    /// Scalar code.
+    Portable,
+    /// 512-bit vectors.
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
+    Avx512,
+    /// 256-bit vectors.
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+impl Vectors {
+    /// The widest path this CPU runs.
+    pub(crate) fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return Vectors::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                return Vectors::Avx2;
+            }
+        }
+        Vectors::Portable
+    }
+}
+
+/// Replaces every negative squared distance `t` (scaled coordinates) of `values` by its kernel
+/// `2^(min(t, 0)/16)`, on the widest vectors the CPU has.
+pub(crate) fn kernels_in_place(values: &mut [f64]) {
+    match Vectors::detect() {
+        #[cfg(target_arch = "x86_64")]
         #[allow(unsafe_code)]
         // SAFETY: the CPU has AVX-512F, the only target feature the function enables.
-        unsafe {
-            avx512::kernels_in_place(values)
-        };
-        return;
-    }
-    for v in values {
-        *v = kernel_of_neg_distance(*v);
+        Vectors::Avx512 => unsafe { avx512::kernels_in_place(values) },
+        #[cfg(target_arch = "x86_64")]
+        #[allow(unsafe_code)]
+        // SAFETY: the CPU has AVX2 and FMA, the function's target features.
+        Vectors::Avx2 => unsafe { avx2::kernels_in_place(values) },
+        Vectors::Portable => {
+            for v in values {
+                *v = kernel_of_neg_distance(*v);
+            }
+        }
     }
 }
 
@@ -182,6 +216,81 @@ pub(crate) mod avx512 {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx2 {
+    //! The AVX2 + FMA vector kernel, for CPUs without AVX-512: the table read by a gather and
+    //! the scaling by two exact multiplications by powers of two, as the portable code's
+    //! subnormal branch does (the first is exact for every `e`, so the result is the one
+    //! correctly rounded `value · 2^e` either way).
+
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_and_si256, _mm256_castpd_si256, _mm256_castsi256_pd,
+        _mm256_floor_pd, _mm256_fmadd_pd, _mm256_i64gather_pd, _mm256_max_pd, _mm256_min_pd,
+        _mm256_mul_pd, _mm256_set1_epi64x, _mm256_set1_pd, _mm256_setzero_pd, _mm256_slli_epi64,
+        _mm256_sub_pd,
+    };
+
+    use super::{BLOCK, LOWEST, POLY, ROUND_MAGIC, TABLE, kernel_of_neg_distance};
+
+    /// f64 values per 256-bit vector.
+    pub(crate) const WIDTH: usize = 4;
+    /// Vectors per step of [`kernels_of_neg_distances`]: half the sixteen registers.
+    pub(crate) const VECTORS: usize = 8;
+
+    /// [`super::kernels_in_place`] on vectors: blocks of [`BLOCK`] values, then the rest one by
+    /// one (the same operations, so the same bits).
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn kernels_in_place(values: &mut [f64]) {
+        let (blocks, rest) = values.as_chunks_mut::<{ WIDTH * VECTORS }>();
+        for block in blocks {
+            let t: [[f64; WIDTH]; VECTORS] = bytemuck::cast(*block);
+            *block = bytemuck::cast(
+                kernels_of_neg_distances(t.map(bytemuck::cast))
+                    .map(|v| -> [f64; WIDTH] { bytemuck::cast(v) }),
+            );
+        }
+        for v in rest {
+            *v = kernel_of_neg_distance(*v);
+        }
+        const _: () = assert!(BLOCK.is_multiple_of(WIDTH * VECTORS));
+    }
+
+    /// `2^(min(t, 0)/16)` lane-wise: the operations of [`super::kernel_of_neg_distance`], each
+    /// step over all the vectors so that their dependency chains interleave.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub(crate) fn kernels_of_neg_distances(t: [__m256d; VECTORS]) -> [__m256d; VECTORS] {
+        let (zero, lowest) = (_mm256_setzero_pd(), _mm256_set1_pd(LOWEST));
+        let magic = _mm256_set1_pd(ROUND_MAGIC);
+        let t = t.map(|t| _mm256_max_pd(_mm256_min_pd(t, zero), lowest));
+        let shifted = t.map(|t| _mm256_add_pd(t, magic));
+        let k = shifted.map(|s| _mm256_sub_pd(s, magic));
+        let r: [__m256d; VECTORS] = std::array::from_fn(|v| _mm256_sub_pd(t[v], k[v]));
+        let mut p = [_mm256_set1_pd(POLY[6]); VECTORS];
+        for &c in POLY[..6].iter().rev() {
+            let c = _mm256_set1_pd(c);
+            for (p, &r) in p.iter_mut().zip(&r) {
+                *p = _mm256_fmadd_pd(*p, r, c);
+            }
+        }
+        let (sixteenth, low_bits) = (_mm256_set1_pd(0.0625), _mm256_set1_epi64x(15));
+        // `e + 600 + 1023 + 2^52` holds the biased exponent of 2^(e + 600) in its low bits.
+        let biased = _mm256_set1_pd(600.0 + 1023.0 + 4_503_599_627_370_496.0);
+        let down = _mm256_castsi256_pd(_mm256_set1_epi64x((1023 - 600) << 52));
+        std::array::from_fn(|v| {
+            // The low four bits of `shifted` are k mod 16.
+            let index = _mm256_and_si256(_mm256_castpd_si256(shifted[v]), low_bits);
+            #[allow(unsafe_code)]
+            // SAFETY: every index is in 0..16, inside the table.
+            let entry = unsafe { _mm256_i64gather_pd::<8>(TABLE.as_ptr(), index) };
+            let value = _mm256_mul_pd(entry, p[v]);
+            let e = _mm256_floor_pd(_mm256_mul_pd(k[v], sixteenth));
+            let up = _mm256_slli_epi64::<52>(_mm256_castpd_si256(_mm256_add_pd(e, biased)));
+            _mm256_mul_pd(_mm256_mul_pd(value, _mm256_castsi256_pd(up)), down)
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -208,10 +317,29 @@ mod tests {
     }
 
     #[test]
-    fn kernels_in_place_give_the_scalar_bits() {
+    fn every_vector_path_gives_the_scalar_bits() {
+        // Near 0, through the subnormal results, and beyond the lowest T.
         let mut values: Vec<f64> = (0..3 * BLOCK + 5).map(|i| -0.37 * i as f64).collect();
+        values.extend((0..4 * BLOCK).map(|i| -16.0 * 1000.0 - 13.7 * i as f64));
+        values.extend([0.0, -0.0, 3.0, f64::NEG_INFINITY, f64::NAN, -16.0 * 1022.0]);
         let expected: Vec<f64> = values.iter().map(|&t| kernel_of_neg_distance(t)).collect();
-        kernels_in_place(&mut values);
-        assert_eq!(values, expected);
+        let same = |got: &[f64]| {
+            got.iter()
+                .zip(&expected)
+                .all(|(g, e)| g.to_bits() == e.to_bits())
+        };
+        let mut dispatched = values.clone();
+        kernels_in_place(&mut dispatched);
+        assert!(same(&dispatched));
+        #[cfg(target_arch = "x86_64")]
+        if Vectors::detect() != Vectors::Portable {
+            let mut on_avx2 = values.clone();
+            #[allow(unsafe_code)]
+            // SAFETY: AVX-512 or AVX2 with FMA detected; every such CPU has AVX2 and FMA.
+            unsafe {
+                avx2::kernels_in_place(&mut on_avx2)
+            };
+            assert!(same(&on_avx2));
+        }
     }
 }

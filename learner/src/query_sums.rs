@@ -1,10 +1,10 @@
 //! Kernel sums of posterior queries: squared differences over aligned blocks of training points, through the power-of-two kernel of [`crate::exp2`].
 //!
 //! Per pair and feature the distance costs a subtraction and a fused multiply-add, so it is as
-//! accurate as the coordinates wherever the points lie. The AVX-512 path and the portable path
+//! accurate as the coordinates wherever the points lie. The AVX-512, AVX2 and portable paths
 //! do the same IEEE operations in the same order and give the same bits.
 
-use crate::exp2::{BLOCK, VECTORS, WIDTH, kernel_of_neg_distance};
+use crate::exp2::{BLOCK, VECTORS, Vectors, WIDTH, kernel_of_neg_distance};
 
 /// One value per point of a block, on its own cache lines, so that every vector load of the
 /// block loop is aligned (a load that straddles two lines costs two).
@@ -115,16 +115,17 @@ pub(crate) fn kernel_sums_visiting(
     visit: Option<&[bool]>,
     sums: &mut [(f64, f64)],
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx512f") {
+    match Vectors::detect() {
+        #[cfg(target_arch = "x86_64")]
         #[allow(unsafe_code)]
         // SAFETY: the CPU has AVX-512F, the only target feature the function enables.
-        unsafe {
-            avx512::kernel_sums(points, queries, visit, sums)
-        };
-        return;
+        Vectors::Avx512 => unsafe { avx512::kernel_sums(points, queries, visit, sums) },
+        #[cfg(target_arch = "x86_64")]
+        #[allow(unsafe_code)]
+        // SAFETY: the CPU has AVX2 and FMA, the function's target features.
+        Vectors::Avx2 => unsafe { avx2::kernel_sums(points, queries, visit, sums) },
+        Vectors::Portable => sums_over_blocks(points, queries, visit, sums, portable_block),
     }
-    sums_over_blocks(points, queries, visit, sums, portable_block);
 }
 
 /// The block loop of [`kernel_sums_visiting`], with `accumulate` adding one block's kernel
@@ -241,6 +242,78 @@ mod avx512 {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! The AVX2 + FMA path of [`super::kernel_sums`]: each block in halves of eight 256-bit
+    //! vectors (the sixteen registers hold one half's sums and its work).
+
+    use std::arch::x86_64::{
+        __m256d, _mm256_fmadd_pd, _mm256_fnmadd_pd, _mm256_set1_pd, _mm256_setzero_pd,
+        _mm256_sub_pd,
+    };
+
+    use crate::exp2::avx2::{VECTORS, WIDTH, kernels_of_neg_distances};
+
+    use super::{Block, Lanes, ScaledPoints, Strip, sums_over_blocks};
+
+    /// Points per half block.
+    const HALF: usize = WIDTH * VECTORS;
+
+    /// [`super::kernel_sums_visiting`] with every block step on 256-bit vectors.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) fn kernel_sums(
+        points: &ScaledPoints,
+        queries: &[f64],
+        visit: Option<&[bool]>,
+        sums: &mut [(f64, f64)],
+    ) {
+        sums_over_blocks(points, queries, visit, sums, |b, q, l| {
+            accumulate_block(b, q, l)
+        });
+    }
+
+    /// The eight vectors of half `h` of a strip.
+    #[inline(always)]
+    fn vectors(strip: &Strip, h: usize) -> [__m256d; VECTORS] {
+        let (chunks, _) = strip.0[h * HALF..][..HALF].as_chunks::<WIDTH>();
+        std::array::from_fn(|v| bytemuck::cast(chunks[v]))
+    }
+
+    /// Writes eight vectors back to half `h` of a strip.
+    #[inline(always)]
+    fn store(strip: &mut Strip, h: usize, vectors: &[__m256d; VECTORS]) {
+        let (chunks, _) = strip.0[h * HALF..][..HALF].as_chunks_mut::<WIDTH>();
+        for (chunk, &v) in chunks.iter_mut().zip(vectors) {
+            *chunk = bytemuck::cast(v);
+        }
+    }
+
+    /// Adds one block's kernel sums of one query into its lanes.
+    #[target_feature(enable = "avx2,fma")]
+    fn accumulate_block(block: &Block, query: &[f64], lanes: &mut Lanes) {
+        for h in 0..2 {
+            let mut acc = [_mm256_setzero_pd(); VECTORS];
+            for (column, &q) in block.columns.iter().zip(query) {
+                let q = _mm256_set1_pd(q);
+                for (a, c) in acc.iter_mut().zip(vectors(column, h)) {
+                    let t = _mm256_sub_pd(c, q);
+                    *a = _mm256_fnmadd_pd(t, t, *a);
+                }
+            }
+            let kernel = kernels_of_neg_distances(acc);
+            let (s, u) = (vectors(block.s, h), vectors(block.u, h));
+            let (mut ls, mut lu) = (vectors(&lanes.s, h), vectors(&lanes.u, h));
+            for v in 0..VECTORS {
+                ls[v] = _mm256_fmadd_pd(kernel[v], s[v], ls[v]);
+                lu[v] = _mm256_fmadd_pd(kernel[v], u[v], lu[v]);
+            }
+            store(&mut lanes.s, h, &ls);
+            store(&mut lanes.u, h, &lu);
+        }
+        const _: () = assert!(2 * HALF == super::BLOCK);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -328,6 +401,16 @@ mod tests {
             let mut portable = vec![(0.0, 0.0); 7];
             sums_over_blocks(&points, &queries, None, &mut portable, portable_block);
             assert_eq!(dispatched, portable, "n = {n}, a = {a}");
+            #[cfg(target_arch = "x86_64")]
+            if Vectors::detect() != Vectors::Portable {
+                let mut on_avx2 = vec![(0.0, 0.0); 7];
+                #[allow(unsafe_code)]
+                // SAFETY: AVX-512 or AVX2 with FMA detected; every such CPU has AVX2 and FMA.
+                unsafe {
+                    avx2::kernel_sums(&points, &queries, None, &mut on_avx2)
+                };
+                assert_eq!(on_avx2, portable, "AVX2, n = {n}, a = {a}");
+            }
         }
     }
 }
