@@ -3,11 +3,12 @@
 //! passes. Building it once per image size keeps every per-image call free of set-up work;
 //! the map path ([`super::maps`]) and the pixel path ([`super::pixels`]) only read it.
 
-use super::kernels::{Kernel1d, NUM_SCALES, filter_specs};
+use super::kernels::{FilterSpec, Kernel1d, NUM_SCALES, filter_specs};
 use super::maps::{Stage, column_jobs_f32, stages};
 use super::pixels::{ColumnJob, column_jobs};
 use super::scale_groups::{FOLD, ScaleGroups};
-use super::{FeatureError, MIN_WIDTH, NUM_FEATURES};
+use super::turned::Coarse;
+use super::{FeatureError, MIN_WIDTH};
 
 /// The sample types of the passes: `f32` for the maps, `f64` for the pixel path.
 pub(super) trait Sample:
@@ -173,31 +174,19 @@ pub struct FilterBank {
     pub(super) stages: Vec<Stage>,
     /// The pixel path's x passes, two at a time where two kernels can share their loads.
     pub(super) column_jobs: Vec<ColumnJob>,
+    /// The wide filters' coarse twins, for turned patches, finer levels first.
+    pub(super) coarse: Vec<Coarse>,
 }
 
-/// The index that `p` reflects to in `0..n` under BORDER_REFLECT_101 applied repeatedly
-/// (period `2(n − 1)`).
-pub(super) fn reflect101(p: isize, n: usize) -> usize {
-    if n == 1 {
-        return 0;
-    }
-    let period = 2 * (n as isize - 1);
-    let q = p.rem_euclid(period);
-    (if q < n as isize { q } else { period - q }) as usize
-}
-
-impl FilterBank {
-    /// The bank for `width × height` images; the scales follow `width` (DESIGN.md).
-    pub fn new(width: usize, height: usize) -> Result<Self, FeatureError> {
-        if width < MIN_WIDTH {
-            return Err(FeatureError::TooNarrow { width });
-        }
-        if height == 0 {
-            return Err(FeatureError::NoRows);
-        }
-        let mut horizontals: Vec<Kernel1d> = Vec::new();
-        let mut filters = Vec::with_capacity(NUM_FEATURES);
-        for spec in filter_specs(width) {
+/// The filters of `specs` (`None` kept in place) and the distinct x kernels they share, each
+/// term naming its x kernel by index.
+pub(super) fn build_filters(
+    specs: impl Iterator<Item = Option<FilterSpec>>,
+) -> (Vec<PassKernel>, Vec<Option<Filter>>) {
+    let mut horizontals: Vec<Kernel1d> = Vec::new();
+    let filters = specs
+        .map(|spec| {
+            let spec = spec?;
             let mut dc_gain = 0.0;
             let terms = spec
                 .terms
@@ -221,9 +210,34 @@ impl FilterBank {
             if dc_gain.abs() < 1e-12 {
                 dc_gain = 0.0;
             }
-            filters.push(Filter { terms, dc_gain });
+            Some(Filter { terms, dc_gain })
+        })
+        .collect();
+    (horizontals.iter().map(PassKernel::new).collect(), filters)
+}
+
+/// The index that `p` reflects to in `0..n` under BORDER_REFLECT_101 applied repeatedly
+/// (period `2(n − 1)`).
+pub(super) fn reflect101(p: isize, n: usize) -> usize {
+    if n == 1 {
+        return 0;
+    }
+    let period = 2 * (n as isize - 1);
+    let q = p.rem_euclid(period);
+    (if q < n as isize { q } else { period - q }) as usize
+}
+
+impl FilterBank {
+    /// The bank for `width × height` images; the scales follow `width` (DESIGN.md).
+    pub fn new(width: usize, height: usize) -> Result<Self, FeatureError> {
+        if width < MIN_WIDTH {
+            return Err(FeatureError::TooNarrow { width });
         }
-        let horizontals: Vec<PassKernel> = horizontals.iter().map(PassKernel::new).collect();
+        if height == 0 {
+            return Err(FeatureError::NoRows);
+        }
+        let (horizontals, filters) = build_filters(filter_specs(width).into_iter().map(Some));
+        let filters: Vec<Filter> = filters.into_iter().flatten().collect();
         let hpad = horizontals
             .iter()
             .map(PassKernel::radius)
@@ -253,6 +267,7 @@ impl FilterBank {
         Ok(Self {
             width,
             height,
+            coarse: Coarse::levels(width),
             horizontals,
             filters,
             hpad,

@@ -118,29 +118,87 @@ pub fn scale(k: usize, width: usize) -> f64 {
     2f64.powf(k as f64 / 2.0) * width as f64 / 160.0
 }
 
-fn single(name: String, kx: Kernel1d, ky: Kernel1d) -> FilterSpec {
-    FilterSpec {
-        name,
-        terms: vec![SeparableTerm { kx, ky }],
+/// How a filter's kernels are sampled: the bank's own taps one pixel apart, or a coarse twin
+/// for an image already blurred by `g(blur)` whose taps lie `spacing` pixels apart. A coarse
+/// Gaussian of σ has `σ' = √(σ² − blur²)/spacing` (so that, blurred, it is σ again) and
+/// shift `m/spacing`; a coarse second derivative is scaled by `1/spacing²`, so that a parabola
+/// in image pixels still gives 2. Filters with a Gaussian narrower than `finest` pixels, and
+/// the Sobel and Laplace stencils, have no coarse twin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Sampling {
+    /// Pixels between taps.
+    pub(super) spacing: f64,
+    /// σ of the blur the image carries, pixels.
+    pub(super) blur: f64,
+    /// The narrowest σ (pixels) sampled this way.
+    pub(super) finest: f64,
+}
+
+impl Sampling {
+    /// The bank's own kernels.
+    pub(super) const EXACT: Sampling = Sampling {
+        spacing: 1.0,
+        blur: 0.0,
+        finest: 0.0,
+    };
+
+    /// Whether this is the bank's own sampling, the only one of the stencils (Sobel, Laplace).
+    fn is_exact(&self) -> bool {
+        *self == Self::EXACT
     }
+
+    /// The σ of a Gaussian of `sigma` image pixels in this sampling, if it has one.
+    fn sigma(&self, sigma: f64) -> Option<f64> {
+        if self.is_exact() {
+            Some(sigma)
+        } else {
+            (sigma >= self.finest)
+                .then(|| (sigma * sigma - self.blur * self.blur).sqrt() / self.spacing)
+        }
+    }
+
+    fn gaussian(&self, sigma: f64, shift: f64) -> Option<Kernel1d> {
+        let sigma = self.sigma(sigma)?;
+        Some(if self.is_exact() {
+            Kernel1d::gaussian(sigma, shift)
+        } else {
+            Kernel1d::gaussian(sigma, shift / self.spacing)
+        })
+    }
+
+    fn second_derivative(&self, sigma: f64) -> Option<Kernel1d> {
+        let h = Kernel1d::second_derivative(self.sigma(sigma)?);
+        Some(if self.is_exact() {
+            h
+        } else {
+            h.scaled(1.0 / (self.spacing * self.spacing))
+        })
+    }
+}
+
+fn single(name: String, kx: Option<Kernel1d>, ky: Option<Kernel1d>) -> Option<FilterSpec> {
+    Some(FilterSpec {
+        name,
+        terms: vec![SeparableTerm { kx: kx?, ky: ky? }],
+    })
 }
 
 /// `cx²·h(sx) along x · g(sy) along y + cy²·g(sx) along x · h(sy) along y`; the squared
 /// factors are carried by the y kernels so that the x kernels stay shared with other filters.
-fn laplacian_of_gaussian(name: String, sx: f64, sy: f64) -> FilterSpec {
-    FilterSpec {
+fn laplacian_of_gaussian(name: String, sx: f64, sy: f64, at: Sampling) -> Option<FilterSpec> {
+    Some(FilterSpec {
         name,
         terms: vec![
             SeparableTerm {
-                kx: Kernel1d::second_derivative(sx),
-                ky: Kernel1d::gaussian(sy, 0.0).scaled(sx * sx),
+                kx: at.second_derivative(sx)?,
+                ky: at.gaussian(sy, 0.0)?.scaled(sx * sx),
             },
             SeparableTerm {
-                kx: Kernel1d::gaussian(sx, 0.0),
-                ky: Kernel1d::second_derivative(sy).scaled(sy * sy),
+                kx: at.gaussian(sx, 0.0)?,
+                ky: at.second_derivative(sy)?.scaled(sy * sy),
             },
         ],
-    }
+    })
 }
 
 /// The discrete Laplacian `[[0,1,0],[1,-4,1],[0,1,0]]` with taps `spacing` apart.
@@ -168,8 +226,16 @@ fn discrete_laplacian(name: String, spacing: usize) -> FilterSpec {
 
 /// The 151 filters for an image `width` pixels wide, in descriptor order (DESIGN.md).
 pub fn filter_specs(width: usize) -> Vec<FilterSpec> {
+    filter_specs_at(width, Sampling::EXACT)
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+/// The 151 filters in `at`'s sampling, `None` where a filter has no such twin.
+pub(super) fn filter_specs_at(width: usize, at: Sampling) -> Vec<Option<FilterSpec>> {
     let sigmas: Vec<f64> = (0..NUM_SCALES).map(|k| scale(k, width)).collect();
-    let g = |s: f64| Kernel1d::gaussian(s, 0.0);
+    let g = |s: f64| at.gaussian(s, 0.0);
     let mut specs = Vec::with_capacity(super::NUM_FEATURES);
     for (k, &s) in sigmas.iter().enumerate() {
         specs.push(single(format!("gauss_s{k}"), g(s), g(s)));
@@ -177,7 +243,7 @@ pub fn filter_specs(width: usize) -> Vec<FilterSpec> {
     for side in ["top", "bottom", "left", "right"] {
         for (k, &s) in sigmas.iter().enumerate() {
             let name = format!("gauss_{side}_s{k}");
-            let shifted = |m: f64| Kernel1d::gaussian(s, m);
+            let shifted = |m: f64| at.gaussian(s, m);
             specs.push(match side {
                 "top" => single(name, g(s), shifted(-s)),
                 "bottom" => single(name, g(s), shifted(s)),
@@ -187,7 +253,7 @@ pub fn filter_specs(width: usize) -> Vec<FilterSpec> {
         }
     }
     for (k, &s) in sigmas.iter().enumerate() {
-        specs.push(laplacian_of_gaussian(format!("log_s{k}"), s, s));
+        specs.push(laplacian_of_gaussian(format!("log_s{k}"), s, s, at));
     }
     for (k, &s) in sigmas.iter().enumerate() {
         for (j, skew) in SKEWS.iter().enumerate() {
@@ -204,6 +270,7 @@ pub fn filter_specs(width: usize) -> Vec<FilterSpec> {
                 format!("alog_s{k}_skew{j}"),
                 s,
                 s * skew.sqrt(),
+                at,
             ));
         }
     }
@@ -211,7 +278,7 @@ pub fn filter_specs(width: usize) -> Vec<FilterSpec> {
     let smoothing = Kernel1d::from_taps(&[1.0, 2.0, 1.0]);
     for j in 0..NUM_ORIENTATIONS {
         let theta = j as f64 * std::f64::consts::PI / NUM_ORIENTATIONS as f64;
-        specs.push(FilterSpec {
+        specs.push(at.is_exact().then(|| FilterSpec {
             name: format!("sobel_o{j}"),
             terms: vec![
                 SeparableTerm {
@@ -223,10 +290,12 @@ pub fn filter_specs(width: usize) -> Vec<FilterSpec> {
                     ky: derivative.scaled(theta.sin()),
                 },
             ],
-        });
+        }));
     }
-    specs.push(discrete_laplacian("laplace_1".into(), 1));
-    specs.push(discrete_laplacian("laplace_2".into(), 2));
+    for spacing in [1, 2] {
+        let name = format!("laplace_{spacing}");
+        specs.push(at.is_exact().then(|| discrete_laplacian(name, spacing)));
+    }
     specs
 }
 

@@ -20,24 +20,35 @@
 //! samples they read are taken: each needed x pass reads its own rectangle (its kernel's
 //! columns by its reach in rows), and the patch is the union of those rectangles.
 //!
-//! The samples and the x passes run eight patch rows per vector ([`patch`]; AVX-512 where the
-//! CPU has it, else a portable twin), each value by the same IEEE operations in the same order
-//! as one sample at a time, so every path gives the same bits (the unit tests hold the
-//! one-sample definition and compare bit for bit).
+//! A bilinear sample is taken in `f32`, the image's type (its position rounded to `f32` once
+//! computed in `f64`), and widened to the `f64` patch the passes run on. The wide filters
+//! are evaluated on coarse patches ([`coarse`]): a filter whose every Gaussian is at least
+//! 2.8 px wide on the image blurred by `g(1.5)` sampled every 2 px, at least 5.6 px wide on
+//! the image blurred by `g(3)` every 4 px, each with its filter rebuilt for that sampling; the
+//! narrower filters and the stencils (Sobel, Laplace) on the image itself, one pixel apart.
+//!
+//! The samples and the x passes run several patch rows per vector ([`patch`]; AVX-512 or AVX2
+//! where the CPU has it, else a portable twin), each value by the same IEEE operations in the
+//! same order as one sample at a time, so every path gives the same bits (the unit tests hold
+//! the one-sample definition and compare bit for bit).
 //!
 //! A pixel with `θ = 0` takes the unturned pixel path ([`FilterBank::descriptors`]), so it gets
 //! exactly today's descriptors. At any other angle the bilinear resampling smooths the image
 //! slightly: on a smooth image it changes a response by a small fraction of its range (the
-//! tests state and check the bound), and the one-pixel filters (Sobel, Laplace) feel it most.
+//! tests state and check the bound), and the one-pixel filters (Sobel, Laplace) feel it most;
+//! the coarse patches change a wide filter's response by less again (bounded in the tests).
 
-use super::bank::FilterBank;
+use super::bank::{Filter, FilterBank, PassKernel};
 use super::{FeatureError, NUM_FEATURES};
 
+mod avx2;
 mod avx512;
+mod coarse;
 mod patch;
 #[cfg(test)]
 mod tests;
 
+pub(super) use coarse::Coarse;
 use patch::{Padded, Path, Workspace};
 
 /// A pixel and the angle its patch is turned by before the bank runs on it.
@@ -61,15 +72,6 @@ struct Plan {
     /// For each patch column `a + rx` (`a` in `−rx..=rx`), how many rows above and below the
     /// centre row the passes reading that column reach: the union of their rectangles.
     column_reach: Vec<usize>,
-}
-
-impl Plan {
-    /// The reflected border a turned patch needs: no sample lies farther from its pixel than
-    /// the patch's half-diagonal, and bilinear reads one pixel beyond.
-    fn pad(&self) -> usize {
-        let [rx, ry] = self.half.map(|r| r as f64);
-        rx.hypot(ry).ceil() as usize + 2
-    }
 }
 
 impl FilterBank {
@@ -121,12 +123,43 @@ impl FilterBank {
             .collect();
         let exact = self.descriptors(image, &unturned, features)?;
         let mut exact = exact.chunks_exact(features.len().max(1));
-        let plan = self.plan(features);
-        // Only turned pixels read the padded copy; with none, an empty one is never read.
-        let turned = at.iter().any(|t| t.angle != 0.0) && !features.is_empty();
-        let padded = Padded::new(self, image, if turned { plan.pad() } else { 0 }, turned);
-        let mut work = Workspace::new(self, &plan);
+        // Only turned pixels read the padded images; with none, empty ones are never read.
+        let turned = at.iter().any(|t| t.angle != 0.0);
+        // Each asked filter at the coarsest level that has its twin, or the bank's own.
+        let level_of = |f: usize| self.coarse.iter().rposition(|c| c.filters[f].is_some());
+        let fine = (0..features.len())
+            .filter(|&i| level_of(features[i]).is_none())
+            .map(|i| (i, &self.filters[features[i]]));
+        let mut parts = vec![Part::new(
+            self,
+            &self.horizontals,
+            fine.collect(),
+            image,
+            1.0,
+            turned,
+        )];
+        for (l, level) in self.coarse.iter().enumerate() {
+            let filters: Vec<(usize, &Filter)> = (0..features.len())
+                .filter(|&i| level_of(features[i]) == Some(l))
+                .filter_map(|i| Some((i, level.filters[features[i]].as_ref()?)))
+                .collect();
+            let blurred = if turned && !filters.is_empty() {
+                level.blurred(image, self.width, self.height)
+            } else {
+                Vec::new()
+            };
+            let spacing = level.sampling.spacing;
+            parts.push(Part::new(
+                self,
+                &level.horizontals,
+                filters,
+                &blurred,
+                spacing,
+                turned,
+            ));
+        }
         let mut out = Vec::with_capacity(at.len() * features.len());
+        let mut row = vec![0.0; features.len()];
         for turn in at {
             if features.is_empty() {
                 break;
@@ -135,17 +168,76 @@ impl FilterBank {
                 out.extend_from_slice(exact.next().expect("one exact row per unturned pixel"));
                 continue;
             }
-            work.x_passes(path, self, &plan, &padded, *turn);
-            out.extend(features.iter().map(|&f| work.y_passes(self, &plan, f)));
+            for part in &mut parts {
+                part.describe(path, *turn, &mut row);
+            }
+            out.extend_from_slice(&row);
         }
         Ok(out)
     }
+}
 
-    /// The x passes `features` need, with their reaches, and the patch covering them.
-    fn plan(&self, features: &[usize]) -> Plan {
-        let mut reach: Vec<Option<usize>> = vec![None; self.horizontals.len()];
-        for &f in features.iter().filter(|&&f| f < NUM_FEATURES) {
-            for term in &self.filters[f].terms {
+/// The filters of one sampling of the turned patches (the bank's own, or the coarse twins),
+/// with their places among the asked features, the image they sample and their buffers.
+struct Part<'a> {
+    horizontals: &'a [PassKernel],
+    filters: Vec<(usize, &'a Filter)>,
+    plan: Plan,
+    image: Padded,
+    work: Workspace,
+    spacing: f64,
+}
+
+impl<'a> Part<'a> {
+    /// `filters` over `horizontals`, sampling `image` (of `bank`'s size) every `spacing`
+    /// pixels; the padded copy is only made if some pixel is `turned`.
+    fn new(
+        bank: &FilterBank,
+        horizontals: &'a [PassKernel],
+        filters: Vec<(usize, &'a Filter)>,
+        image: &[f32],
+        spacing: f64,
+        turned: bool,
+    ) -> Self {
+        let plan = Plan::new(horizontals, filters.iter().map(|&(_, f)| f));
+        let needed = turned && !filters.is_empty();
+        let image = Padded::new(
+            bank,
+            image,
+            if needed { plan.pad(spacing) } else { 0 },
+            needed,
+        );
+        Self {
+            horizontals,
+            work: Workspace::new(horizontals.len(), &plan),
+            filters,
+            plan,
+            image,
+            spacing,
+        }
+    }
+
+    /// Writes this part's filters on the patch of `turn` into their places of `row`.
+    fn describe(&mut self, path: Path, turn: TurnedPixel, row: &mut [f64]) {
+        if self.filters.is_empty() {
+            return;
+        }
+        let (plan, image) = (&self.plan, &self.image);
+        self.work
+            .x_passes(path, self.horizontals, plan, image, turn, self.spacing);
+        for &(i, filter) in &self.filters {
+            row[i] = self.work.y_passes(plan, filter);
+        }
+    }
+}
+
+impl Plan {
+    /// The x passes `filters` need (over the shared x kernels `horizontals`), with their
+    /// reaches, and the patch covering them.
+    fn new<'f>(horizontals: &[PassKernel], filters: impl Iterator<Item = &'f Filter>) -> Self {
+        let mut reach: Vec<Option<usize>> = vec![None; horizontals.len()];
+        for filter in filters {
+            for term in &filter.terms {
                 let r = term.vertical.radius();
                 let slot = &mut reach[term.horizontal];
                 *slot = Some(slot.map_or(r, |old| old.max(r)));
@@ -158,7 +250,7 @@ impl FilterBank {
             .collect();
         let rx = passes
             .iter()
-            .map(|&(h, _)| self.horizontals[h].radius())
+            .map(|&(h, _)| horizontals[h].radius())
             .max()
             .unwrap_or(0);
         let ry = passes.iter().map(|&(_, r)| r).max().unwrap_or(0);
@@ -167,7 +259,7 @@ impl FilterBank {
                 let a = column.abs_diff(rx);
                 passes
                     .iter()
-                    .filter(|&&(h, _)| self.horizontals[h].radius() >= a)
+                    .filter(|&&(h, _)| horizontals[h].radius() >= a)
                     .map(|&(_, reach)| reach)
                     .max()
                     .unwrap_or(0)
@@ -179,5 +271,13 @@ impl FilterBank {
             half: [rx, ry],
             column_reach,
         }
+    }
+
+    /// The reflected border a turned patch needs at `spacing` pixels between samples: no
+    /// sample lies farther from its pixel than the patch's half-diagonal, and bilinear reads
+    /// one pixel beyond.
+    fn pad(&self, spacing: f64) -> usize {
+        let [rx, ry] = self.half.map(|r| r as f64);
+        (spacing * rx.hypot(ry)).ceil() as usize + 2
     }
 }

@@ -1,14 +1,14 @@
-//! The turned patch of one pixel and the x passes over it, on the portable path or on
-//! AVX-512 ([`super::avx512`]).
+//! The turned patch of one pixel and the x passes over it, on the portable path, on AVX-512
+//! ([`super::avx512`]) or on AVX2 ([`super::avx2`]).
 //!
-//! The patch is stored column by column, so that eight consecutive rows of one column are one
-//! vector: the samples are taken eight rows at a time down each column (only the rows the
-//! passes reading that column reach), and each x pass runs on eight rows at once. Every value
-//! is computed by the same operations in the same order as the one-sample definition (the
-//! bilinear formula, then [`dot`] along the row), so both paths give the same bits; the
-//! buffers live in a [`Workspace`] reused from pixel to pixel.
+//! The patch is stored column by column, so that consecutive rows of one column are one
+//! vector: the samples are taken sixteen (AVX-512) or eight (AVX2) rows at a time down each
+//! column (only the rows the passes reading that column reach), and each x pass runs on eight
+//! or four rows at once. Every value is computed by the same operations in the same order as
+//! the one-sample definition (the bilinear formula, then [`dot`] along the row), so every path
+//! gives the same bits; the buffers live in a [`Workspace`] reused from pixel to pixel.
 
-use super::super::bank::{FilterBank, reflect101};
+use super::super::bank::{Filter, FilterBank, PassKernel, reflect101};
 use super::super::pixels::dot;
 use super::{Plan, TurnedPixel};
 
@@ -20,6 +20,9 @@ pub(super) enum Path {
     /// 512-bit vectors, where the CPU has AVX-512F.
     #[cfg(target_arch = "x86_64")]
     Avx512,
+    /// 256-bit vectors, where the CPU has AVX2 and FMA but not AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
 }
 
 impl Path {
@@ -29,17 +32,26 @@ impl Path {
         if std::arch::is_x86_feature_detected!("avx512f") {
             return Path::Avx512;
         }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            return Path::Avx2;
+        }
         Path::Portable
     }
 
     /// `out[k]` = the image at `(x[k] + step[0], y[k] + step[1])`: a run of one patch column.
-    fn sample_column(self, image: &Padded, origin: [&[f64]; 2], step: [f64; 2], out: &mut [f64]) {
+    fn sample_column(self, image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f64]) {
         match self {
             Path::Portable => sample_column(image, origin, step, out),
             #[cfg(target_arch = "x86_64")]
             #[allow(unsafe_code)]
             // SAFETY: `Avx512` is only detected on a CPU with AVX-512F, the function's feature.
             Path::Avx512 => unsafe { super::avx512::sample_column(image, origin, step, out) },
+            #[cfg(target_arch = "x86_64")]
+            #[allow(unsafe_code)]
+            // SAFETY: `Avx2` is only detected on a CPU with AVX2 and FMA, the function's features.
+            Path::Avx2 => unsafe { super::avx2::sample_column(image, origin, step, out) },
         }
     }
 
@@ -53,15 +65,19 @@ impl Path {
             #[allow(unsafe_code)]
             // SAFETY: `Avx512` is only detected on a CPU with AVX-512F, the function's feature.
             Path::Avx512 => unsafe { super::avx512::x_pass(taps, patch, rows, first, out) },
+            #[cfg(target_arch = "x86_64")]
+            #[allow(unsafe_code)]
+            // SAFETY: `Avx2` is only detected on a CPU with AVX2 and FMA, the function's features.
+            Path::Avx2 => unsafe { super::avx2::x_pass(taps, patch, rows, first, out) },
         }
     }
 }
 
 /// The portable [`Path::sample_column`]: one [`Padded::bilinear`] per value.
-pub(super) fn sample_column(image: &Padded, origin: [&[f64]; 2], step: [f64; 2], out: &mut [f64]) {
+pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f64]) {
     let [xs, ys] = origin;
     for ((value, &x), &y) in out.iter_mut().zip(xs).zip(ys) {
-        *value = image.bilinear(x + step[0], y + step[1]);
+        *value = f64::from(image.bilinear(x + step[0], y + step[1]));
     }
 }
 
@@ -76,10 +92,13 @@ pub(super) fn x_pass(taps: &[f64], patch: &[f64], rows: usize, first: usize, out
     }
 }
 
-/// An image in `f64` with a reflected border, so that a turned patch samples it without
-/// reflecting indices.
+/// An image with a reflected border, so that a turned patch samples it without reflecting
+/// indices. Samples are taken in `f32`, the image's own type: eight or sixteen per vector, and
+/// the sampling is the turned path's largest cost (the patch and its passes are `f64`). A
+/// sample reads two pairs of neighbouring pixels, each one 64-bit load.
 pub(super) struct Padded {
-    data: Vec<f64>,
+    /// The pixels, row-major.
+    data: Vec<f32>,
     /// Row length: the width plus twice the border.
     pub(super) stride: usize,
     /// The border, pixels on every side.
@@ -89,8 +108,8 @@ pub(super) struct Padded {
 }
 
 impl Padded {
-    /// `image` (of `bank`'s size) in `f64` with a border of `pad` reflected pixels on every
-    /// side (rows of `width + 2·pad`); no pixels unless `needed`.
+    /// `image` (of `bank`'s size) with a border of `pad` reflected pixels on every side (rows
+    /// of `width + 2·pad`); no pixels unless `needed`.
     pub(super) fn new(bank: &FilterBank, image: &[f32], pad: usize, needed: bool) -> Self {
         let (w, h) = (bank.width, bank.height);
         let stride = w + 2 * pad;
@@ -102,7 +121,7 @@ impl Padded {
             data.reserve(stride * (h + 2 * pad));
             for y in 0..h + 2 * pad {
                 let row = &image[reflect101(y as isize - pad as isize, h) * w..][..w];
-                data.extend(columns.iter().map(|&x| f64::from(row[x])));
+                data.extend(columns.iter().map(|&x| row[x]));
             }
         }
         let last = data.len().saturating_sub(stride + 2);
@@ -115,20 +134,20 @@ impl Padded {
     }
 
     /// The pixels, row-major.
-    pub(super) fn data(&self) -> &[f64] {
+    pub(super) fn data(&self) -> &[f32] {
         &self.data
     }
 
     /// The image at `(x, y)` (padded coordinates), bilinear in its four neighbouring pixels.
-    /// The border covers every sample of a patch ([`Plan::pad`]); the index is clamped only so
-    /// that no input can read outside, as on the vector path.
+    /// The border covers every sample of a patch ([`Plan::pad`]), so a pixel's right
+    /// neighbour is in its row; the index is clamped only so that no input can read outside,
+    /// as on the vector paths.
     #[inline(always)]
-    pub(super) fn bilinear(&self, x: f64, y: f64) -> f64 {
+    pub(super) fn bilinear(&self, x: f32, y: f32) -> f32 {
         let (fx, fy) = (x.floor(), y.floor());
         let (tx, ty) = (x - fx, y - fy);
         let i = (fy as usize * self.stride + fx as usize).min(self.last);
-        let top = &self.data[i..i + 2];
-        let bottom = &self.data[i + self.stride..i + self.stride + 2];
+        let (top, bottom) = (&self.data[i..i + 2], &self.data[i + self.stride..][..2]);
         let upper = top[0] + tx * (top[1] - top[0]);
         let lower = bottom[0] + tx * (bottom[1] - bottom[0]);
         upper + ty * (lower - upper)
@@ -145,10 +164,11 @@ pub(super) struct Workspace {
     start: usize,
     /// Values per patch column: `2ry + 1` rounded up to a multiple of [`COLUMN_ALIGN`].
     rows: usize,
-    /// `a·cos θ` and `a·sin θ` for `a` in `0..=2rx`: the steps from a row's start.
-    along: [Vec<f64>; 2],
+    /// `a·cos θ` and `a·sin θ` for `a` in `0..=2rx`: the steps from a row's start (computed
+    /// in `f64`, kept in the samples' `f32`).
+    along: [Vec<f32>; 2],
     /// The start (column `a = −rx`) of each patch row, x and y in padded coordinates.
-    origins: [Vec<f64>; 2],
+    origins: [Vec<f32>; 2],
     /// The x pass of each shared horizontal, rows `−reach..=reach` (empty where not needed).
     columns: Vec<Vec<f64>>,
 }
@@ -157,11 +177,11 @@ pub(super) struct Workspace {
 pub(super) const COLUMN_ALIGN: usize = 8;
 
 impl Workspace {
-    /// Buffers for `plan`'s patch and passes.
-    pub(super) fn new(bank: &FilterBank, plan: &Plan) -> Self {
+    /// Buffers for `plan`'s patch and passes over `horizontals` x kernels.
+    pub(super) fn new(horizontals: usize, plan: &Plan) -> Self {
         let [rx, ry] = plan.half;
         let rows = (2 * ry + 1).next_multiple_of(COLUMN_ALIGN);
-        let mut columns = vec![Vec::new(); bank.horizontals.len()];
+        let mut columns = vec![Vec::new(); horizontals];
         for &(h, reach) in &plan.passes {
             columns[h] = vec![0.0; 2 * reach + 1];
         }
@@ -179,17 +199,20 @@ impl Workspace {
         }
     }
 
-    /// Samples the patch of `turn` (only the union of the passes' rectangles) and runs the
-    /// plan's x passes on it.
+    /// Samples the patch of `turn`, `spacing` pixels between samples (only the union of the
+    /// passes' rectangles), and runs the plan's x passes over `horizontals` on it.
     pub(super) fn x_passes(
         &mut self,
         path: Path,
-        bank: &FilterBank,
+        horizontals: &[PassKernel],
         plan: &Plan,
         image: &Padded,
         turn: TurnedPixel,
+        spacing: f64,
     ) {
         let (sin, cos) = turn.angle.sin_cos();
+        // Exact for the spacings used (powers of two), so spacing 1 keeps the bank's bits.
+        let (sin, cos) = (sin * spacing, cos * spacing);
         let pad = image.pad as f64;
         let [u, v] = turn.pixel.map(|c| f64::from(c) + pad);
         let [rx, ry] = plan.half;
@@ -198,12 +221,15 @@ impl Workspace {
         let [along_x, along_y] = &mut self.along;
         for (a, (x, y)) in along_x.iter_mut().zip(along_y.iter_mut()).enumerate() {
             let a = a as f64;
-            (*x, *y) = (a * cos, a * sin);
+            (*x, *y) = ((a * cos) as f32, (a * sin) as f32);
         }
         let [origin_x, origin_y] = &mut self.origins;
         for (b, (x, y)) in origin_x.iter_mut().zip(origin_y.iter_mut()).enumerate() {
             let b = b as f64 - ryf;
-            (*x, *y) = (u - rxf * cos - b * sin, v - rxf * sin + b * cos);
+            (*x, *y) = (
+                (u - rxf * cos - b * sin) as f32,
+                (v - rxf * sin + b * cos) as f32,
+            );
         }
         let rows = self.rows;
         for (column, &reach) in plan.column_reach.iter().enumerate() {
@@ -214,7 +240,7 @@ impl Workspace {
             path.sample_column(image, origin, step, out);
         }
         for &(h, reach) in &plan.passes {
-            let kernel = &bank.horizontals[h];
+            let kernel = &horizontals[h];
             let patch = &self.patch[self.start + (rx - kernel.radius()) * rows..];
             path.x_pass(
                 &kernel.taps64,
@@ -226,9 +252,9 @@ impl Workspace {
         }
     }
 
-    /// Filter `f` at the patch's centre, from the x passes of the last [`Workspace::x_passes`].
-    pub(super) fn y_passes(&self, bank: &FilterBank, plan: &Plan, f: usize) -> f64 {
-        bank.filters[f]
+    /// `filter` at the patch's centre, from the x passes of the last [`Workspace::x_passes`].
+    pub(super) fn y_passes(&self, plan: &Plan, filter: &Filter) -> f64 {
+        filter
             .terms
             .iter()
             .map(|term| {
