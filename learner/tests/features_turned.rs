@@ -120,12 +120,13 @@ fn channels_and_bad_input() {
     let bank = FilterBank::new(160, 120).unwrap();
     let image = vec![0.5f32; 160 * 120];
     let turn = |pixel, angle| TurnedPixel { pixel, angle };
-    // A constant image turned is the same constant: only the border rule could tell.
+    // A constant image turned is the same constant: only the border rule could tell (to the
+    // x passes' f32 sums of taps, about 1e-7 of it).
     let got = bank
         .turned_descriptors(&image, &[turn([0, 0], 1.0)], &[0, 7, 15])
         .unwrap();
     for value in got {
-        assert!((value - 0.5).abs() < 1e-12);
+        assert!((value - 0.5).abs() < 1e-6, "{value}");
     }
     assert_eq!(
         bank.turned_descriptors(&image, &[turn([3, 4], f64::NAN)], &[0]),

@@ -1,30 +1,24 @@
-//! The AVX2 + FMA path of the turned patch ([`super::patch`]), for CPUs without AVX-512 (AMD
-//! before Zen 4, older Intel): eight samples or four rows of a patch column per vector, the
-//! same IEEE operations per lane as the portable path, so the same bits. Its layout follows
-//! [`super::avx512`]: short runs take the portable code, a run whose length is not a multiple
-//! of the vector ends with a vector that overlaps the one before, and the x passes start
-//! their vectors at multiples of four rows.
+//! The AVX2 + FMA path of the turned patch ([`super::patch`]): its samples on CPUs without
+//! AVX-512 (AMD before Zen 4, older Intel), and its x passes on every CPU with AVX2; eight
+//! samples or eight rows of a patch column per vector, the same IEEE operations per lane as
+//! the portable path, so the same bits. Short sample runs take the portable code, a run whose
+//! length is not a multiple of the vector ends with a vector that overlaps the one before, and
+//! the x passes start their vectors at multiples of eight rows.
 #![cfg(target_arch = "x86_64")]
 
 use std::arch::x86_64::{
-    __m128, __m128i, __m256, __m256d, _mm256_add_epi32, _mm256_add_pd, _mm256_add_ps,
-    _mm256_castsi256_ps, _mm256_castsi256_si128, _mm256_cvtps_pd, _mm256_cvttps_epi32,
-    _mm256_extracti128_si256, _mm256_floor_ps, _mm256_fmadd_pd, _mm256_max_epi32, _mm256_min_epi32,
-    _mm256_mul_pd, _mm256_mul_ps, _mm256_mullo_epi32, _mm256_permutevar8x32_epi32,
-    _mm256_set1_epi32, _mm256_set1_pd, _mm256_set1_ps, _mm256_setr_epi32, _mm256_setr_epi64x,
-    _mm256_setzero_pd, _mm256_setzero_si256, _mm256_shuffle_ps, _mm256_sub_ps,
+    __m128i, __m256, _mm256_add_epi32, _mm256_add_ps, _mm256_castsi256_ps, _mm256_castsi256_si128,
+    _mm256_cvttps_epi32, _mm256_extracti128_si256, _mm256_floor_ps, _mm256_fmadd_ps,
+    _mm256_max_epi32, _mm256_min_epi32, _mm256_mul_ps, _mm256_mullo_epi32,
+    _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32,
+    _mm256_setr_epi64x, _mm256_setzero_ps, _mm256_setzero_si256, _mm256_shuffle_ps, _mm256_sub_ps,
 };
 
+use super::super::bank::PassKernel;
 use super::patch::{self, Padded};
-
-/// `f64` values per vector.
-const LANES: usize = 4;
 
 /// `f32` samples per vector.
 const SAMPLES: usize = 8;
-
-/// The partial sums of [`super::super::pixels::dot`].
-const DOT_SUMS: usize = 8;
 
 /// The starts of the vectors of `lanes` values covering `0..n` (`n ≥ lanes`): whole vectors,
 /// then one that ends at `n`.
@@ -33,15 +27,6 @@ fn vector_starts(n: usize, lanes: usize) -> impl Iterator<Item = usize> {
     (0..whole)
         .map(move |c| c * lanes)
         .chain((!n.is_multiple_of(lanes)).then_some(n - lanes))
-}
-
-/// The four values of `values` from `at`.
-#[inline(always)]
-fn load(values: &[f64], at: usize) -> __m256d {
-    let chunk: &[f64; LANES] = values[at..]
-        .first_chunk()
-        .expect("a vector inside the buffer");
-    bytemuck::cast(*chunk)
 }
 
 /// The eight samples' coordinates of `values` from `at`.
@@ -53,10 +38,10 @@ fn load_samples(values: &[f32], at: usize) -> __m256 {
     bytemuck::cast(*chunk)
 }
 
-/// Writes four values of `out` from `at`.
+/// Writes eight samples of `out` from `at`.
 #[inline(always)]
-fn store(out: &mut [f64], at: usize, v: __m256d) {
-    let chunk: &mut [f64; LANES] = out[at..]
+fn store(out: &mut [f32], at: usize, v: __m256) {
+    let chunk: &mut [f32; SAMPLES] = out[at..]
         .first_chunk_mut()
         .expect("a vector inside the buffer");
     *chunk = bytemuck::cast(v);
@@ -101,10 +86,9 @@ unsafe fn gather_pairs(base: *const f32, halves: [__m128i; 2], offset: usize) ->
     )
 }
 
-/// [`patch::sample_column`] eight values at a time, in `f32`, each half widened to `f64` as
-/// it is stored.
+/// [`patch::sample_column`] eight values at a time.
 #[target_feature(enable = "avx2,fma")]
-pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f64]) {
+pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f32]) {
     if out.len() < SAMPLES {
         return patch::sample_column(image, origin, step, out);
     }
@@ -143,42 +127,98 @@ pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2],
         let upper = _mm256_add_ps(t0, _mm256_mul_ps(tx, _mm256_sub_ps(t1, t0)));
         let lower = _mm256_add_ps(b0, _mm256_mul_ps(tx, _mm256_sub_ps(b1, b0)));
         let value = _mm256_add_ps(upper, _mm256_mul_ps(ty, _mm256_sub_ps(lower, upper)));
-        let [low, high]: [__m128; 2] = bytemuck::cast(value);
-        store(out, start, _mm256_cvtps_pd(low));
-        store(out, start + LANES, _mm256_cvtps_pd(high));
+        store(out, start, value);
     }
 }
 
-/// [`patch::x_pass`] on four rows at a time: lane by lane the operations of
-/// [`super::super::pixels::dot`] (eight fused partial sums over the taps' chunks of eight,
-/// the rest multiplied and summed apart, the partial sums added in order, then the rest). The
-/// vectors start at multiples of four rows; lanes outside the run compute on rows that were
-/// not sampled and are dropped.
+/// Row vectors in flight at once in [`x_pass`]: independent chains of fused multiply-adds.
+const IN_FLIGHT: usize = 4;
+
+/// [`patch::x_pass`] on eight rows at a time: lane by lane the operations of
+/// [`patch::row_sum`], up to [`IN_FLIGHT`] vectors of rows side by side. The vectors start at
+/// multiples of eight rows, so each load is aligned in an aligned patch; lanes outside the run
+/// compute on rows that were not sampled and are dropped.
 #[target_feature(enable = "avx2,fma")]
-pub(super) fn x_pass(taps: &[f64], patch: &[f64], rows: usize, first: usize, out: &mut [f64]) {
-    let (chunks, rest) = taps.as_chunks::<DOT_SUMS>();
-    let rest_from = chunks.len() * DOT_SUMS;
+pub(super) fn x_pass(
+    kernel: &PassKernel,
+    patch: &[f32],
+    rows: usize,
+    first: usize,
+    out: &mut [f64],
+) {
     let end = first + out.len();
-    for at in (first / LANES * LANES..end).step_by(LANES) {
-        let mut acc = [_mm256_setzero_pd(); DOT_SUMS];
-        for (c, chunk) in chunks.iter().enumerate() {
-            for (l, (sum, &tap)) in acc.iter_mut().zip(chunk).enumerate() {
-                let samples = load(patch, (c * DOT_SUMS + l) * rows + at);
-                *sum = _mm256_fmadd_pd(_mm256_set1_pd(tap), samples, *sum);
+    let first_at = first / SAMPLES * SAMPLES;
+    let vectors = (end - first_at).div_ceil(SAMPLES);
+    let mut v = 0;
+    while v < vectors {
+        let at = first_at + v * SAMPLES;
+        let run = Run {
+            kernel,
+            patch,
+            rows,
+            first,
+            end,
+        };
+        match vectors - v {
+            1 => run.vectors::<1>(at, out),
+            2 => run.vectors::<2>(at, out),
+            3 => run.vectors::<3>(at, out),
+            _ => run.vectors::<IN_FLIGHT>(at, out),
+        }
+        v += IN_FLIGHT;
+    }
+}
+
+/// One x pass over a run of patch rows (see [`x_pass`]).
+struct Run<'a> {
+    kernel: &'a PassKernel,
+    patch: &'a [f32],
+    rows: usize,
+    first: usize,
+    end: usize,
+}
+
+impl Run<'_> {
+    /// The `N` vectors of rows from `at`, written into `out` (indexed from `first`).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn vectors<const N: usize>(&self, at: usize, out: &mut [f64]) {
+        let (taps, rows) = (&self.kernel.taps32, self.rows);
+        let column = |j: usize, v: usize| load_samples(self.patch, j * rows + at + v * SAMPLES);
+        let mut acc = [_mm256_setzero_ps(); N];
+        if self.kernel.symmetric {
+            let r = self.kernel.radius();
+            let centre = _mm256_set1_ps(taps[r]);
+            for (v, a) in acc.iter_mut().enumerate() {
+                *a = _mm256_mul_ps(centre, column(r, v));
+            }
+            for t in 1..=r {
+                let tap = _mm256_set1_ps(taps[r + t]);
+                for (v, a) in acc.iter_mut().enumerate() {
+                    let pair = _mm256_add_ps(column(r - t, v), column(r + t, v));
+                    *a = _mm256_fmadd_ps(tap, pair, *a);
+                }
+            }
+        } else {
+            let tap = _mm256_set1_ps(taps[0]);
+            for (v, a) in acc.iter_mut().enumerate() {
+                *a = _mm256_mul_ps(tap, column(0, v));
+            }
+            for (j, &tap) in taps.iter().enumerate().skip(1) {
+                let tap = _mm256_set1_ps(tap);
+                for (v, a) in acc.iter_mut().enumerate() {
+                    *a = _mm256_fmadd_ps(tap, column(j, v), *a);
+                }
             }
         }
-        // Iterator::sum of f64 starts from −0.0.
-        let mut tail = _mm256_set1_pd(-0.0);
-        for (t, &tap) in rest.iter().enumerate() {
-            let samples = load(patch, (rest_from + t) * rows + at);
-            tail = _mm256_add_pd(tail, _mm256_mul_pd(_mm256_set1_pd(tap), samples));
+        for (v, a) in acc.iter().enumerate() {
+            let start = at + v * SAMPLES;
+            let values: [f32; SAMPLES] = bytemuck::cast(*a);
+            let lanes = start.max(self.first)..(start + SAMPLES).min(self.end);
+            let (from, to) = (lanes.start - self.first, lanes.end - self.first);
+            for (o, &value) in out[from..to].iter_mut().zip(&values[lanes.start - start..]) {
+                *o = f64::from(value);
+            }
         }
-        let total = acc.iter().fold(_mm256_set1_pd(-0.0), |total, &sum| {
-            _mm256_add_pd(total, sum)
-        });
-        let values: [f64; LANES] = bytemuck::cast(_mm256_add_pd(total, tail));
-        let lanes = at.max(first)..(at + LANES).min(end);
-        out[lanes.start - first..lanes.end - first]
-            .copy_from_slice(&values[lanes.start - at..lanes.end - at]);
     }
 }

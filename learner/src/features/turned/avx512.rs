@@ -1,26 +1,19 @@
-//! The AVX-512F path of the turned patch ([`super::patch`]): sixteen samples or eight rows of
-//! a patch column per vector, the same IEEE operations per lane as the portable path, so the
-//! same bits.
-//!
-//! Sampling: a run of fewer than sixteen rows takes the portable code; a longer run whose
-//! length is not a multiple of sixteen ends with a vector that overlaps the one before,
-//! recomputing a few values to the same bits. The x passes start their vectors at multiples of eight rows
-//! instead (see [`x_pass`]).
+//! The AVX-512F path of the turned patch's samples ([`super::patch`]; its x passes are
+//! [`super::avx2`]'s): sixteen samples of a patch column per vector, the same IEEE operations
+//! per lane as the portable path, so the same bits. A run of fewer than sixteen rows takes the
+//! portable code; a longer run whose length is not a multiple of sixteen ends with a vector
+//! that overlaps the one before, recomputing a few values to the same bits.
 #![cfg(target_arch = "x86_64")]
 
 use std::arch::x86_64::{
-    __m256, __m256i, __m512, __m512d, _mm512_add_epi32, _mm512_add_pd, _mm512_add_ps,
-    _mm512_castsi512_ps, _mm512_castsi512_si256, _mm512_cvtps_pd, _mm512_cvttps_epi32,
-    _mm512_extracti64x4_epi64, _mm512_fmadd_pd, _mm512_i32gather_epi64, _mm512_max_epi32,
-    _mm512_min_epi32, _mm512_mul_pd, _mm512_mul_ps, _mm512_mullo_epi32, _mm512_permutex2var_ps,
-    _mm512_roundscale_ps, _mm512_set1_epi32, _mm512_set1_pd, _mm512_set1_ps, _mm512_setr_epi32,
-    _mm512_setzero_pd, _mm512_setzero_si512, _mm512_sub_ps,
+    __m256i, __m512, _mm512_add_epi32, _mm512_add_ps, _mm512_castsi512_ps, _mm512_castsi512_si256,
+    _mm512_cvttps_epi32, _mm512_extracti64x4_epi64, _mm512_i32gather_epi64, _mm512_max_epi32,
+    _mm512_min_epi32, _mm512_mul_ps, _mm512_mullo_epi32, _mm512_permutex2var_ps,
+    _mm512_roundscale_ps, _mm512_set1_epi32, _mm512_set1_ps, _mm512_setr_epi32,
+    _mm512_setzero_si512, _mm512_sub_ps,
 };
 
 use super::patch::{self, Padded};
-
-/// `f64` values per vector.
-const LANES: usize = 8;
 
 /// `f32` samples per vector.
 const SAMPLES: usize = 16;
@@ -37,15 +30,6 @@ fn vector_starts(n: usize, lanes: usize) -> impl Iterator<Item = usize> {
         .chain((!n.is_multiple_of(lanes)).then_some(n - lanes))
 }
 
-/// The eight values of `values` from `at`.
-#[inline(always)]
-fn load(values: &[f64], at: usize) -> __m512d {
-    let chunk: &[f64; LANES] = values[at..]
-        .first_chunk()
-        .expect("a vector inside the buffer");
-    bytemuck::cast(*chunk)
-}
-
 /// The sixteen samples' coordinates of `values` from `at`.
 #[inline(always)]
 fn load_samples(values: &[f32], at: usize) -> __m512 {
@@ -55,10 +39,10 @@ fn load_samples(values: &[f32], at: usize) -> __m512 {
     bytemuck::cast(*chunk)
 }
 
-/// Writes eight values of `out` from `at`.
+/// Writes sixteen samples of `out` from `at`.
 #[inline(always)]
-fn store(out: &mut [f64], at: usize, v: __m512d) {
-    let chunk: &mut [f64; LANES] = out[at..]
+fn store(out: &mut [f32], at: usize, v: __m512) {
+    let chunk: &mut [f32; SAMPLES] = out[at..]
         .first_chunk_mut()
         .expect("a vector inside the buffer");
     *chunk = bytemuck::cast(v);
@@ -90,10 +74,9 @@ unsafe fn gather_pairs(base: *const f32, halves: [__m256i; 2], offset: usize) ->
     )
 }
 
-/// [`patch::sample_column`] sixteen values at a time, in `f32`, each pair of eight widened to
-/// `f64` as it is stored.
+/// [`patch::sample_column`] sixteen values at a time.
 #[target_feature(enable = "avx512f")]
-pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f64]) {
+pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f32]) {
     if out.len() < SAMPLES {
         return patch::sample_column(image, origin, step, out);
     }
@@ -133,42 +116,6 @@ pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2],
         let upper = _mm512_add_ps(t0, _mm512_mul_ps(tx, _mm512_sub_ps(t1, t0)));
         let lower = _mm512_add_ps(b0, _mm512_mul_ps(tx, _mm512_sub_ps(b1, b0)));
         let value = _mm512_add_ps(upper, _mm512_mul_ps(ty, _mm512_sub_ps(lower, upper)));
-        let [low, high]: [__m256; 2] = bytemuck::cast(value);
-        store(out, start, _mm512_cvtps_pd(low));
-        store(out, start + LANES, _mm512_cvtps_pd(high));
-    }
-}
-
-/// [`patch::x_pass`] on eight rows at a time: lane by lane the operations of
-/// [`super::super::pixels::dot`] (eight fused partial sums over the taps' chunks of eight,
-/// the rest multiplied and summed apart, the partial sums added in order, then the rest). The
-/// vectors start at multiples of eight rows, so each load is one cache line of an aligned
-/// patch; lanes outside the run compute on rows that were not sampled and are dropped.
-#[target_feature(enable = "avx512f")]
-pub(super) fn x_pass(taps: &[f64], patch: &[f64], rows: usize, first: usize, out: &mut [f64]) {
-    let (chunks, rest) = taps.as_chunks::<LANES>();
-    let rest_from = chunks.len() * LANES;
-    let end = first + out.len();
-    for at in (first / LANES * LANES..end).step_by(LANES) {
-        let mut acc = [_mm512_setzero_pd(); LANES];
-        for (c, chunk) in chunks.iter().enumerate() {
-            for (l, (sum, &tap)) in acc.iter_mut().zip(chunk).enumerate() {
-                let samples = load(patch, (c * LANES + l) * rows + at);
-                *sum = _mm512_fmadd_pd(_mm512_set1_pd(tap), samples, *sum);
-            }
-        }
-        // Iterator::sum of f64 starts from −0.0.
-        let mut tail = _mm512_set1_pd(-0.0);
-        for (t, &tap) in rest.iter().enumerate() {
-            let samples = load(patch, (rest_from + t) * rows + at);
-            tail = _mm512_add_pd(tail, _mm512_mul_pd(_mm512_set1_pd(tap), samples));
-        }
-        let total = acc.iter().fold(_mm512_set1_pd(-0.0), |total, &sum| {
-            _mm512_add_pd(total, sum)
-        });
-        let values: [f64; LANES] = bytemuck::cast(_mm512_add_pd(total, tail));
-        let lanes = at.max(first)..(at + LANES).min(end);
-        out[lanes.start - first..lanes.end - first]
-            .copy_from_slice(&values[lanes.start - at..lanes.end - at]);
+        store(out, start, value);
     }
 }

@@ -21,7 +21,9 @@
 //! columns by its reach in rows), and the patch is the union of those rectangles.
 //!
 //! A bilinear sample is taken in `f32`, the image's type (its position rounded to `f32` once
-//! computed in `f64`), and widened to the `f64` patch the passes run on. The wide filters
+//! computed in `f64`), into an `f32` patch; the x passes sum in `f32` too (a symmetric
+//! kernel's mirrored samples added before its tap multiplies them), widened to `f64` for the
+//! y passes. The wide filters
 //! are evaluated on coarse patches ([`coarse`]): a filter whose every Gaussian is at least
 //! 2.8 px wide on the image blurred by `g(1.5)` sampled every 2 px, at least 5.6 px wide on
 //! the image blurred by `g(3)` every 4 px, each with its filter rebuilt for that sampling; the

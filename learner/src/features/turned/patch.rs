@@ -1,12 +1,13 @@
 //! The turned patch of one pixel and the x passes over it, on the portable path, on AVX-512
 //! ([`super::avx512`]) or on AVX2 ([`super::avx2`]).
 //!
-//! The patch is stored column by column, so that consecutive rows of one column are one
-//! vector: the samples are taken sixteen (AVX-512) or eight (AVX2) rows at a time down each
-//! column (only the rows the passes reading that column reach), and each x pass runs on eight
-//! or four rows at once. Every value is computed by the same operations in the same order as
-//! the one-sample definition (the bilinear formula, then [`dot`] along the row), so every path
-//! gives the same bits; the buffers live in a [`Workspace`] reused from pixel to pixel.
+//! The patch is stored column by column in `f32`, so that consecutive rows of one column are
+//! one vector: the samples are taken sixteen (AVX-512) or eight (AVX2) rows at a time down
+//! each column (only the rows the passes reading that column reach), and each x pass runs on
+//! eight rows at once (AVX2, on both vector paths). Every value is computed by the same
+//! operations in the same order as the one-sample definition (the bilinear formula, then
+//! [`row_sum`] along the row), so every path gives the same bits; the buffers live in a
+//! [`Workspace`] reused from pixel to pixel.
 
 use super::super::bank::{Filter, FilterBank, PassKernel, reflect101};
 use super::super::pixels::dot;
@@ -29,19 +30,19 @@ impl Path {
     /// The fastest path this CPU runs.
     pub(super) fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return Path::Avx512;
-        }
-        #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
-            return Path::Avx2;
+            return if std::arch::is_x86_feature_detected!("avx512f") {
+                Path::Avx512
+            } else {
+                Path::Avx2
+            };
         }
         Path::Portable
     }
 
     /// `out[k]` = the image at `(x[k] + step[0], y[k] + step[1])`: a run of one patch column.
-    fn sample_column(self, image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f64]) {
+    fn sample_column(self, image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f32]) {
         match self {
             Path::Portable => sample_column(image, origin, step, out),
             #[cfg(target_arch = "x86_64")]
@@ -55,47 +56,80 @@ impl Path {
         }
     }
 
-    /// `out[k] = dot(taps, row first + k of patch)`, where `patch` is column-major with columns
-    /// of `rows` values (a multiple of [`COLUMN_ALIGN`]) and starts at the kernel's leftmost
-    /// column.
-    fn x_pass(self, taps: &[f64], patch: &[f64], rows: usize, first: usize, out: &mut [f64]) {
+    /// `out[k] = row_sum(kernel, row first + k of patch)`, where `patch` is column-major with
+    /// columns of `rows` values (a multiple of [`COLUMN_ALIGN`]) and starts at the kernel's
+    /// leftmost column.
+    fn x_pass(
+        self,
+        kernel: &PassKernel,
+        patch: &[f32],
+        rows: usize,
+        first: usize,
+        out: &mut [f64],
+    ) {
         match self {
-            Path::Portable => x_pass(taps, patch, rows, first, out),
+            Path::Portable => x_pass(kernel, patch, rows, first, out),
             #[cfg(target_arch = "x86_64")]
             #[allow(unsafe_code)]
-            // SAFETY: `Avx512` is only detected on a CPU with AVX-512F, the function's feature.
-            Path::Avx512 => unsafe { super::avx512::x_pass(taps, patch, rows, first, out) },
-            #[cfg(target_arch = "x86_64")]
-            #[allow(unsafe_code)]
-            // SAFETY: `Avx2` is only detected on a CPU with AVX2 and FMA, the function's features.
-            Path::Avx2 => unsafe { super::avx2::x_pass(taps, patch, rows, first, out) },
+            // SAFETY: both vector paths are only detected on a CPU with AVX2 and FMA, the
+            // function's features (the x pass gains nothing from wider vectors: its runs are
+            // a few vectors of eight rows).
+            Path::Avx512 | Path::Avx2 => unsafe {
+                super::avx2::x_pass(kernel, patch, rows, first, out)
+            },
         }
     }
 }
 
 /// The portable [`Path::sample_column`]: one [`Padded::bilinear`] per value.
-pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f64]) {
+pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f32]) {
     let [xs, ys] = origin;
     for ((value, &x), &y) in out.iter_mut().zip(xs).zip(ys) {
-        *value = f64::from(image.bilinear(x + step[0], y + step[1]));
+        *value = image.bilinear(x + step[0], y + step[1]);
     }
 }
 
-/// The portable [`Path::x_pass`]: each row gathered, then [`dot`].
-pub(super) fn x_pass(taps: &[f64], patch: &[f64], rows: usize, first: usize, out: &mut [f64]) {
-    let mut row = vec![0.0; taps.len()];
+/// The x pass of `kernel` on one patch row (`row` as long as its taps), in `f32`, widened:
+/// a symmetric kernel's centre tap times the centre, then for each distance `t` one fused
+/// multiply-add of its tap with the two samples at ±t added; any other kernel its first tap
+/// times the first sample, then one fused multiply-add per tap. Sums of at most 50 terms of
+/// the samples' own precision (about 1e-6 of the response's scale), half as many
+/// multiplications for the symmetric kernels, and a row of eight `f32` lanes per vector.
+#[inline(always)]
+pub(super) fn row_sum(kernel: &PassKernel, row: &[f32]) -> f64 {
+    let taps = &kernel.taps32;
+    let r = kernel.radius();
+    let sum = if kernel.symmetric {
+        (1..=r).fold(taps[r] * row[r], |sum, t| {
+            taps[r + t].mul_add(row[r - t] + row[r + t], sum)
+        })
+    } else {
+        (1..taps.len()).fold(taps[0] * row[0], |sum, j| taps[j].mul_add(row[j], sum))
+    };
+    f64::from(sum)
+}
+
+/// The portable [`Path::x_pass`]: each row gathered, then [`row_sum`].
+pub(super) fn x_pass(
+    kernel: &PassKernel,
+    patch: &[f32],
+    rows: usize,
+    first: usize,
+    out: &mut [f64],
+) {
+    let mut row = vec![0.0; kernel.taps32.len()];
     for (k, value) in out.iter_mut().enumerate() {
         for (j, sample) in row.iter_mut().enumerate() {
             *sample = patch[j * rows + first + k];
         }
-        *value = dot(taps, &row);
+        *value = row_sum(kernel, &row);
     }
 }
 
 /// An image with a reflected border, so that a turned patch samples it without reflecting
 /// indices. Samples are taken in `f32`, the image's own type: eight or sixteen per vector, and
-/// the sampling is the turned path's largest cost (the patch and its passes are `f64`). A
-/// sample reads two pairs of neighbouring pixels, each one 64-bit load.
+/// the sampling is the turned path's largest cost. A sample reads two pairs of neighbouring
+/// pixels, each one 64-bit load.
 pub(super) struct Padded {
     /// The pixels, row-major.
     data: Vec<f32>,
@@ -158,9 +192,9 @@ impl Padded {
 pub(super) struct Workspace {
     /// The patch `T(a, b)`, column-major from `start`: column `a + rx` holds rows `b + ry`,
     /// `b` in `−ry..=ry`; only the rows of [`Plan::column_reach`] are written.
-    patch: Vec<f64>,
-    /// Where the patch begins in `patch`: a 64-byte boundary, so that with `rows` a multiple
-    /// of eight every vector of eight rows from a multiple of eight is one cache line.
+    patch: Vec<f32>,
+    /// Where the patch begins in `patch`: a 32-byte boundary, so that with `rows` a multiple
+    /// of eight every vector of eight rows from a multiple of eight is one aligned load.
     start: usize,
     /// Values per patch column: `2ry + 1` rounded up to a multiple of [`COLUMN_ALIGN`].
     rows: usize,
@@ -173,7 +207,7 @@ pub(super) struct Workspace {
     columns: Vec<Vec<f64>>,
 }
 
-/// Patch columns hold a whole number of this many values (one 512-bit vector).
+/// Patch columns hold a whole number of this many values (one 256-bit vector).
 pub(super) const COLUMN_ALIGN: usize = 8;
 
 impl Workspace {
@@ -188,7 +222,7 @@ impl Workspace {
         let patch = vec![0.0; (2 * rx + 1) * rows + COLUMN_ALIGN];
         // An offset of less than a vector; an allocator that gives no such boundary leaves
         // the patch unaligned, which costs only speed.
-        let start = patch.as_ptr().align_offset(64).min(COLUMN_ALIGN);
+        let start = patch.as_ptr().align_offset(32).min(COLUMN_ALIGN);
         Self {
             patch,
             start,
@@ -242,13 +276,7 @@ impl Workspace {
         for &(h, reach) in &plan.passes {
             let kernel = &horizontals[h];
             let patch = &self.patch[self.start + (rx - kernel.radius()) * rows..];
-            path.x_pass(
-                &kernel.taps64,
-                patch,
-                rows,
-                ry - reach,
-                &mut self.columns[h],
-            );
+            path.x_pass(kernel, patch, rows, ry - reach, &mut self.columns[h]);
         }
     }
 

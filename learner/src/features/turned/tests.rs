@@ -1,13 +1,14 @@
 //! The turned descriptors on every path equal, bit for bit, the one-sample-at-a-time
-//! definition: the whole bounding-box patch sampled row by row, each x pass a [`dot`] along a
-//! patch row (the implementation before the union of rectangles and the vector paths).
+//! definition: the whole bounding-box patch sampled row by row, each x pass a [`row_sum`]
+//! along a patch row, each y pass a [`dot`] (the implementation before the union of
+//! rectangles and the vector paths).
 
 use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 
 use super::super::bank::{Filter, PassKernel};
 use super::super::pixels::dot;
-use super::patch::{Padded, Path};
+use super::patch::{Padded, Path, row_sum};
 use super::{FilterBank, NUM_FEATURES, Plan, TurnedPixel};
 
 /// The reference: for each pixel, the bounding-box patch row-major, then the passes; each
@@ -80,7 +81,7 @@ fn part(
         for a in 0..row_len {
             let a = a as f64;
             let (dx, dy) = ((a * cos) as f32, (a * sin) as f32);
-            patch.push(f64::from(padded.bilinear(x0 + dx, y0 + dy)));
+            patch.push(padded.bilinear(x0 + dx, y0 + dy));
         }
     }
     let mut columns = vec![Vec::new(); horizontals.len()];
@@ -88,7 +89,7 @@ fn part(
         let kernel = &horizontals[h];
         let r = kernel.radius();
         columns[h] = (ry - reach..=ry + reach)
-            .map(|b| dot(&kernel.taps64, &patch[b * row_len + rx - r..][..2 * r + 1]))
+            .map(|b| row_sum(kernel, &patch[b * row_len + rx - r..][..2 * r + 1]))
             .collect();
     }
     let one = |filter: &Filter| -> f64 {
@@ -108,13 +109,10 @@ fn part(
 fn paths() -> Vec<Path> {
     let mut paths = vec![Path::Portable];
     #[cfg(target_arch = "x86_64")]
-    {
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        paths.push(Path::Avx2);
         if std::arch::is_x86_feature_detected!("avx512f") {
             paths.push(Path::Avx512);
-        }
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            paths.push(Path::Avx2);
         }
     }
     paths
