@@ -15,23 +15,14 @@ use std::arch::x86_64::{
 };
 
 use super::super::bank::PassKernel;
-use super::patch::{self, Padded};
+use super::patch::{self, Padded, vector_starts};
 
 /// `f32` samples per vector.
 const SAMPLES: usize = 8;
 
-/// The starts of the vectors of `lanes` values covering `0..n` (`n ≥ lanes`): whole vectors,
-/// then one that ends at `n`.
-fn vector_starts(n: usize, lanes: usize) -> impl Iterator<Item = usize> {
-    let whole = n / lanes;
-    (0..whole)
-        .map(move |c| c * lanes)
-        .chain((!n.is_multiple_of(lanes)).then_some(n - lanes))
-}
-
 /// The eight samples' coordinates of `values` from `at`.
 #[inline(always)]
-fn load_samples(values: &[f32], at: usize) -> __m256 {
+fn load(values: &[f32], at: usize) -> __m256 {
     let chunk: &[f32; SAMPLES] = values[at..]
         .first_chunk()
         .expect("a vector inside the buffer");
@@ -99,8 +90,8 @@ pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2],
     let gather_order = _mm256_setr_epi32(0, 1, 4, 5, 2, 3, 6, 7);
     let base = image.data().as_ptr();
     for start in vector_starts(out.len(), SAMPLES) {
-        let x = _mm256_add_ps(load_samples(xs, start), step_x);
-        let y = _mm256_add_ps(load_samples(ys, start), step_y);
+        let x = _mm256_add_ps(load(xs, start), step_x);
+        let y = _mm256_add_ps(load(ys, start), step_y);
         let (fx, fy) = (_mm256_floor_ps(x), _mm256_floor_ps(y));
         let (tx, ty) = (_mm256_sub_ps(x, fx), _mm256_sub_ps(y, fy));
         // Whole numbers, converted exactly; the index clamped as the portable one is (a
@@ -184,7 +175,7 @@ impl Run<'_> {
     #[inline]
     fn vectors<const N: usize>(&self, at: usize, out: &mut [f64]) {
         let (taps, rows) = (&self.kernel.taps32, self.rows);
-        let column = |j: usize, v: usize| load_samples(self.patch, j * rows + at + v * SAMPLES);
+        let column = |j: usize, v: usize| load(self.patch, j * rows + at + v * SAMPLES);
         let mut acc = [_mm256_setzero_ps(); N];
         if self.kernel.symmetric {
             let r = self.kernel.radius();

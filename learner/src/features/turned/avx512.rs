@@ -13,7 +13,7 @@ use std::arch::x86_64::{
     _mm512_setzero_si512, _mm512_sub_ps,
 };
 
-use super::patch::{self, Padded};
+use super::patch::{self, Padded, vector_starts};
 
 /// `f32` samples per vector.
 const SAMPLES: usize = 16;
@@ -21,18 +21,9 @@ const SAMPLES: usize = 16;
 /// `_mm512_roundscale_pd` towards −∞ without raising exceptions: `floor`.
 const FLOOR: i32 = 0x09;
 
-/// The starts of the vectors of `lanes` values covering `0..n` (`n ≥ lanes`): whole vectors,
-/// then one that ends at `n`.
-fn vector_starts(n: usize, lanes: usize) -> impl Iterator<Item = usize> {
-    let whole = n / lanes;
-    (0..whole)
-        .map(move |c| c * lanes)
-        .chain((!n.is_multiple_of(lanes)).then_some(n - lanes))
-}
-
 /// The sixteen samples' coordinates of `values` from `at`.
 #[inline(always)]
-fn load_samples(values: &[f32], at: usize) -> __m512 {
+fn load(values: &[f32], at: usize) -> __m512 {
     let chunk: &[f32; SAMPLES] = values[at..]
         .first_chunk()
         .expect("a vector inside the buffer");
@@ -86,8 +77,8 @@ pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2],
     let last = _mm512_set1_epi32(image.last as i32);
     let base = image.data().as_ptr();
     for start in vector_starts(out.len(), SAMPLES) {
-        let x = _mm512_add_ps(load_samples(xs, start), step_x);
-        let y = _mm512_add_ps(load_samples(ys, start), step_y);
+        let x = _mm512_add_ps(load(xs, start), step_x);
+        let y = _mm512_add_ps(load(ys, start), step_y);
         let (fx, fy) = (
             _mm512_roundscale_ps::<FLOOR>(x),
             _mm512_roundscale_ps::<FLOOR>(y),

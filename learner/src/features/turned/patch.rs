@@ -126,6 +126,16 @@ pub(super) fn x_pass(
     }
 }
 
+/// The starts of the vectors of `lanes` values covering `0..n` (`n ≥ lanes`): whole vectors,
+/// then one that ends at `n` (overlapping the one before, whose values it recomputes to the
+/// same bits).
+pub(super) fn vector_starts(n: usize, lanes: usize) -> impl Iterator<Item = usize> {
+    let whole = n / lanes;
+    (0..whole)
+        .map(move |c| c * lanes)
+        .chain((!n.is_multiple_of(lanes)).then_some(n - lanes))
+}
+
 /// An image with a reflected border, so that a turned patch samples it without reflecting
 /// indices. Samples are taken in `f32`, the image's own type: eight or sixteen per vector, and
 /// the sampling is the turned path's largest cost. A sample reads two pairs of neighbouring
