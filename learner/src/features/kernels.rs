@@ -157,22 +157,17 @@ impl Sampling {
         }
     }
 
+    /// The Gaussian of `sigma` image pixels shifted by `shift` in this sampling (a division by
+    /// the exact sampling's spacing of 1 changes no bit).
     fn gaussian(&self, sigma: f64, shift: f64) -> Option<Kernel1d> {
-        let sigma = self.sigma(sigma)?;
-        Some(if self.is_exact() {
-            Kernel1d::gaussian(sigma, shift)
-        } else {
-            Kernel1d::gaussian(sigma, shift / self.spacing)
-        })
+        Some(Kernel1d::gaussian(self.sigma(sigma)?, shift / self.spacing))
     }
 
+    /// The second derivative of the Gaussian of `sigma` image pixels in this sampling (its
+    /// scaling by 1 in the exact sampling changes no bit).
     fn second_derivative(&self, sigma: f64) -> Option<Kernel1d> {
         let h = Kernel1d::second_derivative(self.sigma(sigma)?);
-        Some(if self.is_exact() {
-            h
-        } else {
-            h.scaled(1.0 / (self.spacing * self.spacing))
-        })
+        Some(h.scaled(1.0 / (self.spacing * self.spacing)))
     }
 }
 
