@@ -1,17 +1,16 @@
 //! The AVX2 + FMA path of the turned patch ([`super::patch`]): its samples on CPUs without
-//! AVX-512 (AMD before Zen 4, older Intel), and its x passes on every CPU with AVX2; eight
-//! samples or eight rows of a patch column per vector, the same IEEE operations per lane as
-//! the portable path, so the same bits. Short sample runs take the portable code, a run whose
-//! length is not a multiple of the vector ends with a vector that overlaps the one before, and
-//! the x passes start their vectors at multiples of eight rows.
+//! AVX-512 (AMD before Zen 4, older Intel), eight per vector with the same IEEE operations per
+//! lane as the portable path, so the same bits (short runs take the portable code; a run whose
+//! length is not a multiple of eight ends with a vector that overlaps the one before); and its
+//! x passes on every CPU with AVX2, the portable code compiled for these features.
 #![cfg(target_arch = "x86_64")]
 
 use std::arch::x86_64::{
     __m128i, __m256, _mm256_add_epi32, _mm256_add_ps, _mm256_castsi256_ps, _mm256_castsi256_si128,
-    _mm256_cvttps_epi32, _mm256_extracti128_si256, _mm256_floor_ps, _mm256_fmadd_ps,
-    _mm256_max_epi32, _mm256_min_epi32, _mm256_mul_ps, _mm256_mullo_epi32,
-    _mm256_permutevar8x32_epi32, _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32,
-    _mm256_setr_epi64x, _mm256_setzero_ps, _mm256_setzero_si256, _mm256_shuffle_ps, _mm256_sub_ps,
+    _mm256_cvttps_epi32, _mm256_extracti128_si256, _mm256_floor_ps, _mm256_max_epi32,
+    _mm256_min_epi32, _mm256_mul_ps, _mm256_mullo_epi32, _mm256_permutevar8x32_epi32,
+    _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32, _mm256_setr_epi64x, _mm256_setzero_si256,
+    _mm256_shuffle_ps, _mm256_sub_ps,
 };
 
 use super::super::bank::PassKernel;
@@ -122,13 +121,8 @@ pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2],
     }
 }
 
-/// Row vectors in flight at once in [`x_pass`]: independent chains of fused multiply-adds.
-const IN_FLIGHT: usize = 4;
-
-/// [`patch::x_pass`] on eight rows at a time: lane by lane the operations of
-/// [`patch::row_sum`], up to [`IN_FLIGHT`] vectors of rows side by side. The vectors start at
-/// multiples of eight rows, so each load is aligned in an aligned patch; lanes outside the run
-/// compute on rows that were not sampled and are dropped.
+/// [`patch::x_pass`] compiled for AVX2 and FMA: its arrays of rows become 256-bit vectors and
+/// its multiply-adds single instructions (the same operations, so the same bits).
 #[target_feature(enable = "avx2,fma")]
 pub(super) fn x_pass(
     kernel: &PassKernel,
@@ -137,79 +131,5 @@ pub(super) fn x_pass(
     first: usize,
     out: &mut [f64],
 ) {
-    let end = first + out.len();
-    let first_at = first / SAMPLES * SAMPLES;
-    let vectors = (end - first_at).div_ceil(SAMPLES);
-    let mut v = 0;
-    while v < vectors {
-        let at = first_at + v * SAMPLES;
-        let run = Run {
-            kernel,
-            patch,
-            rows,
-            first,
-            end,
-        };
-        match vectors - v {
-            1 => run.vectors::<1>(at, out),
-            2 => run.vectors::<2>(at, out),
-            3 => run.vectors::<3>(at, out),
-            _ => run.vectors::<IN_FLIGHT>(at, out),
-        }
-        v += IN_FLIGHT;
-    }
-}
-
-/// One x pass over a run of patch rows (see [`x_pass`]).
-struct Run<'a> {
-    kernel: &'a PassKernel,
-    patch: &'a [f32],
-    rows: usize,
-    first: usize,
-    end: usize,
-}
-
-impl Run<'_> {
-    /// The `N` vectors of rows from `at`, written into `out` (indexed from `first`).
-    #[target_feature(enable = "avx2,fma")]
-    #[inline]
-    fn vectors<const N: usize>(&self, at: usize, out: &mut [f64]) {
-        let (taps, rows) = (&self.kernel.taps32, self.rows);
-        let column = |j: usize, v: usize| load(self.patch, j * rows + at + v * SAMPLES);
-        let mut acc = [_mm256_setzero_ps(); N];
-        if self.kernel.symmetric {
-            let r = self.kernel.radius();
-            let centre = _mm256_set1_ps(taps[r]);
-            for (v, a) in acc.iter_mut().enumerate() {
-                *a = _mm256_mul_ps(centre, column(r, v));
-            }
-            for t in 1..=r {
-                let tap = _mm256_set1_ps(taps[r + t]);
-                for (v, a) in acc.iter_mut().enumerate() {
-                    let pair = _mm256_add_ps(column(r - t, v), column(r + t, v));
-                    *a = _mm256_fmadd_ps(tap, pair, *a);
-                }
-            }
-        } else {
-            let tap = _mm256_set1_ps(taps[0]);
-            for (v, a) in acc.iter_mut().enumerate() {
-                *a = _mm256_mul_ps(tap, column(0, v));
-            }
-            for (j, &tap) in taps.iter().enumerate().skip(1) {
-                let tap = _mm256_set1_ps(tap);
-                for (v, a) in acc.iter_mut().enumerate() {
-                    *a = _mm256_fmadd_ps(tap, column(j, v), *a);
-                }
-            }
-        }
-        for (v, a) in acc.iter().enumerate() {
-            let start = at + v * SAMPLES;
-            let values: [f32; SAMPLES] = bytemuck::cast(*a);
-            let lanes = start.max(self.first)..(start + SAMPLES).min(self.end);
-            let (from, to) = (lanes.start - self.first, lanes.end - self.first);
-            for (o, &value) in out[from..to].iter_mut().zip(&values[lanes.start - start..]) {
-                *o = f64::from(value);
-            }
-        }
-    }
+    patch::x_pass(kernel, patch, rows, first, out);
 }

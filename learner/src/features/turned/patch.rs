@@ -4,10 +4,10 @@
 //! The patch is stored column by column in `f32`, so that consecutive rows of one column are
 //! one vector: the samples are taken sixteen (AVX-512) or eight (AVX2) rows at a time down
 //! each column (only the rows the passes reading that column reach), and each x pass runs on
-//! eight rows at once (AVX2, on both vector paths). Every value is computed by the same
-//! operations in the same order as the one-sample definition (the bilinear formula, then
-//! [`row_sum`] along the row), so every path gives the same bits; the buffers live in a
-//! [`Workspace`] reused from pixel to pixel.
+//! eight rows at once ([`x_pass`], compiled for AVX2 on both vector paths). Every value is
+//! computed by the same operations in the same order as the one-sample definition (the
+//! bilinear formula, then the bank's [`PassKernel::correlate_chunk`] along the row), so every
+//! path gives the same bits; the buffers live in a [`Workspace`] reused from pixel to pixel.
 
 use super::super::bank::{Filter, FilterBank, PassKernel, reflect101};
 use super::super::pixels::dot;
@@ -56,9 +56,9 @@ impl Path {
         }
     }
 
-    /// `out[k] = row_sum(kernel, row first + k of patch)`, where `patch` is column-major with
-    /// columns of `rows` values (a multiple of [`COLUMN_ALIGN`]) and starts at the kernel's
-    /// leftmost column.
+    /// `out[k]` = the x pass of `kernel` on row `first + k` of `patch`, where `patch` is
+    /// column-major with columns of `rows` values (a multiple of [`COLUMN_ALIGN`]) and starts
+    /// at the kernel's leftmost column ([`x_pass`]).
     fn x_pass(
         self,
         kernel: &PassKernel,
@@ -89,27 +89,18 @@ pub(super) fn sample_column(image: &Padded, origin: [&[f32]; 2], step: [f32; 2],
     }
 }
 
-/// The x pass of `kernel` on one patch row (`row` as long as its taps), in `f32`, widened:
-/// a symmetric kernel's centre tap times the centre, then for each distance `t` one fused
-/// multiply-add of its tap with the two samples at ±t added; any other kernel its first tap
-/// times the first sample, then one fused multiply-add per tap. Sums of at most 50 terms of
-/// the samples' own precision (about 1e-6 of the response's scale), half as many
-/// multiplications for the symmetric kernels, and a row of eight `f32` lanes per vector.
-#[inline(always)]
-pub(super) fn row_sum(kernel: &PassKernel, row: &[f32]) -> f64 {
-    let taps = &kernel.taps32;
-    let r = kernel.radius();
-    let sum = if kernel.symmetric {
-        (1..=r).fold(taps[r] * row[r], |sum, t| {
-            taps[r + t].mul_add(row[r - t] + row[r + t], sum)
-        })
-    } else {
-        (1..taps.len()).fold(taps[0] * row[0], |sum, j| taps[j].mul_add(row[j], sum))
-    };
-    f64::from(sum)
-}
+/// Patch rows per vector of the x passes: one 256-bit vector of `f32`.
+const PASS_ROWS: usize = COLUMN_ALIGN;
 
-/// The portable [`Path::x_pass`]: each row gathered, then [`row_sum`].
+/// The x pass of `kernel` on the rows `first..first + out.len()` of a column-major `f32`
+/// patch (see [`Path::x_pass`]), by the bank's own inner loop
+/// ([`PassKernel::correlate_chunk`]: a symmetric kernel's mirrored samples added before its
+/// tap multiplies them, fused multiply-adds in `f32`), each output widened to `f64`. Groups of
+/// up to four vectors of [`PASS_ROWS`] rows from a multiple of eight, so that the compiler
+/// keeps four independent chains in registers; lanes outside the run compute on rows that
+/// were not sampled and are dropped. Every lane does one row's operations, so the result is
+/// the row-at-a-time pass's to the bit on every path.
+#[inline(always)]
 pub(super) fn x_pass(
     kernel: &PassKernel,
     patch: &[f32],
@@ -117,12 +108,49 @@ pub(super) fn x_pass(
     first: usize,
     out: &mut [f64],
 ) {
-    let mut row = vec![0.0; kernel.taps32.len()];
-    for (k, value) in out.iter_mut().enumerate() {
-        for (j, sample) in row.iter_mut().enumerate() {
-            *sample = patch[j * rows + first + k];
+    let end = first + out.len();
+    let mut at = first / PASS_ROWS * PASS_ROWS;
+    while at < end {
+        let pass = XPass {
+            kernel,
+            patch,
+            rows,
+            first,
+        };
+        at += match (end - at).div_ceil(PASS_ROWS) {
+            1 => pass.rows::<PASS_ROWS>(at, out),
+            2 => pass.rows::<{ 2 * PASS_ROWS }>(at, out),
+            3 => pass.rows::<{ 3 * PASS_ROWS }>(at, out),
+            _ => pass.rows::<{ 4 * PASS_ROWS }>(at, out),
+        };
+    }
+}
+
+/// One x pass over a run of patch rows (see [`x_pass`]).
+struct XPass<'a> {
+    kernel: &'a PassKernel,
+    patch: &'a [f32],
+    rows: usize,
+    first: usize,
+}
+
+impl XPass<'_> {
+    /// The `N` rows from `at` (inside the patch's column), those of the run written into
+    /// `out` (indexed from `first`); returns `N`.
+    #[inline(always)]
+    fn rows<const N: usize>(&self, at: usize, out: &mut [f64]) -> usize {
+        let sums = self.kernel.correlate_chunk::<f32, N>(|t| {
+            self.patch[t * self.rows + at..]
+                .first_chunk()
+                .expect("rows inside the patch")
+        });
+        let end = self.first + out.len();
+        let lanes = at.max(self.first)..(at + N).min(end);
+        let (from, to) = (lanes.start - self.first, lanes.end - self.first);
+        for (o, &sum) in out[from..to].iter_mut().zip(&sums[lanes.start - at..]) {
+            *o = f64::from(sum);
         }
-        *value = row_sum(kernel, &row);
+        N
     }
 }
 

@@ -1,6 +1,6 @@
 //! The turned descriptors on every path equal, bit for bit, the one-sample-at-a-time
-//! definition: the whole bounding-box patch sampled row by row, each x pass a [`row_sum`]
-//! along a patch row, each y pass a [`dot`] (the implementation before the union of
+//! definition: the whole bounding-box patch sampled row by row, each x pass the bank's
+//! `correlate_chunk` on one patch row at a time, each y pass a [`dot`] (the implementation before the union of
 //! rectangles and the vector paths).
 
 use rand::rngs::ChaCha12Rng;
@@ -8,7 +8,7 @@ use rand::{RngExt, SeedableRng};
 
 use super::super::bank::{Filter, PassKernel};
 use super::super::pixels::dot;
-use super::patch::{Padded, Path, row_sum};
+use super::patch::{Padded, Path};
 use super::{FilterBank, NUM_FEATURES, Plan, TurnedPixel};
 
 /// The reference: for each pixel, the bounding-box patch row-major, then the passes; each
@@ -89,7 +89,13 @@ fn part(
         let kernel = &horizontals[h];
         let r = kernel.radius();
         columns[h] = (ry - reach..=ry + reach)
-            .map(|b| row_sum(kernel, &patch[b * row_len + rx - r..][..2 * r + 1]))
+            .map(|b| {
+                let row = &patch[b * row_len + rx - r..];
+                let [sum] = kernel.correlate_chunk::<f32, 1>(|t| {
+                    row[t..].first_chunk().expect("a tap inside the row")
+                });
+                f64::from(sum)
+            })
             .collect();
     }
     let one = |filter: &Filter| -> f64 {
