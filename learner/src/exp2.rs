@@ -69,10 +69,13 @@ pub(crate) fn coordinate_scale(w: f64) -> f64 {
     (UNITS * w).sqrt()
 }
 
-/// Which vector path the CPU runs: AVX-512F, else AVX2 with FMA, else none.
+/// Which vector path the CPU runs, for every hand-written vector loop of the learner (this
+/// kernel, the posterior sums, the turned patches): AVX-512F where the CPU also has AVX2 and
+/// FMA (every AVX-512 CPU does, and the AVX-512 paths may call AVX2 code), else AVX2 with FMA,
+/// else none.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Vectors {
-    /// Scalar code.
+    /// Scalar code, on any CPU.
     Portable,
     /// 512-bit vectors.
     #[cfg(target_arch = "x86_64")]
@@ -86,15 +89,13 @@ impl Vectors {
     /// The widest path this CPU runs.
     pub(crate) fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                return Vectors::Avx512;
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                return Vectors::Avx2;
-            }
+            return if std::arch::is_x86_feature_detected!("avx512f") {
+                Vectors::Avx512
+            } else {
+                Vectors::Avx2
+            };
         }
         Vectors::Portable
     }

@@ -13,34 +13,11 @@ use super::super::bank::{Filter, FilterBank, PassKernel, reflect101};
 use super::super::pixels::dot;
 use super::{Plan, TurnedPixel};
 
-/// Which implementation of the patch loops runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Path {
-    /// Scalar code, on any CPU.
-    Portable,
-    /// 512-bit vectors, where the CPU has AVX-512F.
-    #[cfg(target_arch = "x86_64")]
-    Avx512,
-    /// 256-bit vectors, where the CPU has AVX2 and FMA but not AVX-512F.
-    #[cfg(target_arch = "x86_64")]
-    Avx2,
-}
+/// Which implementation of the patch loops runs: the learner's one choice of vector path
+/// ([`Vectors::detect`]).
+pub(super) use crate::exp2::Vectors as Path;
 
 impl Path {
-    /// The fastest path this CPU runs.
-    pub(super) fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            return if std::arch::is_x86_feature_detected!("avx512f") {
-                Path::Avx512
-            } else {
-                Path::Avx2
-            };
-        }
-        Path::Portable
-    }
-
     /// `out[k]` = the image at `(x[k] + step[0], y[k] + step[1])`: a run of one patch column.
     fn sample_column(self, image: &Padded, origin: [&[f32]; 2], step: [f32; 2], out: &mut [f32]) {
         match self {
