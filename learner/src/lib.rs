@@ -20,7 +20,9 @@
 //! At scale: above [`LOO_SAMPLE_ABOVE`] points with trials a fit sums the loss over a seeded
 //! sample of held-out points ([`loo_sample`]), and above [`PRUNE_ABOVE`] points posterior
 //! queries skip blocks of points out of the kernel's reach with a bounded neglected mass
-//! (the `pruned` module); below both, every result has the bits it had before.
+//! (the `pruned` module) and sum the rest as dot products about each block's centre through
+//! a power of two without a table (`centred_sums`); below both, every result has the bits it
+//! had before.
 //!
 //! Determinism: all parallel work is split into fixed blocks reduced in a fixed order, and
 //! every random start comes from a given seed, so results do not depend on the thread count.
@@ -36,6 +38,7 @@
 
 #![warn(missing_docs)]
 
+mod centred_sums;
 pub mod dataset;
 pub mod error;
 mod exp2;

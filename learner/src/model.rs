@@ -19,6 +19,10 @@ use crate::query_sums::{ScaledPoints, kernel_sums};
 /// training points while it is in cache.
 const QUERY_BLOCK: usize = 16;
 
+/// Queries per parallel work item above [`PRUNE_ABOVE`] points: the points no longer fit the
+/// L2 cache, so each pass over them serves more queries.
+const PRUNED_QUERY_BLOCK: usize = 128;
+
 /// The name and version written into every model file.
 const MODEL_FORMAT: &str = "afford-smoothed-beta/1";
 
@@ -221,11 +225,14 @@ impl SmoothedBeta {
         m: usize,
         scale_row: impl Fn(usize, &mut [f64]) + Sync,
     ) -> Vec<Posterior> {
-        (0..m.div_ceil(QUERY_BLOCK))
+        let size = if self.n() > PRUNE_ABOVE {
+            PRUNED_QUERY_BLOCK
+        } else {
+            QUERY_BLOCK
+        };
+        (0..m.div_ceil(size))
             .into_par_iter()
-            .flat_map_iter(|b| {
-                self.block_posteriors(b * QUERY_BLOCK..((b + 1) * QUERY_BLOCK).min(m), &scale_row)
-            })
+            .flat_map_iter(|b| self.block_posteriors(b * size..((b + 1) * size).min(m), &scale_row))
             .collect()
     }
 

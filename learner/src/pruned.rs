@@ -21,13 +21,19 @@
 //! all blocks; a query with few blocks near its reach gives each of them a larger share.
 //! The choice costs a histogram of the j_b (one pass over the blocks) per query.
 //!
+//! Both passes sum through [`crate::centred_sums`]: dot products about each block's centre
+//! (the box's middle) and a power of two without a table, a third fewer operations per pair
+//! than the plain sums, with the rounding of a kernel within about 10⁻¹³ of it (far below
+//! the margin of the limits).
+//!
 //! Only models of more than [`PRUNE_ABOVE`] points prune, so the studies' models keep their
-//! bits; above it the sums run in the k-d order, which differs from the plain sums by rounding
-//! as well as by the bounded neglected mass. A query's sums depend on it and the points only.
+//! bits; above it the sums run in the k-d order and that arithmetic, which differ from the
+//! plain sums by rounding as well as by the bounded neglected mass. A query's sums depend on
+//! it and the points only.
 
+use crate::centred_sums::{CentredPoints, Lanes, UNIT_SCALE, accumulate};
 use crate::dataset::Prior;
 use crate::exp2::BLOCK;
-use crate::query_sums::{ScaledPoints, kernel_sums_visiting};
 
 /// Models of more than this many points prune their posterior queries.
 pub const PRUNE_ABOVE: usize = 8192;
@@ -47,7 +53,7 @@ const LIMIT_MARGIN: f64 = 1e-6;
 #[derive(Debug, Clone)]
 pub(crate) struct PrunedPoints {
     features: usize,
-    points: ScaledPoints,
+    points: CentredPoints,
     /// The blocks' boxes, feature-major (`lows[k · blocks + b]`): a query's gaps to all the
     /// blocks then run over contiguous values, one feature at a time, in vector code.
     lows: Vec<f64>,
@@ -76,6 +82,7 @@ impl PrunedPoints {
         let blocks = n.div_ceil(BLOCK);
         let (mut lows, mut highs) = (vec![0.0; features * blocks], vec![0.0; features * blocks]);
         let mut limits = Vec::with_capacity(blocks);
+        let mut centres = Vec::with_capacity(features * blocks);
         for (b, members) in order.chunks(BLOCK).enumerate() {
             let row = |i: usize| &rows[i * features..(i + 1) * features];
             let mut lo = row(members[0]).to_vec();
@@ -89,6 +96,7 @@ impl PrunedPoints {
             for (k, (l, h)) in lo.into_iter().zip(hi).enumerate() {
                 lows[k * blocks + b] = l;
                 highs[k * blocks + b] = h;
+                centres.push((l + h) * 0.5 * UNIT_SCALE);
             }
             let weight: f64 = members
                 .iter()
@@ -101,14 +109,22 @@ impl PrunedPoints {
                 f64::NEG_INFINITY
             });
         }
-        let mut points = ScaledPoints::empty(features);
+        let mut ordered = Vec::with_capacity(rows.len());
         for &i in &order {
-            points.push(
-                &rows[i * features..(i + 1) * features],
-                successes[i],
-                failures[i],
+            ordered.extend(
+                rows[i * features..(i + 1) * features]
+                    .iter()
+                    .map(|z| z * UNIT_SCALE),
             );
         }
+        let counts = |of: &[f64]| -> Vec<f64> { order.iter().map(|&i| of[i]).collect() };
+        let points = CentredPoints::new(
+            &ordered,
+            features,
+            &counts(successes),
+            &counts(failures),
+            centres,
+        );
         Self {
             features,
             points,
@@ -149,14 +165,23 @@ impl PrunedPoints {
     /// The kernel sums `(Σ K s, Σ K u)` of every query in two passes (see the module
     /// documentation), and the (query, point) pairs skipped.
     fn sums(&self, queries: &[f64], sums: &mut [(f64, f64)]) -> usize {
+        let scaled: Vec<f64> = queries.iter().map(|q| q * UNIT_SCALE).collect();
+        let mut lanes = vec![Lanes::default(); sums.len()];
+        let totals = |lanes: &[Lanes], sums: &mut [(f64, f64)]| {
+            for (sum, lane) in sums.iter_mut().zip(lanes) {
+                *sum = lane.totals();
+            }
+        };
         if self.features == 0 {
-            kernel_sums_visiting(&self.points, queries, None, sums);
+            accumulate(&self.points, &scaled, None, &mut lanes);
+            totals(&lanes, sums);
             return 0;
         }
         let blocks = self.blocks();
         let gaps = self.gaps(queries);
         let core: Vec<bool> = gaps.iter().map(|&g| g <= CORE_GAP).collect();
-        kernel_sums_visiting(&self.points, queries, Some(&core), sums);
+        accumulate(&self.points, &scaled, Some(&core), &mut lanes);
+        totals(&lanes, sums);
         let mut rest = vec![false; core.len()];
         let mut skipped = 0;
         // Level j holds up to 2^j blocks: enough levels for all of them.
@@ -186,11 +211,8 @@ impl PrunedPoints {
                 skipped -= BLOCK - last_block;
             }
         }
-        let mut far = vec![(0.0, 0.0); sums.len()];
-        kernel_sums_visiting(&self.points, queries, Some(&rest), &mut far);
-        for (sum, (fs, fu)) in sums.iter_mut().zip(far) {
-            *sum = (sum.0 + fs, sum.1 + fu);
-        }
+        accumulate(&self.points, &scaled, Some(&rest), &mut lanes);
+        totals(&lanes, sums);
         skipped
     }
 
@@ -257,7 +279,7 @@ fn kd_order(rows: &[f64], a: usize, order: &mut [usize]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::query_sums::kernel_sums;
+    use crate::query_sums::{ScaledPoints, kernel_sums};
     use rand::rngs::ChaCha12Rng;
     use rand::{RngExt, SeedableRng};
 

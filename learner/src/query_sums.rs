@@ -10,10 +10,10 @@ use crate::exp2::{BLOCK, VECTORS, Vectors, WIDTH, kernel_of_neg_distance};
 /// block loop is aligned (a load that straddles two lines costs two).
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(64))]
-struct Strip([f64; BLOCK]);
+pub(crate) struct Strip(pub(crate) [f64; BLOCK]);
 
 impl Strip {
-    const ZERO: Strip = Strip([0.0; BLOCK]);
+    pub(crate) const ZERO: Strip = Strip([0.0; BLOCK]);
 }
 
 /// Training points in scaled coordinates ([`crate::exp2::coordinate_scale`]) with their
@@ -103,38 +103,25 @@ struct Lanes {
 /// blocks in order, then over the lanes, so a query's result depends on nothing but itself and
 /// the points.
 pub(crate) fn kernel_sums(points: &ScaledPoints, queries: &[f64], sums: &mut [(f64, f64)]) {
-    kernel_sums_visiting(points, queries, None, sums);
-}
-
-/// [`kernel_sums`] over only the blocks each query visits: with `visit`, query q reads block
-/// b only where `visit[q · blocks + b]` (blocks of [`BLOCK`] points in order); the other
-/// blocks add nothing to its sums.
-pub(crate) fn kernel_sums_visiting(
-    points: &ScaledPoints,
-    queries: &[f64],
-    visit: Option<&[bool]>,
-    sums: &mut [(f64, f64)],
-) {
     match Vectors::detect() {
         #[cfg(target_arch = "x86_64")]
         #[allow(unsafe_code)]
         // SAFETY: the CPU has AVX-512F, the only target feature the function enables.
-        Vectors::Avx512 => unsafe { avx512::kernel_sums(points, queries, visit, sums) },
+        Vectors::Avx512 => unsafe { avx512::kernel_sums(points, queries, sums) },
         #[cfg(target_arch = "x86_64")]
         #[allow(unsafe_code)]
         // SAFETY: the CPU has AVX2 and FMA, the function's target features.
-        Vectors::Avx2 => unsafe { avx2::kernel_sums(points, queries, visit, sums) },
-        Vectors::Portable => sums_over_blocks(points, queries, visit, sums, portable_block),
+        Vectors::Avx2 => unsafe { avx2::kernel_sums(points, queries, sums) },
+        Vectors::Portable => sums_over_blocks(points, queries, sums, portable_block),
     }
 }
 
-/// The block loop of [`kernel_sums_visiting`], with `accumulate` adding one block's kernel
+/// The block loop of [`kernel_sums`], with `accumulate` adding one block's kernel
 /// sums of one query into its lanes.
 #[inline(always)]
 fn sums_over_blocks(
     points: &ScaledPoints,
     queries: &[f64],
-    visit: Option<&[bool]>,
     sums: &mut [(f64, f64)],
     accumulate: impl Fn(&Block, &[f64], &mut Lanes),
 ) {
@@ -146,12 +133,9 @@ fn sums_over_blocks(
         };
         sums.len()
     ];
-    let blocks = points.len().div_ceil(BLOCK);
-    for (b, block) in points.blocks().enumerate() {
+    for block in points.blocks() {
         for (q, lane) in lanes.iter_mut().enumerate() {
-            if visit.is_none_or(|v| v[q * blocks + b]) {
-                accumulate(&block, &queries[q * a..(q + 1) * a], lane);
-            }
+            accumulate(&block, &queries[q * a..(q + 1) * a], lane);
         }
     }
     for (lane, out) in lanes.iter().zip(sums.iter_mut()) {
@@ -190,17 +174,10 @@ mod avx512 {
 
     use super::{Block, Lanes, ScaledPoints, Strip, VECTORS, WIDTH, sums_over_blocks};
 
-    /// [`super::kernel_sums_visiting`] with every block step on 512-bit vectors.
+    /// [`super::kernel_sums`] with every block step on 512-bit vectors.
     #[target_feature(enable = "avx512f")]
-    pub(super) fn kernel_sums(
-        points: &ScaledPoints,
-        queries: &[f64],
-        visit: Option<&[bool]>,
-        sums: &mut [(f64, f64)],
-    ) {
-        sums_over_blocks(points, queries, visit, sums, |b, q, l| {
-            accumulate_block(b, q, l)
-        });
+    pub(super) fn kernel_sums(points: &ScaledPoints, queries: &[f64], sums: &mut [(f64, f64)]) {
+        sums_over_blocks(points, queries, sums, |b, q, l| accumulate_block(b, q, l));
     }
 
     /// The eight vectors of a strip.
@@ -259,17 +236,10 @@ mod avx2 {
     /// Points per half block.
     const HALF: usize = WIDTH * VECTORS;
 
-    /// [`super::kernel_sums_visiting`] with every block step on 256-bit vectors.
+    /// [`super::kernel_sums`] with every block step on 256-bit vectors.
     #[target_feature(enable = "avx2,fma")]
-    pub(super) fn kernel_sums(
-        points: &ScaledPoints,
-        queries: &[f64],
-        visit: Option<&[bool]>,
-        sums: &mut [(f64, f64)],
-    ) {
-        sums_over_blocks(points, queries, visit, sums, |b, q, l| {
-            accumulate_block(b, q, l)
-        });
+    pub(super) fn kernel_sums(points: &ScaledPoints, queries: &[f64], sums: &mut [(f64, f64)]) {
+        sums_over_blocks(points, queries, sums, |b, q, l| accumulate_block(b, q, l));
     }
 
     /// The eight vectors of half `h` of a strip.
@@ -399,7 +369,7 @@ mod tests {
             let mut dispatched = vec![(0.0, 0.0); 7];
             kernel_sums(&points, &queries, &mut dispatched);
             let mut portable = vec![(0.0, 0.0); 7];
-            sums_over_blocks(&points, &queries, None, &mut portable, portable_block);
+            sums_over_blocks(&points, &queries, &mut portable, portable_block);
             assert_eq!(dispatched, portable, "n = {n}, a = {a}");
             #[cfg(target_arch = "x86_64")]
             if Vectors::detect() != Vectors::Portable {
@@ -407,7 +377,7 @@ mod tests {
                 #[allow(unsafe_code)]
                 // SAFETY: AVX-512 or AVX2 with FMA detected; every such CPU has AVX2 and FMA.
                 unsafe {
-                    avx2::kernel_sums(&points, &queries, None, &mut on_avx2)
+                    avx2::kernel_sums(&points, &queries, &mut on_avx2)
                 };
                 assert_eq!(on_avx2, portable, "AVX2, n = {n}, a = {a}");
             }
