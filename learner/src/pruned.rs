@@ -14,12 +14,10 @@
 //! `limit_b = 16 log2((S_b/α0 + U_b/β0)/10⁻⁹)` computed once per block (plus a margin far
 //! above the few ulps of the kernel's polynomial and of the box distance) and
 //! `relief = 16 log2 min(α1/α0, β1/β0)` once per query (since
-//! `S_b/α1 + U_b/β1 ≤ (S_b/α0 + U_b/β0) / min(α1/α0, β1/β0)`). The second pass skips the
-//! blocks with `j_b ≥ j` for the least j ≥ 0 at which at most 2^j blocks have `j_b ≥ j`:
-//! their neglected mass is at most `2^j · 10⁻⁹ · 2^(−j)`, that is 10⁻⁹ α1 ≤ 10⁻⁹ α in α and
-//! 10⁻⁹ β1 ≤ 10⁻⁹ β in β. With j = log2(blocks) this is the even split of the bound over
-//! all blocks; a query with few blocks near its reach gives each of them a larger share.
-//! The choice costs a histogram of the j_b (one pass over the blocks) per query.
+//! `S_b/α1 + U_b/β1 ≤ (S_b/α0 + U_b/β0) / min(α1/α0, β1/β0)`). The second pass skips
+//! blocks from the highest level down while the sum of their `2^(−j_b)` stays at most 1:
+//! their neglected mass is at most 10⁻⁹ α1 ≤ 10⁻⁹ α in α and 10⁻⁹ β1 ≤ 10⁻⁹ β in β. The
+//! choice costs a histogram of the j_b (one pass over the blocks) per query.
 //!
 //! Both passes sum through [`crate::centred_sums`]: dot products about each block's centre
 //! (the box's middle) and a power of two without a table, a third fewer operations per pair
@@ -184,8 +182,6 @@ impl PrunedPoints {
         totals(&lanes, sums);
         let mut rest = vec![false; core.len()];
         let mut skipped = 0;
-        // Level j holds up to 2^j blocks: enough levels for all of them.
-        let levels = blocks.next_power_of_two().trailing_zeros() + 1;
         let last_block = self.points.len() - (blocks - 1) * BLOCK;
         // Per block its j_b, or −1 in the core (which the first pass summed); +∞ without
         // trials (skipped at no cost); below 0 where it may not be skipped.
@@ -201,14 +197,20 @@ impl PrunedPoints {
                 let j = ((gap - limit + relief) * 0.0625).floor();
                 *level = if gap > CORE_GAP { j } else { -1.0 };
             }
-            let least = least_level(&level_of, levels);
-            for ((visit, &level), &gap) in row.iter_mut().zip(&level_of).zip(gaps) {
-                *visit = gap > CORE_GAP && level < least;
-            }
-            let skipped_blocks = level_of.iter().filter(|&&level| level >= least).count();
-            skipped += skipped_blocks * BLOCK;
-            if level_of[blocks - 1] >= least {
-                skipped -= BLOCK - last_block;
+            let (last, mut partial) = skipped_levels(&level_of);
+            for (b, (visit, &level)) in row.iter_mut().zip(&level_of).enumerate() {
+                // The blocks above the last level, then the first `partial` at it, in order.
+                let level = level.min(TOP_LEVEL);
+                let skip = if level == last && partial > 0 {
+                    partial -= 1;
+                    true
+                } else {
+                    level > last
+                };
+                *visit = gaps[b] > CORE_GAP && !skip;
+                if skip {
+                    skipped += if b + 1 == blocks { last_block } else { BLOCK };
+                }
             }
         }
         accumulate(&self.points, &scaled, Some(&rest), &mut lanes);
@@ -229,20 +231,33 @@ impl PrunedPoints {
     }
 }
 
-/// The least level j at which at most 2^j blocks have `j ≤ j_b < ∞` (`level_of` holds the
-/// j_b, fewer than 2^(levels − 1) blocks in all): skipping those, and the blocks without
-/// trials, neglects at most `2^j · 10⁻⁹ · 2^(−j)` of a query's α and β.
-fn least_level(level_of: &[f64], levels: u32) -> f64 {
-    (0..levels)
-        .map(f64::from)
-        .find(|&j| {
-            let at_or_beyond = level_of
-                .iter()
-                .filter(|&&level| level >= j && level < f64::INFINITY)
-                .count();
-            at_or_beyond as f64 <= j.exp2()
-        })
-        .unwrap_or(f64::from(levels))
+/// Levels at or above this one share the bound `2^−TOP_LEVEL` (fewer than 2^32 blocks then
+/// neglect less than 10⁻⁹ · 2^−32 in all).
+const TOP_LEVEL: f64 = 64.0;
+
+/// Which blocks of a query to skip, given their levels j_b (`level_of`: each block's share of
+/// the query's α and β at most `10⁻⁹ · 2^(−j_b)`; below 0 where it may not be skipped, +∞
+/// without trials): every block above the returned level and the first of the returned
+/// count at it, counting levels from [`TOP_LEVEL`] down while their shares sum to at most
+/// 10⁻⁹. Levels are taken at most [`TOP_LEVEL`]; the blocks without trials are skipped free.
+fn skipped_levels(level_of: &[f64]) -> (f64, usize) {
+    let mut counts = [0_usize; TOP_LEVEL as usize + 1];
+    for &level in level_of {
+        if (0.0..f64::INFINITY).contains(&level) {
+            counts[level.min(TOP_LEVEL) as usize] += 1;
+        }
+    }
+    // In units of 10⁻⁹; every share is a power of two, so the sums are exact.
+    let mut budget = 1.0;
+    for (j, &count) in counts.iter().enumerate().rev() {
+        let share = (-(j as f64)).exp2();
+        let cost = count as f64 * share;
+        if cost > budget {
+            return (j as f64, (budget / share) as usize);
+        }
+        budget -= cost;
+    }
+    (-1.0, 0)
 }
 
 /// Orders `order` (indices of `rows`, `a` features wide) so that every run of [`BLOCK`]
@@ -347,14 +362,15 @@ mod tests {
     }
 
     #[test]
-    fn the_least_level_holds_at_most_its_power_of_two() {
-        let least = |levels: &[f64]| least_level(levels, 4);
-        assert_eq!(least(&[-1.0, -3.0, f64::INFINITY]), 0.0);
-        assert_eq!(least(&[0.0, -1.0]), 0.0);
-        assert_eq!(least(&[0.0, 0.0, f64::INFINITY]), 1.0);
-        assert_eq!(least(&[1.0, 1.0, 1.0, 2.0]), 2.0);
-        assert_eq!(least(&[7.0, 2.0, 5.0, 2.0, -0.5]), 2.0);
-        assert_eq!(least(&[2.0; 5]), 3.0);
+    fn the_skipped_levels_share_at_most_the_bound() {
+        assert_eq!(skipped_levels(&[-1.0, -3.0, f64::INFINITY]), (-1.0, 0));
+        assert_eq!(skipped_levels(&[0.0, -1.0]), (-1.0, 0));
+        assert_eq!(skipped_levels(&[0.0, 0.0, f64::INFINITY]), (0.0, 1));
+        // 2^−2 for the level-2 block leaves room for one of the three at level 1.
+        assert_eq!(skipped_levels(&[1.0, 1.0, 1.0, 2.0]), (1.0, 1));
+        assert_eq!(skipped_levels(&[7.0, 2.0, 5.0, 2.0, -0.5]), (-1.0, 0));
+        assert_eq!(skipped_levels(&[2.0; 5]), (2.0, 4));
+        assert_eq!(skipped_levels(&[1e6; 3]), (-1.0, 0));
     }
 
     #[test]
