@@ -7,12 +7,14 @@
 //! multiply-add per feature, where the direct differences of [`crate::query_sums`] cost a
 //! subtraction more. Centring keeps the cancellation small: the rounding of x is a few ulps of
 //! `‖q − c‖² + ‖z − c‖²`, at most about 10⁻¹³ of the kernel for any pair the pruning leaves to
-//! sum (squared distances below a few hundred), where libm's `exp2` is itself good to 10⁻¹⁶.
+//! sum (squared distances below a few hundred).
 //!
-//! `2^x` for `x ∈ [−1022, 0]`: x rounded to an integer k (by adding [`ROUND_MAGIC`], whose
-//! low bits then hold `k + 1023`, the biased exponent of `2^k`, so one shift makes `2^k`),
-//! and `2^(x − k)` by a degree-10 polynomial (relative error 3·10⁻¹⁶). Below −1022 the
-//! kernel is taken as `2^−1022`: a point there adds at most 2.3·10⁻³⁰⁸ of its counts.
+//! `2^x` for `x ∈ [−1021, 0]`: x rounded to an integer k (by adding [`ROUND_MAGIC`], whose
+//! low bits then hold k), `2^(x − k)` by a degree-9 polynomial (relative error 2·10⁻¹⁴, the
+//! order of the centred distance's rounding; degree 10, good to 3·10⁻¹⁶, cost 4% more),
+//! and its exponent moved by k through an integer addition of `k · 2^52` to its bits (exact:
+//! the result stays normal). Below −1021 the kernel is taken as `2^−1021`: a point there adds at
+//! most 4.5·10⁻³⁰⁸ of its counts.
 //!
 //! Per query the sums run in [`LANES`] lanes (point j of a block in lane j mod 8) over the
 //! blocks it visits, in order, so a query's result depends on nothing but itself, the points
@@ -29,31 +31,26 @@ const LANES: usize = 8;
 /// these (kernel `2^(−d²)`): a power of two, so the scaling is exact.
 pub(crate) const UNIT_SCALE: f64 = 0.25;
 
-/// Lowest exponent kept: `2^LOWEST` is the least normal power of two.
-const LOWEST: f64 = -1022.0;
+/// Lowest exponent kept: `2^(LOWEST − ½)` is still a normal number.
+const LOWEST: f64 = -1021.0;
 
-/// `1.5 · 2^52 + 1023`: adding it to x ∈ [−1022, 0] rounds x to an integer k and leaves
-/// `k + 1023` in the low bits, which a left shift by 52 makes the bits of `2^k`.
-const ROUND_MAGIC: f64 = 6_755_399_441_056_767.0;
+/// `1.5 · 2^52`: adding it to x ∈ [−1021, 0] rounds x to an integer k held in the low bits,
+/// which a left shift by 52 makes `k · 2^52`, two's complement.
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 
-/// `2^r` for `|r| ≤ ½`: coefficients of r^0..r^10 of the Chebyshev interpolant of degree 10
-/// (relative error 3.1·10⁻¹⁶ with these rounded coefficients).
-#[expect(
-    clippy::approx_constant,
-    reason = "the interpolant's r coefficient, 5·10⁻¹⁵ from ln 2"
-)]
-const POLY: [f64; 11] = [
-    1.0,
-    0.693_147_180_559_95,
-    0.240_226_506_959_100_97,
-    5.550_410_866_444_772e-2,
-    9.618_129_107_606_888e-3,
-    1.333_355_823_016_497_4e-3,
-    1.540_353_044_173_605e-4,
-    1.525_265_726_020_083_7e-5,
-    1.321_544_258_792_169e-6,
-    1.020_869_029_995_830_6e-7,
-    7.072_585_949_269_223e-9,
+/// `2^r` for `|r| ≤ ½`: coefficients of r^0..r^9 of the Chebyshev interpolant of degree 9
+/// (relative error 1.8·10⁻¹⁴ with these rounded coefficients).
+const POLY: [f64; 10] = [
+    1.000_000_000_000_013_5,
+    0.693_147_180_559_946_2,
+    0.240_226_506_956_403_4,
+    5.550_410_866_465_167e-2,
+    9.618_129_193_934_313e-3,
+    1.333_355_820_079_459_2e-3,
+    1.540_343_375_125_101e-4,
+    1.525_267_292_485_073_7e-5,
+    1.325_964_524_488_711e-6,
+    1.020_590_541_376_559_5e-7,
 ];
 
 /// Training points in [`UNIT_SCALE`] coordinates, in blocks of [`BLOCK`] points: per block
@@ -222,11 +219,11 @@ fn power_of_two(x: f64) -> f64 {
     let x = if x > LOWEST { x } else { LOWEST };
     let shifted = x + ROUND_MAGIC;
     let r = x - (shifted - ROUND_MAGIC);
-    let p = POLY[..10]
+    let p = POLY[..9]
         .iter()
         .rev()
-        .fold(POLY[10], |p, &c| p.mul_add(r, c));
-    p * f64::from_bits(shifted.to_bits() << 52)
+        .fold(POLY[9], |p, &c| p.mul_add(r, c));
+    f64::from_bits(p.to_bits().wrapping_add(shifted.to_bits() << 52))
 }
 
 /// The portable block step: the operations of [`avx2::accumulate_block`], lane by lane.
@@ -257,8 +254,8 @@ mod avx512 {
     //! group, and their exponents are eight independent chains.
 
     use std::arch::x86_64::{
-        __m512d, _mm512_add_pd, _mm512_castpd_si512, _mm512_castsi512_pd, _mm512_fmadd_pd,
-        _mm512_max_pd, _mm512_mul_pd, _mm512_set1_pd, _mm512_slli_epi64, _mm512_sub_pd,
+        __m512d, _mm512_add_epi64, _mm512_add_pd, _mm512_castpd_si512, _mm512_castsi512_pd,
+        _mm512_fmadd_pd, _mm512_max_pd, _mm512_set1_pd, _mm512_slli_epi64, _mm512_sub_pd,
     };
 
     use super::{BLOCK, Block, CentredPoints, LANES, LOWEST, Lanes, POLY, ROUND_MAGIC, Strip};
@@ -309,8 +306,8 @@ mod avx512 {
         let shifted = x.map(|x| _mm512_add_pd(x, magic));
         let r: [__m512d; VECTORS] =
             std::array::from_fn(|v| _mm512_sub_pd(x[v], _mm512_sub_pd(shifted[v], magic)));
-        let mut p = [_mm512_set1_pd(POLY[10]); VECTORS];
-        for &c in POLY[..10].iter().rev() {
+        let mut p = [_mm512_set1_pd(POLY[9]); VECTORS];
+        for &c in POLY[..9].iter().rev() {
             let c = _mm512_set1_pd(c);
             for (p, &r) in p.iter_mut().zip(&r) {
                 *p = _mm512_fmadd_pd(*p, r, c);
@@ -320,9 +317,8 @@ mod avx512 {
         let mut s: __m512d = bytemuck::cast(lanes.s);
         let mut u: __m512d = bytemuck::cast(lanes.u);
         for v in 0..VECTORS {
-            let power =
-                _mm512_castsi512_pd(_mm512_slli_epi64::<52>(_mm512_castpd_si512(shifted[v])));
-            let k = _mm512_mul_pd(p[v], power);
+            let power = _mm512_slli_epi64::<52>(_mm512_castpd_si512(shifted[v]));
+            let k = _mm512_castsi512_pd(_mm512_add_epi64(_mm512_castpd_si512(p[v]), power));
             s = _mm512_fmadd_pd(k, counts_s[v], s);
             u = _mm512_fmadd_pd(k, counts_u[v], u);
         }
@@ -337,8 +333,8 @@ mod avx2 {
     //! 0..4, the odd ones lanes 4..8.
 
     use std::arch::x86_64::{
-        __m256d, _mm256_add_pd, _mm256_castpd_si256, _mm256_castsi256_pd, _mm256_fmadd_pd,
-        _mm256_max_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_slli_epi64,
+        __m256d, _mm256_add_epi64, _mm256_add_pd, _mm256_castpd_si256, _mm256_castsi256_pd,
+        _mm256_fmadd_pd, _mm256_max_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_slli_epi64,
         _mm256_sub_pd,
     };
 
@@ -407,8 +403,8 @@ mod avx2 {
             let shifted = x.map(|x| _mm256_add_pd(x, magic));
             let r: [__m256d; STEP] =
                 std::array::from_fn(|v| _mm256_sub_pd(x[v], _mm256_sub_pd(shifted[v], magic)));
-            let mut p = [_mm256_set1_pd(POLY[10]); STEP];
-            for &c in POLY[..10].iter().rev() {
+            let mut p = [_mm256_set1_pd(POLY[9]); STEP];
+            for &c in POLY[..9].iter().rev() {
                 let c = _mm256_set1_pd(c);
                 for (p, &r) in p.iter_mut().zip(&r) {
                     *p = _mm256_fmadd_pd(*p, r, c);
@@ -416,7 +412,7 @@ mod avx2 {
             }
             let kernel = |v: usize| {
                 let power = _mm256_slli_epi64::<52>(_mm256_castpd_si256(shifted[v]));
-                _mm256_mul_pd(p[v], _mm256_castsi256_pd(power))
+                _mm256_castsi256_pd(_mm256_add_epi64(_mm256_castpd_si256(p[v]), power))
             };
             for v in (0..STEP).step_by(2) {
                 let (even, odd) = (kernel(v), kernel(v + 1));
@@ -463,20 +459,22 @@ mod tests {
     }
 
     #[test]
-    fn the_power_of_two_is_libms_to_a_few_ulps() {
+    fn the_power_of_two_is_libms_within_its_polynomial() {
         let mut worst: f64 = 0.0;
         let mut x: f64 = 0.0;
-        while x > -1022.0 {
+        while x > -1021.0 {
             let exact = x.exp2();
             worst = worst.max((power_of_two(x) - exact).abs() / exact);
             x -= 0.004_57;
         }
-        assert!(worst < 1e-15, "worst relative error {worst}");
-        assert_eq!(power_of_two(0.0), 1.0);
-        assert_eq!(power_of_two(-1.0), 0.5);
-        assert_eq!(power_of_two(-1100.0), f64::MIN_POSITIVE);
-        assert_eq!(power_of_two(f64::NAN), f64::MIN_POSITIVE);
-        assert_eq!(power_of_two(f64::NEG_INFINITY), f64::MIN_POSITIVE);
+        assert!(worst < 2e-14, "worst relative error {worst}");
+        assert!((power_of_two(0.0) - 1.0).abs() < 2e-14);
+        assert_eq!(power_of_two(-1.0) * 2.0, power_of_two(0.0));
+        let floor = power_of_two(LOWEST);
+        assert!((floor / (2.0 * f64::MIN_POSITIVE) - 1.0).abs() < 2e-14);
+        assert_eq!(power_of_two(-1100.0), floor);
+        assert_eq!(power_of_two(f64::NAN), floor);
+        assert_eq!(power_of_two(f64::NEG_INFINITY), floor);
     }
 
     #[test]
