@@ -247,10 +247,11 @@ fn skipped_levels(level_of: &[f64]) -> (f64, usize) {
             counts[level.min(TOP_LEVEL) as usize] += 1;
         }
     }
-    // In units of 10⁻⁹; every share is a power of two, so the sums are exact.
+    // In units of 10⁻⁹. Each cost is exact (a count times a power of two); the running
+    // budget rounds by at most a few ulps of 1 in all, far inside the limits' margin.
     let mut budget = 1.0;
     for (j, &count) in counts.iter().enumerate().rev() {
-        let share = (-(j as f64)).exp2();
+        let share = f64::from_bits((1023 - j as u64) << 52);
         let cost = count as f64 * share;
         if cost > budget {
             return (j as f64, (budget / share) as usize);
