@@ -170,17 +170,33 @@ pub(crate) fn accumulate(
     }
 }
 
-/// The block loop of [`accumulate`], with `step` adding one block's sums of one query into
-/// its lanes, given the offsets `h = 2 (q − c)` of all queries (feature k of query q at
-/// `k · m + q`, with q and m given), and the query's `−‖q − c‖²`. The offsets of all the queries are made per block over queries stored
-/// feature-major, so that they run in vector code.
+/// A block's offsets to every query of an [`accumulate`] call: `h = 2 (q − c)` and
+/// `−‖q − c‖²`.
+struct Offsets {
+    /// Feature k of query q at `k · queries + q`, so that they are made in vector code over
+    /// queries stored feature-major.
+    h: Vec<f64>,
+    norms: Vec<f64>,
+    queries: usize,
+}
+
+impl Offsets {
+    /// Feature k of query q's offset.
+    #[inline(always)]
+    fn h(&self, k: usize, q: usize) -> f64 {
+        self.h[k * self.queries + q]
+    }
+}
+
+/// The block loop of [`accumulate`], with `step` adding one block's sums of one query (given
+/// the block's offsets to all the queries) into its lanes.
 #[inline(always)]
 fn over_blocks(
     points: &CentredPoints,
     queries: &[f64],
     visit: Option<&[bool]>,
     lanes: &mut [Lanes],
-    step: impl Fn(&Block, &[f64], usize, usize, f64, &mut Lanes),
+    step: impl Fn(&Block, &Offsets, usize, &mut Lanes),
 ) {
     let (a, m) = (points.features, lanes.len());
     if m == 0 {
@@ -193,20 +209,24 @@ fn over_blocks(
             columns[k * m + q] = v;
         }
     }
-    let (mut offsets, mut norms) = (vec![0.0; a * m], vec![0.0; m]);
+    let mut offsets = Offsets {
+        h: vec![0.0; a * m],
+        norms: vec![0.0; m],
+        queries: m,
+    };
     for (b, block) in points.blocks().enumerate() {
-        norms.fill(0.0);
-        let by_feature = columns.chunks_exact(m).zip(offsets.chunks_exact_mut(m));
-        for ((column, offsets), &c) in by_feature.zip(block.centre) {
-            for ((h, &q), norm) in offsets.iter_mut().zip(column).zip(norms.iter_mut()) {
+        offsets.norms.fill(0.0);
+        let by_feature = columns.chunks_exact(m).zip(offsets.h.chunks_exact_mut(m));
+        for ((column, h), &c) in by_feature.zip(block.centre) {
+            for ((h, &q), norm) in h.iter_mut().zip(column).zip(offsets.norms.iter_mut()) {
                 let d = q - c;
                 *h = d + d;
                 *norm = (-d).mul_add(d, *norm);
             }
         }
-        for (q, (lane, &norm)) in lanes.iter_mut().zip(&norms).enumerate() {
+        for (q, lane) in lanes.iter_mut().enumerate() {
             if visit.is_none_or(|v| v[q * blocks + b]) {
-                step(&block, &offsets, q, m, norm, lane);
+                step(&block, &offsets, q, lane);
             }
         }
     }
@@ -228,18 +248,11 @@ fn power_of_two(x: f64) -> f64 {
 
 /// The portable block step: the operations of [`avx2::accumulate_block`], lane by lane.
 #[inline(always)]
-fn portable_block(
-    block: &Block,
-    offsets: &[f64],
-    query: usize,
-    stride: usize,
-    norm: f64,
-    lanes: &mut Lanes,
-) {
+fn portable_block(block: &Block, offsets: &Offsets, query: usize, lanes: &mut Lanes) {
     for j in 0..BLOCK {
-        let mut x = block.norms.0[j] + norm;
+        let mut x = block.norms.0[j] + offsets.norms[query];
         for (k, column) in block.columns.iter().enumerate() {
-            x = offsets[k * stride + query].mul_add(column.0[j], x);
+            x = offsets.h(k, query).mul_add(column.0[j], x);
         }
         let k = power_of_two(x);
         let l = j % LANES;
@@ -258,7 +271,9 @@ mod avx512 {
         _mm512_fmadd_pd, _mm512_max_pd, _mm512_set1_pd, _mm512_slli_epi64, _mm512_sub_pd,
     };
 
-    use super::{BLOCK, Block, CentredPoints, LANES, LOWEST, Lanes, POLY, ROUND_MAGIC, Strip};
+    use super::{
+        BLOCK, Block, CentredPoints, LANES, LOWEST, Lanes, Offsets, POLY, ROUND_MAGIC, Strip,
+    };
 
     /// Vectors per block.
     const VECTORS: usize = BLOCK / LANES;
@@ -271,8 +286,8 @@ mod avx512 {
         visit: Option<&[bool]>,
         lanes: &mut [Lanes],
     ) {
-        super::over_blocks(points, queries, visit, lanes, |b, h, q, stride, n, l| {
-            accumulate_block(b, h, q, stride, n, l)
+        super::over_blocks(points, queries, visit, lanes, |b, o, q, l| {
+            accumulate_block(b, o, q, l)
         });
     }
 
@@ -285,18 +300,11 @@ mod avx512 {
 
     /// Adds one block's kernel sums of one query into its lanes.
     #[target_feature(enable = "avx512f")]
-    fn accumulate_block(
-        block: &Block,
-        offsets: &[f64],
-        query: usize,
-        stride: usize,
-        norm: f64,
-        lanes: &mut Lanes,
-    ) {
-        let norm = _mm512_set1_pd(norm);
+    fn accumulate_block(block: &Block, offsets: &Offsets, query: usize, lanes: &mut Lanes) {
+        let norm = _mm512_set1_pd(offsets.norms[query]);
         let mut x = vectors(block.norms).map(|n| _mm512_add_pd(n, norm));
         for (k, column) in block.columns.iter().enumerate() {
-            let h = _mm512_set1_pd(offsets[k * stride + query]);
+            let h = _mm512_set1_pd(offsets.h(k, query));
             for (x, z) in x.iter_mut().zip(vectors(column)) {
                 *x = _mm512_fmadd_pd(h, z, *x);
             }
@@ -338,7 +346,7 @@ mod avx2 {
         _mm256_sub_pd,
     };
 
-    use super::{BLOCK, Block, CentredPoints, LOWEST, Lanes, POLY, ROUND_MAGIC, Strip};
+    use super::{BLOCK, Block, CentredPoints, LOWEST, Lanes, Offsets, POLY, ROUND_MAGIC, Strip};
 
     /// f64 values per vector.
     const WIDTH: usize = 4;
@@ -358,8 +366,8 @@ mod avx2 {
         visit: Option<&[bool]>,
         lanes: &mut [Lanes],
     ) {
-        super::over_blocks(points, queries, visit, lanes, |b, h, q, stride, n, l| {
-            accumulate_block(b, h, q, stride, n, l)
+        super::over_blocks(points, queries, visit, lanes, |b, o, q, l| {
+            accumulate_block(b, o, q, l)
         });
     }
 
@@ -373,13 +381,11 @@ mod avx2 {
     #[target_feature(enable = "avx2,fma")]
     pub(super) fn accumulate_block(
         block: &Block,
-        offsets: &[f64],
+        offsets: &Offsets,
         query: usize,
-        stride: usize,
-        norm: f64,
         lanes: &mut Lanes,
     ) {
-        let norm = _mm256_set1_pd(norm);
+        let norm = _mm256_set1_pd(offsets.norms[query]);
         // All the block's exponents first, then their powers.
         let mut xs = [_mm256_setzero_pd(); VECTORS];
         for (part, xs) in xs.as_chunks_mut::<CHAINS>().0.iter_mut().enumerate() {
@@ -387,7 +393,7 @@ mod avx2 {
             let mut x: [__m256d; CHAINS] =
                 std::array::from_fn(|v| _mm256_add_pd(vector(block.norms, first + v), norm));
             for (k, column) in block.columns.iter().enumerate() {
-                let h = _mm256_set1_pd(offsets[k * stride + query]);
+                let h = _mm256_set1_pd(offsets.h(k, query));
                 for (v, x) in x.iter_mut().enumerate() {
                     *x = _mm256_fmadd_pd(h, vector(column, first + v), *x);
                 }

@@ -225,7 +225,7 @@ impl SmoothedBeta {
         m: usize,
         scale_row: impl Fn(usize, &mut [f64]) + Sync,
     ) -> Vec<Posterior> {
-        let size = if self.n() > PRUNE_ABOVE {
+        let size = if self.prunes() {
             PRUNED_QUERY_BLOCK
         } else {
             QUERY_BLOCK
@@ -260,9 +260,14 @@ impl SmoothedBeta {
             .collect()
     }
 
+    /// Whether posterior queries prune: the model has more than [`PRUNE_ABOVE`] points.
+    fn prunes(&self) -> bool {
+        self.n() > PRUNE_ABOVE
+    }
+
     /// The pruning order of the points, for a model of more than [`PRUNE_ABOVE`] points.
     fn pruned_points(&self) -> Option<&PrunedPoints> {
-        (self.n() > PRUNE_ABOVE).then(|| {
+        self.prunes().then(|| {
             self.pruned.get_or_init(|| {
                 let a = self.active.len();
                 let mut rows = vec![0.0; self.n() * a];
