@@ -10,10 +10,10 @@
 //! sum (squared distances below a few hundred).
 //!
 //! `2^x` for `x ∈ [−1021, 0]`: x rounded to an integer k (by adding [`ROUND_MAGIC`], whose
-//! low bits then hold k), `2^(x − k)` by a degree-9 polynomial (relative error 2·10⁻¹⁴, the
-//! order of the centred distance's rounding; degree 10, good to 3·10⁻¹⁶, cost 4% more),
-//! and its exponent moved by k through an integer addition of `k · 2^52` to its bits (exact:
-//! the result stays normal). Below −1021 the kernel is taken as `2^−1021`: a point there adds at
+//! low bits then hold k), `2^(x − k)` by a polynomial of degree 7 (relative error 5.5·10⁻¹¹,
+//! which the pruning charges to its 10⁻⁹ budget beside the neglected mass; each degree more
+//! costs about 5% of the sums, degree 9 gives 1.8·10⁻¹⁴), and its exponent moved by k
+//! through an integer addition of `k · 2^52` to its bits (exact: the result stays normal). Below −1021 the kernel is taken as `2^−1021`: a point there adds at
 //! most 4.5·10⁻³⁰⁸ of its counts.
 //!
 //! Per query the sums run in [`LANES`] lanes (point j of a block in lane j mod 8) over the
@@ -38,20 +38,24 @@ const LOWEST: f64 = -1021.0;
 /// which a left shift by 52 makes `k · 2^52`, two's complement.
 const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 
-/// `2^r` for `|r| ≤ ½`: coefficients of r^0..r^9 of the Chebyshev interpolant of degree 9
-/// (relative error 1.8·10⁻¹⁴ with these rounded coefficients).
-const POLY: [f64; 10] = [
-    1.000_000_000_000_013_5,
-    0.693_147_180_559_946_2,
-    0.240_226_506_956_403_4,
-    5.550_410_866_465_167e-2,
-    9.618_129_193_934_313e-3,
-    1.333_355_820_079_459_2e-3,
-    1.540_343_375_125_101e-4,
-    1.525_267_292_485_073_7e-5,
-    1.325_964_524_488_711e-6,
-    1.020_590_541_376_559_5e-7,
+/// `2^r` for `|r| ≤ ½`: coefficients of r^0..r^7 of the Chebyshev interpolant of degree 7
+/// (relative error 5.5·10⁻¹¹ with these rounded coefficients).
+const POLY: [f64; 8] = [
+    0.999_999_999_959_561_8,
+    0.693_147_180_556_832_4,
+    0.240_226_512_134_980_92,
+    5.550_410_906_325_866_5e-2,
+    9.618_025_613_318_034e-3,
+    1.333_347_847_368_541_6e-3,
+    1.546_972_962_411_829_6e-4,
+    1.530_370_071_136_569_3e-5,
 ];
+
+/// The polynomial's relative error bound, with room for its evaluation's rounding.
+pub(crate) const POLY_ERROR: f64 = 6e-11;
+
+/// The highest power of [`POLY`], whose coefficient starts the Horner scheme.
+const DEGREE: usize = POLY.len() - 1;
 
 /// Training points in [`UNIT_SCALE`] coordinates, in blocks of [`BLOCK`] points: per block
 /// its centre, and one [`Strip`] per feature of the points less the centre, then `−‖z − c‖²`,
@@ -239,10 +243,10 @@ fn power_of_two(x: f64) -> f64 {
     let x = if x > LOWEST { x } else { LOWEST };
     let shifted = x + ROUND_MAGIC;
     let r = x - (shifted - ROUND_MAGIC);
-    let p = POLY[..9]
+    let p = POLY[..DEGREE]
         .iter()
         .rev()
-        .fold(POLY[9], |p, &c| p.mul_add(r, c));
+        .fold(POLY[DEGREE], |p, &c| p.mul_add(r, c));
     f64::from_bits(p.to_bits().wrapping_add(shifted.to_bits() << 52))
 }
 
@@ -272,7 +276,8 @@ mod avx512 {
     };
 
     use super::{
-        BLOCK, Block, CentredPoints, LANES, LOWEST, Lanes, Offsets, POLY, ROUND_MAGIC, Strip,
+        BLOCK, Block, CentredPoints, DEGREE, LANES, LOWEST, Lanes, Offsets, POLY, ROUND_MAGIC,
+        Strip,
     };
 
     /// Vectors per block.
@@ -314,8 +319,8 @@ mod avx512 {
         let shifted = x.map(|x| _mm512_add_pd(x, magic));
         let r: [__m512d; VECTORS] =
             std::array::from_fn(|v| _mm512_sub_pd(x[v], _mm512_sub_pd(shifted[v], magic)));
-        let mut p = [_mm512_set1_pd(POLY[9]); VECTORS];
-        for &c in POLY[..9].iter().rev() {
+        let mut p = [_mm512_set1_pd(POLY[DEGREE]); VECTORS];
+        for &c in POLY[..DEGREE].iter().rev() {
             let c = _mm512_set1_pd(c);
             for (p, &r) in p.iter_mut().zip(&r) {
                 *p = _mm512_fmadd_pd(*p, r, c);
@@ -346,7 +351,9 @@ mod avx2 {
         _mm256_sub_pd,
     };
 
-    use super::{BLOCK, Block, CentredPoints, LOWEST, Lanes, Offsets, POLY, ROUND_MAGIC, Strip};
+    use super::{
+        BLOCK, Block, CentredPoints, DEGREE, LOWEST, Lanes, Offsets, POLY, ROUND_MAGIC, Strip,
+    };
 
     /// f64 values per vector.
     const WIDTH: usize = 4;
@@ -409,8 +416,8 @@ mod avx2 {
             let shifted = x.map(|x| _mm256_add_pd(x, magic));
             let r: [__m256d; STEP] =
                 std::array::from_fn(|v| _mm256_sub_pd(x[v], _mm256_sub_pd(shifted[v], magic)));
-            let mut p = [_mm256_set1_pd(POLY[9]); STEP];
-            for &c in POLY[..9].iter().rev() {
+            let mut p = [_mm256_set1_pd(POLY[DEGREE]); STEP];
+            for &c in POLY[..DEGREE].iter().rev() {
                 let c = _mm256_set1_pd(c);
                 for (p, &r) in p.iter_mut().zip(&r) {
                     *p = _mm256_fmadd_pd(*p, r, c);
@@ -473,11 +480,11 @@ mod tests {
             worst = worst.max((power_of_two(x) - exact).abs() / exact);
             x -= 0.004_57;
         }
-        assert!(worst < 2e-14, "worst relative error {worst}");
-        assert!((power_of_two(0.0) - 1.0).abs() < 2e-14);
+        assert!(worst < POLY_ERROR, "worst relative error {worst}");
+        assert!((power_of_two(0.0) - 1.0).abs() < POLY_ERROR);
         assert_eq!(power_of_two(-1.0) * 2.0, power_of_two(0.0));
         let floor = power_of_two(LOWEST);
-        assert!((floor / (2.0 * f64::MIN_POSITIVE) - 1.0).abs() < 2e-14);
+        assert!((floor / (2.0 * f64::MIN_POSITIVE) - 1.0).abs() < POLY_ERROR);
         assert_eq!(power_of_two(-1100.0), floor);
         assert_eq!(power_of_two(f64::NAN), floor);
         assert_eq!(power_of_two(f64::NEG_INFINITY), floor);
@@ -486,7 +493,8 @@ mod tests {
     #[test]
     fn sums_are_the_direct_kernels_near_and_far_from_the_origin() {
         // Far from the origin the expanded distance about 0 would lose ‖z‖²·ε, here 10⁻⁸ of
-        // the exponent; about the blocks' centres it does not.
+        // the exponent; about the blocks' centres it loses a few ulps, far below the
+        // polynomial's error.
         for origin in [0.0, 3.0e3] {
             let (n, a) = (3 * BLOCK + 11, 4);
             let (points, rows, s, u) = points(n, a, origin, 3.0, 5);
@@ -505,7 +513,10 @@ mod tests {
                 }
                 let (ks, ku) = lane.totals();
                 let error = ((ks - es).abs() / es).max((ku - eu).abs() / eu);
-                assert!(error < 1e-12, "origin {origin}: relative error {error}");
+                assert!(
+                    error < POLY_ERROR,
+                    "origin {origin}: relative error {error}"
+                );
             }
         }
     }

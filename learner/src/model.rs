@@ -285,7 +285,7 @@ impl SmoothedBeta {
     /// The fraction of (query, training point) pairs that the posteriors of `xs` (queries
     /// given as active-feature values, as for [`SmoothedBeta::posteriors_active`]) skip as out
     /// of the kernel's reach: 0 up to [`PRUNE_ABOVE`] points (the `pruned` module bounds what
-    /// they neglect: at most 1e-9 of each query's α and β).
+    /// they neglect: at most 0.9e-9 of each query's α and β, 1e-9 with the kernels' rounding).
     ///
     /// # Panics
     /// If the length is not a multiple of the number of active features.

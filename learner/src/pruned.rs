@@ -10,34 +10,42 @@
 //! gaps to all the blocks run in vector code). A first pass sums the blocks within
 //! [`CORE_GAP`] of q, giving α1 ≤ α and β1 ≤ β (prior included). Every other block's share
 //! of the query's α and β, `2^(−g_b/16) (S_b/α1 + U_b/β1)`, is then at most
-//! `10⁻⁹ · 2^(−j_b)` with `j_b = ⌊(g_b − limit_b + relief)/16⌋`, from
-//! `limit_b = 16 log2((S_b/α0 + U_b/β0)/10⁻⁹)` computed once per block (plus a margin far
-//! above the few ulps of the kernel's polynomial and of the box distance) and
+//! `ε · 2^(−j_b)` (ε = [`NEGLECTED_FRACTION`], 0.9·10⁻⁹) with
+//! `j_b = ⌊(g_b − limit_b + relief)/16⌋`, from `limit_b = 16 log2((S_b/α0 + U_b/β0)/ε)`
+//! computed once per block (plus a margin far above the rounding of the box distance) and
 //! `relief = 16 log2 min(α1/α0, β1/β0)` once per query (since
 //! `S_b/α1 + U_b/β1 ≤ (S_b/α0 + U_b/β0) / min(α1/α0, β1/β0)`). The second pass skips
 //! blocks from the highest level down while the sum of their `2^(−j_b)` stays at most 1:
-//! their neglected mass is at most 10⁻⁹ α1 ≤ 10⁻⁹ α in α and 10⁻⁹ β1 ≤ 10⁻⁹ β in β. The
-//! choice costs a histogram of the j_b (one pass over the blocks) per query.
+//! their neglected mass is at most ε α1 ≤ ε α in α and ε β1 ≤ ε β in β. The choice costs a
+//! histogram of the j_b (one pass over the blocks) per query.
 //!
 //! Both passes sum through [`crate::centred_sums`]: dot products about each block's centre
-//! (the box's middle) and a power of two without a table, a third fewer operations per pair
-//! than the plain sums, with the rounding of a kernel within about 10⁻¹³ of it (far below
-//! the margin of the limits).
+//! (the box's middle) and a power of two without a table, about half the operations per pair
+//! of the plain sums. Its kernels are within 6·10⁻¹¹ of the exact ones (the polynomial's
+//! error; the distances round by about 10⁻¹³), which with the neglected mass keeps every
+//! query's α and β within 10⁻⁹ of the exact sums.
 //!
 //! Only models of more than [`PRUNE_ABOVE`] points prune, so the studies' models keep their
 //! bits; above it the sums run in the k-d order and that arithmetic, which differ from the
 //! plain sums by rounding as well as by the bounded neglected mass. A query's sums depend on
 //! it and the points only.
 
-use crate::centred_sums::{CentredPoints, Lanes, UNIT_SCALE, accumulate};
+use crate::centred_sums::{CentredPoints, Lanes, POLY_ERROR, UNIT_SCALE, accumulate};
 use crate::dataset::Prior;
 use crate::exp2::BLOCK;
 
 /// Models of more than this many points prune their posterior queries.
 pub const PRUNE_ABOVE: usize = 8192;
 
-/// The neglected kernel mass allowed per query, as a fraction of the prior's α0 and β0.
-const NEGLECTED_FRACTION: f64 = 1e-9;
+/// The summed kernels' own error, as a fraction of the mass they sum: the polynomial's
+/// [`POLY_ERROR`] and the rounding of the distances and the sums (about 10⁻¹² at 10⁵ points),
+/// with room to spare.
+const ARITHMETIC_ERROR: f64 = 1e-10;
+const _: () = assert!(POLY_ERROR < 0.7 * ARITHMETIC_ERROR);
+
+/// The neglected kernel mass allowed per query, as a fraction of its α and β: with the
+/// summed kernels' error, at most 10⁻⁹ in all.
+const NEGLECTED_FRACTION: f64 = 1e-9 - ARITHMETIC_ERROR;
 
 /// Blocks within this squared distance of a query (kernel bound 2^−16 per point) form its
 /// first pass, whose sums bound its α and β from below for the second.
@@ -57,7 +65,7 @@ pub(crate) struct PrunedPoints {
     lows: Vec<f64>,
     highs: Vec<f64>,
     /// Per block, the squared distance beyond which its share of a query's α and β, were
-    /// they the prior's, is below 10⁻⁹ (−∞ with no trials).
+    /// they the prior's, is below ε = [`NEGLECTED_FRACTION`] (−∞ with no trials).
     limits: Vec<f64>,
     prior: Prior,
 }
@@ -100,7 +108,7 @@ impl PrunedPoints {
                 .iter()
                 .map(|&i| successes[i] / prior.alpha + failures[i] / prior.beta)
                 .sum();
-            // 2^(−g/16) · weight ≤ 10⁻⁹ · 2^(−j)  ⇔  g ≥ 16 log2(weight / 10⁻⁹) + 16 j.
+            // 2^(−g/16) · weight ≤ ε · 2^(−j)  ⇔  g ≥ 16 log2(weight / ε) + 16 j.
             limits.push(if weight > 0.0 {
                 16.0 * (weight / NEGLECTED_FRACTION).log2() + LIMIT_MARGIN
             } else {
@@ -232,14 +240,14 @@ impl PrunedPoints {
 }
 
 /// Levels at or above this one share the bound `2^−TOP_LEVEL` (fewer than 2^32 blocks then
-/// neglect less than 10⁻⁹ · 2^−32 in all).
+/// neglect less than ε · 2^−32 in all).
 const TOP_LEVEL: f64 = 64.0;
 
 /// Which blocks of a query to skip, given their levels j_b (`level_of`: each block's share of
-/// the query's α and β at most `10⁻⁹ · 2^(−j_b)`; below 0 where it may not be skipped, +∞
+/// the query's α and β at most `ε · 2^(−j_b)`; below 0 where it may not be skipped, +∞
 /// without trials): every block above the returned level and the first of the returned
 /// count at it, counting levels from [`TOP_LEVEL`] down while their shares sum to at most
-/// 10⁻⁹. Levels are taken at most [`TOP_LEVEL`]; the blocks without trials are skipped free.
+/// ε. Levels are taken at most [`TOP_LEVEL`]; the blocks without trials are skipped free.
 fn skipped_levels(level_of: &[f64]) -> (f64, usize) {
     let mut counts = [0_usize; TOP_LEVEL as usize + 1];
     for &level in level_of {
@@ -247,7 +255,7 @@ fn skipped_levels(level_of: &[f64]) -> (f64, usize) {
             counts[level.min(TOP_LEVEL) as usize] += 1;
         }
     }
-    // In units of 10⁻⁹. Each cost is exact (a count times a power of two); the running
+    // In units of ε. Each cost is exact (a count times a power of two); the running
     // budget rounds by at most a few ulps of 1 in all, far inside the limits' margin.
     let mut budget = 1.0;
     for (j, &count) in counts.iter().enumerate().rev() {
@@ -356,7 +364,7 @@ mod tests {
                 "query {q}: β {e:?} vs {f:?}"
             );
             // The neglected mass is never negative beyond rounding.
-            assert!(f.0 <= e.0 * (1.0 + 1e-12) + 1e-300, "query {q}");
+            assert!(f.0 <= e.0 * (1.0 + ARITHMETIC_ERROR) + 1e-300, "query {q}");
         }
         let skipped = pruned.skipped_pairs(&queries);
         assert!(skipped > m * 3700 / 2, "only {skipped} pairs skipped");
