@@ -2,64 +2,76 @@
 //! read with errors that name the file, the line and the problem.
 
 use afford_learner::{Dataset, Posterior, Prior};
-use anyhow::{Result, bail};
+use anyhow::{Result, anyhow, bail};
+use csv::StringRecord;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The non-blank records of a file with the 1-based line each starts on.
-struct Lines {
+/// A CSV file read whole, whose non-blank records are then parsed one at a time (a record's
+/// fields live only while it is looked at: a file of 10⁷ numbers is not held as 10⁷ strings).
+struct Csv {
     file: String,
-    lines: Vec<(usize, Vec<String>)>,
+    text: String,
 }
 
-impl Lines {
-    /// Reads `path` as CSV: quoted fields (R's `write.csv` quotes its header) are unquoted,
-    /// a leading UTF-8 byte-order mark (spreadsheets write one) is dropped, every field is
-    /// trimmed of whitespace, and blank lines are skipped. Rows may differ in width: the
-    /// callers check it with their own messages.
+/// A record's fields with the 1-based line it starts on.
+type Record = (usize, StringRecord);
+
+impl Csv {
+    /// Reads `path`; a leading UTF-8 byte-order mark (spreadsheets write one) is dropped.
     fn read(path: &Path) -> Result<Self> {
         let file = path.display().to_string();
-        let text = match std::fs::read_to_string(path) {
+        let mut text = match std::fs::read_to_string(path) {
             Ok(text) => text,
             Err(e) => bail!("{file}: cannot read: {e}"),
         };
-        let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
-        let mut reader = csv::ReaderBuilder::new()
+        if text.starts_with('\u{feff}') {
+            text.drain(..'\u{feff}'.len_utf8());
+        }
+        Ok(Self { file, text })
+    }
+
+    /// The records in order: quoted fields (R's `write.csv` quotes its header) are unquoted,
+    /// every field is trimmed of whitespace, and blank lines are skipped. Rows may differ in
+    /// width: the callers check it with their own messages.
+    fn records(&self) -> impl Iterator<Item = Result<Record>> + '_ {
+        let bytes = self.text.as_bytes();
+        let mut records = csv::ReaderBuilder::new()
             .has_headers(false)
             .flexible(true)
             .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
-        let bytes = text.as_bytes();
+            .from_reader(bytes)
+            .into_records();
         // The csv crate's line of a record that follows empty lines is off, and its byte
         // offset points at the first of them: skip those, then count the newlines before.
         let (mut counted, mut line) = (0, 1);
-        let mut lines = Vec::new();
-        for record in reader.records() {
-            let record = match record {
-                Ok(record) => record,
-                Err(e) => bail!("{file}: cannot read: {e}"),
-            };
-            // A line of whitespace only is one empty field.
-            if record.len() == 1 && record[0].is_empty() {
-                continue;
+        std::iter::from_fn(move || {
+            loop {
+                let record = match records.next()? {
+                    Ok(record) => record,
+                    Err(e) => return Some(Err(anyhow!("{}: cannot read: {e}", self.file))),
+                };
+                // A line of whitespace only is one empty field.
+                if record.len() == 1 && record[0].is_empty() {
+                    continue;
+                }
+                let offset = record.position().map_or(counted, |p| p.byte() as usize);
+                let empty = bytes[offset..]
+                    .iter()
+                    .take_while(|b| matches!(b, b'\r' | b'\n'));
+                let start = offset + empty.count();
+                line += bytes[counted..start]
+                    .iter()
+                    .filter(|&&b| b == b'\n')
+                    .count();
+                counted = start;
+                return Some(Ok((line, record)));
             }
-            let offset = record.position().map_or(counted, |p| p.byte() as usize);
-            let empty = bytes[offset..]
-                .iter()
-                .take_while(|b| matches!(b, b'\r' | b'\n'));
-            let start = offset + empty.count();
-            line += bytes[counted..start]
-                .iter()
-                .filter(|&&b| b == b'\n')
-                .count();
-            counted = start;
-            lines.push((line, record.iter().map(str::to_string).collect()));
-        }
-        Ok(Self { file, lines })
+        })
     }
 
     /// Parses the fields of a row as finite numbers, naming the column of a bad one.
-    fn numbers(&self, line: usize, fields: &[String], names: &[String]) -> Result<Vec<f64>> {
+    fn numbers(&self, line: usize, fields: &StringRecord, names: &[String]) -> Result<Vec<f64>> {
         fields
             .iter()
             .zip(names)
@@ -80,7 +92,7 @@ impl Lines {
             .collect()
     }
 
-    fn check_width(&self, line: usize, fields: &[String], width: usize) -> Result<()> {
+    fn check_width(&self, line: usize, fields: &StringRecord, width: usize) -> Result<()> {
         if fields.len() != width {
             bail!(
                 "{}:{line}: expected {width} fields (as the header), found {}",
@@ -114,21 +126,24 @@ fn check_feature_header(file: &str, header: &[String], d: usize) -> Result<()> {
 /// Reads a training file: header `x0,…,x{d-1},successes,failures`, one point per row, finite
 /// features, counts finite and ≥ 0.
 pub fn read_training(path: &Path) -> Result<Dataset> {
-    let lines = Lines::read(path)?;
-    let file = &lines.file;
-    let Some((_, header)) = lines.lines.first() else {
+    let csv = Csv::read(path)?;
+    let file = &csv.file;
+    let mut records = csv.records();
+    let Some((_, header)) = records.next().transpose()? else {
         bail!("{file}:1: missing header x0,...,x{{d-1}},successes,failures");
     };
+    let header: Vec<String> = header.iter().map(str::to_string).collect();
     let width = header.len();
     if width < 3 || header[width - 2] != "successes" || header[width - 1] != "failures" {
         bail!("{file}:1: header must be x0,...,x{{d-1}},successes,failures");
     }
     let d = width - 2;
-    check_feature_header(file, header, d)?;
+    check_feature_header(file, &header, d)?;
     let mut data = Dataset::new(d);
-    for (line, fields) in &lines.lines[1..] {
-        lines.check_width(*line, fields, width)?;
-        let values = lines.numbers(*line, fields, header)?;
+    for record in records {
+        let (line, fields) = record?;
+        csv.check_width(line, &fields, width)?;
+        let values = csv.numbers(line, &fields, &header)?;
         let (s, u) = (values[d], values[d + 1]);
         for (name, v) in [("successes", s), ("failures", u)] {
             if v < 0.0 {
@@ -145,12 +160,14 @@ pub fn read_training(path: &Path) -> Result<Dataset> {
 /// Reads a query file: header `x0,…,x{d-1}` with `d = expected_d`, finite values; returns the
 /// row-major values.
 pub fn read_queries(path: &Path, expected_d: usize) -> Result<Vec<f64>> {
-    let lines = Lines::read(path)?;
-    let file = &lines.file;
-    let Some((_, header)) = lines.lines.first() else {
+    let csv = Csv::read(path)?;
+    let file = &csv.file;
+    let mut records = csv.records();
+    let Some((_, header)) = records.next().transpose()? else {
         bail!("{file}:1: missing header x0,...,x{{d-1}}");
     };
-    check_feature_header(file, header, header.len())?;
+    let header: Vec<String> = header.iter().map(str::to_string).collect();
+    check_feature_header(file, &header, header.len())?;
     if header.len() != expected_d {
         bail!(
             "{file}:1: the header has {} features, the model has {expected_d}",
@@ -158,29 +175,30 @@ pub fn read_queries(path: &Path, expected_d: usize) -> Result<Vec<f64>> {
         );
     }
     let mut xs = Vec::new();
-    for (line, fields) in &lines.lines[1..] {
-        lines.check_width(*line, fields, expected_d)?;
-        xs.extend(lines.numbers(*line, fields, header)?);
+    for record in records {
+        let (line, fields) = record?;
+        csv.check_width(line, &fields, expected_d)?;
+        xs.extend(csv.numbers(line, &fields, &header)?);
     }
     Ok(xs)
 }
 
 /// Reads a weights file: one row of d finite numbers ≥ 0, after an optional header row.
 pub fn read_weights(path: &Path, d: usize) -> Result<Vec<f64>> {
-    let lines = Lines::read(path)?;
-    let file = &lines.file;
-    let mut rows = lines.lines.iter();
-    let Some(mut first) = rows.next() else {
+    let csv = Csv::read(path)?;
+    let file = &csv.file;
+    let mut rows = csv.records();
+    let Some(mut first) = rows.next().transpose()? else {
         bail!("{file}:1: empty; expected one row of {d} weights");
     };
     let is_header = first.1.iter().any(|f| f.parse::<f64>().is_err());
     if is_header {
-        first = match rows.next() {
+        first = match rows.next().transpose()? {
             Some(row) => row,
             None => bail!("{file}:{}: header but no row of weights", first.0),
         };
     }
-    let (line, fields) = first;
+    let (line, fields) = &first;
     if fields.len() != d {
         bail!(
             "{file}:{line}: expected {d} weights (one per feature), found {}",
@@ -188,7 +206,7 @@ pub fn read_weights(path: &Path, d: usize) -> Result<Vec<f64>> {
         );
     }
     let names: Vec<String> = (0..d).map(|j| format!("w{j}")).collect();
-    let weights = lines.numbers(*line, fields, &names)?;
+    let weights = csv.numbers(*line, fields, &names)?;
     if let Some(j) = weights
         .iter()
         .position(|w| !(0.0..=afford_learner::MAX_MAGNITUDE).contains(w))
@@ -198,7 +216,7 @@ pub fn read_weights(path: &Path, d: usize) -> Result<Vec<f64>> {
             weights[j]
         );
     }
-    if let Some((extra, _)) = rows.next() {
+    if let Some((extra, _)) = rows.next().transpose()? {
         bail!("{file}:{extra}: expected a single row of weights");
     }
     Ok(weights)
@@ -331,8 +349,9 @@ mod tests {
             "\u{feff}\"x\",\"y\"\n\n1,2\n\n\n3,4",
         ];
         for text in texts {
-            let lines = Lines::read(&write(dir.path(), "lines.csv", text)).unwrap();
-            let numbers: Vec<usize> = lines.lines.iter().map(|(line, _)| *line).collect();
+            let csv = Csv::read(&write(dir.path(), "lines.csv", text)).unwrap();
+            let records = csv.records().map(|record| record.unwrap().0);
+            let numbers: Vec<usize> = records.collect();
             let non_blank = text.lines().enumerate();
             let non_blank = non_blank.filter(|(_, line)| !line.trim().is_empty());
             let expected: Vec<usize> = non_blank.map(|(i, _)| i + 1).collect();
