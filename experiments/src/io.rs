@@ -7,6 +7,7 @@ use serde::de::DeserializeOwned;
 use std::fs::{self, File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use crate::kill_point;
 
@@ -55,9 +56,10 @@ fn stage(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
         .file_name()
         .with_context(|| format!("{}: not a file path", path.display()))?;
     let tmp = dir.join(format!(
-        ".{}{TEMPORARY_MARK}{}",
+        ".{}{TEMPORARY_MARK}{}-{}",
         name.to_string_lossy(),
-        std::process::id()
+        std::process::id(),
+        host_tag()
     ));
     let result = (|| -> std::io::Result<()> {
         let mut f = File::create(&tmp)?;
@@ -75,24 +77,46 @@ fn stage(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
     Ok(tmp)
 }
 
-/// What marks a temporary file of [`write_all_atomic`]: `.<name>.tmp<pid>` beside `<name>`.
+/// What marks a temporary file of [`write_all_atomic`]: `.<name>.tmp<pid>-<host>` beside
+/// `<name>`, `<host>` the writer's [`host_tag`]: runs on several machines share folders such as
+/// the battery cache, and their pids may be the same.
 const TEMPORARY_MARK: &str = ".tmp";
 
-/// The writer's pid of a temporary file of [`write_all_atomic`] named `name`, or `None` when
-/// `name` is not one.
-fn temporary_writer(name: &str) -> Option<u32> {
-    let (_, pid) = name.strip_prefix('.')?.rsplit_once(TEMPORARY_MARK)?;
-    pid.parse().ok()
+/// This machine's mark in temporary names: the FNV-1a hash of its host name, 16 hex digits (no
+/// `.` or `-`, so a name parses back whatever the host is called).
+fn host_tag() -> &'static str {
+    static TAG: OnceLock<String> = OnceLock::new();
+    TAG.get_or_init(|| {
+        let name = fs::read_to_string("/proc/sys/kernel/hostname")
+            .or_else(|_| std::env::var("HOSTNAME"))
+            .unwrap_or_default();
+        format!("{:016x}", afford_seeds::fnv1a(name.trim().as_bytes()))
+    })
+}
+
+/// The writer of a temporary file of [`write_all_atomic`] named `name`: its pid and its host's
+/// tag (`None` in the names of earlier versions, which had none), or `None` when `name` is not
+/// one.
+fn temporary_writer(name: &str) -> Option<(u32, Option<&str>)> {
+    let (_, writer) = name.strip_prefix('.')?.rsplit_once(TEMPORARY_MARK)?;
+    match writer.split_once('-') {
+        Some((pid, host)) => Some((pid.parse().ok()?, Some(host))),
+        None => Some((writer.parse().ok()?, None)),
+    }
 }
 
 /// Removes the temporary files that killed writers left in `dir` and its subfolders (a
 /// temporary file whose rename never came). `owned`: the caller holds `dir`'s lock, so every
 /// temporary file in it is stale; otherwise (a folder that several runs share, such as the
-/// battery cache) only those whose writer no longer runs are, which is known where the system
-/// lists its processes in `/proc`, and elsewhere nothing is removed. Returns how many went.
+/// battery cache) only those of this machine whose writer no longer runs are, which is known
+/// where the system lists its processes in `/proc`; elsewhere, and for the files of other
+/// machines, nothing is removed. Returns how many went.
 pub fn remove_stale_temporaries(dir: &Path, owned: bool) -> usize {
     let processes = Path::new("/proc/self").exists();
-    let stale = |pid: u32| owned || (processes && !Path::new(&format!("/proc/{pid}")).exists());
+    let stale = |(pid, host): (u32, Option<&str>)| {
+        let here = host.is_none_or(|host| host == host_tag());
+        owned || (processes && here && !Path::new(&format!("/proc/{pid}")).exists())
+    };
     let Ok(entries) = fs::read_dir(dir) else {
         return 0;
     };
@@ -252,5 +276,60 @@ impl AppendLog {
             ),
         };
         self.append_line(&line)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_temporary_name_tells_its_writer_and_host() {
+        let name = format!(
+            ".a.json{TEMPORARY_MARK}{}-{}",
+            std::process::id(),
+            host_tag()
+        );
+        assert_eq!(
+            temporary_writer(&name),
+            Some((std::process::id(), Some(host_tag())))
+        );
+        assert_eq!(temporary_writer(".a.json.tmp12"), Some((12, None)));
+        assert_eq!(temporary_writer("a.json.tmp12"), None);
+        assert_eq!(temporary_writer(".a.json.tmpx-00"), None);
+        assert_eq!(temporary_writer(".a.json"), None);
+    }
+
+    /// Runs on other machines share the battery cache: their temporary files are theirs to
+    /// finish, whatever pid they carry, unless the folder is this run's own.
+    #[test]
+    fn only_this_machines_dead_writers_leave_stale_temporaries_in_a_shared_folder() {
+        if !Path::new("/proc/self").exists() {
+            return;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        // Above the kernel's largest pid (2^22), so no process has it.
+        let dead = 4_194_305;
+        let names = [
+            format!(".b.json{TEMPORARY_MARK}{dead}-{}", host_tag()),
+            format!(".c.json{TEMPORARY_MARK}{dead}"),
+            format!(".d.json{TEMPORARY_MARK}{dead}-0123456789abcdef"),
+            format!(
+                ".e.json{TEMPORARY_MARK}{}-{}",
+                std::process::id(),
+                host_tag()
+            ),
+        ];
+        for name in &names {
+            fs::write(dir.path().join(name), "{").unwrap();
+        }
+        assert_eq!(remove_stale_temporaries(dir.path(), false), 2);
+        let mut left: Vec<String> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        left.sort();
+        assert_eq!(left, names[2..]);
+        assert_eq!(remove_stale_temporaries(dir.path(), true), 2);
     }
 }
