@@ -153,8 +153,9 @@ impl CentredPoints {
 
 /// Adds to every query's lanes (rows of `queries` in [`UNIT_SCALE`] coordinates, one lane
 /// pair per query) its kernel sums over the blocks it visits: with `visit`, query q reads
-/// block b only where `visit[q · blocks + b]`; without, every block. Each block serves all
-/// the queries while it is in the L1 cache.
+/// block b only where `visit[b · queries + q]` (block-major, so that a block's flags share a
+/// cache line or two); without, every block. Each block serves all the queries while it is in
+/// the L1 cache.
 pub(crate) fn accumulate(
     points: &CentredPoints,
     queries: &[f64],
@@ -206,7 +207,6 @@ fn over_blocks(
     if m == 0 {
         return;
     }
-    let blocks = points.len().div_ceil(BLOCK);
     let mut columns = vec![0.0; a * m];
     for (q, row) in queries.chunks_exact(a.max(1)).enumerate().take(m) {
         for (k, &v) in row.iter().enumerate().take(a) {
@@ -218,7 +218,24 @@ fn over_blocks(
         norms: vec![0.0; m],
         queries: m,
     };
+    let mut visiting: Vec<usize> = (0..m).collect();
     for (b, block) in points.blocks().enumerate() {
+        // The queries that visit the block, listed without a branch per query: a
+        // data-dependent branch there is mispredicted about as often as it is taken.
+        let count = match visit {
+            Some(visit) => {
+                let mut count = 0;
+                for (q, &v) in visit[b * m..(b + 1) * m].iter().enumerate() {
+                    visiting[count] = q;
+                    count += usize::from(v);
+                }
+                count
+            }
+            None => m,
+        };
+        if count == 0 {
+            continue;
+        }
         offsets.norms.fill(0.0);
         let by_feature = columns.chunks_exact(m).zip(offsets.h.chunks_exact_mut(m));
         for ((column, h), &c) in by_feature.zip(block.centre) {
@@ -228,10 +245,8 @@ fn over_blocks(
                 *norm = (-d).mul_add(d, *norm);
             }
         }
-        for (q, lane) in lanes.iter_mut().enumerate() {
-            if visit.is_none_or(|v| v[q * blocks + b]) {
-                step(&block, &offsets, q, lane);
-            }
+        for &q in &visiting[..count] {
+            step(&block, &offsets, q, &mut lanes[q]);
         }
     }
 }

@@ -183,19 +183,24 @@ impl PrunedPoints {
             totals(&lanes, sums);
             return 0;
         }
-        let blocks = self.blocks();
+        let (blocks, m) = (self.blocks(), sums.len());
         let gaps = self.gaps(queries);
-        let core: Vec<bool> = gaps.iter().map(|&g| g <= CORE_GAP).collect();
+        // Visits block-major (see `accumulate`), the gaps query-major.
+        let mut core = vec![false; gaps.len()];
+        for (q, gaps) in gaps.chunks_exact(blocks).enumerate() {
+            for (b, &gap) in gaps.iter().enumerate() {
+                core[b * m + q] = gap <= CORE_GAP;
+            }
+        }
         accumulate(&self.points, &scaled, Some(&core), &mut lanes);
         totals(&lanes, sums);
-        let mut rest = vec![false; core.len()];
+        let mut rest = core;
         let mut skipped = 0;
         let last_block = self.points.len() - (blocks - 1) * BLOCK;
         // Per block its j_b, or −1 in the core (which the first pass summed); +∞ without
         // trials (skipped at no cost); below 0 where it may not be skipped.
         let mut level_of = vec![0.0; blocks];
-        let rows = rest.chunks_exact_mut(blocks).zip(gaps.chunks_exact(blocks));
-        for (&(ks, ku), (row, gaps)) in sums.iter().zip(rows) {
+        for (q, (&(ks, ku), gaps)) in sums.iter().zip(gaps.chunks_exact(blocks)).enumerate() {
             // The core's sums are a lower bound of the query's α and β, min(α/α0, β/β0)
             // times the prior's.
             let ratio = ((self.prior.alpha + ks) / self.prior.alpha)
@@ -206,7 +211,7 @@ impl PrunedPoints {
                 *level = if gap > CORE_GAP { j } else { -1.0 };
             }
             let (last, mut partial) = skipped_levels(&level_of);
-            for (b, (visit, &level)) in row.iter_mut().zip(&level_of).enumerate() {
+            for (b, &level) in level_of.iter().enumerate() {
                 // The blocks above the last level, then the first `partial` at it, in order.
                 let level = level.min(TOP_LEVEL);
                 let skip = if level == last && partial > 0 {
@@ -215,7 +220,7 @@ impl PrunedPoints {
                 } else {
                     level > last
                 };
-                *visit = gaps[b] > CORE_GAP && !skip;
+                rest[b * m + q] = gaps[b] > CORE_GAP && !skip;
                 if skip {
                     skipped += if b + 1 == blocks { last_block } else { BLOCK };
                 }
