@@ -147,17 +147,22 @@ impl PrunedPoints {
     }
 
     /// The squared distance from every query (rows of `queries`) to every block's box,
-    /// query-major.
+    /// block-major (`gaps[b · queries + q]`), so that a block's bounds meet all the queries in
+    /// vector code.
     fn gaps(&self, queries: &[f64]) -> Vec<f64> {
         let (a, blocks) = (self.features, self.blocks());
-        let mut gaps = vec![0.0; queries.len() / a * blocks];
-        for (z, row) in queries.chunks_exact(a).zip(gaps.chunks_exact_mut(blocks)) {
-            let bounds = self
-                .lows
-                .chunks_exact(blocks)
-                .zip(self.highs.chunks_exact(blocks));
-            for (&z, (lows, highs)) in z.iter().zip(bounds) {
-                for (gap, (&l, &h)) in row.iter_mut().zip(lows.iter().zip(highs)) {
+        let m = queries.len() / a;
+        let mut columns = vec![0.0; queries.len()];
+        for (q, row) in queries.chunks_exact(a).enumerate() {
+            for (k, &z) in row.iter().enumerate() {
+                columns[k * m + q] = z;
+            }
+        }
+        let mut gaps = vec![0.0; m * blocks];
+        for (b, row) in gaps.chunks_exact_mut(m).enumerate() {
+            for (k, column) in columns.chunks_exact(m).enumerate() {
+                let (l, h) = (self.lows[k * blocks + b], self.highs[k * blocks + b]);
+                for (gap, &z) in row.iter_mut().zip(column) {
                     // `a > b ? a : b`, which vector code does in one instruction; no NaN here.
                     let larger = |a: f64, b: f64| if a > b { a } else { b };
                     let g = larger(larger(l - z, z - h), 0.0);
@@ -169,7 +174,8 @@ impl PrunedPoints {
     }
 
     /// The kernel sums `(Σ K s, Σ K u)` of every query in two passes (see the module
-    /// documentation), and the (query, point) pairs skipped.
+    /// documentation), and the (query, point) pairs skipped. Every per-block table (gaps,
+    /// levels, visits) is block-major, so each step runs over a block's queries.
     fn sums(&self, queries: &[f64], sums: &mut [(f64, f64)]) -> usize {
         let scaled: Vec<f64> = queries.iter().map(|q| q * UNIT_SCALE).collect();
         let mut lanes = vec![Lanes::default(); sums.len()];
@@ -185,45 +191,58 @@ impl PrunedPoints {
         }
         let (blocks, m) = (self.blocks(), sums.len());
         let gaps = self.gaps(queries);
-        // Visits block-major (see `accumulate`), the gaps query-major.
-        let mut core = vec![false; gaps.len()];
-        for (q, gaps) in gaps.chunks_exact(blocks).enumerate() {
-            for (b, &gap) in gaps.iter().enumerate() {
-                core[b * m + q] = gap <= CORE_GAP;
-            }
-        }
+        let core: Vec<bool> = gaps.iter().map(|&g| g <= CORE_GAP).collect();
         accumulate(&self.points, &scaled, Some(&core), &mut lanes);
         totals(&lanes, sums);
-        let mut rest = core;
-        let mut skipped = 0;
-        let last_block = self.points.len() - (blocks - 1) * BLOCK;
-        // Per block its j_b, or −1 in the core (which the first pass summed); +∞ without
-        // trials (skipped at no cost); below 0 where it may not be skipped.
-        let mut level_of = vec![0.0; blocks];
-        for (q, (&(ks, ku), gaps)) in sums.iter().zip(gaps.chunks_exact(blocks)).enumerate() {
-            // The core's sums are a lower bound of the query's α and β, min(α/α0, β/β0)
-            // times the prior's.
-            let ratio = ((self.prior.alpha + ks) / self.prior.alpha)
-                .min((self.prior.beta + ku) / self.prior.beta);
-            let relief = 16.0 * ratio.log2();
-            for ((level, &gap), &limit) in level_of.iter_mut().zip(gaps).zip(&self.limits) {
+        // The core's sums are a lower bound of the query's α and β, min(α/α0, β/β0) times
+        // the prior's.
+        let relief: Vec<f64> = sums
+            .iter()
+            .map(|&(ks, ku)| {
+                let ratio = ((self.prior.alpha + ks) / self.prior.alpha)
+                    .min((self.prior.beta + ku) / self.prior.beta);
+                16.0 * ratio.log2()
+            })
+            .collect();
+        // Per block and query its j_b, or −1 in the core (which the first pass summed); +∞
+        // without trials (skipped at no cost); below 0 where it may not be skipped.
+        let mut levels = vec![0.0; gaps.len()];
+        let rows = levels.chunks_exact_mut(m).zip(gaps.chunks_exact(m));
+        for ((levels, gaps), &limit) in rows.zip(&self.limits) {
+            for ((level, &gap), &relief) in levels.iter_mut().zip(gaps).zip(&relief) {
                 let j = ((gap - limit + relief) * 0.0625).floor();
                 *level = if gap > CORE_GAP { j } else { -1.0 };
             }
-            let (last, mut partial) = skipped_levels(&level_of);
-            for (b, &level) in level_of.iter().enumerate() {
+        }
+        let mut counts = vec![LevelCounts::default(); m];
+        for levels in levels.chunks_exact(m) {
+            for (counts, &level) in counts.iter_mut().zip(levels) {
+                counts.add(level);
+            }
+        }
+        let (mut last, mut partial): (Vec<f64>, Vec<usize>) =
+            counts.iter().map(LevelCounts::skipped).unzip();
+        let mut rest = core;
+        let mut skipped = 0;
+        let last_block = self.points.len() - (blocks - 1) * BLOCK;
+        for (b, ((visits, levels), gaps)) in rest
+            .chunks_exact_mut(m)
+            .zip(levels.chunks_exact(m))
+            .zip(gaps.chunks_exact(m))
+            .enumerate()
+        {
+            let size = if b + 1 == blocks { last_block } else { BLOCK };
+            let per_query = visits.iter_mut().zip(levels).zip(gaps);
+            for (((visit, &level), &gap), (last, partial)) in
+                per_query.zip(last.iter_mut().zip(partial.iter_mut()))
+            {
                 // The blocks above the last level, then the first `partial` at it, in order.
                 let level = level.min(TOP_LEVEL);
-                let skip = if level == last && partial > 0 {
-                    partial -= 1;
-                    true
-                } else {
-                    level > last
-                };
-                rest[b * m + q] = gaps[b] > CORE_GAP && !skip;
-                if skip {
-                    skipped += if b + 1 == blocks { last_block } else { BLOCK };
-                }
+                let taken = level == *last && *partial > 0;
+                *partial -= usize::from(taken);
+                let skip = taken || level > *last;
+                *visit = gap > CORE_GAP && !skip;
+                skipped += usize::from(skip) * size;
             }
         }
         accumulate(&self.points, &scaled, Some(&rest), &mut lanes);
@@ -248,30 +267,42 @@ impl PrunedPoints {
 /// neglect less than ε · 2^−32 in all).
 const TOP_LEVEL: f64 = 64.0;
 
-/// Which blocks of a query to skip, given their levels j_b (`level_of`: each block's share of
-/// the query's α and β at most `ε · 2^(−j_b)`; below 0 where it may not be skipped, +∞
-/// without trials): every block above the returned level and the first of the returned
-/// count at it, counting levels from [`TOP_LEVEL`] down while their shares sum to at most
-/// ε. Levels are taken at most [`TOP_LEVEL`]; the blocks without trials are skipped free.
-fn skipped_levels(level_of: &[f64]) -> (f64, usize) {
-    let mut counts = [0_usize; TOP_LEVEL as usize + 1];
-    for &level in level_of {
+/// A query's blocks counted by level j_b (each block's share of the query's α and β at most
+/// `ε · 2^(−j_b)`), levels taken at most [`TOP_LEVEL`]; the levels below 0 (blocks that may not
+/// be skipped) and +∞ (blocks without trials, skipped free) are not counted.
+#[derive(Debug, Clone, Copy)]
+struct LevelCounts([u32; TOP_LEVEL as usize + 1]);
+
+impl Default for LevelCounts {
+    fn default() -> Self {
+        Self([0; TOP_LEVEL as usize + 1])
+    }
+}
+
+impl LevelCounts {
+    fn add(&mut self, level: f64) {
         if (0.0..f64::INFINITY).contains(&level) {
-            counts[level.min(TOP_LEVEL) as usize] += 1;
+            self.0[level.min(TOP_LEVEL) as usize] += 1;
         }
     }
-    // In units of ε. Each cost is exact (a count times a power of two); the running
-    // budget rounds by at most a few ulps of 1 in all, far inside the limits' margin.
-    let mut budget = 1.0;
-    for (j, &count) in counts.iter().enumerate().rev() {
-        let share = f64::from_bits((1023 - j as u64) << 52);
-        let cost = count as f64 * share;
-        if cost > budget {
-            return (j as f64, (budget / share) as usize);
+
+    /// Which blocks to skip: every block above the returned level and the first of the
+    /// returned count at it, counting levels from [`TOP_LEVEL`] down while their shares sum
+    /// to at most ε.
+    fn skipped(&self) -> (f64, usize) {
+        // In units of ε. Each cost is exact (a count times a power of two); the running
+        // budget rounds by at most a few ulps of 1 in all, far inside the limits' margin.
+        let mut budget = 1.0;
+        for (j, &count) in self.0.iter().enumerate().rev() {
+            let share = f64::from_bits((1023 - j as u64) << 52);
+            let cost = f64::from(count) * share;
+            if cost > budget {
+                return (j as f64, (budget / share) as usize);
+            }
+            budget -= cost;
         }
-        budget -= cost;
+        (-1.0, 0)
     }
-    (-1.0, 0)
 }
 
 /// Orders `order` (indices of `rows`, `a` features wide) so that every run of [`BLOCK`]
@@ -373,6 +404,15 @@ mod tests {
         }
         let skipped = pruned.skipped_pairs(&queries);
         assert!(skipped > m * 3700 / 2, "only {skipped} pairs skipped");
+    }
+
+    /// The blocks to skip of a query whose blocks have the levels `level_of`.
+    fn skipped_levels(level_of: &[f64]) -> (f64, usize) {
+        let mut counts = LevelCounts::default();
+        for &level in level_of {
+            counts.add(level);
+        }
+        counts.skipped()
     }
 
     #[test]
