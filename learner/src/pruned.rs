@@ -174,8 +174,8 @@ impl PrunedPoints {
     }
 
     /// The kernel sums `(Σ K s, Σ K u)` of every query in two passes (see the module
-    /// documentation), and the (query, point) pairs skipped. Every per-block table (gaps,
-    /// levels, visits) is block-major, so each step runs over a block's queries.
+    /// documentation), and the (query, point) pairs skipped. The per-block tables (gaps,
+    /// visits) are block-major, so each step runs over a block's queries.
     fn sums(&self, queries: &[f64], sums: &mut [(f64, f64)]) -> usize {
         let scaled: Vec<f64> = queries.iter().map(|q| q * UNIT_SCALE).collect();
         let mut lanes = vec![Lanes::default(); sums.len()];
@@ -204,20 +204,17 @@ impl PrunedPoints {
                 16.0 * ratio.log2()
             })
             .collect();
-        // Per block and query its j_b, or −1 in the core (which the first pass summed); +∞
-        // without trials (skipped at no cost); below 0 where it may not be skipped.
-        let mut levels = vec![0.0; gaps.len()];
-        let rows = levels.chunks_exact_mut(m).zip(gaps.chunks_exact(m));
-        for ((levels, gaps), &limit) in rows.zip(&self.limits) {
-            for ((level, &gap), &relief) in levels.iter_mut().zip(gaps).zip(&relief) {
-                let j = ((gap - limit + relief) * 0.0625).floor();
-                *level = if gap > CORE_GAP { j } else { -1.0 };
-            }
-        }
+        // A block's j_b for a query, or −1 in the core (which the first pass summed); +∞
+        // without trials (skipped at no cost); below 0 where it may not be skipped. Made
+        // twice, for the counts and for the choice, rather than stored.
+        let level = |gap: f64, limit: f64, relief: f64| {
+            let j = ((gap - limit + relief) * 0.0625).floor();
+            if gap > CORE_GAP { j } else { -1.0 }
+        };
         let mut counts = vec![LevelCounts::default(); m];
-        for levels in levels.chunks_exact(m) {
-            for (counts, &level) in counts.iter_mut().zip(levels) {
-                counts.add(level);
+        for (gaps, &limit) in gaps.chunks_exact(m).zip(&self.limits) {
+            for ((counts, &gap), &relief) in counts.iter_mut().zip(gaps).zip(&relief) {
+                counts.add(level(gap, limit, relief));
             }
         }
         let (mut last, mut partial): (Vec<f64>, Vec<usize>) =
@@ -225,19 +222,15 @@ impl PrunedPoints {
         let mut rest = core;
         let mut skipped = 0;
         let last_block = self.points.len() - (blocks - 1) * BLOCK;
-        for (b, ((visits, levels), gaps)) in rest
-            .chunks_exact_mut(m)
-            .zip(levels.chunks_exact(m))
-            .zip(gaps.chunks_exact(m))
-            .enumerate()
-        {
+        let rows = rest.chunks_exact_mut(m).zip(gaps.chunks_exact(m));
+        for (b, ((visits, gaps), &limit)) in rows.zip(&self.limits).enumerate() {
             let size = if b + 1 == blocks { last_block } else { BLOCK };
-            let per_query = visits.iter_mut().zip(levels).zip(gaps);
-            for (((visit, &level), &gap), (last, partial)) in
+            let per_query = visits.iter_mut().zip(gaps).zip(&relief);
+            for (((visit, &gap), &relief), (last, partial)) in
                 per_query.zip(last.iter_mut().zip(partial.iter_mut()))
             {
                 // The blocks above the last level, then the first `partial` at it, in order.
-                let level = level.min(TOP_LEVEL);
+                let level = level(gap, limit, relief).min(TOP_LEVEL);
                 let taken = level == *last && *partial > 0;
                 *partial -= usize::from(taken);
                 let skip = taken || level > *last;
