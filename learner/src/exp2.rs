@@ -99,6 +99,23 @@ impl Vectors {
         }
         Vectors::Portable
     }
+
+    /// Its name: `avx512`, `avx2` or `portable`.
+    pub(crate) fn name(self) -> &'static str {
+        match self {
+            Vectors::Portable => "portable",
+            #[cfg(target_arch = "x86_64")]
+            Vectors::Avx512 => "avx512",
+            #[cfg(target_arch = "x86_64")]
+            Vectors::Avx2 => "avx2",
+        }
+    }
+}
+
+/// The vector code the learner's hand-written loops take on this CPU: `avx512`, `avx2` or
+/// `portable` (all give the same bits; benchmarks name it, since their figures depend on it).
+pub fn vector_path() -> &'static str {
+    Vectors::detect().name()
 }
 
 /// Replaces every negative squared distance `t` (scaled coordinates) of `values` by its kernel

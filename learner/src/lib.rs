@@ -55,6 +55,7 @@ pub mod synthetic;
 
 pub use dataset::{Dataset, Prior, Standardizer};
 pub use error::{LearnerError, MAX_MAGNITUDE};
+pub use exp2::vector_path;
 pub use fit::{
     ACTIVE_THRESHOLD, Fit, FitParams, MAX_ITER, MAX_MEMORY, MAX_RESTARTS, StartReport, Stop,
 };

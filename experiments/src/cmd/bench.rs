@@ -34,6 +34,7 @@ pub fn run(args: Args) -> Result<()> {
         }
         None => SECTIONS.iter().filter(|s| s.by_default).collect(),
     };
+    let _ = writeln!(std::io::stderr(), "bench: on {}", machine());
     let mut figures: Vec<Figure> = Vec::new();
     for section in sections {
         let mut err = std::io::stderr().lock();
@@ -60,6 +61,23 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The CPU, the threads the parallel parts use and the learner's vector path, which the
+/// figures depend on: `Intel(R) Xeon(R) ..., 2 threads, avx512 vectors`.
+fn machine() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|info| {
+            let line = info.lines().find(|l| l.starts_with("model name"))?;
+            Some(line.split_once(':')?.1.trim().to_string())
+        })
+        .unwrap_or_else(|| "an unnamed CPU".to_string());
+    format!(
+        "{model}, {} threads, {} vectors",
+        rayon::current_num_threads(),
+        afford_learner::vector_path()
+    )
 }
 
 /// Integers as integers, other values with at least five significant digits up to 1000 (a
