@@ -12,9 +12,10 @@
 //! `2^x` for `x ∈ [−1021, 0]`: x rounded to an integer k (by adding [`ROUND_MAGIC`], whose
 //! low bits then hold k), `2^(x − k)` by a polynomial of degree 7 (relative error 5.5·10⁻¹¹,
 //! which the pruning charges to its 10⁻⁹ budget beside the neglected mass; each degree more
-//! costs about 5% of the sums, degree 9 gives 1.8·10⁻¹⁴), and its exponent moved by k
-//! through an integer addition of `k · 2^52` to its bits (exact: the result stays normal). Below −1021 the kernel is taken as `2^−1021`: a point there adds at
-//! most 4.5·10⁻³⁰⁸ of its counts.
+//! costs 4–10% of the sums, and degree 9 gives 1.8·10⁻¹⁴), and its exponent moved by k
+//! through an integer addition of `k · 2^52` to its bits (exact: the result stays normal).
+//! Below −1021 the kernel is taken as `2^−1021`: a point there adds at most 4.5·10⁻³⁰⁸ of its
+//! counts.
 //!
 //! Per query the sums run in [`LANES`] lanes (point j of a block in lane j mod 8) over the
 //! blocks it visits, in order, so a query's result depends on nothing but itself, the points

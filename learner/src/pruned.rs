@@ -20,8 +20,8 @@
 //! histogram of the j_b (one pass over the blocks) per query.
 //!
 //! Both passes sum through [`crate::centred_sums`]: dot products about each block's centre
-//! (the box's middle) and a power of two without a table, about half the operations per pair
-//! of the plain sums. Its kernels are within 6·10⁻¹¹ of the exact ones (the polynomial's
+//! (the box's middle) and a power of two without a table, about 40% fewer operations per pair
+//! than the plain sums. Its kernels are within 6·10⁻¹¹ of the exact ones (the polynomial's
 //! error; the distances round by about 10⁻¹³), which with the neglected mass keeps every
 //! query's α and β within 10⁻⁹ of the exact sums.
 //!
