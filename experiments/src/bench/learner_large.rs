@@ -1,7 +1,8 @@
 //! The `learner-large` section of `afford bench`, run only when asked (`--only learner-large`:
-//! it takes a few minutes): the 5-start fit at n = 50,000, d = 151 on the synthetic
-//! data (the fit on a held-out sample that [`afford_learner::LooSample::Auto`] picks there),
-//! and 10⁵ posterior queries against 20,000 points, pruned, on realistic data.
+//! the longest section, 16 s on 2 cores of an AVX-512 Zen 5): the 5-start fit at n = 50,000,
+//! d = 151 on the synthetic data (the fit on a held-out sample that
+//! [`afford_learner::LooSample::Auto`] picks there), and 10⁵ posterior queries against 20,000
+//! points, pruned, on realistic data.
 //!
 //! The realistic data: the weights and standardizer of a seeded Thompson explorer's own LOO
 //! fits (after [`EXPLORE_TRIALS`] trials in the default world), and descriptors at the

@@ -43,7 +43,7 @@ pub struct Section {
     pub name: &'static str,
     /// Runs the measurements.
     pub run: fn() -> anyhow::Result<Vec<Figure>>,
-    /// Whether `afford bench` runs it without `--only` (not the sections of minutes).
+    /// Whether `afford bench` runs it without `--only` (not the long sections).
     pub by_default: bool,
 }
 

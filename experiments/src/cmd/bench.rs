@@ -12,8 +12,8 @@ pub struct Args {
     /// Print one JSON object `{key: value}` instead of a table.
     #[arg(long)]
     json: bool,
-    /// Run only this section (env, features, learner, agent, reproduce; learner-large, of
-    /// minutes, runs only when named here).
+    /// Run only this section (env, features, learner, agent, reproduce; learner-large, the
+    /// longest, runs only when named here).
     #[arg(long, value_name = "SECTION")]
     only: Option<String>,
 }
