@@ -38,6 +38,7 @@
 
 #![warn(missing_docs)]
 
+pub mod bayes_logistic;
 mod centred_sums;
 pub mod dataset;
 pub mod error;
@@ -45,6 +46,7 @@ mod exp2;
 pub mod features;
 pub mod fit;
 mod kernel;
+pub mod learned;
 pub mod loo;
 pub mod loo_sample;
 pub mod model;
@@ -53,12 +55,14 @@ mod pruned;
 mod query_sums;
 pub mod synthetic;
 
+pub use bayes_logistic::{BayesLogistic, BayesLogisticParams, PriorPrecision};
 pub use dataset::{Dataset, Prior, Standardizer};
 pub use error::{LearnerError, MAX_MAGNITUDE};
 pub use exp2::vector_path;
 pub use fit::{
     ACTIVE_THRESHOLD, Fit, FitParams, MAX_ITER, MAX_MEMORY, MAX_RESTARTS, StartReport, Stop,
 };
+pub use learned::{Model, ModelKind};
 pub use loo::{loo_loss, loo_loss_grad, loo_loss_grad_sampled};
 pub use loo_sample::{DEFAULT_LOO_SAMPLE, LOO_SAMPLE_ABOVE, LooSample, LooSampleUsed};
 pub use model::SmoothedBeta;
