@@ -1,4 +1,4 @@
-//! The learner's CSV files (DESIGN.md "Formats"): training, queries, weights, predictions,
+//! The learner's CSV files (docs/design.md#learner-csv): training, queries, weights, predictions,
 //! read with errors that name the file, the line and the problem.
 
 use afford_learner::{Dataset, Posterior, Prior};

@@ -1,4 +1,5 @@
-//! The filter bank against a slow, direct 2-D correlation of kernels built here from DESIGN.md.
+//! The filter bank against a slow, direct 2-D correlation of kernels built here from
+//! docs/design.md#descriptors.
 
 use afford_learner::features::{FeatureError, FilterBank, NUM_FEATURES, feature_names};
 use rand::rngs::ChaCha12Rng;

@@ -19,7 +19,7 @@
 //!   synthetic world's grasp draws), whose values tests and benchmarks rely on. New branches use
 //!   [`Seed::branch`].
 //!
-//! The tree itself (which node feeds which) is drawn in ARCHITECTURE.md.
+//! The tree itself (which node feeds which) is drawn in docs/design.md#the-seed-tree.
 //!
 //! ```
 //! use afford_seeds::Seed;

@@ -228,7 +228,8 @@ pub(super) fn reflect101(p: isize, n: usize) -> usize {
 }
 
 impl FilterBank {
-    /// The bank for `width × height` images; the scales follow `width` (DESIGN.md).
+    /// The bank for `width × height` images; the scales follow `width`
+    /// (docs/design.md#scales-and-kernels).
     pub fn new(width: usize, height: usize) -> Result<Self, FeatureError> {
         if width < MIN_WIDTH {
             return Err(FeatureError::TooNarrow { width });

@@ -1,4 +1,5 @@
-//! The bank's 1-D kernels and the 151 filters as sums of separable terms (DESIGN.md).
+//! The bank's 1-D kernels and the 151 filters as sums of separable terms
+//! (docs/design.md#the-151-filters).
 
 /// Radii are `ceil(4σ + |m|)`; products such as `σ_1·√(1/2)` are exactly 1 in exact arithmetic
 /// but may land a rounding error above it, which would add a tap. This slack absorbs that error.
@@ -219,7 +220,8 @@ fn discrete_laplacian(name: String, spacing: usize) -> FilterSpec {
     }
 }
 
-/// The 151 filters for an image `width` pixels wide, in descriptor order (DESIGN.md).
+/// The 151 filters for an image `width` pixels wide, in descriptor order
+/// (docs/design.md#the-151-filters).
 pub fn filter_specs(width: usize) -> Vec<FilterSpec> {
     filter_specs_at(width, Sampling::EXACT)
         .into_iter()

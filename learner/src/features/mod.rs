@@ -1,6 +1,6 @@
 //! Local visual descriptors: the HSV saturation channel and the paper's bank of 151 filters.
 //!
-//! Every filter of the bank (DESIGN.md "Visual descriptors") is separable or a sum of two
+//! Every filter of the bank (docs/design.md#the-151-filters) is separable or a sum of two
 //! separable terms, so [`FilterBank`] filters each image row once per distinct x kernel (37 of
 //! them: a Gaussian, two shifted Gaussians and a second derivative per scale, and the small
 //! Sobel/Laplace kernels) and then runs the y passes on those shared intermediate images, a few

@@ -14,7 +14,7 @@
 //! so the image direction `θ` becomes the patch's +x axis and the patch keeps the image's
 //! handedness (at `θ = 0`, `T` is `I` about `p`). `I` at a non-integer place is bilinear in its
 //! four neighbouring pixels (pixel centres at integer coordinates), each neighbour's index taken
-//! through the bank's border rule (DESIGN.md: BORDER_REFLECT_101, applied repeatedly), so the
+//! through the bank's border rule (docs/design.md#border-rule: BORDER_REFLECT_101), so the
 //! border of a turned patch is the reflected image, as it is for the unturned bank. The patch
 //! is only as large as the asked filters' support, never a whole turned image, and only the
 //! samples they read are taken: each needed x pass reads its own rectangle (its kernel's
