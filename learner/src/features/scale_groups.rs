@@ -20,7 +20,7 @@ pub(super) struct Frame<'a> {
 /// Columns per register-held chunk of a folded y pass (two AVX-512 registers of `f32`).
 pub(super) const FOLD: usize = NARROW;
 
-/// Descriptor indices of the filter families of scale `k` (the order of docs/design.md#the-151-filters).
+/// Descriptor indices of the filter families of scale `k` (docs/design.md#the-151-filters).
 const fn gauss(k: usize) -> usize {
     k
 }
