@@ -4,7 +4,7 @@
 //! deserialising (the config of a run is written to its folder as TOML and compared on resume).
 
 use afford_env::{EnvConfig, ValidEnvConfig};
-use afford_learner::Prior;
+use afford_learner::{ModelKind, Prior, PriorPrecision};
 use serde::{Deserialize, Serialize};
 
 use crate::acquisition::StrategySpec;
@@ -196,23 +196,33 @@ impl RefitSchedule {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LearnerParams {
-    /// Prior pseudo-successes α0 (default 1).
+    /// The model family: `smoothed-beta` (the paper's, the default, then not written out) or
+    /// `bayes-logistic`.
+    #[serde(skip_serializing_if = "ModelKind::is_default")]
+    pub model: ModelKind,
+    /// Prior pseudo-successes α0 of the smoothed Beta (default 1).
     pub prior_alpha: f64,
-    /// Prior pseudo-failures β0 (default 1).
+    /// Prior pseudo-failures β0 of the smoothed Beta (default 1).
     pub prior_beta: f64,
-    /// Random starts of each refit besides the warm start (default 2).
+    /// Random starts of each smoothed-Beta refit besides the warm start (default 2).
     pub restarts: usize,
-    /// Iteration limit of each start (default 200).
+    /// Iteration limit of each smoothed-Beta start (default 200).
     pub max_iter: usize,
+    /// The logistic model's prior precision on its standardised weights: a finite positive
+    /// number, or absent (the default) for the one the evidence chooses at every fit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prior_precision: Option<f64>,
 }
 
 impl Default for LearnerParams {
     fn default() -> Self {
         Self {
+            model: ModelKind::default(),
             prior_alpha: 1.0,
             prior_beta: 1.0,
             restarts: 2,
             max_iter: 200,
+            prior_precision: None,
         }
     }
 }
@@ -226,9 +236,33 @@ impl LearnerParams {
         }
     }
 
-    /// Checks the prior and a positive iteration limit.
+    /// The logistic model's rule for its prior precision.
+    pub fn prior_precision(&self) -> PriorPrecision {
+        self.prior_precision
+            .map_or(PriorPrecision::Evidence, PriorPrecision::Fixed)
+    }
+
+    /// Checks the prior, a positive iteration limit and a finite positive prior precision
+    /// (which only the logistic model reads).
     pub fn check(&self) -> Result<()> {
         self.prior().check()?;
+        if let Some(v) = self.prior_precision {
+            if self.model != ModelKind::BayesLogistic {
+                return Err(AgentError::BadParameter {
+                    name: "learner.prior_precision",
+                    problem: format!(
+                        "{v} is a setting of model = \"bayes-logistic\", not of \"{}\"",
+                        self.model.name()
+                    ),
+                });
+            }
+            if !(v.is_finite() && v > 0.0 && v <= afford_learner::MAX_MAGNITUDE) {
+                return Err(AgentError::BadParameter {
+                    name: "learner.prior_precision",
+                    problem: format!("{v:e} must be finite and positive (at most 1e100)"),
+                });
+            }
+        }
         if self.max_iter == 0 {
             return Err(AgentError::BadParameter {
                 name: "learner.max_iter",

@@ -20,10 +20,10 @@
 
 use std::collections::HashMap;
 
-use afford_learner::{Posterior, SmoothedBeta, Standardizer};
+use afford_learner::{Model, Posterior, Standardizer};
 use rand::Rng;
 
-use crate::acquisition::Acquisition;
+use crate::acquisition::{Acquisition, argmax};
 use crate::config::{ExplorerConfig, ValidExplorerConfig};
 use crate::error::{AgentError, Result};
 use crate::foreign_model::{ForeignLearner, ForeignModel};
@@ -53,13 +53,13 @@ pub struct Decision {
 /// only the model's active features (in each grasp's hand frame).
 pub fn posteriors_at<W: World + ?Sized>(
     world: &W,
-    model: &SmoothedBeta,
+    model: &Model,
     actions: &[Action],
 ) -> Result<Vec<Posterior>> {
     let active = model.active_features();
     if active.is_empty() {
-        // No feature separates any two points: every query sees every trial with K = 1.
-        return Ok(vec![model.posterior_active(&[]); actions.len()]);
+        // No feature separates any two points: every query has the same posterior.
+        return Ok(vec![model.posteriors_active(&[])[0]; actions.len()]);
     }
     let xs = world.describe_at(actions, &active)?;
     Ok(model.posteriors_active(&xs))
@@ -76,7 +76,7 @@ pub fn posteriors_at<W: World + ?Sized>(
 /// does not turn it).
 pub fn noisy_posteriors<W: World + ?Sized>(
     world: &W,
-    model: &SmoothedBeta,
+    model: &Model,
     candidates: &[Action],
     plain: &[Posterior],
     grid: u32,
@@ -143,15 +143,41 @@ fn snap(pixel: [u32; 2], grid: u32, (width, height): (u32, u32)) -> [u32; 2] {
 /// strategy's choice among them after `trial` trials. With `noise_aware = Some(grid)` the
 /// strategy scores the noise-averaged posteriors instead (landing pixels snapped to the grid
 /// of that spacing; see [`noisy_posteriors`]).
+///
+/// Thompson sampling with a model that has a joint posterior (the logistic one) and without
+/// noise-aware scoring is exact: one draw of the model's weights from `rng`, the candidate of
+/// the largest drawn success probability chosen (ties by `rng`), and only its posterior
+/// computed. Otherwise every candidate's Beta posterior is computed and handed to the
+/// strategy.
 pub fn decide<W: World + ?Sized>(
     world: &W,
-    model: &SmoothedBeta,
+    model: &Model,
     strategy: &dyn Acquisition,
     noise_aware: Option<u32>,
     candidates: &[Action],
     trial: usize,
     rng: &mut dyn Rng,
 ) -> Result<Decision> {
+    if strategy.is_thompson() && noise_aware.is_none() && model.has_joint_posterior() {
+        let active = model.active_features();
+        let xs = if active.is_empty() {
+            Vec::new()
+        } else {
+            world.describe_at(candidates, &active)?
+        };
+        if let Some(scores) = model.sampled_probabilities(&xs, candidates.len(), rng) {
+            let index = argmax(scores, rng)?;
+            let width = active.len();
+            let posterior = model.posteriors_active(&xs[index * width..(index + 1) * width])[0];
+            return Ok(Decision {
+                index,
+                pixel: candidates[index].pixel,
+                yaw: candidates[index].yaw,
+                posterior,
+                noisy: None,
+            });
+        }
+    }
     let plain = posteriors_at(world, model, candidates)?;
     let noisy = match noise_aware {
         Some(grid) => Some(noisy_posteriors(world, model, candidates, &plain, grid)?),
@@ -398,7 +424,7 @@ impl<W: World> Explorer<W> {
     }
 
     /// The current model: raw descriptors in, posteriors out (its standardisation inside).
-    pub fn model(&self) -> &SmoothedBeta {
+    pub fn model(&self) -> &Model {
         self.model.model()
     }
 

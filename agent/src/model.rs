@@ -1,5 +1,5 @@
-//! The explorer's model: a smoothed Beta model that grows by one trial at a time and has its
-//! bandwidths refitted on a schedule.
+//! The explorer's model: a smoothed Beta or a Bayesian logistic model that grows by one trial at
+//! a time and is refitted on a schedule.
 //!
 //! Before the first fit the model needs weights and a scale for 151 raw features it has no
 //! data on. Its default is **equal weights on standardised descriptors**: every feature is
@@ -14,7 +14,17 @@
 //! `standardize`), and the warm start carries the current bandwidths over in raw units: a
 //! weight `w` on z-scores of spread `s` becomes `w · s'²/s²` under the new spread `s'`.
 
-use afford_learner::{Dataset, FitParams, SmoothedBeta, Standardizer};
+//!
+//! The logistic model ([`afford_learner::BayesLogistic`]) starts from the same first-scene
+//! standardisation and its prior alone (precision as configured, or the number of varying
+//! features when the evidence chooses it later), updates its posterior after every trial,
+//! and at each scheduled refit is fitted afresh to the data (standardisation from the data,
+//! the precision by the evidence or as given).
+
+use afford_learner::{
+    BayesLogistic, BayesLogisticParams, Dataset, FitParams, Model, ModelKind, SmoothedBeta,
+    Standardizer,
+};
 use serde::Serialize;
 
 use crate::config::{LearnerParams, RefitSchedule};
@@ -25,18 +35,23 @@ use crate::error::Result;
 pub struct FitSummary {
     /// Points in the model when it was fitted.
     pub points: usize,
-    /// Leave-one-out loss of the chosen weights.
+    /// Leave-one-out loss of the chosen weights (smoothed Beta), or the negative log
+    /// posterior at the mode (logistic).
     pub loss: f64,
     /// Optimiser iterations of the chosen start.
     pub iterations: usize,
-    /// Features active after the fit (`w_j · var x_j > 1e-6`, the learner's definition).
+    /// Features active after the fit (`w_j · var x_j > 1e-6`, the learner's definition; for the
+    /// logistic model every feature of nonzero spread).
     pub active: Vec<usize>,
+    /// The logistic model's prior precision at this fit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prior_precision: Option<f64>,
 }
 
-/// A smoothed Beta model, its refit schedule and its fit history.
+/// A model of either family, its refit schedule and its fit history.
 #[derive(Debug, Clone)]
 pub struct ExplorerModel {
-    model: SmoothedBeta,
+    model: Model,
     schedule: RefitSchedule,
     params: LearnerParams,
     fits: Vec<FitSummary>,
@@ -51,13 +66,27 @@ impl ExplorerModel {
         params: LearnerParams,
     ) -> Result<Self> {
         let d = scale.d();
-        let spread = scale.std.iter().filter(|&&s| s > 0.0).count().max(1);
-        let weights = scale
-            .std
-            .iter()
-            .map(|&s| if s > 0.0 { 1.0 / spread as f64 } else { 0.0 })
-            .collect();
-        let model = SmoothedBeta::new(Dataset::new(d), weights, params.prior(), Some(scale))?;
+        let spread = scale.std.iter().filter(|&&s| s > 0.0).count();
+        let model = match params.model {
+            ModelKind::SmoothedBeta => {
+                let weights = scale
+                    .std
+                    .iter()
+                    .map(|&s| {
+                        if s > 0.0 {
+                            1.0 / spread.max(1) as f64
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                SmoothedBeta::new(Dataset::new(d), weights, params.prior(), Some(scale))?.into()
+            }
+            ModelKind::BayesLogistic => {
+                let precision = params.prior_precision().unfitted(spread);
+                BayesLogistic::prior_only(scale, precision)?.into()
+            }
+        };
         Ok(Self {
             model,
             schedule,
@@ -66,8 +95,8 @@ impl ExplorerModel {
         })
     }
 
-    /// The current smoothed Beta model (raw descriptors in, posteriors out).
-    pub fn model(&self) -> &SmoothedBeta {
+    /// The current model (raw descriptors in, posteriors out).
+    pub fn model(&self) -> &Model {
         &self.model
     }
 
@@ -90,7 +119,10 @@ impl ExplorerModel {
         fit_seed: u64,
     ) -> Result<Option<&FitSummary>> {
         let (s, u) = if success { (1.0, 0.0) } else { (0.0, 1.0) };
-        self.model.add(descriptor, s, u)?;
+        match &mut self.model {
+            Model::SmoothedBeta(m) => m.add(descriptor, s, u)?,
+            Model::BayesLogistic(m) => m.add(descriptor, s, u)?,
+        }
         if self.schedule.is_due(self.model.n()) {
             self.refit(fit_seed).map(Some)
         } else {
@@ -103,14 +135,46 @@ impl ExplorerModel {
         self.fits.last().map_or(0, |f| f.points) < self.model.n()
     }
 
-    /// Refits the bandwidths on every point so far, warm-started from the current weights,
-    /// plus the configured random restarts seeded by `fit_seed`.
+    /// Refits on every point so far: the smoothed Beta's bandwidths warm-started from the
+    /// current weights plus the configured random restarts seeded by `fit_seed`; the logistic
+    /// model afresh (it draws no random numbers).
     pub fn refit(&mut self, fit_seed: u64) -> Result<&FitSummary> {
-        let data = self.model.data();
+        let (model, summary) = match &self.model {
+            Model::SmoothedBeta(m) => {
+                let (model, summary) = self.refit_smoothed_beta(m, fit_seed)?;
+                (model.into(), summary)
+            }
+            Model::BayesLogistic(m) => {
+                let model = BayesLogisticParams::default()
+                    .prior_precision(self.params.prior_precision())
+                    .fit(m.data())?
+                    .with_channels(m.channels().to_vec());
+                let report = model.fit_report();
+                let summary = FitSummary {
+                    points: model.n(),
+                    loss: report.map_or(f64::NAN, |r| r.objective),
+                    iterations: report.map_or(0, |r| r.iterations),
+                    active: model.active_features(),
+                    prior_precision: Some(model.prior_precision()),
+                };
+                (model.into(), summary)
+            }
+        };
+        self.model = model;
+        let index = self.fits.len();
+        self.fits.push(summary);
+        Ok(&self.fits[index])
+    }
+
+    fn refit_smoothed_beta(
+        &self,
+        current: &SmoothedBeta,
+        fit_seed: u64,
+    ) -> Result<(SmoothedBeta, FitSummary)> {
+        let data = current.data();
         let scale = Standardizer::fit(data);
-        let warm: Vec<f64> = match self.model.standardizer() {
-            Some(old) => self
-                .model
+        let warm: Vec<f64> = match current.standardizer() {
+            Some(old) => current
                 .weights()
                 .iter()
                 .zip(old.std.iter().zip(&scale.std))
@@ -122,7 +186,7 @@ impl ExplorerModel {
                     }
                 })
                 .collect(),
-            None => self.model.weights().to_vec(),
+            None => current.weights().to_vec(),
         };
         let fit = FitParams::default()
             .prior(self.params.prior())
@@ -131,14 +195,13 @@ impl ExplorerModel {
             .standardize(true)
             .max_iter(self.params.max_iter)
             .fit_from(data, &warm)?;
-        let index = self.fits.len();
-        self.fits.push(FitSummary {
+        let summary = FitSummary {
             points: fit.model.n(),
             loss: fit.loss,
             iterations: fit.iterations,
             active: fit.active,
-        });
-        self.model = fit.model;
-        Ok(&self.fits[index])
+            prior_precision: None,
+        };
+        Ok((fit.model, summary))
     }
 }

@@ -34,7 +34,10 @@ fn physics_trials_record_full_descriptors_and_resume_exactly() {
         resumed.step().unwrap();
     }
     assert_eq!(resumed.trials(), whole.trials());
-    assert_eq!(resumed.model().weights(), whole.model().weights());
+    assert_eq!(
+        resumed.model().as_smoothed_beta().unwrap().weights(),
+        whole.model().as_smoothed_beta().unwrap().weights()
+    );
 }
 
 #[test]

@@ -107,7 +107,10 @@ fn resume_from_a_log_prefix_continues_exactly() {
     }
     assert_eq!(resumed.trials(), whole.trials());
     assert_eq!(resumed.fits(), whole.fits());
-    assert_eq!(resumed.model().weights(), whole.model().weights());
+    assert_eq!(
+        resumed.model().as_smoothed_beta().unwrap().weights(),
+        whole.model().as_smoothed_beta().unwrap().weights()
+    );
 }
 
 #[test]
@@ -230,6 +233,7 @@ fn noise_aware_choice_leaves_a_peak_narrower_than_the_noise() {
             world.reset(scene).unwrap();
             let candidates = world.candidate_actions(&candidates_params).unwrap();
             let mut rng = ChaCha12Rng::seed_from_u64(scene);
+            let model = afford_learner::Model::from(model.clone());
             let d = decide(&world, &model, &Greedy, Some(1), &candidates, 0, &mut rng).unwrap();
             let dx = world.describe(&[d.pixel], &[1]).unwrap()[0];
             if expect_peak {

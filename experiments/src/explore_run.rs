@@ -28,8 +28,8 @@ use afford_agent::{
 use crate::io::{AppendLog, write_atomic, write_json_atomic};
 use crate::learner_csv::training_csv;
 use crate::metrics::{
-    ACTIVE_FEATURES, FIT_ITERATIONS, INVALID, LOO_LOSS, MetricKind, POINTS, PREDICTED_P,
-    SUCCESS_RATE, SUCCESSES, success_rate,
+    ACTIVE_FEATURES, FIT_ITERATIONS, INVALID, LOO_LOSS, MetricKind, NEG_LOG_POSTERIOR, POINTS,
+    PREDICTED_P, PRIOR_PRECISION, SUCCESS_RATE, SUCCESSES, success_rate,
 };
 use crate::run_folder::{CONFIG_FILE, PYTHON_KIND, RunFolder};
 
@@ -348,7 +348,13 @@ fn metrics_csv<W: World>(explorer: &Explorer<W>) -> String {
             .iter()
             .filter(|f| f.points == points && record.is_data())
         {
-            rows.push((LOO_LOSS, fit.loss));
+            match fit.prior_precision {
+                None => rows.push((LOO_LOSS, fit.loss)),
+                Some(precision) => {
+                    rows.push((NEG_LOG_POSTERIOR, fit.loss));
+                    rows.push((PRIOR_PRECISION, precision));
+                }
+            }
             rows.push((FIT_ITERATIONS, fit.iterations as f64));
         }
         for (kind, value) in rows {

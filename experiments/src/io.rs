@@ -188,6 +188,43 @@ pub fn read_json<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
     })
 }
 
+/// Reads a model file of either family (`afford_learner::Model`): its `model` key names the
+/// family (absent in smoothed-Beta files, whose `format` names it), so an unknown name is
+/// refused naming it and each family's own reader gives its own messages.
+pub fn read_model(path: &Path) -> Result<afford_learner::Model> {
+    use afford_learner::{BayesLogistic, Model, ModelKind, SmoothedBeta};
+    #[derive(serde::Deserialize)]
+    struct Peek {
+        model: Option<serde_json::Value>,
+        format: Option<serde_json::Value>,
+    }
+    let text = fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+    let peek = serde_json::from_str::<Peek>(&text).ok();
+    let named = peek.as_ref().and_then(|p| p.model.as_ref());
+    let kind = match named {
+        Some(value) => match value.as_str().and_then(|name| {
+            [ModelKind::SmoothedBeta, ModelKind::BayesLogistic]
+                .into_iter()
+                .find(|k| k.name() == name)
+        }) {
+            Some(kind) => kind,
+            None => anyhow::bail!(
+                "{}: model = {value}: not a model family (smoothed-beta, bayes-logistic)",
+                path.display()
+            ),
+        },
+        None => peek
+            .as_ref()
+            .and_then(|p| p.format.as_ref()?.as_str().and_then(ModelKind::of_format))
+            .unwrap_or_default(),
+    };
+    Ok(match kind {
+        ModelKind::SmoothedBeta => Model::from(read_json::<SmoothedBeta>(path, "model")?),
+        ModelKind::BayesLogistic => Model::from(read_json::<BayesLogistic>(path, "model")?),
+    })
+}
+
 /// Prints `value` as one JSON object on standard output: the result of a command.
 pub fn print_json<T: Serialize>(value: &T) -> Result<()> {
     let text = serde_json::to_string(value)?;

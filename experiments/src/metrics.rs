@@ -169,9 +169,25 @@ pub const FIT_ITERATIONS: MetricKind = kind(
     None,
     Current,
 );
+/// The negative log posterior at the mode of a logistic fit.
+pub const NEG_LOG_POSTERIOR: MetricKind = kind(
+    Model,
+    "neg_log_posterior",
+    "negative log posterior at the mode of the logistic fit",
+    None,
+    Current,
+);
+/// The prior precision of a logistic fit.
+pub const PRIOR_PRECISION: MetricKind = kind(
+    Model,
+    "prior_precision",
+    "prior precision of the logistic fit's standardised weights",
+    None,
+    Current,
+);
 
 /// Every kind, in the order of the summary's columns.
-pub const KINDS: [MetricKind; 12] = [
+pub const KINDS: [MetricKind; 14] = [
     GREEDY_P,
     REGRET,
     MSE,
@@ -184,6 +200,8 @@ pub const KINDS: [MetricKind; 12] = [
     ACTIVE_FEATURES,
     LOO_LOSS,
     FIT_ITERATIONS,
+    NEG_LOG_POSTERIOR,
+    PRIOR_PRECISION,
 ];
 
 /// The objects of an unnamed battery (a folder written before batteries were named), for

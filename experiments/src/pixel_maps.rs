@@ -1,7 +1,7 @@
 //! A fitted model over every pixel of an image: posterior mean and variance maps from the agent's perception (the filter bank's response maps).
 
 use afford_agent::{Perception, View};
-use afford_learner::SmoothedBeta;
+use afford_learner::Model;
 use anyhow::{Result, bail};
 
 use crate::heatmap::{Layer, Mark, Panel};
@@ -27,7 +27,7 @@ impl PixelMaps {
     /// Descriptors come from the perception's `f32` response maps (only the model's active
     /// features are read), so a map costs one pass of the bank over the image instead of one
     /// descriptor computation per pixel.
-    pub fn predict(model: &SmoothedBeta, perception: &Perception, view: &View) -> Result<Self> {
+    pub fn predict(model: &Model, perception: &Perception, view: &View) -> Result<Self> {
         let features = perception.num_features();
         if model.d() != features {
             bail!(
@@ -40,7 +40,7 @@ impl PixelMaps {
         let active = model.active_features();
         let posteriors = if active.is_empty() {
             // Every weight is zero: the kernel is 1 everywhere and every pixel sees all data.
-            vec![model.posterior(&vec![0.0; features]); pixels]
+            vec![model.posteriors(&vec![0.0; features])[0]; pixels]
         } else {
             let maps = perception.response_maps(view)?;
             let queries: Vec<f64> = (0..pixels)
@@ -137,7 +137,7 @@ mod tests {
     use super::*;
     use afford_agent::FeatureParams;
     use afford_learner::features::NUM_FEATURES;
-    use afford_learner::{Dataset, Prior};
+    use afford_learner::{Dataset, Prior, SmoothedBeta};
 
     /// A 96×80 image: grey table with a saturated red square in the middle.
     fn square_image() -> (Vec<u8>, u32, u32) {
@@ -173,7 +173,7 @@ mod tests {
         let mut weights = vec![0.0; NUM_FEATURES];
         weights[0] = 20.0;
         let model = SmoothedBeta::new(data, weights, Prior::default(), None).unwrap();
-        let maps = PixelMaps::predict(&model, &perception, &view).unwrap();
+        let maps = PixelMaps::predict(&model.clone().into(), &perception, &view).unwrap();
         let at = |[u, v]: [u32; 2]| (v * w + u) as usize;
         assert!(maps.mean[at([45, 40])] > 0.6, "{}", maps.mean[at([45, 40])]);
         assert!(maps.mean[at([80, 10])] < 0.4, "{}", maps.mean[at([80, 10])]);
@@ -189,7 +189,7 @@ mod tests {
 
     /// The maps of an RGB image under `model` through the saturation channel, as `afford map`
     /// makes them.
-    fn maps_of(model: &SmoothedBeta, rgb: &[u8], width: u32, height: u32) -> Result<PixelMaps> {
+    fn maps_of(model: &Model, rgb: &[u8], width: u32, height: u32) -> Result<PixelMaps> {
         let perception = Perception::new(width, height, &FeatureParams::default())?;
         let view = perception.look_at(rgb, None)?;
         PixelMaps::predict(model, &perception, &view)
@@ -198,13 +198,16 @@ mod tests {
     #[test]
     fn a_model_of_other_features_or_a_narrow_image_is_refused() {
         let data = Dataset::from_parts(2, vec![0.0, 1.0], vec![1.0], vec![0.0]).unwrap();
-        let model = SmoothedBeta::new(data, vec![1.0, 1.0], Prior::default(), None).unwrap();
+        let model = SmoothedBeta::new(data, vec![1.0, 1.0], Prior::default(), None)
+            .unwrap()
+            .into();
         let (rgb, w, h) = square_image();
         assert!(maps_of(&model, &rgb, w, h).is_err());
         let data = Dataset::from_parts(NUM_FEATURES, vec![0.0; NUM_FEATURES], vec![1.0], vec![0.0])
             .unwrap();
-        let model =
-            SmoothedBeta::new(data, vec![0.0; NUM_FEATURES], Prior::default(), None).unwrap();
+        let model = SmoothedBeta::new(data, vec![0.0; NUM_FEATURES], Prior::default(), None)
+            .unwrap()
+            .into();
         assert!(maps_of(&model, &vec![0; 40 * 40 * 3], 40, 40).is_err());
         let flat = maps_of(&model, &rgb, w, h).unwrap();
         assert!(flat.mean.iter().all(|&p| (p - 2.0 / 3.0).abs() < 1e-12));

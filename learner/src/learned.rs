@@ -66,6 +66,22 @@ impl From<BayesLogistic> for Model {
 }
 
 impl Model {
+    /// The smoothed Beta, if this is one.
+    pub fn as_smoothed_beta(&self) -> Option<&SmoothedBeta> {
+        match self {
+            Self::SmoothedBeta(m) => Some(m),
+            Self::BayesLogistic(_) => None,
+        }
+    }
+
+    /// The logistic model, if this is one.
+    pub fn as_bayes_logistic(&self) -> Option<&BayesLogistic> {
+        match self {
+            Self::SmoothedBeta(_) => None,
+            Self::BayesLogistic(m) => Some(m),
+        }
+    }
+
     /// The model's family.
     pub fn kind(&self) -> ModelKind {
         match self {
@@ -102,6 +118,12 @@ impl Model {
         }
     }
 
+    /// Whether the family has a joint posterior over its parameters to draw from (see
+    /// [`Model::sampled_probabilities`]).
+    pub fn has_joint_posterior(&self) -> bool {
+        matches!(self, Self::BayesLogistic(_))
+    }
+
     /// Exact Thompson sampling's scores where the family has a joint posterior to draw from
     /// (the logistic model: one weight vector per call); `None` for the smoothed Beta, whose
     /// posteriors are drawn one candidate at a time. `xs` holds `rows` rows of the active
@@ -115,6 +137,14 @@ impl Model {
         match self {
             Self::SmoothedBeta(_) => None,
             Self::BayesLogistic(m) => Some(m.sampled_probabilities(xs, rows, rng)),
+        }
+    }
+
+    /// The training data, raw.
+    pub fn data(&self) -> &crate::Dataset {
+        match self {
+            Self::SmoothedBeta(m) => m.data(),
+            Self::BayesLogistic(m) => m.data(),
         }
     }
 

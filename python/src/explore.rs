@@ -238,7 +238,13 @@ impl NativeExplorer {
     /// A copy of the current model.
     fn model(&self) -> PyResult<NativeSmoothedBeta> {
         let channels = self.explorer.config().features.recorded();
-        NativeSmoothedBeta::wrap(self.explorer.model().clone().with_channels(channels))
+        match self.explorer.model().as_smoothed_beta() {
+            Some(model) => NativeSmoothedBeta::wrap(model.clone().with_channels(channels)),
+            None => Err(crate::errors::error(
+                "the run learns with the bayes-logistic model, which Python cannot hold yet; \
+                 read its model.json, or score it with `afford eval --model`",
+            )),
+        }
     }
 }
 

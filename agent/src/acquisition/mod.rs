@@ -52,6 +52,13 @@ pub trait Acquisition: Send + Sync + std::fmt::Debug {
         let _ = candidates;
         self.choose(posteriors, trial, rng)
     }
+
+    /// Whether the strategy is Thompson sampling, which a model with a joint posterior serves
+    /// exactly: one draw of the model's parameters per decision, the candidate of the largest
+    /// drawn success probability chosen (see [`crate::explorer::decide`]).
+    fn is_thompson(&self) -> bool {
+        false
+    }
 }
 
 /// The default κ of [`Ucb`].

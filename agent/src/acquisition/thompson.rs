@@ -1,4 +1,5 @@
-//! `thompson`: Thompson sampling, one Beta draw per candidate.
+//! `thompson`: Thompson sampling, one Beta draw per candidate (with the logistic model, one draw
+//! of its weights per decision instead: see [`crate::explorer::decide`]).
 
 use afford_learner::Posterior;
 use rand::Rng;
@@ -20,5 +21,9 @@ impl Acquisition for Thompson {
     fn choose(&self, posteriors: &[Posterior], _trial: usize, rng: &mut dyn Rng) -> Result<usize> {
         let samples: Vec<f64> = posteriors.iter().map(|p| p.sample(rng)).collect();
         argmax(samples, rng)
+    }
+
+    fn is_thompson(&self) -> bool {
+        true
     }
 }

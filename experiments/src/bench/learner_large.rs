@@ -69,7 +69,9 @@ fn predict_figures() -> Result<Vec<Figure>> {
         explorer.step()?;
     }
     explorer.finish()?;
-    let fitted = explorer.model().clone();
+    let afford_learner::Model::SmoothedBeta(fitted) = explorer.model().clone() else {
+        anyhow::bail!("the explorer's default model is the smoothed Beta");
+    };
     let active = fitted.active_features();
     let a = active.len();
     let world = explorer.world_mut();

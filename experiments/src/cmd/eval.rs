@@ -1,12 +1,11 @@
 //! `afford eval`: a model's metrics on every battery of a comparison's configuration, as a comparison records them (see [`crate::compare::export`]).
 
-use afford_learner::SmoothedBeta;
 use anyhow::Result;
 use std::path::PathBuf;
 
 use crate::compare::config::{Overrides, resolve};
 use crate::compare::export;
-use crate::io::{print_json, read_json};
+use crate::io::{print_json, read_model};
 
 /// Arguments of `afford eval`.
 #[derive(clap::Args, Debug)]
@@ -30,7 +29,7 @@ pub struct Args {
 /// Runs `afford eval`: prints `{"eval/<battery>/<metric>": value, ...}`.
 pub fn run(args: Args) -> Result<()> {
     crate::derived_store::keep_in(&args.cache)?;
-    let model: SmoothedBeta = read_json(&args.model, "model")?;
+    let model = read_model(&args.model)?;
     let (config, _) = resolve(args.config.as_deref(), &Overrides::default())?;
     print_json(&export::eval(&model, &args.model, &config, &args.cache)?)
 }

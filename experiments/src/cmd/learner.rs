@@ -1,15 +1,15 @@
-//! `afford learner`: the smoothed Beta learner on CSV files: predict, leave-one-out, fit.
+//! `afford learner`: the learners on CSV files: predict, leave-one-out (smoothed Beta), fit.
 
 use afford_learner::{
-    DEFAULT_LOO_SAMPLE, FitParams, LOO_SAMPLE_ABOVE, LooSample, LooSampleUsed, Prior, SmoothedBeta,
-    Stop, loo_loss_grad,
+    BayesLogisticParams, DEFAULT_LOO_SAMPLE, FitParams, LOO_SAMPLE_ABOVE, LooSample, LooSampleUsed,
+    ModelKind, Prior, PriorPrecision, SmoothedBeta, Stop, loo_loss_grad,
 };
 use anyhow::{Result, bail};
 use clap::Subcommand;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-use crate::io::{print_json, read_json, write_atomic, write_json_atomic};
+use crate::io::{print_json, read_model, write_atomic, write_json_atomic};
 use crate::learner_csv::{parse_prior, predictions_csv, read_queries, read_training, read_weights};
 
 /// Arguments of `afford learner`.
@@ -48,7 +48,7 @@ struct PredictArgs {
         conflicts_with = "model"
     )]
     weights: Option<PathBuf>,
-    /// A fitted model (from `afford learner fit`).
+    /// A fitted model of either family (from `afford learner fit`, or a run's model.json).
     #[arg(long, value_name = "M.json", required_unless_present = "train")]
     model: Option<PathBuf>,
     /// Query CSV `x0,…,x{d-1}`.
@@ -82,6 +82,14 @@ struct FitArgs {
     /// Training CSV `x0,…,x{d-1},successes,failures`.
     #[arg(long, value_name = "T.csv")]
     train: PathBuf,
+    /// The model family: smoothed-beta (bandwidths by leave-one-out; the options below) or
+    /// bayes-logistic (Laplace posterior; only --prior-precision applies).
+    #[arg(long, value_name = "FAMILY", default_value = "smoothed-beta")]
+    model: String,
+    /// bayes-logistic: the prior precision of the standardised weights, a positive number, or
+    /// `evidence` to choose it by the evidence.
+    #[arg(long, value_name = "L|evidence", default_value = "evidence")]
+    prior_precision: String,
     /// Prior Beta(A, B), both > 0.
     #[arg(long, value_name = "A,B", default_value = "1,1")]
     prior: String,
@@ -150,10 +158,10 @@ fn model_from_files(train: &Path, weights: &Path, prior: Prior) -> Result<Smooth
 
 fn predict(args: PredictArgs) -> Result<()> {
     let model = match (&args.model, &args.train, &args.weights) {
-        (Some(path), _, _) => read_json::<SmoothedBeta>(path, "model")?,
+        (Some(path), _, _) => read_model(path)?,
         (None, Some(train), Some(weights)) => {
             let prior = parse_prior(args.prior.as_deref().unwrap_or("1,1"))?;
-            model_from_files(train, weights, prior)?
+            model_from_files(train, weights, prior)?.into()
         }
         _ => bail!("predict needs --model, or --train with --weights"),
     };
@@ -200,7 +208,46 @@ struct FitOutput<'a> {
     starts: Vec<StartOutput>,
 }
 
+/// `--model`: a model family's name.
+fn parse_family(text: &str) -> Result<ModelKind> {
+    [ModelKind::SmoothedBeta, ModelKind::BayesLogistic]
+        .into_iter()
+        .find(|k| k.name() == text)
+        .ok_or_else(|| {
+            anyhow::anyhow!("--model {text}: not a model family (smoothed-beta, bayes-logistic)")
+        })
+}
+
+/// `--prior-precision`: `evidence` or a finite positive number.
+fn parse_precision(text: &str) -> Result<PriorPrecision> {
+    let precision = match text {
+        "evidence" => PriorPrecision::Evidence,
+        _ => match text.parse::<f64>() {
+            Ok(v) => PriorPrecision::Fixed(v),
+            Err(_) => bail!("--prior-precision {text}: expected a positive number or evidence"),
+        },
+    };
+    if let Err(e) = precision.check() {
+        bail!("--prior-precision {text}: {e}");
+    }
+    Ok(precision)
+}
+
+#[derive(Serialize)]
+struct LogisticFitOutput<'a> {
+    model: &'static str,
+    points: usize,
+    prior_precision: f64,
+    prior_precision_rule: &'static str,
+    objective: f64,
+    iterations: usize,
+    active: &'a [usize],
+}
+
 fn fit(args: FitArgs) -> Result<()> {
+    if parse_family(&args.model)? == ModelKind::BayesLogistic {
+        return fit_logistic(&args);
+    }
     let prior = parse_prior(&args.prior)?;
     let loo_sample = parse_loo_sample(&args.loo_sample)?;
     let data = read_training(&args.train)?;
@@ -234,5 +281,31 @@ fn fit(args: FitArgs) -> Result<()> {
                 stop: s.stop,
             })
             .collect(),
+    })
+}
+
+fn fit_logistic(args: &FitArgs) -> Result<()> {
+    let precision = parse_precision(&args.prior_precision)?;
+    let data = read_training(&args.train)?;
+    let model = match BayesLogisticParams::default()
+        .prior_precision(precision)
+        .fit(&data)
+    {
+        Ok(model) => model,
+        Err(e) => bail!("{}: {e}", args.train.display()),
+    };
+    write_json_atomic(&args.out, &model)?;
+    let report = model.fit_report();
+    print_json(&LogisticFitOutput {
+        model: ModelKind::BayesLogistic.name(),
+        points: model.n(),
+        prior_precision: model.prior_precision(),
+        prior_precision_rule: match precision {
+            PriorPrecision::Evidence => "evidence",
+            PriorPrecision::Fixed(_) => "fixed",
+        },
+        objective: report.map_or(f64::NAN, |r| r.objective),
+        iterations: report.map_or(0, |r| r.iterations),
+        active: &model.active_features(),
     })
 }

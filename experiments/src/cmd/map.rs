@@ -1,13 +1,12 @@
 //! `afford map`: the predicted grasp probability and its posterior variance over every pixel of an image.
 
 use afford_agent::{DepthImage, FeatureParams, Perception};
-use afford_learner::SmoothedBeta;
 use anyhow::{Context, Result, anyhow, bail};
 use serde::Serialize;
 use std::path::PathBuf;
 
 use crate::heatmap::{Panel, render_png};
-use crate::io::{print_json, read_json, write_atomic};
+use crate::io::{print_json, read_model, write_atomic};
 use crate::npy;
 use crate::pixel_maps::PixelMaps;
 
@@ -67,7 +66,7 @@ pub fn run(args: Args) -> Result<()> {
     let models = args
         .model
         .iter()
-        .map(|path| read_json::<SmoothedBeta>(path, "model"))
+        .map(|path| read_model(path))
         .collect::<Result<Vec<_>>>()?;
     if let Some(other) = models
         .iter()

@@ -15,7 +15,7 @@
 //! checkpoints with, so a run's `model.json` gives that run's last checkpoint exactly.
 
 use afford_agent::FeatureParams;
-use afford_learner::SmoothedBeta;
+use afford_learner::Model;
 use anyhow::{Context, Result, bail, ensure};
 use serde::Serialize;
 use serde::ser::SerializeMap;
@@ -161,7 +161,7 @@ fn write_battery(battery: &Battery, feature_names: &[String], dir: &Path) -> Res
 /// whose feature count differs from a battery's is refused, naming `model_file`, before any
 /// battery is obtained.
 pub fn eval(
-    model: &SmoothedBeta,
+    model: &Model,
     model_file: &Path,
     config: &CompareConfig,
     cache: &Path,
@@ -183,7 +183,7 @@ pub fn eval(
 
 /// Refuses a model whose file records descriptor channels other than the battery's (a model
 /// that records none is checked by its feature count alone).
-fn check_channels(model: &SmoothedBeta, spec: &BatterySpec) -> Result<()> {
+fn check_channels(model: &Model, spec: &BatterySpec) -> Result<()> {
     if model.channels().is_empty() {
         return Ok(());
     }

@@ -1,7 +1,7 @@
 //! Step 3, the paper's Fig. 7: predicted p, posterior variance, p > 0.5 over the saturation channel, and the ground truth the paper lacked.
 
 use afford_agent::{CandidateParams, GraspWorld, TrialRecord, World};
-use afford_learner::SmoothedBeta;
+use afford_learner::Model;
 use anyhow::Result;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -73,7 +73,7 @@ struct Scene {
 pub fn fig7(
     config: &ReproduceConfig,
     world: &GraspWorld,
-    model: &SmoothedBeta,
+    model: &Model,
     records: &[TrialRecord],
     dir: &Path,
     progress: bool,

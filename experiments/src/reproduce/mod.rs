@@ -31,7 +31,7 @@ use afford_agent::{
     CandidateParams, Explorer, ExplorerConfig, GraspWorld, RefitSchedule, StrategySpec, TrialRecord,
 };
 use afford_env::EnvConfig;
-use afford_learner::{Dataset, Fit, FitParams, Prior, SmoothedBeta, Stop};
+use afford_learner::{Dataset, Fit, FitParams, Model, Prior, SmoothedBeta, Stop};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -220,6 +220,7 @@ pub fn run(
     step_s.collect = lap();
     let (model, fit) = fit_weights(config, &records)?;
     write_json_atomic(&folder.path("model.json"), &model)?;
+    let model = Model::from(model);
     let features = report::features_csv(&fit.active)?;
     write_atomic(&folder.path("features.csv"), &features)?;
     write_json_atomic(&folder.path("fit.json"), &fit)?;

@@ -3,7 +3,7 @@
 use afford_agent::acquisition::{Acquisition, Greedy};
 use afford_agent::explorer::{noisy_posteriors, posteriors_at};
 use afford_agent::{GraspWorld, Reason, World};
-use afford_learner::SmoothedBeta;
+use afford_learner::Model;
 use anyhow::Result;
 use rand::SeedableRng;
 use rand::rngs::ChaCha12Rng;
@@ -68,7 +68,7 @@ pub struct Table2 {
 /// and `maps/fig8_<object>.png` into `dir`.
 pub fn table2(
     config: &ReproduceConfig,
-    model: &SmoothedBeta,
+    model: &Model,
     dir: &Path,
     progress: bool,
 ) -> Result<Table2> {
@@ -139,7 +139,7 @@ fn best(posteriors: &[afford_learner::Posterior], rng: &mut ChaCha12Rng) -> Resu
 /// Scene `e` of test object `g`: choose, (for the first `grasps`) measure the truth, grasp.
 fn run_episode(
     config: &ReproduceConfig,
-    model: &SmoothedBeta,
+    model: &Model,
     world: &mut GraspWorld,
     g: usize,
     e: usize,
@@ -188,7 +188,7 @@ fn run_episode(
 /// triangle (max predicted p) and the asterisk (best point under the control error).
 fn fig8(
     config: &ReproduceConfig,
-    model: &SmoothedBeta,
+    model: &Model,
     world: &GraspWorld,
     g: usize,
     episode: &Episode,

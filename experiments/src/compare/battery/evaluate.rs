@@ -1,7 +1,7 @@
 //! Scoring a model on the battery: greedy choice, regret, squared error and calibration of its
 //! posterior means against the Monte-Carlo truth, and the battery's own headline facts.
 
-use afford_learner::SmoothedBeta;
+use afford_learner::Model;
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 
@@ -72,7 +72,7 @@ impl Evaluation {
 }
 
 /// Refuses `model` unless it takes descriptors of `features` features, those of battery `name`.
-pub fn check_feature_count(model: &SmoothedBeta, name: &str, features: usize) -> Result<()> {
+pub fn check_feature_count(model: &Model, name: &str, features: usize) -> Result<()> {
     if model.d() != features {
         bail!(
             "the model has {} features, the battery {name} {features}",
@@ -184,7 +184,7 @@ impl Battery {
     /// The posterior means of `model` at the battery's candidates; `descriptors` is
     /// [`Battery::descriptors`]. Refuses a model whose feature count differs from the
     /// battery's.
-    fn means(&self, model: &SmoothedBeta, descriptors: &[f64]) -> Result<Vec<f64>> {
+    fn means(&self, model: &Model, descriptors: &[f64]) -> Result<Vec<f64>> {
         check_feature_count(model, &self.name, self.descriptor_len())?;
         Ok(model
             .posteriors(descriptors)
@@ -197,7 +197,7 @@ impl Battery {
     /// (`eval/<battery>/<kind>`): what a comparison records at a checkpoint and `afford eval`
     /// prints. `descriptors` is [`Battery::descriptors`], built once by a caller that scores
     /// many models. Refuses a model whose feature count differs from the battery's.
-    pub fn score(&self, model: &SmoothedBeta, descriptors: &[f64]) -> Result<[(String, f64); 4]> {
+    pub fn score(&self, model: &Model, descriptors: &[f64]) -> Result<[(String, f64); 4]> {
         Ok(self
             .evaluate(&self.means(model, descriptors)?)?
             .named(&self.name))
@@ -208,7 +208,7 @@ impl Battery {
     /// comparison records at its last checkpoint for the summary's per-object tables.
     pub fn score_by_object(
         &self,
-        model: &SmoothedBeta,
+        model: &Model,
         descriptors: &[f64],
     ) -> Result<Vec<(String, f64)>> {
         let by_object = self.evaluate_by_object(&self.means(model, descriptors)?)?;
