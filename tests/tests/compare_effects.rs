@@ -168,6 +168,7 @@ fn paired_effects_areas_and_objects_from_a_tiny_comparison() {
         match r["statistic"].as_str() {
             "diff_vs_random" => assert_eq!((v, low, high), (0.0, 0.0, 0.0), "{r:?}"),
             "p_value_vs_random" => assert_eq!(v, 1.0, "{r:?}"),
+            "sd_diff_vs_random" => assert_eq!(v, 0.0, "{r:?}"),
             "p_beats_random" => assert_eq!(v, 0.5, "{r:?}"),
             statistic => {
                 let own = aggregate
@@ -206,7 +207,15 @@ fn paired_effects_areas_and_objects_from_a_tiny_comparison() {
         .lines()
         .find(|l| l.starts_with("| `random-again` |"))
         .unwrap();
-    assert!(again.contains("not separated (±0.000)"), "{again}");
+    // Two seeds: no sign-flip p is below 2/2^2 = 0.5, so nothing gets a verdict.
+    assert!(
+        again.contains("p 1.000: no verdict (2 seeds cannot separate)"),
+        "{again}"
+    );
+    assert!(
+        summary.contains("2 seeds cannot separate any pair at this K (K = 14 comparisons)"),
+        "{summary}"
+    );
     assert!(
         !summary.contains("`random-again` is better")
             && !summary.contains("`random-again` is worse")
@@ -239,4 +248,89 @@ fn paired_effects_areas_and_objects_from_a_tiny_comparison() {
         .find(|r| r["strategy"] == "ucb-k1" && r["statistic"] == "diff_vs_random")
         .unwrap();
     assert_eq!(d["n"], "3");
+}
+
+/// The bootstrap's p-value of two seeds whose paired differences share a sign was 0, so a
+/// 2-seed comparison "separated" about a third of its pairs after Holm; the sign-flip p of two
+/// seeds is at least 0.5, and the summary says that 2 seeds cannot separate anything.
+#[test]
+fn a_two_seed_comparison_separates_nothing() {
+    let root = tempfile::tempdir().unwrap();
+    let head = r#"
+seeds = 2
+trials = 6
+checkpoints = [0, 6]
+
+[[strategies]]
+name = "random"
+
+[[strategies]]
+name = "greedy"
+
+[[strategies]]
+name = "max-variance"
+"#;
+    let config = root.path().join("two.toml");
+    std::fs::write(&config, afford_tests::tiny_compare(head)).unwrap();
+    let out = root.path().join("two");
+    let cache = root.path().join("cache");
+    let run = afford_ok(&[
+        "compare",
+        "--config",
+        arg(&config),
+        "--cache",
+        arg(&cache),
+        "--out",
+        arg(&out),
+    ]);
+    let screen = String::from_utf8(run.stdout).unwrap();
+    assert!(
+        screen.contains("2 seeds cannot separate any pair at this K (K = 14"),
+        "{screen}"
+    );
+    let aggregate = csv_rows(&out.join("aggregate.csv"));
+    let p_values: Vec<&BTreeMap<String, String>> = aggregate
+        .iter()
+        .filter(|r| r["statistic"] == "p_value_vs_random")
+        .collect();
+    assert!(!p_values.is_empty());
+    for r in &p_values {
+        assert!(value(r, "value") >= 0.5, "{r:?}");
+    }
+    // Some comparison has both seeds' differences of one sign (what the bootstrap called
+    // p = 0): its sign-flip p is exactly 2/4.
+    let metrics = csv_rows(&out.join("metrics.csv"));
+    let at_end = |s: &str, seed: &str, m: &str| {
+        metrics
+            .iter()
+            .find(|r| {
+                r["strategy"] == s && r["seed"] == seed && r["metric"] == m && r["trials"] == "6"
+            })
+            .map(|r| value(r, "value"))
+    };
+    let one_sign = p_values.iter().find(|r| {
+        let d = |seed| {
+            at_end(&r["strategy"], seed, &r["metric"])
+                .zip(at_end("random", seed, &r["metric"]))
+                .map_or(0.0, |(x, y)| x - y)
+        };
+        d("0") * d("1") > 0.0
+    });
+    let one_sign = one_sign.expect("no comparison with both differences of one sign");
+    assert_eq!(value(one_sign, "value"), 0.5, "{one_sign:?}");
+    let summary = text(&out.join("summary.md"));
+    assert!(
+        summary.contains("2 seeds cannot separate any pair at this K (K = 14 comparisons)"),
+        "{summary}"
+    );
+    assert!(
+        summary.contains("the smallest attainable p is 0.500"),
+        "{summary}"
+    );
+    assert!(
+        !summary.contains("**better**")
+            && !summary.contains("**worse**")
+            && !summary.contains("Separated after the Holm correction"),
+        "{summary}"
+    );
 }

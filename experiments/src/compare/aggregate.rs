@@ -8,8 +8,8 @@
 //! the runs record at the last checkpoint only), followed by the rows of [`super::effects`]: at
 //! the last checkpoint the areas under the learning curves (`auc/...`) and every entry's paired
 //! effects against the baseline (`diff_vs_<baseline>`, `p_beats_<baseline>`,
-//! `p_value_vs_<baseline>`). Every bootstrap is seeded from the analysis seed, the metric and
-//! the checkpoint, never from an entry's name.
+//! `p_value_vs_<baseline>`, `sd_diff_vs_<baseline>`). Every bootstrap is seeded from the
+//! analysis seed, the metric and the checkpoint, never from an entry's name.
 
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
@@ -46,7 +46,8 @@ pub struct AggregateRow {
     /// Namespaced metric name.
     pub metric: String,
     /// `mean`, `iqm`, or a paired effect against the baseline: `diff_vs_<baseline>`,
-    /// `p_beats_<baseline>`, `p_value_vs_<baseline>` (see [`super::effects`]).
+    /// `p_beats_<baseline>`, `p_value_vs_<baseline>`, `sd_diff_vs_<baseline>` (see
+    /// [`super::effects`]).
     pub statistic: String,
     /// Number of seeds (pairs, for a probability of improvement).
     pub n: usize,
@@ -399,8 +400,8 @@ pub(crate) mod tests {
         let rows = synthetic(&["random", "greedy"], 4);
         let agg = aggregate(&rows, &AnalysisConfig::default());
         // 2 strategies × 3 checkpoints × 3 metrics × 2 statistics; areas of greedy_p and mse
-        // (mean, iqm) for both; greedy's 3 paired statistics of 2 metrics and their areas.
-        assert_eq!(agg.len(), 36 + 2 * 2 * 2 + 4 * 3);
+        // (mean, iqm) for both; greedy's 4 paired statistics of 2 metrics and their areas.
+        assert_eq!(agg.len(), 36 + 2 * 2 * 2 + 4 * 4);
         let find = |s: &str, t: u64, m: &str, st: &str| {
             agg.iter()
                 .find(|r| r.strategy == s && r.trials == t && r.metric == m && r.statistic == st)

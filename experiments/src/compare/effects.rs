@@ -3,9 +3,11 @@
 //! Seed `s` of every entry sees the same training scenes (common random numbers), so an entry
 //! is compared with the baseline seed by seed: per seed the difference `entry − baseline`, then
 //! across the seeds both ran the mean difference with a percentile-bootstrap interval, the
-//! probability of improvement and a two-sided bootstrap p-value. Every bootstrap of a metric at
-//! a checkpoint draws the same resample indices whatever the entry (see
-//! [`super::aggregate::bootstrap_for`]), so the pairs stay paired inside each resample too.
+//! probability of improvement and a two-sided sign-flip permutation p-value
+//! ([`super::stats::sign_flip_p`]: exact over all 2^n sign patterns up to 16 seeds, 20,000
+//! seeded patterns beyond). Every bootstrap of a metric at a checkpoint draws the same resample
+//! indices whatever the entry (see [`super::aggregate::bootstrap_for`]), so the pairs stay
+//! paired inside each resample too; the sign patterns are drawn from a branch of that seed.
 //!
 //! Rows added to `aggregate.csv`, all at the last checkpoint's trial count:
 //! - `auc/eval/<battery>/<kind>` with `mean` and `iqm` for every entry: the normalised area
@@ -17,8 +19,11 @@
 //!   mean paired difference entry − baseline in the metric's own units, with its interval),
 //!   `p_beats_<baseline>` (the share of seeds where the entry does better, ties one half;
 //!   "better" is lower for the kinds [`crate::metrics::KINDS`] marks lower-is-better: mse, ece,
-//!   regret) and `p_value_vs_<baseline>` (twice the smaller share of resampled mean differences
-//!   on either side of zero, at most 1; its interval is the value itself).
+//!   regret), `p_value_vs_<baseline>` (the sign-flip p-value of the mean difference: the share
+//!   of the seeds' sign patterns whose |mean| reaches the observed one; at n seeds never below
+//!   2/2^n; its interval is the value itself) and `sd_diff_vs_<baseline>` (the standard
+//!   deviation of the paired differences, n − 1 in the denominator: the spread the summary's
+//!   power lines start from; its interval is the value itself).
 //!
 //! The summary calls an entry better or worse than the baseline only where Holm's step-down
 //! procedure at level 1 − confidence over the p-values of every comparison it makes
@@ -29,7 +34,7 @@ use std::collections::BTreeMap;
 
 use super::aggregate::{AggregateRow, MetricRow, bootstrap_for, improvement_statistic, row};
 use super::config::AnalysisConfig;
-use super::stats::{Estimate, iqm, mean};
+use super::stats::{Estimate, iqm, mean, standard_deviation};
 use crate::metrics::{self, GREEDY_P, MSE, Namespace, SUCCESS_RATE, auc_name, lower_is_better};
 
 /// The statistic name of the mean paired difference with `baseline`.
@@ -37,9 +42,23 @@ pub fn difference_statistic(baseline: &str) -> String {
     format!("diff_vs_{baseline}")
 }
 
-/// The statistic name of the two-sided bootstrap p-value of the difference with `baseline`.
+/// The statistic name of the two-sided sign-flip p-value of the difference with `baseline`.
 pub fn p_value_statistic(baseline: &str) -> String {
     format!("p_value_vs_{baseline}")
+}
+
+/// The statistic name of the standard deviation of the paired differences with `baseline`.
+pub fn spread_statistic(baseline: &str) -> String {
+    format!("sd_diff_vs_{baseline}")
+}
+
+/// An estimate that is its own interval (a p-value, a spread).
+fn exact(value: f64) -> Estimate {
+    Estimate {
+        value,
+        low: value,
+        high: value,
+    }
 }
 
 /// The normalised area under a learning curve of (trials, value) points sorted by trials: the
@@ -144,14 +163,12 @@ pub fn effects(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<AggregateRo
                 boot.improvement(&xs, &ys)
             };
             let baseline = &analysis.baseline;
-            let p_value = Estimate {
-                value: p,
-                low: p,
-                high: p,
-            };
+            let spread: Vec<f64> = xs.iter().zip(&ys).map(|(x, y)| x - y).collect();
+            let spread = exact(standard_deviation(&spread));
             out.push(row(cell, difference_statistic(baseline), n, difference));
             out.push(row(cell, improvement_statistic(baseline), n, improvement));
-            out.push(row(cell, p_value_statistic(baseline), n, p_value));
+            out.push(row(cell, p_value_statistic(baseline), n, exact(p)));
+            out.push(row(cell, spread_statistic(baseline), n, spread));
         }
     }
     out
@@ -184,8 +201,10 @@ pub struct Verdict<'a> {
     pub metric: &'a str,
     /// The mean paired difference entry − baseline with its interval.
     pub difference: &'a AggregateRow,
-    /// The two-sided bootstrap p-value.
+    /// The two-sided sign-flip p-value.
     pub p_value: f64,
+    /// The standard deviation of the paired differences (NaN when the rows lack it).
+    pub spread: f64,
     /// Whether Holm's procedure over every verdict rejects "no difference".
     pub separated: bool,
     /// Whether the entry does better than the baseline (by the metric's direction).
@@ -218,6 +237,7 @@ pub fn verdicts<'a>(
     alpha: f64,
 ) -> Vec<Verdict<'a>> {
     let (difference, p_value) = (difference_statistic(baseline), p_value_statistic(baseline));
+    let spread = spread_statistic(baseline);
     let find = |s: &str, m: &str, statistic: &str| {
         rows.iter()
             .find(|r| r.strategy == s && r.metric == m && r.statistic == statistic)
@@ -241,6 +261,7 @@ pub fn verdicts<'a>(
                 metric,
                 difference: d,
                 p_value: p.value,
+                spread: find(strategy, metric, &spread).map_or(f64::NAN, |r| r.value),
                 separated: false,
                 better: sign * d.value > 0.0,
             });
@@ -297,7 +318,8 @@ mod tests {
 
     #[test]
     fn paired_differences_on_synthetic_rows() {
-        let mut rows = synthetic(&["random", "greedy"], 6);
+        // 8 seeds: the fewest whose sign-flip floor 2/2^8 passes Holm's 0.05/6.
+        let mut rows = synthetic(&["random", "greedy"], 8);
         // A copy of the baseline under another name.
         let copy: Vec<MetricRow> = rows
             .iter()
@@ -317,9 +339,15 @@ mod tests {
             (d.value - 0.2).abs() < 1e-12 && (d.ci_low - 0.2).abs() < 1e-12,
             "{d:?}"
         );
-        assert_eq!((d.trials, d.n), (20, 6));
+        assert_eq!((d.trials, d.n), (20, 8));
         assert_eq!(find(&out, "greedy", greedy, "p_beats_random").value, 1.0);
-        assert_eq!(find(&out, "greedy", greedy, "p_value_vs_random").value, 0.0);
+        // Eight seeds of one sign: the sign-flip floor 2/2^8 (the bootstrap said 0).
+        assert_eq!(
+            find(&out, "greedy", greedy, "p_value_vs_random").value,
+            2.0 / 256.0
+        );
+        // Every seed gains the same: no spread.
+        assert!(find(&out, "greedy", greedy, "sd_diff_vs_random").value < 1e-12);
         // Lower mse is better: greedy's is lower on every seed.
         assert_eq!(
             find(&out, "greedy", "eval/novel/mse", "p_beats_random").value,
@@ -352,5 +380,11 @@ mod tests {
             assert_eq!(v.separated, v.strategy == "greedy", "{v:?}");
             assert_eq!(v.better, v.strategy == "greedy", "{v:?}");
         }
+        // At 6 seeds the same gains cannot pass Holm over 6 comparisons: 2/2^6 > 0.05/6.
+        let rows = synthetic(&["random", "greedy"], 6);
+        let out = effects(&rows, &analysis);
+        let list = verdicts(&out, &strategies, &metrics, "random", 0.05);
+        assert_eq!(list.len(), 3);
+        assert!(list.iter().all(|v| !v.separated && v.p_value == 2.0 / 64.0));
     }
 }

@@ -2,11 +2,14 @@
 //!
 //! The text calls an entry better or worse than the baseline only where [`verdicts`] separates
 //! them; everywhere else it says that the data do not separate them at this number of seeds and
-//! gives the half-width of the paired interval. Nothing here ranks by point estimates.
+//! gives the half-width of the paired interval. When the seeds are too few for any sign-flip p
+//! to pass Holm's first threshold (2/2^n > α/K), it gives no verdict at all and says so. Nothing
+//! here ranks by point estimates.
 
 use std::fmt::Write as _;
 
 use super::effects::{Verdict, compared_metrics, verdicts};
+use super::stats::{Power, pairs_for_level, smallest_sign_flip_p};
 use super::summary::{SummaryInput, number, with_interval};
 use crate::metrics::{self, GREEDY_P, MSE, Namespace, SUCCESS_RATE, auc_name, lower_is_better};
 
@@ -33,29 +36,79 @@ fn half_width(v: &Verdict) -> f64 {
     (v.difference.ci_high - v.difference.ci_low) / 2.0
 }
 
+/// The power the power lines assume.
+const POWER: f64 = 0.8;
+
+/// The difference the power lines ask the seeds needed for, in the metric's units.
+const TARGET_DIFFERENCE: f64 = 0.02;
+
+/// What the seeds of a set of verdicts can reach under Holm's correction.
+struct Reach {
+    /// Seeds (pairs) of the comparisons (the most any of them has).
+    n: usize,
+    /// Comparisons Holm corrects over.
+    k: usize,
+    /// The smallest sign-flip p-value `n` pairs can give.
+    floor: f64,
+    /// Holm's first (strictest) threshold, α / K.
+    threshold: f64,
+}
+
+impl Reach {
+    fn of(list: &[Verdict], alpha: f64) -> Self {
+        let n = list.iter().map(|v| v.difference.n).max().unwrap_or(0);
+        let k = list.len().max(1);
+        Self {
+            n,
+            k: list.len(),
+            floor: smallest_sign_flip_p(n),
+            threshold: alpha / k as f64,
+        }
+    }
+
+    /// Whether any comparison can pass Holm: the smallest p must pass its first threshold.
+    fn possible(&self) -> bool {
+        self.k == 0 || self.floor <= self.threshold
+    }
+
+    /// The sentence of seeds too few to separate anything (see the module doc).
+    fn cannot(&self) -> String {
+        let needed = pairs_for_level(self.threshold)
+            .map_or("no seed count reaches it".to_string(), |m| {
+                format!("at least {m} seeds are needed at this K")
+            });
+        format!(
+            "{n} seeds cannot separate any pair at this K (K = {k} comparisons): the smallest \
+             sign-flip p that {n} seeds can give, {floor}, is above Holm's first threshold \
+             {threshold} (level / K), so no comparison below gets a verdict; {needed}.",
+            n = self.n,
+            k = self.k,
+            floor = number(self.floor),
+            threshold = number(self.threshold)
+        )
+    }
+}
+
 /// What one verdict says: `better`/`worse` when separated, otherwise `not separated` with the
-/// half-width of its interval.
-fn conclusion(v: &Verdict) -> String {
-    match (v.separated, v.better) {
-        (true, true) => "**better**".to_string(),
-        (true, false) => "**worse**".to_string(),
-        (false, _) => format!("not separated (±{})", number(half_width(v))),
+/// half-width of its interval; no verdict when the seeds cannot separate anything.
+fn conclusion(v: &Verdict, reach: &Reach) -> String {
+    match (reach.possible(), v.separated, v.better) {
+        (false, _, _) => format!("no verdict ({} seeds cannot separate)", reach.n),
+        (true, true, true) => "**better**".to_string(),
+        (true, true, false) => "**worse**".to_string(),
+        (true, false, _) => format!("not separated (±{})", number(half_width(v))),
     }
 }
 
 impl SummaryInput<'_> {
-    /// `p <value>`, or `p < 1/resamples` when no resampled difference fell on the other side
-    /// of zero (a bootstrap p-value of 0 says only that).
+    /// `p <value>`: a sign-flip p-value is never 0 (at least 2/2^n).
     fn p_text(&self, p: f64) -> String {
-        match p {
-            0.0 => format!("p < {}", number(1.0 / self.resamples.max(1) as f64)),
-            _ => format!("p {}", number(p)),
-        }
+        format!("p {}", number(p))
     }
 
     /// A cell of a "vs baseline" column: the difference, its interval, its p-value and the
     /// conclusion.
-    fn verdict_cell(&self, v: &Verdict) -> String {
+    fn verdict_cell(&self, v: &Verdict, reach: &Reach) -> String {
         let d = v.difference;
         format!(
             "{} [{}, {}], {}: {}",
@@ -63,7 +116,7 @@ impl SummaryInput<'_> {
             signed(d.ci_low),
             signed(d.ci_high),
             self.p_text(v.p_value),
-            conclusion(v)
+            conclusion(v, reach)
         )
     }
 
@@ -88,7 +141,7 @@ impl SummaryInput<'_> {
 
     /// A table of every entry's `statistic` of each of `metrics` at `last`, each followed by its
     /// verdict against the baseline.
-    fn view_table(&self, last: u64, metrics: &[String], list: &[Verdict]) -> String {
+    fn view_table(&self, last: u64, metrics: &[String], list: &[Verdict], reach: &Reach) -> String {
         if !self.rows.iter().any(|r| metrics.contains(&r.metric)) {
             return "No entry has these metrics.\n".to_string();
         }
@@ -111,7 +164,7 @@ impl SummaryInput<'_> {
                 );
                 let verdict = list.iter().find(|v| v.strategy == s && v.metric == m);
                 cells.push(match verdict {
-                    Some(v) => self.verdict_cell(v),
+                    Some(v) => self.verdict_cell(v, reach),
                     None if s == self.baseline => "baseline".to_string(),
                     None => "–".to_string(),
                 });
@@ -123,7 +176,7 @@ impl SummaryInput<'_> {
 
     /// The findings in words: every separated comparison with its numbers, or that none is, with
     /// the range of half-widths.
-    fn findings(&self, list: &[Verdict]) -> String {
+    fn findings(&self, list: &[Verdict], reach: &Reach) -> String {
         let seeds = self.seeds.len();
         let separated: Vec<String> = list
             .iter()
@@ -145,7 +198,9 @@ impl SummaryInput<'_> {
             .collect();
         let open: Vec<&Verdict> = list.iter().filter(|v| !v.separated).collect();
         let mut text = String::new();
-        if separated.is_empty() {
+        if !reach.possible() {
+            text.push_str(&reach.cannot());
+        } else if separated.is_empty() {
             let _ = write!(
                 text,
                 "No comparison separates an entry from `{}` at {seeds} seeds.",
@@ -163,9 +218,10 @@ impl SummaryInput<'_> {
             (l.min(w), h.max(w))
         });
         if !open.is_empty() {
+            let other = if reach.possible() { " other" } else { "" };
             let _ = write!(
                 text,
-                " The data do not separate the other {} comparisons at {seeds} seeds; their \
+                " The data do not separate the{other} {} comparisons at {seeds} seeds; their \
                  paired intervals have half-widths from {} to {} (in each metric's units).",
                 open.len(),
                 number(low),
@@ -194,8 +250,17 @@ impl SummaryInput<'_> {
                 format!("{} {word} on {}", v.strategy, v.metric)
             })
             .collect();
+        let reach = Reach::of(&list, 1.0 - self.confidence);
         let found = if self.seeds.len() < 2 {
             "none can separate with one seed (a paired comparison needs at least 2)".to_string()
+        } else if !reach.possible() {
+            format!(
+                "{} seeds cannot separate any pair at this K (K = {}: smallest p {} > {})",
+                reach.n,
+                reach.k,
+                number(reach.floor),
+                number(reach.threshold)
+            )
         } else if separated.is_empty() {
             "none separated".to_string()
         } else {
@@ -226,26 +291,32 @@ impl SummaryInput<'_> {
             .filter(|s| *s != self.baseline)
             .count();
         let seeds = self.seeds.len();
+        let reach = Reach::of(&list, alpha);
         let mut md = String::new();
         let _ = writeln!(
             md,
             "## What the data show\n\n\
              Every entry is compared with `{base}` seed by seed (seed i gives both the same \
              training scenes): the mean paired difference entry − `{base}` with its {conf:.0}% \
-             percentile-bootstrap interval over the {seeds} seeds, and a two-sided bootstrap \
-             p-value (twice the smaller share of resampled mean differences on either side of \
-             zero). This summary makes {k} comparisons ({entries} entries × {q} quantities: per \
-             battery greedy_p and mse after {last} trials and the area under the greedy_p \
-             curve; the explorer's success rate). An entry is called better or worse than \
-             `{base}` only where Holm's step-down procedure at level {alpha:.3} over these {k} \
-             p-values rejects \"no difference\" and the interval excludes zero; everywhere else \
-             the data do not separate the two at {seeds} seeds, and the half-width of the paired \
-             interval (±) is about the smallest difference this run could have detected.\n\n{}\n",
-            self.findings(&list),
+             percentile-bootstrap interval over the {seeds} seeds, and a two-sided sign-flip \
+             permutation p-value (the share of the 2^n sign patterns of the n paired \
+             differences whose mean is as far from zero as the observed one or farther; every \
+             pattern up to 16 seeds, 20,000 seeded ones beyond). With {seeds} seeds the \
+             smallest attainable p is {floor}. This summary makes {k} comparisons ({entries} \
+             entries × {q} quantities: per battery greedy_p and mse after {last} trials and the \
+             area under the greedy_p curve; the explorer's success rate). An entry is called \
+             better or worse than `{base}` only where Holm's step-down procedure at level \
+             {alpha:.3} over these {k} p-values rejects \"no difference\" (its first threshold \
+             is {threshold}) and the interval excludes zero; everywhere else the data do not \
+             separate the two at {seeds} seeds.\n\n{}\n\n{}",
+            self.findings(&list, &reach),
+            self.power_lines(&batteries, &list, &reach),
             base = self.baseline,
             conf = self.confidence * 100.0,
             k = list.len(),
             q = quantities.len(),
+            floor = number(reach.floor),
+            threshold = number(reach.threshold),
         );
         let _ = writeln!(
             md,
@@ -262,15 +333,75 @@ impl SummaryInput<'_> {
             let _ = writeln!(
                 md,
                 "Battery `{b}`:\n\n{}",
-                self.view_table(last, &metrics, &list)
+                self.view_table(last, &metrics, &list, &reach)
             );
         }
         let _ = writeln!(
             md,
             "### Earning: the explorer's own cumulative success\n\n{}",
-            self.view_table(last, &[SUCCESS_RATE.name(None)], &list)
+            self.view_table(last, &[SUCCESS_RATE.name(None)], &list, &reach)
         );
         md.push_str(&self.per_object(last, &batteries));
+        md
+    }
+
+    /// One power line per headline metric (each battery's greedy_p at the end), by the normal
+    /// approximation of [`Power`] at Holm's first level α/K and 80% power: from the spread sd of
+    /// the paired differences (the root mean square of the entries' sds), the smallest mean
+    /// difference the n seeds separate, (z(1 − α/2K) + z(0.8)) · sd / √n, and the seeds needed
+    /// to separate 0.02, ⌈((z(1 − α/2K) + z(0.8)) · sd / 0.02)²⌉ and at least the fewest whose
+    /// sign-flip floor 2/2^n reaches α/K.
+    fn power_lines(&self, batteries: &[String], list: &[Verdict], reach: &Reach) -> String {
+        let power = Power {
+            level: reach.threshold,
+            power: POWER,
+        };
+        let mut md = String::new();
+        for b in batteries {
+            let metric = GREEDY_P.name(Some(b));
+            let spreads: Vec<f64> = list
+                .iter()
+                .filter(|v| v.metric == metric && v.spread.is_finite())
+                .map(|v| v.spread)
+                .collect();
+            if spreads.is_empty() || reach.n < 2 {
+                continue;
+            }
+            if md.is_empty() {
+                let _ = writeln!(
+                    md,
+                    "Power (normal approximation at Holm's first level {} and {:.0}% power, from \
+                     the observed spread of the paired differences):\n",
+                    number(reach.threshold),
+                    POWER * 100.0
+                );
+            }
+            let sd = (spreads.iter().map(|s| s * s).sum::<f64>() / spreads.len() as f64).sqrt();
+            let (low, high) = spreads
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), s| {
+                    (l.min(*s), h.max(*s))
+                });
+            let needed = power
+                .pairs_needed(sd, TARGET_DIFFERENCE)
+                .map_or("is out of reach".to_string(), |m| {
+                    format!("needs about {m} seeds")
+                });
+            let _ = writeln!(
+                md,
+                "- {metric}: paired differences with `{}` have sd {} (root mean square over {} \
+                 entries, from {} to {}); these {} seeds separate a mean difference of about {} \
+                 or more; separating {} {needed}.",
+                self.baseline,
+                number(sd),
+                spreads.len(),
+                number(low),
+                number(high),
+                reach.n,
+                number(power.detectable(sd, reach.n)),
+                TARGET_DIFFERENCE,
+            );
+        }
         md
     }
 

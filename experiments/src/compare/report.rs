@@ -168,7 +168,6 @@ pub fn write_report(
         rows: &agg,
         statistic: analysis.curve_statistic.name(),
         confidence: analysis.confidence,
-        resamples: analysis.bootstrap_resamples,
         baseline: &analysis.baseline,
         batteries,
         sources,

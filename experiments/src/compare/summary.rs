@@ -23,8 +23,6 @@ pub struct SummaryInput<'a> {
     pub statistic: &'a str,
     /// Coverage of the intervals.
     pub confidence: f64,
-    /// Bootstrap resamples per interval (the smallest p-value they resolve is 1 over this).
-    pub resamples: u64,
     /// The baseline of the probability of improvement.
     pub baseline: &'a str,
     /// The batteries' summaries (none when unknown).
@@ -327,7 +325,8 @@ mod tests {
 
     #[test]
     fn summary_ranks_and_quotes_numbers() {
-        let rows = synthetic(&["random", "greedy", "thompson"], 4);
+        // 8 seeds: the fewest whose sign-flip floor 2/2^8 passes Holm's 0.05/6.
+        let rows = synthetic(&["random", "greedy", "thompson"], 8);
         let agg = aggregate(&rows, &AnalysisConfig::default());
         let strategies = strategy_order(&rows);
         let battery = BatterySummary {
@@ -344,11 +343,10 @@ mod tests {
         };
         let md = SummaryInput {
             strategies: &strategies,
-            seeds: &[0, 1, 2, 3],
+            seeds: &[0, 1, 2, 3, 4, 5, 6, 7],
             rows: &agg,
             statistic: "iqm",
             confidence: 0.95,
-            resamples: 2000,
             baseline: "random",
             batteries: std::slice::from_ref(&battery),
             sources: &[],
@@ -377,12 +375,56 @@ mod tests {
         assert!(!md.contains("exploits its model best"), "{md}");
         assert!(md.contains(&number(best.value)), "{md}");
         assert!(md.contains("0.00710"), "{md}");
-        assert!(md.contains("Seeds: 0–3."));
+        assert!(md.contains("Seeds: 0–7."));
+        assert!(md.contains("the smallest attainable p is 0.00781"), "{md}");
+        assert!(md.contains("p 0.00781: **better**"), "{md}");
+        // The power line of the headline metric: every seed gains the same, so the spread is 0
+        // and the sign-flip floor sets the seeds needed (2/2^n ≤ 0.05/6 from n = 8).
+        assert!(
+            md.contains("- eval/novel/greedy_p: paired differences with `random` have sd"),
+            "{md}"
+        );
+        assert!(md.contains("separating 0.02 needs about 8 seeds"), "{md}");
+    }
+
+    #[test]
+    fn too_few_seeds_give_no_verdict() {
+        // Every seed gains the same, but 4 seeds' smallest sign-flip p, 2/2^4 = 0.125, cannot
+        // pass Holm's 0.05/6 (the bootstrap called these separated with p = 0).
+        let rows = synthetic(&["random", "greedy", "thompson"], 4);
+        let agg = aggregate(&rows, &AnalysisConfig::default());
+        let strategies = strategy_order(&rows);
+        let input = SummaryInput {
+            strategies: &strategies,
+            seeds: &[0, 1, 2, 3],
+            rows: &agg,
+            statistic: "iqm",
+            confidence: 0.95,
+            baseline: "random",
+            batteries: &[],
+            sources: &[],
+        };
+        let md = input.render();
+        assert!(
+            md.contains("4 seeds cannot separate any pair at this K (K = 6 comparisons)"),
+            "{md}"
+        );
+        assert!(md.contains("at least 8 seeds are needed at this K"), "{md}");
+        assert!(md.contains("no verdict (4 seeds cannot separate)"), "{md}");
+        assert!(
+            !md.contains("**better**") && !md.contains("is better than"),
+            "{md}"
+        );
+        let screen = input.screen(std::path::Path::new("out"));
+        assert!(
+            screen.contains("4 seeds cannot separate any pair at this K (K = 6"),
+            "{screen}"
+        );
     }
 
     #[test]
     fn identical_entries_are_never_separated() {
-        let mut rows = synthetic(&["random"], 4);
+        let mut rows = synthetic(&["random"], 8);
         let copy: Vec<_> = rows
             .iter()
             .map(|r| crate::compare::aggregate::MetricRow {
@@ -395,18 +437,17 @@ mod tests {
         let strategies = strategy_order(&rows);
         let md = SummaryInput {
             strategies: &strategies,
-            seeds: &[0, 1, 2, 3],
+            seeds: &[0, 1, 2, 3, 4, 5, 6, 7],
             rows: &agg,
             statistic: "iqm",
             confidence: 0.95,
-            resamples: 2000,
             baseline: "random",
             batteries: &[],
             sources: &[],
         }
         .render();
         assert!(
-            md.contains("No comparison separates an entry from `random` at 4 seeds."),
+            md.contains("No comparison separates an entry from `random` at 8 seeds."),
             "{md}"
         );
         assert!(md.contains("not separated (±0.000)"), "{md}");
