@@ -5,8 +5,10 @@
 //! [`run`] (physics) and [`run_with_world`] (any [`World`]) are what `afford explore` calls and
 //! what `afford compare` reuses, one folder per explorer. The `observer` is called once before
 //! the first trial (with `record: None`), after every replayed trial of a resumed run
-//! (`replayed: true`), and after every new trial, each time with the explorer itself, so a
-//! caller can evaluate [`Explorer::model`] at checkpoints. Progress goes to the given
+//! (`replayed: true`), after every new trial, and once more after [`Explorer::finish`]'s final
+//! refit (`finished: true`, `record: None`), each time with the explorer itself, so a caller
+//! can evaluate [`Explorer::model`] at checkpoints, and the last one on the model that
+//! `model.json` saves. Progress goes to the given
 //! `indicatif` [`Bars`] (`Bars::single(&ProgressBar::hidden())` for none).
 //!
 //! Resume: the log is read back, a last line without its newline (a kill mid-write) is dropped
@@ -61,6 +63,9 @@ pub struct Checkpoint<'a, W: World> {
     pub record: Option<&'a TrialRecord>,
     /// Whether the trial was replayed from the log rather than run now.
     pub replayed: bool,
+    /// Whether the run is over: every trial made and [`Explorer::finish`] done, so the model is
+    /// the one `model.json` saves (no trial comes with it).
+    pub finished: bool,
 }
 
 /// The result of a run, printed by `afford explore` as one JSON object.
@@ -214,6 +219,7 @@ fn drive<W: World>(
         explorer: &explorer,
         record: None,
         replayed: false,
+        finished: false,
     })?;
     for record in logged {
         explorer
@@ -223,6 +229,7 @@ fn drive<W: World>(
             explorer: &explorer,
             record: explorer.trials().last(),
             replayed: true,
+            finished: false,
         })?;
     }
     progress.set_position(replayed as u64);
@@ -235,11 +242,18 @@ fn drive<W: World>(
             explorer: &explorer,
             record: Some(&record),
             replayed: false,
+            finished: false,
         })?;
         progress.inc(1);
         progress.set_message(rate_message(explorer.trials()));
     }
     explorer.finish()?;
+    observer(&Checkpoint {
+        explorer: &explorer,
+        record: None,
+        replayed: false,
+        finished: true,
+    })?;
     write_results(&folder, &explorer)?;
     folder.write_meta(COMMAND, true)?;
     Ok(summary(folder.dir(), &explorer, replayed, warnings))
@@ -446,7 +460,10 @@ mod tests {
             },
         )
         .unwrap();
-        assert_eq!(checkpoints, 41, "one before the first trial, one per trial");
+        assert_eq!(
+            checkpoints, 42,
+            "one before the first trial, one per trial, one after finish()"
+        );
         (summary, grasps)
     }
 

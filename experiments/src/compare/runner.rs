@@ -478,7 +478,10 @@ fn run_one(
         if c.record.is_some() {
             progress.inc(1);
         }
-        if !checkpoints.contains(&t) || rows.iter().any(|r| r.trials == t) {
+        // The last checkpoint is scored after finish()'s final refit: on the model that
+        // model.json saves, so `afford eval --model` of it gives the same row.
+        let last = t == config.trials;
+        if !checkpoints.contains(&t) || last != c.finished || rows.iter().any(|r| r.trials == t) {
             return Ok(());
         }
         let model = c.explorer.model();
@@ -497,7 +500,7 @@ fn run_one(
             for (metric, value) in battery.score(model, descriptors)? {
                 rows.push(row(&metric, value));
             }
-            if t == config.trials {
+            if last {
                 for (metric, value) in battery.score_by_object(model, descriptors)? {
                     object_rows.push(row(&metric, value));
                 }
