@@ -82,6 +82,24 @@ pub fn check_feature_count(model: &SmoothedBeta, name: &str, features: usize) ->
     Ok(())
 }
 
+/// The calibration bin of a posterior mean: [`ECE_BINS`] equal-width bins of [0, 1], the last
+/// closed (what both the ECE and the reliability diagrams use).
+pub fn calibration_bin(mean: f64) -> usize {
+    ((mean * ECE_BINS as f64).floor().max(0.0) as usize).min(ECE_BINS - 1)
+}
+
+/// One calibration bin of a model on a battery: how many candidates its posterior means put
+/// there, and the sums of those means and of their true p (sums, so runs pool exactly).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CalibrationBin {
+    /// Candidates in the bin.
+    pub count: u64,
+    /// Sum of their posterior means.
+    pub predicted: f64,
+    /// Sum of their Monte-Carlo true p.
+    pub truth: f64,
+}
+
 /// The metrics of posterior `means` on `scenes`, each scene with its candidates' means.
 fn evaluate_scenes(scenes: &[(&Scene, &[f64])]) -> Evaluation {
     let (mut greedy, mut regret) = (0.0, 0.0);
@@ -109,7 +127,7 @@ fn evaluate_scenes(scenes: &[(&Scene, &[f64])]) -> Evaluation {
         for (c, &mean) in scene.candidates.iter().zip(*m) {
             squared += (mean - c.p).powi(2);
             n += 1;
-            let b = ((mean * ECE_BINS as f64).floor().max(0.0) as usize).min(ECE_BINS - 1);
+            let b = calibration_bin(mean);
             bins[b].0 += 1;
             bins[b].1 += mean;
             bins[b].2 += c.p;
@@ -201,6 +219,26 @@ impl Battery {
         Ok(self
             .evaluate(&self.means(model, descriptors)?)?
             .named(&self.name))
+    }
+
+    /// The reliability diagram's bins of `model` on the battery: per [`calibration_bin`] of
+    /// the posterior means, the count and the sums of means and truths, from the same means
+    /// and truths as [`Battery::score`] (its ECE is Σ_b |predicted − truth| / N).
+    pub fn calibration(
+        &self,
+        model: &SmoothedBeta,
+        descriptors: &[f64],
+    ) -> Result<[CalibrationBin; ECE_BINS]> {
+        let means = self.means(model, descriptors)?;
+        let truths = self.scenes.iter().flat_map(|s| &s.candidates).map(|c| c.p);
+        let mut bins = [CalibrationBin::default(); ECE_BINS];
+        for (mean, truth) in means.into_iter().zip(truths) {
+            let bin = &mut bins[calibration_bin(mean)];
+            bin.count += 1;
+            bin.predicted += mean;
+            bin.truth += truth;
+        }
+        Ok(bins)
     }
 
     /// greedy_p and mse of `model` on each object's scenes, named
@@ -300,6 +338,30 @@ mod tests {
         let whole = b.evaluate(&means).unwrap();
         assert!((whole.greedy_p - (ball.greedy_p + can.greedy_p) / 2.0).abs() < 1e-12);
         assert!((whole.mse - (ball.mse + can.mse) / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn calibration_bins_hold_the_means_and_truths_of_the_ece() {
+        use afford_learner::{Dataset, Prior, SmoothedBeta};
+        let b = battery();
+        // A model without data: the prior mean 0.5 at every candidate, all in bin 5 with the
+        // truths 0.9 + 0.1 + 0.2 + 0.6; its ECE is |2.0 − 1.8| / 4.
+        let model =
+            SmoothedBeta::new(Dataset::new(2), vec![1.0; 2], Prior::default(), None).unwrap();
+        let bins = b.calibration(&model, &b.descriptors()).unwrap();
+        for (i, bin) in bins.iter().enumerate() {
+            if i == 5 {
+                assert_eq!(bin.count, 4);
+                assert!((bin.predicted - 2.0).abs() < 1e-12 && (bin.truth - 1.8).abs() < 1e-12);
+            } else {
+                assert_eq!(*bin, super::CalibrationBin::default(), "bin {i}");
+            }
+        }
+        let ece = b.score(&model, &b.descriptors()).unwrap()[3].1;
+        assert!((ece - 0.05).abs() < 1e-12, "{ece}");
+        assert_eq!(super::calibration_bin(1.0), 9);
+        assert_eq!(super::calibration_bin(0.0), 0);
+        assert_eq!(super::calibration_bin(0.35), 3);
     }
 
     #[test]
