@@ -227,7 +227,34 @@ fn paired_effects_areas_and_objects_from_a_tiny_comparison() {
         "{summary}"
     );
 
-    // `afford report` rebuilds all of it from metrics.csv, and merges folders.
+    // Calibration: each run's bins at its last checkpoint, pooled into one reliability
+    // diagram per battery and the summary's calibration tables.
+    let bins = csv_rows(&dir.join("runs").join("ucb-k1__0").join("reliability.csv"));
+    // 2 batteries × 10 bins; the novel battery's 2 scenes × 4 candidates.
+    assert_eq!(bins.len(), 20);
+    let novel: f64 = bins
+        .iter()
+        .filter(|r| r["battery"] == "novel")
+        .map(|r| value(r, "count"))
+        .sum();
+    assert_eq!(novel, 8.0);
+    for name in [
+        "reliability_novel.png",
+        "reliability_novel.svg",
+        "reliability_known.svg",
+    ] {
+        assert!(figures.iter().any(|f| f == name), "{name}: {figures:?}");
+    }
+    assert!(
+        summary.contains("## Calibration after 6 trials")
+            && summary
+                .contains("| entry | eval/novel/ece ↓ | pooled ECE | mean predicted − true |")
+            && summary.contains("(figures/reliability_known.png)"),
+        "{summary}"
+    );
+
+    // `afford report` rebuilds all of it from metrics.csv and the runs' bins, and merges
+    // folders.
     let rebuilt = root.path().join("rebuilt");
     afford_ok(&["report", arg(&dir), "--out", arg(&rebuilt)]);
     for name in ["metrics.csv", "aggregate.csv", "summary.md"] {
@@ -238,6 +265,12 @@ fn paired_effects_areas_and_objects_from_a_tiny_comparison() {
     afford_ok(&["report", arg(&dir), arg(&more), "--out", arg(&merged)]);
     let summary = text(&merged.join("summary.md"));
     assert!(summary.contains("over the 3 seeds"), "{summary}");
+    assert!(
+        merged
+            .join("figures")
+            .join("reliability_novel.png")
+            .exists()
+    );
     assert!(
         summary.contains("| entry | ball | tea_box_1 |"),
         "{summary}"

@@ -122,7 +122,7 @@ impl SummaryInput<'_> {
 
     /// The batteries of the rows' metrics: those of the batteries' summaries first, in their
     /// order, then any other in order of name.
-    fn battery_names(&self) -> Vec<String> {
+    pub(super) fn battery_names(&self) -> Vec<String> {
         let mut names: Vec<String> = self
             .rows
             .iter()

@@ -6,7 +6,8 @@
 //! runs' metrics (`metrics.csv`, names from [`crate::metrics`]) are
 //! aggregated across seeds ([`aggregate`], with the statistics of [`stats`]) into
 //! `aggregate.csv`, the ranking of `summary.md` ([`summary`]) and the learning curves
-//! ([`curves`]); [`report`] writes those and merges comparison folders (`afford report`). Its
+//! ([`curves`]), with the runs' calibration bins as reliability diagrams ([`reliability`]);
+//! [`report`] writes those and merges comparison folders (`afford report`). Its
 //! configuration, with the embedded default, is [`config`]; [`export`] writes the batteries as
 //! plain files and scores any model on them.
 
@@ -17,6 +18,7 @@ pub mod curves;
 pub mod effects;
 mod effects_summary;
 pub mod export;
+pub mod reliability;
 pub mod report;
 pub mod runner;
 pub mod shard;

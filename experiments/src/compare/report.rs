@@ -15,6 +15,7 @@ use super::aggregate::{
 use super::battery::evaluate::BatterySummary;
 use super::config::CompareConfig;
 use super::curves::Curves;
+use super::reliability::{self, Diagram, RELIABILITY_FILE, RunBins, read_bins};
 use super::shard::{SHARD_FILE, ShardRecord, check_cover};
 use super::summary::SummaryInput;
 use super::units::run_units;
@@ -37,6 +38,8 @@ struct Source {
     dir: PathBuf,
     config: CompareConfig,
     rows: Vec<MetricRow>,
+    /// The calibration bins of the runs whose folders it holds.
+    bins: Vec<RunBins>,
     batteries: Vec<BatterySummary>,
     shard: Option<ShardRecord>,
 }
@@ -75,13 +78,54 @@ fn read_source(dir: &Path) -> Result<Source> {
     } else {
         Vec::new()
     };
+    let bins = source_bins(dir, &config, shard.as_ref())?;
     Ok(Source {
         dir: dir.to_path_buf(),
         config,
         rows,
+        bins,
         batteries,
         shard,
     })
+}
+
+/// The calibration bins of the runs of `config` (of `shard`'s runs only, for a shard) that the
+/// folder `dir` holds under `runs/`; none of a folder without them (a merged report's, or one
+/// written before runs had bins).
+fn source_bins(
+    dir: &Path,
+    config: &CompareConfig,
+    shard: Option<&ShardRecord>,
+) -> Result<Vec<RunBins>> {
+    let mut bins = Vec::new();
+    for unit in run_units(config) {
+        if shard.is_some_and(|s| !s.runs.contains(&unit.id)) {
+            continue;
+        }
+        let rows = read_bins(&dir.join("runs").join(&unit.id).join(RELIABILITY_FILE))?;
+        if !rows.is_empty() {
+            bins.push(RunBins {
+                strategy: config.strategies[unit.entry].name.clone(),
+                seed: unit.seed,
+                rows,
+            });
+        }
+    }
+    Ok(bins)
+}
+
+/// The bins of every source, each run once (the first source's when two hold it).
+fn pooled_bins(sources: &[Source]) -> Vec<RunBins> {
+    let mut bins: Vec<RunBins> = Vec::new();
+    for run in sources.iter().flat_map(|s| &s.bins) {
+        if !bins
+            .iter()
+            .any(|b| b.strategy == run.strategy && b.seed == run.seed)
+        {
+            bins.push(run.clone());
+        }
+    }
+    bins
 }
 
 /// `battery.json`: a list of battery summaries, or the one summary of a folder written before
@@ -140,11 +184,13 @@ pub struct ReportFiles {
 }
 
 /// Aggregates `rows` (sorted) of a comparison with `config` and writes `aggregate.csv`,
-/// `summary.md` and one learning-curve figure per metric into `dir`; returns the summary's
-/// one-screen form and the files.
+/// `summary.md`, one learning-curve figure per metric and, from the runs' calibration `bins`,
+/// one reliability diagram per battery into `dir`; returns the summary's one-screen form and
+/// the files.
 pub fn write_report(
     dir: &Path,
     rows: &[MetricRow],
+    bins: &[RunBins],
     config: &CompareConfig,
     batteries: &[BatterySummary],
     sources: &[String],
@@ -171,6 +217,7 @@ pub fn write_report(
         baseline: &analysis.baseline,
         batteries,
         sources,
+        bins,
     };
     let summary_path = dir.join("summary.md");
     write_atomic(&summary_path, summary.render().as_bytes())?;
@@ -202,6 +249,16 @@ pub fn write_report(
             reference,
         };
         figures.extend(curves.write(&dir.join(FIGURES_DIR))?);
+    }
+    let last = rows.iter().map(|r| r.trials).max().unwrap_or(0);
+    for battery in reliability::batteries(bins) {
+        let diagram = Diagram {
+            battery: &battery,
+            trials: last,
+            strategies: &strategies,
+            runs: bins,
+        };
+        figures.extend(diagram.write(&dir.join(FIGURES_DIR))?);
     }
     let files = ReportFiles {
         aggregate: aggregate_path,
@@ -286,7 +343,8 @@ pub fn merge(dirs: &[PathBuf], out: Option<&Path>) -> Result<String> {
             },
         )?;
     }
-    let (screen, _) = write_report(&out, &rows, &first.config, &first.batteries, &names)?;
+    let bins = pooled_bins(&sources);
+    let (screen, _) = write_report(&out, &rows, &bins, &first.config, &first.batteries, &names)?;
     Ok(screen)
 }
 
@@ -395,7 +453,8 @@ fn merge_shards(sources: &[Source], out: Option<&Path>) -> Result<String> {
         )?;
     }
     write_metrics(&out.join(METRICS_FILE), &rows)?;
-    let (screen, _) = write_report(&out, &rows, &first.config, &first.batteries, &[])?;
+    let bins = pooled_bins(sources);
+    let (screen, _) = write_report(&out, &rows, &bins, &first.config, &first.batteries, &[])?;
     Ok(screen)
 }
 

@@ -22,6 +22,7 @@ use super::aggregate::{MetricRow, read_run_metrics, sort_rows, write_metrics, wr
 use super::battery::evaluate::BatterySummary;
 use super::battery::{self, Battery, BatterySpec};
 use super::config::Comparison;
+use super::reliability::{BinRow, RELIABILITY_FILE, RunBins, read_bins, write_bins};
 use super::report::{BATTERY_FILE, METRICS_FILE, write_report};
 use super::shard::{Shard, ShardRecord, check_resume};
 use super::units::{RunUnit, run_units};
@@ -167,12 +168,13 @@ fn run_selected(
             .collect::<Result<Vec<_>>>()?;
         let summaries = world_summaries(config, &worlds);
         write_json_atomic(&folder.path(BATTERY_FILE), &summaries)?;
-        let rows = run_all(config, &units, &worlds, folder.dir(), options.python)?;
-        Ok((summaries, rows))
+        let (rows, bins) = run_all(config, &units, &worlds, folder.dir(), options.python)?;
+        Ok((summaries, (rows, bins)))
     })?;
+    let (rows, bins) = rows;
     write_metrics(&folder.path(METRICS_FILE), &rows)?;
     let screen = match shard {
-        None => write_report(folder.dir(), &rows, config, &summaries, &[])?.0,
+        None => write_report(folder.dir(), &rows, &bins, config, &summaries, &[])?.0,
         Some(shard) => format!(
             "Shard {shard}: {} of {} runs ({}) in {}\nMerge the {} shard folders with `afford report DIR... --out DIR`.\n",
             units.len(),
@@ -277,14 +279,14 @@ struct Scored<'a> {
 }
 
 /// Runs (or reads back) the explorers of `runs`, each scored on the batteries of its world, and
-/// returns all metric rows, sorted.
+/// returns all metric rows, sorted, and every run's calibration bins, in the order of `runs`.
 fn run_all(
     config: &Comparison,
     runs: &[RunUnit],
     worlds: &[Vec<Battery>],
     root: &Path,
     python: Option<PythonStrategies>,
-) -> Result<Vec<MetricRow>> {
+) -> Result<(Vec<MetricRow>, Vec<RunBins>)> {
     let total = runs.len() as u64 * config.trials;
     let progress = bar(total, "runs");
     let finished = AtomicUsize::new(0);
@@ -315,10 +317,19 @@ fn run_all(
         })
         .collect::<Result<Vec<_>>>()?;
     progress.finish_and_clear();
-    let mut rows: Vec<MetricRow> = per_run.into_iter().flatten().collect();
+    let mut rows: Vec<MetricRow> = Vec::new();
+    let mut bins: Vec<RunBins> = Vec::new();
+    for (unit, (run_rows, run_bins)) in runs.iter().zip(per_run) {
+        rows.extend(run_rows);
+        bins.push(RunBins {
+            strategy: config.strategies[unit.entry].name.clone(),
+            seed: unit.seed,
+            rows: run_bins,
+        });
+    }
     let order: Vec<String> = config.strategies.iter().map(|s| s.name.clone()).collect();
     sort_rows(&mut rows, &order);
-    Ok(rows)
+    Ok((rows, bins))
 }
 
 /// The index among `config.worlds()` of the world of entry `entry`: the batteries its runs are
@@ -449,7 +460,8 @@ fn folder_files(dir: &Path) -> Result<Vec<(PathBuf, Vec<u8>)>> {
 }
 
 /// One explorer: read back when finished, otherwise run or resumed with the evaluation on
-/// every battery at every checkpoint; its rows are saved as `checkpoints.csv` when it ends.
+/// every battery at every checkpoint; its rows are saved as `checkpoints.csv` when it ends,
+/// after its per-object rows and its calibration bins at the last checkpoint.
 fn run_one(
     config: &Comparison,
     unit: &RunUnit,
@@ -457,21 +469,23 @@ fn run_one(
     batteries: &[Scored],
     progress: &ProgressBar,
     python: Option<PythonStrategies>,
-) -> Result<Vec<MetricRow>> {
+) -> Result<(Vec<MetricRow>, Vec<BinRow>)> {
     let (entry, seed) = (&config.strategies[unit.entry], unit.seed);
     let name = entry.name.clone();
     let finished = dir.join(CHECKPOINTS_FILE);
     let by_object = dir.join(OBJECTS_FILE);
+    let calibration = dir.join(RELIABILITY_FILE);
     if finished.exists() {
         progress.inc(config.trials);
         let mut rows = read_run_metrics(&finished, &name)?;
         rows.extend(read_run_metrics(&by_object, &name)?);
-        return Ok(rows);
+        return Ok((rows, read_bins(&calibration)?));
     }
     let explorer_config = config.explorer(unit.entry, seed);
     let checkpoints = config.effective_checkpoints();
     let mut rows: Vec<MetricRow> = Vec::new();
     let mut object_rows: Vec<MetricRow> = Vec::new();
+    let mut bin_rows: Vec<BinRow> = Vec::new();
     let mut observe = |c: &Checkpoint<GraspWorld>| -> Result<()> {
         let trials = c.explorer.trials();
         let t = trials.len() as u64;
@@ -504,6 +518,8 @@ fn run_one(
                 for (metric, value) in battery.score_by_object(model, descriptors)? {
                     object_rows.push(row(&metric, value));
                 }
+                let bins = battery.calibration(model, descriptors)?;
+                bin_rows.extend(BinRow::of(&battery.name, &bins));
             }
         }
         let mut push = |metric: &str, value: f64| rows.push(row(metric, value));
@@ -532,9 +548,11 @@ fn run_one(
     };
     sort_rows(&mut rows, std::slice::from_ref(&name));
     sort_rows(&mut object_rows, &[name]);
-    // The per-object rows first: a run is finished when its checkpoints.csv exists.
+    // The per-object rows and the bins first: a run is finished when its checkpoints.csv
+    // exists.
     write_run_metrics(&by_object, &object_rows)?;
+    write_bins(&calibration, &bin_rows)?;
     write_run_metrics(&finished, &rows)?;
     rows.extend(object_rows);
-    Ok(rows)
+    Ok((rows, bin_rows))
 }

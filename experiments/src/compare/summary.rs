@@ -9,7 +9,8 @@ use super::aggregate::{AggregateRow, improvement_statistic};
 use super::battery::evaluate::BatterySummary;
 use super::curves::file_stem;
 use super::effects_summary::with_arrow;
-use crate::metrics::{self, HEADLINE_BATTERY, MSE, headline};
+use super::reliability::{self, RunBins};
+use crate::metrics::{self, ECE, HEADLINE_BATTERY, MSE, headline};
 
 /// What the summary is about.
 pub struct SummaryInput<'a> {
@@ -29,6 +30,8 @@ pub struct SummaryInput<'a> {
     pub batteries: &'a [BatterySummary],
     /// The comparison folders the metrics came from (shown when more than one).
     pub sources: &'a [String],
+    /// The runs' calibration bins at the last checkpoint (none when the runs are not at hand).
+    pub bins: &'a [RunBins],
 }
 
 /// A number for the text: three decimals, three significant digits when small, `–` for NaN.
@@ -143,6 +146,66 @@ impl SummaryInput<'_> {
             );
         }
         text.trim_end().to_string()
+    }
+
+    /// The section "Calibration": per battery, each entry's ECE at `last` across seeds with
+    /// its interval and, from its seeds' calibration bins pooled, the pooled ECE and the mean
+    /// prediction minus the mean true p (positive: it over-predicts), with the battery's
+    /// reliability diagram.
+    fn calibration(&self, last: u64) -> String {
+        let with_bins = reliability::batteries(self.bins);
+        let mut md = String::new();
+        for b in self.battery_names() {
+            let ece = ECE.name(Some(&b));
+            if !self.rows.iter().any(|r| r.metric == ece) {
+                continue;
+            }
+            if md.is_empty() {
+                let _ = writeln!(
+                    md,
+                    "\n## Calibration after {last} trials\n\n\
+                     ECE: Σ over 10 equal-width bins of the posterior mean of (bin's share of the \
+                     candidates) × |mean prediction − mean true p|; {} across seeds with {:.0}% \
+                     intervals. Pooled: every seed's bins of the entry added up, the ECE of \
+                     those, and the mean prediction minus the mean true p over all their \
+                     candidates (positive: the model over-predicts). Not compared between \
+                     entries: no verdict.",
+                    self.statistic.to_uppercase(),
+                    self.confidence * 100.0
+                );
+            }
+            let _ = writeln!(
+                md,
+                "\nBattery `{b}`:\n\n| entry | {} | pooled ECE | mean predicted − true |\n|---|---|---|---|",
+                with_arrow(&ece)
+            );
+            let pooled = reliability::pooled(self.bins, self.strategies, &b);
+            for (i, s) in self.strategies.iter().enumerate() {
+                let own = self
+                    .find(s, last, &ece, self.statistic)
+                    .map_or("–".to_string(), with_interval);
+                let (pooled_ece, bias) = match pooled.iter().find(|(j, _)| *j == i) {
+                    Some((_, bins)) => {
+                        let n = bins.iter().map(|b| b.count).sum::<u64>().max(1) as f64;
+                        let gap: f64 = bins.iter().map(|b| (b.predicted - b.truth).abs()).sum();
+                        let bias: f64 = bins.iter().map(|b| b.predicted - b.truth).sum();
+                        (number(gap / n), number(bias / n))
+                    }
+                    None => ("–".to_string(), "–".to_string()),
+                };
+                let _ = writeln!(md, "| `{s}` | {own} | {pooled_ece} | {bias} |");
+            }
+            if with_bins.contains(&b) {
+                let stem = reliability::file_stem(&b);
+                let _ = writeln!(
+                    md,
+                    "\nReliability diagram (predicted vs true p in 10 bins with their counts, a \
+                     panel per entry): [{stem}.png](figures/{stem}.png), \
+                     [svg](figures/{stem}.svg)"
+                );
+            }
+        }
+        md
     }
 
     /// The one-screen form printed at the end of a command: the ranking with the headline
@@ -305,6 +368,7 @@ impl SummaryInput<'_> {
         if !errors.is_empty() {
             let _ = writeln!(md, "\n{errors}");
         }
+        md.push_str(&self.calibration(last));
         let _ = writeln!(md, "\n## Learning curves\n");
         for m in &metrics {
             let stem = file_stem(m);
@@ -350,6 +414,7 @@ mod tests {
             baseline: "random",
             batteries: std::slice::from_ref(&battery),
             sources: &[],
+            bins: &[],
         }
         .render();
         let table_start = md.find("| 1 | `thompson`").expect(&md);
@@ -403,6 +468,7 @@ mod tests {
             baseline: "random",
             batteries: &[],
             sources: &[],
+            bins: &[],
         };
         let md = input.render();
         assert!(
@@ -444,6 +510,7 @@ mod tests {
             baseline: "random",
             batteries: &[],
             sources: &[],
+            bins: &[],
         }
         .render();
         assert!(
