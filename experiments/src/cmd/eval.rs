@@ -10,10 +10,9 @@ use crate::io::{print_json, read_model};
 /// Arguments of `afford eval`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// A fitted model (`model.json` of a run folder, or of `afford learner fit`). A run's
-    /// `model.json` is its model after the final refit (`[explore.refit] final_fit`), so it
-    /// scores the run's last checkpoint exactly when no final refit happened: when the last
-    /// scheduled fit saw every trial (as in the default comparison) or `final_fit = false`.
+    /// A fitted model of either family (`model.json` of a run folder, or of `afford learner
+    /// fit`). A run's `model.json` is its model after the final refit, the one its last
+    /// checkpoint was scored on, so this prints that checkpoint's battery metrics.
     #[arg(long, value_name = "FILE")]
     model: PathBuf,
     /// Comparison configuration whose batteries to score on (default: the embedded one of

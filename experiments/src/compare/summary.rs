@@ -9,7 +9,8 @@ use super::aggregate::{AggregateRow, improvement_statistic};
 use super::battery::evaluate::BatterySummary;
 use super::curves::file_stem;
 use super::effects_summary::with_arrow;
-use crate::metrics::{self, HEADLINE_BATTERY, MSE, headline};
+use super::reliability::{self, RunBins};
+use crate::metrics::{self, ECE, HEADLINE_BATTERY, MSE, headline};
 
 /// What the summary is about.
 pub struct SummaryInput<'a> {
@@ -23,14 +24,14 @@ pub struct SummaryInput<'a> {
     pub statistic: &'a str,
     /// Coverage of the intervals.
     pub confidence: f64,
-    /// Bootstrap resamples per interval (the smallest p-value they resolve is 1 over this).
-    pub resamples: u64,
     /// The baseline of the probability of improvement.
     pub baseline: &'a str,
     /// The batteries' summaries (none when unknown).
     pub batteries: &'a [BatterySummary],
     /// The comparison folders the metrics came from (shown when more than one).
     pub sources: &'a [String],
+    /// The runs' calibration bins at the last checkpoint (none when the runs are not at hand).
+    pub bins: &'a [RunBins],
 }
 
 /// A number for the text: three decimals, three significant digits when small, `–` for NaN.
@@ -145,6 +146,66 @@ impl SummaryInput<'_> {
             );
         }
         text.trim_end().to_string()
+    }
+
+    /// The section "Calibration": per battery, each entry's ECE at `last` across seeds with
+    /// its interval and, from its seeds' calibration bins pooled, the pooled ECE and the mean
+    /// prediction minus the mean true p (positive: it over-predicts), with the battery's
+    /// reliability diagram.
+    fn calibration(&self, last: u64) -> String {
+        let with_bins = reliability::batteries(self.bins);
+        let mut md = String::new();
+        for b in self.battery_names() {
+            let ece = ECE.name(Some(&b));
+            if !self.rows.iter().any(|r| r.metric == ece) {
+                continue;
+            }
+            if md.is_empty() {
+                let _ = writeln!(
+                    md,
+                    "\n## Calibration after {last} trials\n\n\
+                     ECE: Σ over 10 equal-width bins of the posterior mean of (bin's share of the \
+                     candidates) × |mean prediction − mean true p|; {} across seeds with {:.0}% \
+                     intervals. Pooled: every seed's bins of the entry added up, the ECE of \
+                     those, and the mean prediction minus the mean true p over all their \
+                     candidates (positive: the model over-predicts). Not compared between \
+                     entries: no verdict.",
+                    self.statistic.to_uppercase(),
+                    self.confidence * 100.0
+                );
+            }
+            let _ = writeln!(
+                md,
+                "\nBattery `{b}`:\n\n| entry | {} | pooled ECE | mean predicted − true |\n|---|---|---|---|",
+                with_arrow(&ece)
+            );
+            let pooled = reliability::pooled(self.bins, self.strategies, &b);
+            for (i, s) in self.strategies.iter().enumerate() {
+                let own = self
+                    .find(s, last, &ece, self.statistic)
+                    .map_or("–".to_string(), with_interval);
+                let (pooled_ece, bias) = match pooled.iter().find(|(j, _)| *j == i) {
+                    Some((_, bins)) => {
+                        let n = bins.iter().map(|b| b.count).sum::<u64>().max(1) as f64;
+                        let gap: f64 = bins.iter().map(|b| (b.predicted - b.truth).abs()).sum();
+                        let bias: f64 = bins.iter().map(|b| b.predicted - b.truth).sum();
+                        (number(gap / n), number(bias / n))
+                    }
+                    None => ("–".to_string(), "–".to_string()),
+                };
+                let _ = writeln!(md, "| `{s}` | {own} | {pooled_ece} | {bias} |");
+            }
+            if with_bins.contains(&b) {
+                let stem = reliability::file_stem(&b);
+                let _ = writeln!(
+                    md,
+                    "\nReliability diagram (predicted vs true p in 10 bins with their counts, a \
+                     panel per entry): [{stem}.png](figures/{stem}.png), \
+                     [svg](figures/{stem}.svg)"
+                );
+            }
+        }
+        md
     }
 
     /// The one-screen form printed at the end of a command: the ranking with the headline
@@ -307,6 +368,7 @@ impl SummaryInput<'_> {
         if !errors.is_empty() {
             let _ = writeln!(md, "\n{errors}");
         }
+        md.push_str(&self.calibration(last));
         let _ = writeln!(md, "\n## Learning curves\n");
         for m in &metrics {
             let stem = file_stem(m);
@@ -327,7 +389,8 @@ mod tests {
 
     #[test]
     fn summary_ranks_and_quotes_numbers() {
-        let rows = synthetic(&["random", "greedy", "thompson"], 4);
+        // 8 seeds: the fewest whose sign-flip floor 2/2^8 passes Holm's 0.05/6.
+        let rows = synthetic(&["random", "greedy", "thompson"], 8);
         let agg = aggregate(&rows, &AnalysisConfig::default());
         let strategies = strategy_order(&rows);
         let battery = BatterySummary {
@@ -344,14 +407,14 @@ mod tests {
         };
         let md = SummaryInput {
             strategies: &strategies,
-            seeds: &[0, 1, 2, 3],
+            seeds: &[0, 1, 2, 3, 4, 5, 6, 7],
             rows: &agg,
             statistic: "iqm",
             confidence: 0.95,
-            resamples: 2000,
             baseline: "random",
             batteries: std::slice::from_ref(&battery),
             sources: &[],
+            bins: &[],
         }
         .render();
         let table_start = md.find("| 1 | `thompson`").expect(&md);
@@ -377,12 +440,57 @@ mod tests {
         assert!(!md.contains("exploits its model best"), "{md}");
         assert!(md.contains(&number(best.value)), "{md}");
         assert!(md.contains("0.00710"), "{md}");
-        assert!(md.contains("Seeds: 0–3."));
+        assert!(md.contains("Seeds: 0–7."));
+        assert!(md.contains("the smallest attainable p is 0.00781"), "{md}");
+        assert!(md.contains("p 0.00781: **better**"), "{md}");
+        // The power line of the headline metric: every seed gains the same, so the spread is 0
+        // and the sign-flip floor sets the seeds needed (2/2^n ≤ 0.05/6 from n = 8).
+        assert!(
+            md.contains("- eval/novel/greedy_p: paired differences with `random` have sd"),
+            "{md}"
+        );
+        assert!(md.contains("separating 0.02 needs about 8 seeds"), "{md}");
+    }
+
+    #[test]
+    fn too_few_seeds_give_no_verdict() {
+        // Every seed gains the same, but 4 seeds' smallest sign-flip p, 2/2^4 = 0.125, cannot
+        // pass Holm's 0.05/6 (the bootstrap called these separated with p = 0).
+        let rows = synthetic(&["random", "greedy", "thompson"], 4);
+        let agg = aggregate(&rows, &AnalysisConfig::default());
+        let strategies = strategy_order(&rows);
+        let input = SummaryInput {
+            strategies: &strategies,
+            seeds: &[0, 1, 2, 3],
+            rows: &agg,
+            statistic: "iqm",
+            confidence: 0.95,
+            baseline: "random",
+            batteries: &[],
+            sources: &[],
+            bins: &[],
+        };
+        let md = input.render();
+        assert!(
+            md.contains("4 seeds cannot separate any pair at this K (K = 6 comparisons)"),
+            "{md}"
+        );
+        assert!(md.contains("at least 8 seeds are needed at this K"), "{md}");
+        assert!(md.contains("no verdict (4 seeds cannot separate)"), "{md}");
+        assert!(
+            !md.contains("**better**") && !md.contains("is better than"),
+            "{md}"
+        );
+        let screen = input.screen(std::path::Path::new("out"));
+        assert!(
+            screen.contains("4 seeds cannot separate any pair at this K (K = 6"),
+            "{screen}"
+        );
     }
 
     #[test]
     fn identical_entries_are_never_separated() {
-        let mut rows = synthetic(&["random"], 4);
+        let mut rows = synthetic(&["random"], 8);
         let copy: Vec<_> = rows
             .iter()
             .map(|r| crate::compare::aggregate::MetricRow {
@@ -395,18 +503,18 @@ mod tests {
         let strategies = strategy_order(&rows);
         let md = SummaryInput {
             strategies: &strategies,
-            seeds: &[0, 1, 2, 3],
+            seeds: &[0, 1, 2, 3, 4, 5, 6, 7],
             rows: &agg,
             statistic: "iqm",
             confidence: 0.95,
-            resamples: 2000,
             baseline: "random",
             batteries: &[],
             sources: &[],
+            bins: &[],
         }
         .render();
         assert!(
-            md.contains("No comparison separates an entry from `random` at 4 seeds."),
+            md.contains("No comparison separates an entry from `random` at 8 seeds."),
             "{md}"
         );
         assert!(md.contains("not separated (±0.000)"), "{md}");
