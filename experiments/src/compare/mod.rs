@@ -13,6 +13,7 @@
 
 pub mod aggregate;
 pub mod battery;
+pub mod ceiling;
 pub mod config;
 pub mod curves;
 pub mod effects;

@@ -208,6 +208,7 @@ pub fn write_report(
     let agg = aggregate(rows, analysis);
     let aggregate_path = dir.join("aggregate.csv");
     write_aggregate(&aggregate_path, &agg)?;
+    let learners = learners(config);
     let summary = SummaryInput {
         strategies: &strategies,
         seeds: &seeds,
@@ -218,6 +219,7 @@ pub fn write_report(
         batteries,
         sources,
         bins,
+        learners: &learners,
     };
     let summary_path = dir.join("summary.md");
     write_atomic(&summary_path, summary.render().as_bytes())?;
@@ -463,4 +465,25 @@ fn same_folder(a: &Path, b: &Path) -> bool {
         (Ok(a), Ok(b)) => a == b,
         _ => a == b,
     }
+}
+
+/// Each entry's learner for the summary: the model family and, for Thompson sampling, its
+/// form (exact with the logistic model's joint posterior, per-candidate Beta draws otherwise).
+fn learners(config: &CompareConfig) -> Vec<(String, String)> {
+    config
+        .strategies
+        .iter()
+        .enumerate()
+        .filter_map(|(i, entry)| {
+            let model = config.explore_of(i).ok()?.learner.model;
+            let thompson = match (entry.kind(), model) {
+                ("thompson", afford_learner::ModelKind::BayesLogistic) => {
+                    ", Thompson sampling exact (one draw of the weights per decision)"
+                }
+                ("thompson", _) => ", Thompson sampling by one Beta draw per candidate",
+                _ => "",
+            };
+            Some((entry.name.clone(), format!("{}{thompson}", model.name())))
+        })
+        .collect()
 }

@@ -21,6 +21,7 @@ use afford_agent::{Acquisition, GraspWorld};
 use super::aggregate::{MetricRow, read_run_metrics, sort_rows, write_metrics, write_run_metrics};
 use super::battery::evaluate::BatterySummary;
 use super::battery::{self, Battery, BatterySpec};
+use super::ceiling;
 use super::config::Comparison;
 use super::reliability::{BinRow, RELIABILITY_FILE, RunBins, read_bins, write_bins};
 use super::report::{BATTERY_FILE, METRICS_FILE, write_report};
@@ -166,7 +167,7 @@ fn run_selected(
                     .collect::<Result<Vec<_>>>()
             })
             .collect::<Result<Vec<_>>>()?;
-        let summaries = world_summaries(config, &worlds);
+        let summaries = world_summaries(config, &worlds, options.cache)?;
         write_json_atomic(&folder.path(BATTERY_FILE), &summaries)?;
         let (rows, bins) = run_all(config, &units, &worlds, folder.dir(), options.python)?;
         Ok((summaries, (rows, bins)))
@@ -194,26 +195,28 @@ fn run_selected(
 
 /// The summaries of every battery of every world; with more than one world, each names the
 /// entries scored on it.
-fn world_summaries(config: &Comparison, worlds: &[Vec<Battery>]) -> Vec<BatterySummary> {
+fn world_summaries(
+    config: &Comparison,
+    worlds: &[Vec<Battery>],
+    cache: &Path,
+) -> Result<Vec<BatterySummary>> {
     let several = worlds.len() > 1;
-    config
-        .worlds()
-        .iter()
-        .zip(worlds)
-        .flat_map(|(world, batteries)| {
-            batteries.iter().map(move |battery| {
-                let mut summary = battery.summary();
-                if several {
-                    summary.entries = world
-                        .entries
-                        .iter()
-                        .map(|&e| config.strategies[e].name.clone())
-                        .collect();
-                }
-                summary
-            })
-        })
-        .collect()
+    let mut summaries = Vec::new();
+    for (world, batteries) in config.worlds().iter().zip(worlds) {
+        for (index, battery) in batteries.iter().enumerate() {
+            let mut summary = battery.summary();
+            summary.ceiling = ceiling::ceiling(batteries, index, cache)?;
+            if several {
+                summary.entries = world
+                    .entries
+                    .iter()
+                    .map(|&e| config.strategies[e].name.clone())
+                    .collect();
+            }
+            summaries.push(summary);
+        }
+    }
+    Ok(summaries)
 }
 
 /// A bar on standard error with the elapsed time and an estimate of the rest.

@@ -32,6 +32,9 @@ pub struct SummaryInput<'a> {
     pub sources: &'a [String],
     /// The runs' calibration bins at the last checkpoint (none when the runs are not at hand).
     pub bins: &'a [RunBins],
+    /// Each entry's learner, as `(entry, text)`: the model family, and for Thompson sampling
+    /// which form it took (empty when unknown).
+    pub learners: &'a [(String, String)],
 }
 
 /// A number for the text: three decimals, three significant digits when small, `–` for NaN.
@@ -146,6 +149,66 @@ impl SummaryInput<'_> {
             );
         }
         text.trim_end().to_string()
+    }
+
+    /// The section "Headroom": per battery, the random pick, the ceiling of a learner trained
+    /// on the truth and the best candidate, and the share of the gap between random and the
+    /// ceiling that each entry's greedy_p closes at `last`.
+    fn headroom(&self, last: u64) -> String {
+        let mut md = String::new();
+        for b in self.batteries {
+            let Some(ceiling) = b.ceiling else { continue };
+            let metric = metrics::GREEDY_P.name(Some(&b.name));
+            let rows: Vec<(&String, &AggregateRow)> = self
+                .strategies
+                .iter()
+                .filter_map(|s| Some((s, self.find(s, last, &metric, self.statistic)?)))
+                .collect();
+            if rows.is_empty() {
+                continue;
+            }
+            if md.is_empty() {
+                let _ = writeln!(
+                    md,
+                    "
+## Headroom after {last} trials
+"
+                );
+            }
+            let random = b.mean_p;
+            let gap = ceiling - random;
+            let _ = writeln!(
+                md,
+                "Battery `{}`: a random pick gets {metric} {}, a logistic model trained on the                  truth of the other objects {} (the ceiling), the best candidate {}.",
+                b.name,
+                number(random),
+                number(ceiling),
+                number(b.mean_best_p)
+            );
+            let half_width = rows
+                .iter()
+                .map(|(_, r)| 0.5 * (r.ci_high - r.ci_low))
+                .fold(0.0, f64::max);
+            if gap <= half_width {
+                let _ = writeln!(
+                    md,
+                    "The ceiling is within the entries' intervals (half-width up to {}) of the                      random pick: no strategy can separate on this battery.",
+                    number(half_width)
+                );
+            }
+            let shares: Vec<String> = rows
+                .iter()
+                .map(|(s, r)| format!("`{s}` {}", number((r.value - random) / gap)))
+                .collect();
+            let _ = writeln!(
+                md,
+                "Share of the gap from random to the ceiling closed ({}): {}.
+",
+                self.statistic.to_uppercase(),
+                shares.join(", ")
+            );
+        }
+        md
     }
 
     /// The section "Calibration": per battery, each entry's ECE at `last` across seeds with
@@ -324,6 +387,14 @@ impl SummaryInput<'_> {
                 );
             }
         }
+        if !self.learners.is_empty() {
+            let learners: Vec<String> = self
+                .learners
+                .iter()
+                .map(|(entry, text)| format!("`{entry}` {text}"))
+                .collect();
+            let _ = writeln!(md, "Learners: {}.", learners.join("; "));
+        }
         let _ = writeln!(md, "\n{}", self.comparisons(last));
         let stat = self.statistic.to_uppercase();
         let _ = writeln!(
@@ -368,6 +439,7 @@ impl SummaryInput<'_> {
         if !errors.is_empty() {
             let _ = writeln!(md, "\n{errors}");
         }
+        md.push_str(&self.headroom(last));
         md.push_str(&self.calibration(last));
         let _ = writeln!(md, "\n## Learning curves\n");
         for m in &metrics {
@@ -404,6 +476,7 @@ mod tests {
             mean_best_p: 0.7,
             noise_floor: 0.0071,
             entries: Vec::new(),
+            ceiling: None,
         };
         let md = SummaryInput {
             strategies: &strategies,
@@ -415,6 +488,7 @@ mod tests {
             batteries: std::slice::from_ref(&battery),
             sources: &[],
             bins: &[],
+            learners: &[],
         }
         .render();
         let table_start = md.find("| 1 | `thompson`").expect(&md);
@@ -469,6 +543,7 @@ mod tests {
             batteries: &[],
             sources: &[],
             bins: &[],
+            learners: &[],
         };
         let md = input.render();
         assert!(
@@ -511,6 +586,7 @@ mod tests {
             batteries: &[],
             sources: &[],
             bins: &[],
+            learners: &[],
         }
         .render();
         assert!(

@@ -40,6 +40,10 @@ pub struct BatterySummary {
     /// (entries whose overrides change the hand, noise, camera or channels); empty otherwise.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub entries: Vec<String>,
+    /// The greedy_p of a logistic model trained on the truth of every other object of the
+    /// batteries of its world (see [`crate::compare::ceiling`]); absent in older folders.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ceiling: Option<f64>,
 }
 
 /// The metrics of one model on the battery.
@@ -288,6 +292,7 @@ impl Battery {
             mean_best_p: best / self.scenes.len() as f64,
             noise_floor: candidates.iter().map(|c| c.stderr * c.stderr).sum::<f64>() / n,
             entries: Vec::new(),
+            ceiling: None,
         }
     }
 }
