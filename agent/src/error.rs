@@ -36,9 +36,10 @@ pub enum AgentError {
     /// A strategy was asked to choose among no candidates.
     #[error("no candidates to choose from")]
     NoCandidates,
-    /// The simulator refused an action or a configuration.
+    /// The simulator refused an action or a configuration. Its message is part of this one, so
+    /// it is not also the error's source (a chain printed whole would say it twice).
     #[error("world: {0}")]
-    Env(#[from] afford_env::EnvError),
+    Env(afford_env::EnvError),
     /// The image could not be described (wrong size, pixel outside it, unknown feature); the
     /// message is the learner's, so a command describing an image file reads as before.
     #[error(transparent)]
@@ -46,9 +47,9 @@ pub enum AgentError {
     /// The synthetic world was asked for a pixel or feature it does not have.
     #[error("world: {0}")]
     World(String),
-    /// The learner refused data or parameters.
+    /// The learner refused data or parameters (its message part of this one, as the world's).
     #[error("learner: {0}")]
-    Learner(#[from] afford_learner::LearnerError),
+    Learner(afford_learner::LearnerError),
     /// A logged trial does not belong at this point of this run.
     #[error("trial log does not match this run at trial {trial}: {problem}")]
     LogMismatch {
@@ -57,6 +58,18 @@ pub enum AgentError {
         /// What differs.
         problem: String,
     },
+}
+
+impl From<afford_env::EnvError> for AgentError {
+    fn from(error: afford_env::EnvError) -> Self {
+        Self::Env(error)
+    }
+}
+
+impl From<afford_learner::LearnerError> for AgentError {
+    fn from(error: afford_learner::LearnerError) -> Self {
+        Self::Learner(error)
+    }
 }
 
 /// Shorthand for results of this crate.

@@ -29,6 +29,7 @@ mod check;
 mod config;
 mod env;
 mod error;
+pub mod exact;
 mod files;
 mod frames;
 mod grasp;

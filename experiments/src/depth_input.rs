@@ -29,7 +29,8 @@ pub fn for_channels(
 }
 
 /// The depth image at `depth` and the camera at `camera`, checked against a `width × height`
-/// image: the depth's shape and the camera's size must both be the image's.
+/// image: the depth's shape and the camera's size must both be the image's, and every depth at
+/// least 0 (`+inf` a miss; a negative or NaN depth is refused, naming its pixel).
 pub fn read(
     depth: &Path,
     camera: &Path,
@@ -41,6 +42,19 @@ pub fn read(
         bail!(
             "{}: the depth image has shape {shape:?}, the image is {height}×{width} (H×W)",
             depth.display()
+        );
+    }
+    if let Some((i, d)) = values
+        .iter()
+        .enumerate()
+        .find(|(_, d)| d.is_nan() || **d < 0.0)
+    {
+        bail!(
+            "{}: the depth at pixel [{}, {}] is {d}: depths are metres along the optical axis, \
+             at least 0 (+inf where the ray meets nothing)",
+            depth.display(),
+            i % width,
+            i / width
         );
     }
     let text = std::fs::read_to_string(camera)

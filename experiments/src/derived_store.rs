@@ -38,6 +38,18 @@ impl DerivedStore for FolderStore {
         // Best effort: a folder that cannot be written only costs the next run the derivation.
         let _ = write_atomic(&self.path(key), bytes);
     }
+
+    /// Named on standard error as an edited battery file is: the file is derived again and
+    /// written over.
+    fn rejected(&self, key: &str, problem: &str) {
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!(
+                "afford: warning: {}: {problem}; recomputing it",
+                self.path(key).display()
+            );
+        }
+    }
 }
 
 /// Keeps the env's derived mesh data in `cache` (the battery cache folder) for the rest of

@@ -21,6 +21,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// temporary file beside its path first, and only when every one is staged are they renamed
 /// into place; a failure removes the staged files and leaves no output.
 pub fn write_all_atomic(files: &[(&Path, &[u8])]) -> Result<()> {
+    // A folder in an output's place would refuse its rename only after the others were in
+    // place: refused before anything is staged.
+    if let Some((path, _)) = files.iter().find(|(path, _)| path.is_dir()) {
+        anyhow::bail!("{}: cannot write: it is a folder", path.display());
+    }
     let mut staged: Vec<(PathBuf, &Path)> = Vec::with_capacity(files.len());
     for (path, bytes) in files {
         match stage(path, bytes) {
@@ -56,10 +61,11 @@ fn stage(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
         .file_name()
         .with_context(|| format!("{}: not a file path", path.display()))?;
     let tmp = dir.join(format!(
-        ".{}{TEMPORARY_MARK}{}-{}",
+        ".{}{TEMPORARY_MARK}{}-{}-{:016x}",
         name.to_string_lossy(),
         std::process::id(),
-        host_tag()
+        host_tag(),
+        random_tag()
     ));
     let result = (|| -> std::io::Result<()> {
         let mut f = File::create(&tmp)?;
@@ -77,10 +83,28 @@ fn stage(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
     Ok(tmp)
 }
 
-/// What marks a temporary file of [`write_all_atomic`]: `.<name>.tmp<pid>-<host>` beside
-/// `<name>`, `<host>` the writer's [`host_tag`]: runs on several machines share folders such as
-/// the battery cache, and their pids may be the same.
+/// What marks a temporary file of [`write_all_atomic`]: `.<name>.tmp<pid>-<host>-<random>`
+/// beside `<name>`, `<host>` the writer's [`host_tag`] and `<random>` a [`random_tag`]: runs on
+/// several machines share folders such as the battery cache, and their pids may be the same,
+/// as may two hosts' names (containers all called `localhost`). Earlier versions wrote
+/// `.<name>.tmp<pid>` and `.<name>.tmp<pid>-<host>`, which still read back.
 const TEMPORARY_MARK: &str = ".tmp";
+
+/// A random part for one temporary name (16 hex digits, no `.` or `-`): std's per-process
+/// random hash keys over a counter and the clock, so two writers never pick the same name
+/// however their pids and hosts meet.
+fn random_tag() -> u64 {
+    use std::hash::{BuildHasher, Hasher};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let mut hasher = std::collections::hash_map::RandomState::new().build_hasher();
+    hasher.write_u64(COUNTER.fetch_add(1, Ordering::Relaxed));
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    hasher.write_u128(now.as_nanos());
+    hasher.finish()
+}
 
 /// This machine's mark in temporary names: the FNV-1a hash of its host name, 16 hex digits (no
 /// `.` or `-`, so a name parses back whatever the host is called).
@@ -95,12 +119,15 @@ fn host_tag() -> &'static str {
 }
 
 /// The writer of a temporary file of [`write_all_atomic`] named `name`: its pid and its host's
-/// tag (`None` in the names of earlier versions, which had none), or `None` when `name` is not
-/// one.
+/// tag (`None` in the names of the earliest versions, which had none; the random part, absent
+/// from earlier names, plays no part), or `None` when `name` is not one.
 fn temporary_writer(name: &str) -> Option<(u32, Option<&str>)> {
     let (_, writer) = name.strip_prefix('.')?.rsplit_once(TEMPORARY_MARK)?;
     match writer.split_once('-') {
-        Some((pid, host)) => Some((pid.parse().ok()?, Some(host))),
+        Some((pid, rest)) => {
+            let host = rest.split_once('-').map_or(rest, |(host, _)| host);
+            Some((pid.parse().ok()?, Some(host)))
+        }
         None => Some((writer.parse().ok()?, None)),
     }
 }
@@ -294,6 +321,17 @@ mod tests {
             temporary_writer(&name),
             Some((std::process::id(), Some(host_tag())))
         );
+        let written = format!(
+            ".a.json{TEMPORARY_MARK}{}-{}-{:016x}",
+            std::process::id(),
+            host_tag(),
+            random_tag()
+        );
+        assert_eq!(
+            temporary_writer(&written),
+            Some((std::process::id(), Some(host_tag())))
+        );
+        assert_ne!(random_tag(), random_tag());
         assert_eq!(temporary_writer(".a.json.tmp12"), Some((12, None)));
         assert_eq!(temporary_writer("a.json.tmp12"), None);
         assert_eq!(temporary_writer(".a.json.tmpx-00"), None);
@@ -313,23 +351,25 @@ mod tests {
         let names = [
             format!(".b.json{TEMPORARY_MARK}{dead}-{}", host_tag()),
             format!(".c.json{TEMPORARY_MARK}{dead}"),
+            format!(".g.json{TEMPORARY_MARK}{dead}-{}-0011223344556677", host_tag()),
             format!(".d.json{TEMPORARY_MARK}{dead}-0123456789abcdef"),
             format!(
                 ".e.json{TEMPORARY_MARK}{}-{}",
                 std::process::id(),
                 host_tag()
             ),
+            format!(".f.json{TEMPORARY_MARK}{dead}-0123456789abcdef-0011223344556677"),
         ];
         for name in &names {
             fs::write(dir.path().join(name), "{").unwrap();
         }
-        assert_eq!(remove_stale_temporaries(dir.path(), false), 2);
+        assert_eq!(remove_stale_temporaries(dir.path(), false), 3);
         let mut left: Vec<String> = fs::read_dir(dir.path())
             .unwrap()
             .map(|e| e.unwrap().file_name().into_string().unwrap())
             .collect();
         left.sort();
-        assert_eq!(left, names[2..]);
-        assert_eq!(remove_stale_temporaries(dir.path(), true), 2);
+        assert_eq!(left, names[3..]);
+        assert_eq!(remove_stale_temporaries(dir.path(), true), 3);
     }
 }

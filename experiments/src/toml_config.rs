@@ -60,9 +60,10 @@ impl Source {
     }
 }
 
-/// Parses TOML `text` (named `origin` in errors) into `T`.
+/// Parses TOML `text` (named `origin` in errors) into `T`, fixed-length values read as exactly
+/// their length (`afford_env::exact`, the rule of every configuration and catalogue).
 pub fn parse_toml<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T> {
-    toml::from_str(text).map_err(|e| {
+    afford_env::exact::from_toml(text).map_err(|e| {
         let message = e.message().trim().to_string();
         match e.span() {
             Some(span) => {

@@ -124,7 +124,7 @@ pub(super) fn parse(
     let base_dir = origin.parent().unwrap_or(Path::new(""));
     let objects: Vec<ObjectSpec> = match format {
         Format::Toml => {
-            let file: CatalogueFile = toml::from_str(text).map_err(|e| {
+            let file: CatalogueFile = crate::exact::from_toml(text).map_err(|e| {
                 let message = e.message().trim().to_string();
                 error(match e.span() {
                     Some(span) => {

@@ -22,6 +22,12 @@ pub trait DerivedStore: Send + Sync {
     fn get(&self, key: &str) -> Option<Vec<u8>>;
     /// Stores `bytes` under `key`.
     fn put(&self, key: &str, bytes: &[u8]);
+    /// The bytes stored under `key` were not believed (`problem`: not an entry, or a checksum
+    /// that does not match: an edited or damaged value), so the value is derived again and
+    /// stored over them; a store may tell its user (the default says nothing).
+    fn rejected(&self, key: &str, problem: &str) {
+        let _ = (key, problem);
+    }
 }
 
 static STORE: RwLock<Option<Arc<dyn DerivedStore>>> = RwLock::new(None);
@@ -63,14 +69,16 @@ where
     let Some(store) = store else {
         return derive();
     };
-    let stored = store
-        .get(key)
-        .and_then(|bytes| serde_json::from_slice::<Entry<T>>(&bytes).ok())
-        .filter(|entry| {
-            entry.key == key && checksum(&entry.value).as_ref() == Some(&entry.checksum)
-        });
-    if let Some(entry) = stored {
-        return Ok(entry.value);
+    if let Some(bytes) = store.get(key) {
+        match serde_json::from_slice::<Entry<T>>(&bytes) {
+            // Another key whose name's hash is the same: not this value, and not damaged.
+            Ok(entry) if entry.key != key => {}
+            Ok(entry) if checksum(&entry.value).as_ref() == Some(&entry.checksum) => {
+                return Ok(entry.value);
+            }
+            Ok(_) => store.rejected(key, "its checksum does not match its contents"),
+            Err(e) => store.rejected(key, &format!("not a derived-value entry ({e})")),
+        }
     }
     let value = derive()?;
     if let Some(checksum) = checksum(&value) {
