@@ -10,7 +10,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::catalogue::{Catalogue, TRAIN_OBJECTS};
-use crate::error::EnvError;
+use crate::error::{EnvError, readable};
 use crate::randomize::RandomizeConfig;
 
 /// Everything that shapes the world and the grasp trial. Every field has a documented default
@@ -38,14 +38,14 @@ pub struct EnvConfig {
     pub light: LightConfig,
     /// Physics time step, seconds (default 1/120; in [0.0001, 1/120]).
     pub dt: f64,
-    /// How far the hand lifts after closing, metres (default 0.15; at most 1).
+    /// How far the hand lifts after closing, metres (default 0.15; in [0.001, 1]).
     pub lift_height: f64,
     /// Lifting speed, metres per second (default 0.3; in [0.01, 0.3]).
     pub lift_speed: f64,
     /// How long the hand holds still at the top, seconds (default 0.5; in [0.5, 10]).
     pub hold_time: f64,
-    /// The rise of the object's centre of mass that counts as lifted, metres (default 0.10; at
-    /// most `lift_height`).
+    /// The rise of the object's centre of mass that counts as lifted, metres (default 0.10; in
+    /// [0.001, 1] and at most `lift_height`).
     pub success_rise: f64,
     /// Half side of the square of the table where objects are placed, metres (default 0.04).
     pub workspace: f64,
@@ -79,25 +79,27 @@ impl Default for EnvConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HandConfig {
-    /// Distance between the fingers' inner faces when open, metres (default 0.11).
+    /// Distance between the fingers' inner faces when open, metres (default 0.11; in
+    /// [0.005, 0.5]).
     pub opening: f64,
-    /// Finger length below the palm, metres (default 0.08).
+    /// Finger length below the palm, metres (default 0.08; in [0.005, 0.5]).
     pub finger_length: f64,
-    /// Finger width across the closing direction, metres (default 0.08, the width of four fingers side by side).
+    /// Finger width across the closing direction, metres (default 0.08, the width of four fingers side by side; in [0.001, 0.5]).
     pub finger_width: f64,
-    /// Finger thickness along the closing direction, metres (default 0.012).
+    /// Finger thickness along the closing direction, metres (default 0.012; in [0.001, 0.1]).
     pub finger_thickness: f64,
-    /// Maximum force of each finger's motor, newtons (default 12, a small servo gripper).
+    /// Maximum force of each finger's motor, newtons (default 12, a small servo gripper; in
+    /// [0.001, 1000]).
     pub closing_force: f64,
-    /// Closing speed of each finger, metres per second (default 0.25).
+    /// Closing speed of each finger, metres per second (default 0.25; in [0.001, 5]).
     pub closing_speed: f64,
-    /// Friction coefficient of the finger pads (default 1.0, rubber). The coefficient of a
+    /// Friction coefficient of the finger pads (default 1.0, rubber; in [0, 10]). The coefficient of a
     /// finger-object contact is the smaller of this and the object's.
     pub friction: f64,
-    /// Mass of each finger, kilograms (default 0.05).
+    /// Mass of each finger, kilograms (default 0.05; in [0.001, 10]).
     pub finger_mass: f64,
     /// Height of the fingertips above the table at the lowest point of the descent, metres
-    /// (default 0.005).
+    /// (default 0.005; in [0, 0.1]).
     pub tip_clearance: f64,
 }
 
@@ -127,7 +129,8 @@ pub struct CameraConfig {
     pub height: u32,
     /// Vertical field of view, degrees (default 32).
     pub fov_y_deg: f64,
-    /// Distance from the camera to the centre of the workspace, metres (default 0.6).
+    /// Distance from the camera to the centre of the workspace, metres (default 0.6; in
+    /// [0.05, 5]).
     pub distance: f64,
     /// Angle of the optical axis below the horizontal, degrees (default 45).
     pub pitch_deg: f64,
@@ -184,7 +187,7 @@ fn require(field: &str, value: f64, ok: bool, problem: &str) -> Result<(), EnvEr
     if value.is_finite() && ok {
         Ok(())
     } else {
-        Err(EnvError::config(field, value, problem))
+        Err(EnvError::config(field, readable(value), problem))
     }
 }
 
@@ -268,26 +271,40 @@ impl EnvConfig {
             "must be in [0, 0.1] metres",
         )?;
         let h = &self.hand;
-        // Physical bounds: what the simulation can do (a trial of at most about a minute of
-        // simulated time, at most 10^6 steps), so no count derived from them overflows.
-        let positive_up_to = [
-            ("hand.opening", h.opening, 0.5, "metres"),
-            ("hand.finger_length", h.finger_length, 0.5, "metres"),
-            ("hand.finger_width", h.finger_width, 0.5, "metres"),
-            ("hand.finger_thickness", h.finger_thickness, 0.1, "metres"),
-            ("hand.closing_force", h.closing_force, 1000.0, "newtons"),
-            ("hand.closing_speed", h.closing_speed, 5.0, "m/s"),
-            ("hand.finger_mass", h.finger_mass, 10.0, "kilograms"),
-            ("lift_height", self.lift_height, 1.0, "metres"),
-            ("success_rise", self.success_rise, 1.0, "metres"),
-            ("camera.distance", self.camera.distance, 5.0, "metres"),
+        // Physical bounds: what a real hand, camera and lift can be (no size below a
+        // millimetre, no force below a millinewton, no speed below a millimetre a second), and
+        // what the simulation can do (a trial of at most about a minute of simulated time, at
+        // most 10^6 steps), so no count derived from them overflows.
+        let bounded = [
+            ("hand.opening", h.opening, 0.005, 0.5, "metres"),
+            ("hand.finger_length", h.finger_length, 0.005, 0.5, "metres"),
+            ("hand.finger_width", h.finger_width, 0.001, 0.5, "metres"),
+            (
+                "hand.finger_thickness",
+                h.finger_thickness,
+                0.001,
+                0.1,
+                "metres",
+            ),
+            (
+                "hand.closing_force",
+                h.closing_force,
+                0.001,
+                1000.0,
+                "newtons",
+            ),
+            ("hand.closing_speed", h.closing_speed, 0.001, 5.0, "m/s"),
+            ("hand.finger_mass", h.finger_mass, 0.001, 10.0, "kilograms"),
+            ("lift_height", self.lift_height, 0.001, 1.0, "metres"),
+            ("success_rise", self.success_rise, 0.001, 1.0, "metres"),
+            ("camera.distance", self.camera.distance, 0.05, 5.0, "metres"),
         ];
-        for (field, value, high, unit) in positive_up_to {
+        for (field, value, low, high, unit) in bounded {
             require(
                 field,
                 value,
-                value > 0.0 && value <= high,
-                &format!("must be in (0, {high}] {unit}"),
+                value >= low && value <= high,
+                &format!("must be in [{low}, {high}] {unit}"),
             )?;
         }
         require(

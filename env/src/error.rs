@@ -76,3 +76,14 @@ impl EnvError {
         }
     }
 }
+
+/// `x` as a person reads it in a message: plain, or in exponent form where plain would run to
+/// many digits (`1e300` is `1e300`, not 301 digits; `1e-300` is `1e-300`).
+pub fn readable(x: f64) -> String {
+    let magnitude = x.abs();
+    if magnitude != 0.0 && !(1e-6..1e16).contains(&magnitude) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}

@@ -328,7 +328,11 @@ mod tests {
             let err = from_toml::<Demo>(text).unwrap_err();
             assert!(err.message().contains("invalid length"), "{text}: {err}");
             let start = err.span().expect("a span").start;
-            assert_eq!(text[..start].matches('\n').count() + 1, line, "{text}: {err}");
+            assert_eq!(
+                text[..start].matches('\n').count() + 1,
+                line,
+                "{text}: {err}"
+            );
         }
     }
 }

@@ -51,7 +51,7 @@ pub use catalogue::{
 pub use check::check_env;
 pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig, ValidEnvConfig, resolve_path};
 pub use env::{GraspEnv, Info, Step, Truth};
-pub use error::EnvError;
+pub use error::{EnvError, readable};
 pub use files::{Shipped, input_files, ship};
 pub use grasp::Reason;
 pub use mesh::{

@@ -18,7 +18,7 @@ use rand::RngExt;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use crate::error::EnvError;
+use crate::error::{EnvError, readable};
 
 /// The branch of a scene seed that the randomised values are drawn from.
 pub(crate) const RANDOMIZE_STREAM: u64 = 3;
@@ -244,7 +244,7 @@ fn check_range(
     let open = if low_included { "[" } else { "(" };
     Err(EnvError::config(
         &format!("randomize.{key}"),
-        format!("[{lo}, {hi}]"),
+        format!("[{}, {}]", readable(lo), readable(hi)),
         &format!("must be a range [low, high] with low <= high inside {open}{low}, {high}]"),
     ))
 }

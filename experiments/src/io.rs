@@ -83,6 +83,32 @@ fn stage(path: &Path, bytes: &[u8]) -> Result<PathBuf> {
     Ok(tmp)
 }
 
+/// Whether a file can be written into the folder `dir`, or into the nearest of its parents
+/// that exists when it does not (the folders between would be made): a temporary file of
+/// [`write_all_atomic`]'s naming is created there and removed at once, so nothing is left,
+/// and a killed check leaves only what [`remove_stale_temporaries`] removes.
+pub fn check_writable(dir: &Path) -> std::io::Result<()> {
+    let existing = dir
+        .ancestors()
+        .find(|p| p.as_os_str().is_empty() || p.exists())
+        .map(|p| {
+            if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            }
+        })
+        .unwrap_or(Path::new("."));
+    let probe = existing.join(format!(
+        ".probe{TEMPORARY_MARK}{}-{}-{:016x}",
+        std::process::id(),
+        host_tag(),
+        random_tag()
+    ));
+    File::create(&probe)?;
+    fs::remove_file(&probe)
+}
+
 /// What marks a temporary file of [`write_all_atomic`]: `.<name>.tmp<pid>-<host>-<random>`
 /// beside `<name>`, `<host>` the writer's [`host_tag`] and `<random>` a [`random_tag`]: runs on
 /// several machines share folders such as the battery cache, and their pids may be the same,
@@ -217,20 +243,19 @@ pub fn read_json<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
 
 /// Prints `value` as one JSON object on standard output: the result of a command.
 pub fn print_json<T: Serialize>(value: &T) -> Result<()> {
-    let text = serde_json::to_string(value)?;
-    let mut out = std::io::stdout().lock();
-    writeln!(out, "{text}")?;
-    out.flush()?;
-    Ok(())
+    let mut text = serde_json::to_string(value)?;
+    text.push('\n');
+    print_text(&text)
 }
 
 /// Prints `text` as it is on standard output (a one-screen summary, a configuration): it is
-/// the result of the command.
+/// the result of the command. A failure names standard output ("standard output: cannot
+/// write: No space left on device"), as a file's names the file.
 pub fn print_text(text: &str) -> Result<()> {
     let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())?;
-    out.flush()?;
-    Ok(())
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .context("standard output: cannot write")
 }
 
 /// Refuses an output path whose extension is not `ext`.
@@ -351,7 +376,10 @@ mod tests {
         let names = [
             format!(".b.json{TEMPORARY_MARK}{dead}-{}", host_tag()),
             format!(".c.json{TEMPORARY_MARK}{dead}"),
-            format!(".g.json{TEMPORARY_MARK}{dead}-{}-0011223344556677", host_tag()),
+            format!(
+                ".g.json{TEMPORARY_MARK}{dead}-{}-0011223344556677",
+                host_tag()
+            ),
             format!(".d.json{TEMPORARY_MARK}{dead}-0123456789abcdef"),
             format!(
                 ".e.json{TEMPORARY_MARK}{}-{}",

@@ -4,7 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use afford_experiments::compare::config::CompareConfig;
-use afford_tests::{afford, afford_ok, arg, assert_refusal, refused, stdout_json, write_file};
+use afford_tests::{
+    afford, afford_ok, arg, assert_refusal, refused, stderr, stdout_json, write_file,
+};
 
 /// The worked example of `experiments/examples/objects/`.
 fn example() -> PathBuf {
@@ -277,6 +279,52 @@ fn bad_catalogues_are_refused_in_one_line_naming_the_file_line_and_key() {
     );
 }
 
+/// A fixed-length value is read as exactly its length in TOML, as in JSON: a fourth colour
+/// channel or offset coordinate is refused at its line, not dropped.
+#[test]
+fn fixed_length_values_with_extra_elements_are_refused_at_their_line() {
+    let pill = example_text();
+    let colour = pill
+        .lines()
+        .position(|l| l.contains("[190, 100, 25]"))
+        .unwrap()
+        + 1;
+    refuses(
+        "colour4.toml",
+        Some(&pill.replace("[190, 100, 25]", "[10, 20, 30, 40]")),
+        &[&format!("line {colour}"), "invalid length 4, expected 3"],
+    );
+    let offset = pill
+        .lines()
+        .position(|l| l.contains("offset = [0.0, 0.04, 0.0]"))
+        .unwrap()
+        + 1;
+    refuses(
+        "offset4.toml",
+        Some(&pill.replace("offset = [0.0, 0.04, 0.0]", "offset = [0, 0, 0, 5]")),
+        &[&format!("line {offset}"), "invalid length 4, expected 3"],
+    );
+    refuses(
+        "rotation4.toml",
+        Some(&pill.replace(
+            "rotation_deg = [90.0, 0.0, 0.0]",
+            "rotation_deg = [90, 0, 0, 0]",
+        )),
+        &["invalid length 4, expected 3"],
+    );
+    let json: serde_json::Value = serde_json::from_slice(
+        &afford_ok(&["objects", "--catalogue", arg(&example()), "--json"]).stdout,
+    )
+    .unwrap();
+    let mut pill_json = json[15].clone();
+    pill_json["parts"][0]["colour"] = serde_json::json!([10, 20, 30, 40]);
+    refuses(
+        "colour4.json",
+        Some(&serde_json::to_string(&[pill_json]).unwrap()),
+        &["line 1"],
+    );
+}
+
 #[test]
 fn every_command_that_builds_a_world_refuses_a_bad_catalogue_before_writing() {
     let dir = tempfile::tempdir().unwrap();
@@ -432,6 +480,81 @@ fn mesh_catalogue(dir: &Path, mesh: &str) -> PathBuf {
          geometry = {{ kind = \"mesh\", file = \"{mesh}\" }}\ncolour = [200, 40, 40]\n"
     );
     write_file(dir, "thing.toml", &text)
+}
+
+/// An edited `mesh-*.json` of the cache is named on standard error, as an edited battery
+/// file is, and derived again: the comparison's files are those of the first run.
+#[test]
+fn an_edited_mesh_file_in_the_cache_is_named_and_derived_again() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("box.obj"), afford_env::box_obj([0.02; 3])).unwrap();
+    let catalogue = mesh_catalogue(dir.path(), "box.obj");
+    let config = write_file(
+        dir.path(),
+        "c.toml",
+        "seeds = 1\ntrials = 2\ncheckpoints = [0, 2]\n[[strategies]]\nname = \"random\"\n\
+         [[battery]]\nname = \"novel\"\nobjects = [\"thing\"]\nposes = 1\n\
+         candidates_per_scene = 2\ntruth_samples = 2\n[explore.env]\nobjects = [\"thing\"]\n",
+    );
+    let cache = dir.path().join("cache");
+    let run = |out: &str| {
+        let out = dir.path().join(out);
+        let output = afford_ok(&[
+            "compare",
+            "--config",
+            arg(&config),
+            "--catalogue",
+            arg(&catalogue),
+            "--cache",
+            arg(&cache),
+            "--out",
+            arg(&out),
+        ]);
+        (stderr(&output), out)
+    };
+    let (first, a) = run("a");
+    assert!(!first.contains("warning"), "{first}");
+    let mesh = std::fs::read_dir(&cache)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("mesh-")
+        })
+        .expect("a mesh-*.json in the cache");
+    let text = std::fs::read_to_string(&mesh).unwrap();
+    let at = text.find("\"value\"").unwrap();
+    let digit = at + text[at..].find(|c: char| c.is_ascii_digit()).unwrap();
+    let other = if &text[digit..=digit] == "7" {
+        "8"
+    } else {
+        "7"
+    };
+    std::fs::write(
+        &mesh,
+        format!("{}{other}{}", &text[..digit], &text[digit + 1..]),
+    )
+    .unwrap();
+    let (second, b) = run("b");
+    let name = mesh.file_name().unwrap().to_string_lossy().to_string();
+    assert!(
+        second.contains(&format!("warning: {}", mesh.display())) && second.contains("recomputing"),
+        "{name} not named: {second}"
+    );
+    for file in ["metrics.csv", "battery.json", "runs/random__0/trials.jsonl"] {
+        assert_eq!(
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+    assert_eq!(
+        std::fs::read_to_string(&mesh).unwrap(),
+        text,
+        "{name}: not derived again and written over"
+    );
 }
 
 #[test]

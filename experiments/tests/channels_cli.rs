@@ -117,6 +117,24 @@ fn bad_channel_input_is_refused_cleanly() {
         arg(&not_json),
     ];
     refuse(&bad_camera, &["cam.json"]);
+    // A depth is metres along the optical axis: a negative one (or NaN) is refused, naming
+    // the file and the pixel; +inf (a miss) is not.
+    let (shape, mut values) = npy::read(&depth).unwrap();
+    values[3 * shape[1] + 7] = -5.0;
+    let negative = dir.path().join("negative.npy");
+    npy::write(&negative, &shape, &values).unwrap();
+    let negative_args = [
+        "--channels",
+        "depth",
+        "--depth",
+        arg(&negative),
+        "--camera",
+        arg(&camera),
+    ];
+    refuse(&negative_args, &["negative.npy", "[7, 3]", "-5"]);
+    values[3 * shape[1] + 7] = f32::NAN;
+    npy::write(&negative, &shape, &values).unwrap();
+    refuse(&negative_args, &["negative.npy", "[7, 3]", "NaN"]);
     assert!(!out.exists());
 
     let compare = write_file(

@@ -28,6 +28,30 @@ fn a_reader_that_closes_standard_output_early_ends_the_command_quietly() {
     assert!(out.stderr.is_empty(), "{}", stderr(&out));
 }
 
+/// A full disk under standard output is named as standard output, in one line.
+#[test]
+fn a_full_standard_output_is_named() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        return;
+    };
+    for args in [
+        &["objects"][..],
+        &["objects", "--json"],
+        &["features", "--list"],
+    ] {
+        let out = std::process::Command::new(afford_bin())
+            .args(args)
+            .stdout(full.try_clone().unwrap())
+            .output()
+            .unwrap();
+        afford_tests::assert_refusal(
+            &out,
+            &["standard output: cannot write", "No space left on device"],
+            &format!("{args:?}"),
+        );
+    }
+}
+
 #[test]
 fn render_grasp_and_truth_show_the_same_scene() {
     let dir = tempfile::tempdir().unwrap();
@@ -141,18 +165,51 @@ fn bad_input_is_one_line_and_exit_2() {
         &["1x1"],
     );
     let config = dir.path().join("ENV.toml");
-    for (text, needle) in [
-        ("[hand]\nclosing_force = 0.0\n", "hand.closing_force"),
-        ("noise = 0.01\nfingers = 5\n", "ENV.toml:2:"),
+    for (text, needles) in [
+        ("[hand]\nclosing_force = 0.0\n", &["hand.closing_force"][..]),
+        ("noise = 0.01\nfingers = 5\n", &["ENV.toml:2:"]),
+        // Lower bounds a real hand can have, not (0, max]; values printed compactly.
+        (
+            "[hand]\nclosing_force = 1e-300\n",
+            &["hand.closing_force = 1e-300", "[0.001, 1000] newtons"],
+        ),
+        (
+            "[hand]\nopening = 1e-300\n",
+            &["hand.opening = 1e-300", "[0.005, 0.5] metres"],
+        ),
+        (
+            "[hand]\nfinger_thickness = 1e-300\n",
+            &["hand.finger_thickness", "[0.001, 0.1] metres"],
+        ),
+        (
+            "[hand]\nclosing_speed = 1e-300\n",
+            &["hand.closing_speed", "[0.001, 5] m/s"],
+        ),
+        (
+            "[hand]\nfinger_mass = 1e-300\n",
+            &["hand.finger_mass", "[0.001, 10] kilograms"],
+        ),
+        (
+            "[hand]\nclosing_force = 1e300\n",
+            &["hand.closing_force = 1e300:"],
+        ),
+        ("lift_height = 1e-300\n", &["lift_height = 1e-300"]),
+        ("[camera]\ndistance = 1e-300\n", &["camera.distance"]),
     ] {
         std::fs::write(&config, text).unwrap();
         let config = config.to_str().unwrap();
-        refused(
+        let line = refused(
             &[
                 "render", "--object", "ball", "--config", config, "--out", out,
             ],
-            &[needle],
+            needles,
         );
+        let longest_number = line
+            .split(|c: char| !c.is_ascii_digit())
+            .map(str::len)
+            .max()
+            .unwrap_or(0);
+        assert!(longest_number < 20, "{text}: not compact: {line}");
     }
     assert!(
         !std::path::Path::new(out).exists(),

@@ -180,6 +180,94 @@ fn unknown_strategy_keys_in_a_config_are_refused_with_their_line() {
     }
 }
 
+/// A config file's bad world value is named once, with the file and its line (it was printed
+/// twice, without the file), and a flag's is named as the flag.
+#[test]
+fn world_errors_name_the_config_file_and_line_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.toml");
+    std::fs::write(&path, "trials = 2\n\n[env]\nnoise = nan\n").unwrap();
+    let line = {
+        let out = explore(
+            &dir.path().join("x"),
+            &["--strategy", "random", "--config", path.to_str().unwrap()],
+        );
+        assert_refusal(
+            &out,
+            &["c.toml:4: env.noise = NaN", "[0, 0.1] metres"],
+            "noise",
+        )
+    };
+    assert_eq!(line.matches("must be").count(), 1, "said twice: {line}");
+    assert!(!dir.path().join("x").exists());
+    std::fs::write(&path, "trials = 2\n[env.hand]\nclosing_force = 1e300\n").unwrap();
+    refused(
+        &["--strategy", "random", "--config", path.to_str().unwrap()],
+        "c.toml:3: env.hand.closing_force = 1e300: must be in [0.001, 1000] newtons",
+    );
+    refused(&["--strategy", "random", "--noise", "NaN"], "--noise NaN");
+    let line = {
+        let out = explore(
+            &dir.path().join("y"),
+            &[
+                "--strategy",
+                "random",
+                "--objects",
+                "ball",
+                "--catalogue",
+                "/nonexistent/c.toml",
+            ],
+        );
+        assert_refusal(&out, &["/nonexistent/c.toml"], "catalogue")
+    };
+    assert_eq!(line.matches("cannot read").count(), 1, "said twice: {line}");
+}
+
+/// Flags fill what the config file lacks: a file of `trials = 3` runs with `--strategy`.
+#[test]
+fn a_config_without_a_strategy_takes_the_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.toml");
+    std::fs::write(&path, "trials = 3").unwrap();
+    let out = dir.path().join("run");
+    let run = explore(
+        &out,
+        &["--strategy", "thompson", "--config", path.to_str().unwrap()],
+    );
+    assert!(run.status.success(), "{}", stderr(&run));
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(
+        config.contains("trials = 3") && config.contains("name = \"thompson\""),
+        "{config}"
+    );
+    refused(
+        &["--config", path.to_str().unwrap()],
+        "missing field `strategy`",
+    );
+}
+
+/// `--resume` without `--config` continues with the folder's own `config.toml`.
+#[test]
+fn resume_without_config_uses_the_folders_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.toml");
+    std::fs::write(
+        &path,
+        "trials = 3\nseed = 4\n[strategy]\nname = \"greedy\"\n[candidates]\nstride = 3\n",
+    )
+    .unwrap();
+    let out = dir.path().join("run");
+    let first = explore(&out, &["--config", path.to_str().unwrap()]);
+    assert!(first.status.success(), "{}", stderr(&first));
+    let before: Vec<Vec<u8>> = RESULT_FILES.iter().map(|f| read(&out, f)).collect();
+    let again = explore(&out, &["--resume"]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    let after: Vec<Vec<u8>> = RESULT_FILES.iter().map(|f| read(&out, f)).collect();
+    assert_eq!(before, after);
+    let json: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(json["replayed"], 3);
+}
+
 #[test]
 fn noise_aware_runs_record_the_noise_averaged_posterior() {
     let dir = tempfile::tempdir().unwrap();

@@ -90,6 +90,59 @@ fn render_takes_randomize_from_an_env_toml_and_refuses_a_bad_range() {
         &["randomize.scale", "[2, 1]"],
     );
     assert!(!out.exists());
+    // A range is two numbers and a table colour two colours, exactly: more are refused at
+    // their line, not dropped.
+    for (text, line) in [
+        (
+            "[randomize]\nfriction_scale = [0.8, 1.0, 1.2]\n",
+            "bad.toml:2:",
+        ),
+        (
+            "\n[randomize]\nfriction_scale = [0.8, 1.2, 99, 100, 7]\n",
+            "bad.toml:3:",
+        ),
+        (
+            "[randomize]\ntable_colour = [[0, 0, 0], [9, 9, 9], [50, 50, 50]]\n",
+            "bad.toml:2:",
+        ),
+        (
+            "[randomize]\ntable_colour = [[0, 0, 0], [9, 9, 9, 9]]\n",
+            "bad.toml:2:",
+        ),
+    ] {
+        let bad = write_file(dir.path(), "bad.toml", text);
+        refused(
+            &[
+                "render",
+                "--config",
+                arg(&bad),
+                "--object",
+                "mug",
+                "--out",
+                arg(&out),
+            ],
+            &[line, "invalid length"],
+        );
+        assert!(!out.exists());
+    }
+    // A value printed in a message is compact, not 301 digits.
+    let bad = write_file(
+        dir.path(),
+        "bad.toml",
+        "[randomize]\nscale = [1.0, 1e300]\n",
+    );
+    refused(
+        &[
+            "render",
+            "--config",
+            arg(&bad),
+            "--object",
+            "mug",
+            "--out",
+            arg(&out),
+        ],
+        &["randomize.scale", "[1, 1e300]"],
+    );
 }
 
 #[test]

@@ -310,6 +310,42 @@ fn a_killed_compare_resumes_to_the_same_files() {
     assert_same_files(&f.base(), &killed);
 }
 
+/// `--resume` without `--config` continues with the folder's own `config.toml` (it once said
+/// the configuration differed, from the embedded default).
+#[test]
+fn a_resume_without_config_uses_the_folders_config() {
+    let f = fixture();
+    let killed = f.root.path().join("killed-noconfig");
+    copy_dir(&f.base(), &killed);
+    for name in ["metrics.csv", "aggregate.csv", "summary.md"] {
+        std::fs::remove_file(killed.join(name)).unwrap();
+    }
+    let (cache, out) = (f.cache(), killed.clone());
+    afford_ok(&[
+        "compare",
+        "--cache",
+        arg(&cache),
+        "--out",
+        arg(&out),
+        "--resume",
+    ]);
+    assert_same_files(&f.base(), &killed);
+}
+
+/// With `--strategies` naming no baseline, the screen says nothing was compared rather than
+/// "paired with random".
+#[test]
+fn a_comparison_without_its_baseline_says_nothing_was_paired() {
+    let f = fixture();
+    let out = f.root.path().join("alone");
+    let screen = f.compare(&out, &["--strategies", "ucb-k1"]);
+    assert!(!screen.contains("Paired with"), "{screen}");
+    assert!(
+        screen.contains("No paired comparisons: the baseline random did not run"),
+        "{screen}"
+    );
+}
+
 #[test]
 fn a_compare_killed_by_a_signal_resumes_to_the_same_files() {
     let f = fixture();

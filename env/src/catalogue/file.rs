@@ -14,7 +14,7 @@ use serde::Deserialize;
 
 use super::shapes::{Geometry, Part, Pattern};
 use super::{ObjectSpec, Rest, bounding_size};
-use crate::error::EnvError;
+use crate::error::{EnvError, readable};
 use crate::math::Vec3;
 
 /// How a catalogue file is written.
@@ -176,14 +176,20 @@ fn require(object: &str, key: &str, value: f64, ok: bool, problem: &str) -> Resu
     if value.is_finite() && ok {
         Ok(())
     } else {
-        Err(format!("object `{object}`: {key} = {value}: {problem}"))
+        Err(format!(
+            "object `{object}`: {key} = {}: {problem}",
+            readable(value)
+        ))
     }
 }
 
 /// `Err` naming `object`'s `key` unless every component of `values` is finite.
 fn require_finite(object: &str, key: &str, values: &[f64]) -> Result<(), String> {
     match values.iter().find(|v| !v.is_finite()) {
-        Some(v) => Err(format!("object `{object}`: {key} = {v}: must be finite")),
+        Some(v) => Err(format!(
+            "object `{object}`: {key} = {}: must be finite",
+            readable(*v)
+        )),
         None => Ok(()),
     }
 }

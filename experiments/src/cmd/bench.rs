@@ -2,7 +2,8 @@
 
 use anyhow::{Result, bail};
 use std::collections::BTreeMap;
-use std::io::Write;
+use std::fmt::Write as _;
+use std::io::Write as _;
 
 use crate::bench::{Figure, SECTIONS};
 
@@ -42,7 +43,7 @@ pub fn run(args: Args) -> Result<()> {
         drop(err);
         figures.extend((section.run)()?);
     }
-    let mut out = std::io::stdout().lock();
+    let mut out = String::new();
     if args.json {
         let map: BTreeMap<&str, f64> = figures.iter().map(|f| (f.key.as_str(), f.value)).collect();
         writeln!(out, "{}", serde_json::to_string(&map)?)?;
@@ -60,7 +61,7 @@ pub fn run(args: Args) -> Result<()> {
             )?;
         }
     }
-    Ok(())
+    crate::io::print_text(&out)
 }
 
 /// The CPU, the threads the parallel parts use and the learner's vector path, which the

@@ -7,14 +7,15 @@
 //! jobs run their share of the run units, each into its own `--out`.
 
 use anyhow::{Result, bail};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use crate::compare::config::{DEFAULT_TOML, Overrides, resolve};
+use crate::compare::battery;
+use crate::compare::config::{Comparison, DEFAULT_TOML, Overrides, resolve};
 use crate::compare::runner::{self, Options};
 use crate::compare::shard::Shard;
 use crate::env_config::CatalogueArg;
 use crate::io::print_text;
-use crate::run_folder::{refuse_python_resume, timestamp};
+use crate::run_folder::{CONFIG_FILE, refuse_python_resume, timestamp};
 
 /// Arguments of `afford compare`.
 #[derive(clap::Args, Debug)]
@@ -83,7 +84,15 @@ pub fn run(args: Args) -> Result<()> {
         catalogue: args.catalogue.catalogue.clone(),
         python: Vec::new(),
     };
-    let (config, origin) = resolve(args.config.as_deref(), &overrides)?;
+    // A resumed comparison without --config is the folder's own configuration.
+    let folder_config = match (&args.config, args.resume, &args.out) {
+        (None, true, Some(out)) => Some(out.join(CONFIG_FILE)).filter(|path| path.is_file()),
+        _ => None,
+    };
+    let (config, origin) = resolve(
+        folder_config.as_deref().or(args.config.as_deref()),
+        &overrides,
+    )?;
     if args.print_config {
         let text = if origin.is_default() {
             DEFAULT_TOML.to_string()
@@ -121,6 +130,7 @@ pub fn run(args: Args) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs").join(format!("compare__{}", timestamp())));
+    check_cache_writable(&config, &args.cache)?;
     let options = Options {
         out: &out,
         cache: &args.cache,
@@ -133,4 +143,30 @@ pub fn run(args: Args) -> Result<()> {
         None => runner::run(&config, &options)?,
     };
     print_text(&screen)
+}
+
+/// Refuses, before the comparison folder is written, a battery cache that a battery missing
+/// from it cannot be written into (a comparison whose batteries are all cached only reads it,
+/// so a read-only cache of them is fine): the nearest folder of `cache` that exists must take
+/// a new file, which is tried with a temporary file of [`crate::io`]'s naming, removed at once.
+fn check_cache_writable(config: &Comparison, cache: &Path) -> Result<()> {
+    let mut missing = Vec::new();
+    for world in config.worlds() {
+        for spec in &world.specs {
+            let (key, _) = spec.key()?;
+            if !battery::cache_path(cache, &key).is_file() {
+                missing.push(spec.battery.name.clone());
+            }
+        }
+    }
+    if missing.is_empty() {
+        return Ok(());
+    }
+    crate::io::check_writable(cache).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: the battery cache cannot be written ({e}), and the batteries {} are not in it",
+            cache.display(),
+            missing.join(", ")
+        )
+    })
 }

@@ -1,16 +1,17 @@
 //! `afford explore`: one agent, one strategy, grasping and learning, into a run folder.
 
-use anyhow::{Result, bail};
-use std::path::PathBuf;
+use anyhow::{Result, anyhow, bail};
+use std::path::{Path, PathBuf};
 
-use afford_agent::{ExplorerConfig, StrategySpec, ValidExplorerConfig};
-use afford_env::Catalogue;
+use afford_agent::{AgentError, ExplorerConfig, StrategySpec, ValidExplorerConfig};
+use afford_env::{Catalogue, EnvError};
 
-use crate::env_config::{CatalogueArg, base_dir};
+use crate::compare::config::refused;
+use crate::env_config::{CatalogueArg, base_dir, check_noise};
 use crate::explore_run;
 use crate::io::print_json;
-use crate::run_folder::refuse_python_resume;
-use crate::toml_config::load_toml;
+use crate::run_folder::{CONFIG_FILE, refuse_python_resume};
+use crate::toml_config::{Source, locate};
 
 /// Arguments of `afford explore`.
 #[derive(clap::Args, Debug)]
@@ -72,14 +73,16 @@ pub fn run(args: Args) -> Result<()> {
     if let (true, Some(out)) = (args.resume, &args.out) {
         refuse_python_resume(out)?;
     }
-    let config = resolve(&args)?;
-    let out = args.out.clone().unwrap_or_else(|| {
-        PathBuf::from("runs").join(format!(
-            "explore__{}__{}",
-            config.strategy.name(),
-            config.seed
-        ))
-    });
+    let folder_config = args
+        .resume
+        .then(|| resumed_config(&args))
+        .flatten()
+        .filter(|_| args.config.is_none());
+    let config = resolve_with(&args, folder_config.as_deref().or(args.config.as_deref()))?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(config.strategy.name(), config.seed));
     let bar = if args.quiet {
         indicatif::ProgressBar::hidden()
     } else {
@@ -116,12 +119,63 @@ pub fn config_from_flags(flags: &[String]) -> Result<ValidExplorerConfig> {
     }
 }
 
+/// The run folder of `strategy` and `seed` when no `--out` is given.
+fn default_out(strategy: &str, seed: u64) -> PathBuf {
+    PathBuf::from("runs").join(format!("explore__{strategy}__{seed}"))
+}
+
+/// The `config.toml` of the folder `--resume` continues (`--out`, or the default folder of
+/// `--strategy` and `--seed`), when it has one: a resumed run without `--config` is the
+/// folder's own configuration, the flags given laid over it.
+fn resumed_config(args: &Args) -> Option<PathBuf> {
+    let out = match (&args.out, &args.strategy) {
+        (Some(out), _) => out.clone(),
+        (None, Some(strategy)) => default_out(strategy, args.seed.unwrap_or(0)),
+        (None, None) => return None,
+    };
+    Some(out.join(CONFIG_FILE)).filter(|path| path.is_file())
+}
+
 /// The full configuration: the config file (or the defaults), then every flag given.
 fn resolve(args: &Args) -> Result<ValidExplorerConfig> {
-    let mut config = match (&args.config, &args.strategy) {
-        (Some(path), _) => {
-            let mut config = load_toml::<ExplorerConfig>(path)?;
-            config.env.resolve_paths(base_dir(path));
+    resolve_with(args, args.config.as_deref())
+}
+
+/// The config file at `path` as an [`ExplorerConfig`]: a file without a `[strategy]` takes
+/// the one `--strategy` names (`strategy`), as flags fill what the file lacks; without either
+/// the file is refused, naming the missing key.
+fn read_config(path: &Path, strategy: Option<&str>) -> Result<(ExplorerConfig, Source)> {
+    let mut source = Source::read(path)?;
+    let has_strategy = source
+        .text
+        .parse::<toml::Table>()
+        .map_or(true, |table| table.contains_key("strategy"));
+    if let (false, Some(name)) = (has_strategy, strategy) {
+        #[derive(serde::Serialize)]
+        struct Strategy {
+            strategy: StrategySpec,
+        }
+        let table = toml::to_string(&Strategy {
+            strategy: StrategySpec::from_name(name)?,
+        })?;
+        // After the file's own text, so the lines its errors name are the file's.
+        if !source.text.is_empty() && !source.text.ends_with('\n') {
+            source.text.push('\n');
+        }
+        source.text.push_str(&table);
+    }
+    let mut config: ExplorerConfig = source.parse()?;
+    config.env.resolve_paths(base_dir(path));
+    Ok((config, source))
+}
+
+/// [`resolve`] with the config file at `path` (none: the defaults and `--strategy`).
+fn resolve_with(args: &Args, path: Option<&Path>) -> Result<ValidExplorerConfig> {
+    let mut source = None;
+    let mut config = match (path, &args.strategy) {
+        (Some(path), strategy) => {
+            let (config, text) = read_config(path, strategy.as_deref())?;
+            source = Some(text);
             config
         }
         (None, Some(name)) => ExplorerConfig::new(StrategySpec::from_name(name)?),
@@ -159,7 +213,7 @@ fn resolve(args: &Args) -> Result<ValidExplorerConfig> {
         let catalogue = Catalogue::resolve(config.env.catalogue.as_deref())?;
         config.env.objects = parse_objects(objects, &catalogue)?;
     }
-    if let Some(noise) = args.noise {
+    if let Some(noise) = check_noise(args.noise)? {
         config.env.noise = noise;
     }
     if let Some(stride) = args.stride {
@@ -173,7 +227,14 @@ fn resolve(args: &Args) -> Result<ValidExplorerConfig> {
     if i64::try_from(config.seed).is_err() {
         bail!("--seed {} is too large (at most {})", config.seed, i64::MAX);
     }
-    Ok(config.validate()?)
+    config.validate().map_err(|e| match (&source, e) {
+        (None, e) => e.into(),
+        (Some(source), e @ AgentError::BadParameter { .. })
+        | (Some(source), e @ AgentError::Env(EnvError::InvalidConfig { .. })) => {
+            locate(Some(source), &refused("", e))
+        }
+        (Some(source), e) => anyhow!("{}: {e}", source.name),
+    })
 }
 
 /// A set label of `catalogue` (`train`, `test`, or a user catalogue's own: the objects of that

@@ -6,7 +6,6 @@ use afford_learner::features::{FilterBank, feature_names};
 use anyhow::{Context, Result, bail};
 use plotters::prelude::*;
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `afford features`.
@@ -44,17 +43,35 @@ pub struct Args {
     /// Draw the image's 151 response maps as a labelled grid (PNG).
     #[arg(long, value_name = "OUT.png")]
     maps: Option<PathBuf>,
-    /// Image width the kernels are sized for with --list and --kernels (scales follow width).
+    /// Image width the kernels are sized for with --list and --kernels (scales follow width):
+    /// at most 8192 (the widest image the world renders) with --list, 2048 with --kernels
+    /// (whose picture holds every kernel's values).
     #[arg(long, default_value_t = 160, value_name = "PX")]
     width: usize,
+}
+
+/// The largest `--width` of `--list`: the widest camera image (`camera.width`'s bound).
+const MAX_LIST_WIDTH: usize = 8192;
+/// The largest `--width` of `--kernels`: the kernels grow with the square of the width, and
+/// at 2048 pixels the picture's values take about half a gigabyte.
+const MAX_KERNELS_WIDTH: usize = 2048;
+
+/// Refuses a `--width` above `max` (`what`: the option it is used with), before any work.
+fn check_width(width: usize, max: usize, what: &str) -> Result<()> {
+    if width > max {
+        bail!("--width {width}: must be at most {max} pixels with {what}");
+    }
+    Ok(())
 }
 
 /// Runs `afford features`.
 pub fn run(args: Args) -> Result<()> {
     if args.list {
+        check_width(args.width, MAX_LIST_WIDTH, "--list")?;
         return list(args.width);
     }
     if let Some(path) = &args.kernels {
+        check_width(args.width, MAX_KERNELS_WIDTH, "--kernels")?;
         return draw_kernels(args.width, path);
     }
     let Some(image_path) = &args.image else {
@@ -124,10 +141,7 @@ fn list(width: usize) -> Result<()> {
         let (kw, kh, _) = bank.kernel_2d(index)?;
         writeln!(text, "{index},{name},{kw},{kh}")?;
     }
-    let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())?;
-    out.flush()?;
-    Ok(())
+    crate::io::print_text(&text)
 }
 
 /// Decodes a PNG into RGB bytes, width and height.

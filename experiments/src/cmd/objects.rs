@@ -1,7 +1,7 @@
 //! `afford objects`: the object catalogue in use, as a table or as JSON (itself a catalogue
 //! file, which `--catalogue` reads back).
 
-use std::io::Write;
+use std::fmt::Write;
 
 use afford_env::Catalogue;
 use anyhow::Result;
@@ -26,7 +26,7 @@ pub fn run(args: Args) -> Result<()> {
     if args.json {
         return crate::io::print_json(&catalogue.objects());
     }
-    let mut out = std::io::stdout().lock();
+    let mut out = String::new();
     writeln!(
         out,
         "| name | set | size (m) | mass (kg) | friction | material | poses |"
@@ -54,5 +54,5 @@ pub fn run(args: Args) -> Result<()> {
             rests.join(", ")
         )?;
     }
-    Ok(())
+    crate::io::print_text(&out)
 }

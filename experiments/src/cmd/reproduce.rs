@@ -37,9 +37,7 @@ pub struct Args {
 /// Runs `afford reproduce`.
 pub fn run(args: Args) -> Result<()> {
     if args.print_config {
-        use std::io::Write as _;
-        std::io::stdout().write_all(DEFAULT_TOML.as_bytes())?;
-        return Ok(());
+        return crate::io::print_text(DEFAULT_TOML);
     }
     let config = load(
         args.config.as_deref(),

@@ -35,10 +35,13 @@ pub struct Args {
     /// Standard deviation of the control noise, metres (overrides the config).
     #[arg(long, value_name = "METRES", allow_negative_numbers = true)]
     noise: Option<f64>,
-    /// Monte-Carlo samples per pixel.
+    /// Monte-Carlo samples per pixel (1 to 100,000, the most a battery's `truth_samples` takes).
     #[arg(long, default_value_t = 64)]
     samples: usize,
 }
+
+/// The most `--samples`: a battery's `truth_samples` bound.
+const MAX_SAMPLES: usize = 100_000;
 
 /// The Monte-Carlo seed of the scene seed `seed` (distinct from the grasp's own noise).
 fn mc_seed(seed: u64) -> u64 {
@@ -49,6 +52,9 @@ fn mc_seed(seed: u64) -> u64 {
 pub fn run(args: Args) -> Result<()> {
     if args.samples == 0 {
         bail!("--samples 0: at least one sample is needed");
+    }
+    if args.samples > MAX_SAMPLES {
+        bail!("--samples {}: must be at most {MAX_SAMPLES}", args.samples);
     }
     if args.stride == 0 {
         bail!("--stride 0: the stride must be at least 1");

@@ -506,18 +506,21 @@ fn flag_of(key: &str) -> String {
 }
 
 /// The [`Invalid`] of an explorer refused by the agent, its key under `table` (`explore`, or
-/// an entry's `strategies[i].explore`) where the agent names the parameter.
-fn refused(table: &str, error: afford_agent::AgentError) -> Invalid {
+/// an entry's `strategies[i].explore`; `""` for an explorer's own config file) where the agent
+/// names the parameter.
+pub(crate) fn refused(table: &str, error: afford_agent::AgentError) -> Invalid {
     use afford_agent::AgentError;
+    let under = |key: &str| match table {
+        "" => key.to_string(),
+        _ => format!("{table}.{key}"),
+    };
     match error {
-        AgentError::BadParameter { name, problem } => {
-            invalid(&format!("{table}.{name}"), "", problem)
-        }
+        AgentError::BadParameter { name, problem } => invalid(&under(name), "", problem),
         AgentError::Env(afford_env::EnvError::InvalidConfig {
             field,
             value,
             problem,
-        }) => invalid(&format!("{table}.env.{field}"), value, problem),
+        }) => invalid(&under(&format!("env.{field}")), value, problem),
         other => invalid(table, "", other.to_string()),
     }
 }

@@ -178,6 +178,12 @@ impl SummaryInput<'_> {
     /// One line for the screen: how many paired comparisons the summary makes and which
     /// ones Holm's correction separates.
     pub(super) fn screen_verdicts(&self) -> String {
+        if !self.strategies.iter().any(|s| s == self.baseline) {
+            return format!(
+                "No paired comparisons: the baseline {} did not run (summary.md).",
+                self.baseline
+            );
+        }
         let compared = compared_metrics(&self.battery_names());
         let list = verdicts(
             self.rows,
