@@ -132,6 +132,31 @@ fn bad_configs_name_the_value() {
         let err = GraspEnv::new(config).unwrap_err();
         assert!(err.to_string().contains(field), "{err}");
     }
+    // Lower bounds a real hand can have: a millimetre, a millinewton, a millimetre a second
+    // (1e-300 once passed as > 0), printed compactly; the bounds themselves pass.
+    let tiny = |set: fn(&mut HandConfig, f64), value: f64| {
+        let mut hand = HandConfig::default();
+        set(&mut hand, value);
+        afford_env::EnvConfig {
+            hand,
+            ..Default::default()
+        }
+        .check()
+    };
+    let setters: [(&str, fn(&mut HandConfig, f64), f64); 6] = [
+        ("hand.opening", |h, v| h.opening = v, 0.005),
+        ("hand.finger_length", |h, v| h.finger_length = v, 0.005),
+        ("hand.finger_width", |h, v| h.finger_width = v, 0.001),
+        ("hand.closing_force", |h, v| h.closing_force = v, 0.001),
+        ("hand.closing_speed", |h, v| h.closing_speed = v, 0.001),
+        ("hand.finger_mass", |h, v| h.finger_mass = v, 0.001),
+    ];
+    for (field, set, low) in setters {
+        let err = tiny(set, 1e-300).unwrap_err().to_string();
+        assert!(err.contains(&format!("{field} = 1e-300")), "{err}");
+        assert!(err.contains(&format!("[{low}, ")), "{err}");
+        assert!(tiny(set, low).is_ok(), "{field} = {low}");
+    }
     let err = GraspEnv::new(EnvConfig {
         objects: vec!["teapot".into()],
         ..Default::default()

@@ -140,6 +140,57 @@ proptest! {
         parses("ENV.toml", &bytes, |p| env_config::load_env_config(p).map(drop));
     }
 
+    /// A fixed-length value is read as exactly its length, in ENV.toml and catalogues alike:
+    /// a range of any other length than two, a table colour of other than two colours of
+    /// three channels, a colour or offset of other than three numbers, is refused at its line.
+    #[test]
+    fn fixed_length_values_take_exactly_their_length(
+        n in 0usize..7,
+        range in proptest::sample::select(vec![
+            "friction_scale", "saturation_scale", "scale", "camera_distance", "mass_scale",
+        ]),
+    ) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ENV.toml");
+        let list = |k: usize, item: &str| vec![item; k].join(", ");
+        let cases = [
+            (format!("[randomize]\n{range} = [{}]\n", list(n, "1.0")), n == 2),
+            (
+                format!("[randomize]\ntable_colour = [{}]\n", list(n, "[100, 100, 100]")),
+                n == 2,
+            ),
+            (
+                format!("[randomize]\ntable_colour = [[0, 0, 0], [{}]]\n", list(n, "9")),
+                n == 3,
+            ),
+        ];
+        for (text, valid) in cases {
+            std::fs::write(&path, &text).unwrap();
+            let read = env_config::load_env_config(&path);
+            prop_assert_eq!(read.is_ok(), valid, "{}: {:?}", text, read.err());
+            if let Err(e) = read {
+                prop_assert!(e.to_string().contains("ENV.toml:2:"), "{}: {}", text, e);
+            }
+        }
+        let catalogues = [
+            CATALOGUE.replace("colour = [190, 100, 25]", &format!("colour = [{}]", list(n, "25"))),
+            CATALOGUE.replace(
+                "colour = [190, 100, 25]",
+                &format!("colour = [1, 2, 3]\noffset = [{}]", list(n, "0.0")),
+            ),
+            format!(
+                "{CATALOGUE}\n[[object.rest]]\nname = \"r\"\nrotation_deg = [{}]\n",
+                list(n, "0.0")
+            ),
+        ];
+        for text in catalogues {
+            let path = dir.path().join("c.toml");
+            std::fs::write(&path, &text).unwrap();
+            let read = afford_env::Catalogue::load_file(&path);
+            prop_assert_eq!(read.is_ok(), n == 3, "{}: {:?}", text, read.err());
+        }
+    }
+
     #[test]
     fn trial_logs_and_model_files(bytes in input("{\"trial\":0,\"object\":\"ball\"}\n")) {
         parses("trials.jsonl", &bytes, |p| read_log(p).map(drop));
