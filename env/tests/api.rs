@@ -134,7 +134,8 @@ fn bad_configs_name_the_value() {
     }
     // Lower bounds a real hand can have: a millimetre, a millinewton, a millimetre a second
     // (1e-300 once passed as > 0), printed compactly; the bounds themselves pass.
-    let tiny = |set: fn(&mut HandConfig, f64), value: f64| {
+    type Set = fn(&mut HandConfig, f64);
+    let tiny = |set: Set, value: f64| {
         let mut hand = HandConfig::default();
         set(&mut hand, value);
         afford_env::EnvConfig {
@@ -143,7 +144,7 @@ fn bad_configs_name_the_value() {
         }
         .check()
     };
-    let setters: [(&str, fn(&mut HandConfig, f64), f64); 6] = [
+    let setters: [(&str, Set, f64); 6] = [
         ("hand.opening", |h, v| h.opening = v, 0.005),
         ("hand.finger_length", |h, v| h.finger_length = v, 0.005),
         ("hand.finger_width", |h, v| h.finger_width = v, 0.001),
