@@ -243,6 +243,17 @@ fn bad_catalogues_are_refused_in_one_line_naming_the_file_line_and_key() {
         Some(&pill.replace("mass = 0.06", "mass = -1.0")),
         &["pill_bottle", "mass = -1"],
     );
+    // Lower bounds a real object can have (1e-300 once passed as > 0), printed compactly.
+    refuses(
+        "tiny_mass.toml",
+        Some(&pill.replace("mass = 0.06", "mass = 1e-300")),
+        &["pill_bottle", "mass = 1e-300", "at least 0.001 kg"],
+    );
+    refuses(
+        "tiny_radius.toml",
+        Some(&pill.replace("radius = 0.022", "radius = 1e-300")),
+        &["part[0].geometry.radius = 1e-300", "at least 0.0005 metres"],
+    );
     refuses(
         "bad_radius.toml",
         Some(&pill.replace("radius = 0.022", "radius = 0.0")),

@@ -171,6 +171,12 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// The smallest length of a part's geometry or pattern, metres: half a millimetre (a real
+/// object's part, not 1e-300).
+const MIN_LENGTH: f64 = 0.0005;
+/// The smallest mass of an object, kilograms: a gram.
+const MIN_MASS: f64 = 0.001;
+
 /// `Err` naming `object`'s `key` unless `value` is finite and `ok` holds.
 fn require(object: &str, key: &str, value: f64, ok: bool, problem: &str) -> Result<(), String> {
     if value.is_finite() && ok {
@@ -205,7 +211,13 @@ fn checked(mut spec: ObjectSpec) -> Result<ObjectSpec, String> {
     if name.is_empty() {
         return Err("an object's name = \"\": must not be empty".into());
     }
-    require(name, "mass", spec.mass, spec.mass > 0.0, "must be > 0 kg")?;
+    require(
+        name,
+        "mass",
+        spec.mass,
+        spec.mass >= MIN_MASS,
+        "must be at least 0.001 kg (a gram)",
+    )?;
     require(
         name,
         "friction",
@@ -254,8 +266,8 @@ fn check_part(object: &str, key: &str, part: &Part) -> Result<(), String> {
             object,
             &format!("{key}.geometry.{leaf}"),
             value,
-            value > 0.0,
-            "must be > 0 metres",
+            value >= MIN_LENGTH,
+            "must be at least 0.0005 metres (half a millimetre)",
         )
     };
     match &part.geometry {
@@ -321,16 +333,16 @@ fn check_part(object: &str, key: &str, part: &Part) -> Result<(), String> {
                 object,
                 &format!("{key}.pattern.period"),
                 period,
-                period > 0.0,
-                "must be > 0 metres",
+                period >= MIN_LENGTH,
+                "must be at least 0.0005 metres (half a millimetre)",
             )
         }
         Pattern::Checks { period, .. } => require(
             object,
             &format!("{key}.pattern.period"),
             period,
-            period > 0.0,
-            "must be > 0 metres",
+            period >= MIN_LENGTH,
+            "must be at least 0.0005 metres (half a millimetre)",
         ),
     }
 }
