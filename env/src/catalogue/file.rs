@@ -14,7 +14,7 @@ use serde::Deserialize;
 
 use super::shapes::{Geometry, Part, Pattern};
 use super::{ObjectSpec, Rest, bounding_size};
-use crate::error::EnvError;
+use crate::error::{EnvError, readable};
 use crate::math::Vec3;
 
 /// How a catalogue file is written.
@@ -124,7 +124,7 @@ pub(super) fn parse(
     let base_dir = origin.parent().unwrap_or(Path::new(""));
     let objects: Vec<ObjectSpec> = match format {
         Format::Toml => {
-            let file: CatalogueFile = toml::from_str(text).map_err(|e| {
+            let file: CatalogueFile = crate::exact::from_toml(text).map_err(|e| {
                 let message = e.message().trim().to_string();
                 error(match e.span() {
                     Some(span) => {
@@ -171,19 +171,31 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// The smallest length of a part's geometry or pattern, metres: half a millimetre (a real
+/// object's part, not 1e-300).
+const MIN_LENGTH: f64 = 0.0005;
+/// The smallest mass of an object, kilograms: a gram.
+const MIN_MASS: f64 = 0.001;
+
 /// `Err` naming `object`'s `key` unless `value` is finite and `ok` holds.
 fn require(object: &str, key: &str, value: f64, ok: bool, problem: &str) -> Result<(), String> {
     if value.is_finite() && ok {
         Ok(())
     } else {
-        Err(format!("object `{object}`: {key} = {value}: {problem}"))
+        Err(format!(
+            "object `{object}`: {key} = {}: {problem}",
+            readable(value)
+        ))
     }
 }
 
 /// `Err` naming `object`'s `key` unless every component of `values` is finite.
 fn require_finite(object: &str, key: &str, values: &[f64]) -> Result<(), String> {
     match values.iter().find(|v| !v.is_finite()) {
-        Some(v) => Err(format!("object `{object}`: {key} = {v}: must be finite")),
+        Some(v) => Err(format!(
+            "object `{object}`: {key} = {}: must be finite",
+            readable(*v)
+        )),
         None => Ok(()),
     }
 }
@@ -199,7 +211,13 @@ fn checked(mut spec: ObjectSpec) -> Result<ObjectSpec, String> {
     if name.is_empty() {
         return Err("an object's name = \"\": must not be empty".into());
     }
-    require(name, "mass", spec.mass, spec.mass > 0.0, "must be > 0 kg")?;
+    require(
+        name,
+        "mass",
+        spec.mass,
+        spec.mass >= MIN_MASS,
+        "must be at least 0.001 kg (a gram)",
+    )?;
     require(
         name,
         "friction",
@@ -248,8 +266,8 @@ fn check_part(object: &str, key: &str, part: &Part) -> Result<(), String> {
             object,
             &format!("{key}.geometry.{leaf}"),
             value,
-            value > 0.0,
-            "must be > 0 metres",
+            value >= MIN_LENGTH,
+            "must be at least 0.0005 metres (half a millimetre)",
         )
     };
     match &part.geometry {
@@ -315,16 +333,16 @@ fn check_part(object: &str, key: &str, part: &Part) -> Result<(), String> {
                 object,
                 &format!("{key}.pattern.period"),
                 period,
-                period > 0.0,
-                "must be > 0 metres",
+                period >= MIN_LENGTH,
+                "must be at least 0.0005 metres (half a millimetre)",
             )
         }
         Pattern::Checks { period, .. } => require(
             object,
             &format!("{key}.pattern.period"),
             period,
-            period > 0.0,
-            "must be > 0 metres",
+            period >= MIN_LENGTH,
+            "must be at least 0.0005 metres (half a millimetre)",
         ),
     }
 }
