@@ -1,8 +1,10 @@
 //! Criterion benchmarks of one decision: describe the candidates on the active features,
-//! posterior at each, choose.
+//! posterior at each, choose; and the logistic model's at K = 8 on saturation and depth, with
+//! Thompson sampling (one weight draw) and with UCB (every candidate's Beta posterior), as
+//! `afford bench --only agent`.
 
-use afford_agent::StrategySpec;
 use afford_agent::fixture::DecisionFixture;
+use afford_agent::{FeatureParams, StrategySpec};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn decisions(c: &mut Criterion) {
@@ -46,6 +48,29 @@ fn decisions(c: &mut Criterion) {
     for (name, active, strategy, noise_aware) in cases {
         let mut fixture = DecisionFixture::new(500, active, 200, 1, strategy, 1).expect("fixture");
         fixture.noise_aware = noise_aware;
+        let mut trial = 0;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                trial += 1;
+                pool.install(|| fixture.decide(trial).expect("decision"))
+            })
+        });
+    }
+    let depth = FeatureParams::from_list("saturation,depth").expect("channels");
+    let logistic = [
+        (
+            "decision_k8_bayes_logistic_thompson",
+            StrategySpec::Thompson,
+        ),
+        (
+            "decision_k8_bayes_logistic_ucb",
+            StrategySpec::Ucb {
+                kappa: afford_agent::acquisition::DEFAULT_KAPPA,
+            },
+        ),
+    ];
+    for (name, strategy) in logistic {
+        let fixture = DecisionFixture::logistic(500, 200, 8, strategy, 1, &depth).expect("fixture");
         let mut trial = 0;
         c.bench_function(name, |b| {
             b.iter(|| {

@@ -1,14 +1,16 @@
 //! Criterion benchmarks of the learner on the synthetic data: one loss+gradient
 //! evaluation, the 5-start fit at n = 2000, d = 151, and 20,000 posterior queries; and at
 //! scale, one evaluation of the sampled fit's objective (2048 held-out points against
-//! 50,000) and 10⁴ pruned posterior queries against 20,000 points.
+//! 50,000) and 10⁴ pruned posterior queries against 20,000 points; the Bayesian logistic
+//! model's per-trial update at n = 200 and its evidence fit at n = 2000, both at d = 302 (as
+//! `afford bench --only learner`).
 
 use afford_learner::synthetic::{relevant_features, three_feature};
 use afford_learner::{
-    DEFAULT_LOO_SAMPLE, FitParams, LooSample, PRUNE_ABOVE, Prior, SmoothedBeta, loo_loss_grad,
-    loo_loss_grad_sampled,
+    BayesLogisticParams, DEFAULT_LOO_SAMPLE, FitParams, LooSample, PRUNE_ABOVE, Prior,
+    SmoothedBeta, loo_loss_grad, loo_loss_grad_sampled,
 };
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
 fn gradient(c: &mut Criterion) {
@@ -82,8 +84,35 @@ fn pruned_predict(c: &mut Criterion) {
     group.finish();
 }
 
+fn logistic(c: &mut Criterion) {
+    let d = 302;
+    let model = BayesLogisticParams::default()
+        .fit(&three_feature(200, d, 1))
+        .expect("logistic fit");
+    let new = three_feature(1, d, 3);
+    c.bench_function("bayes_logistic add n200 d302", |b| {
+        b.iter_batched(
+            || model.clone(),
+            |mut m| {
+                m.add(new.row(0), new.successes[0], new.failures[0])
+                    .expect("update");
+                m
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    let data = three_feature(2000, d, 1);
+    let mut group = c.benchmark_group("fit");
+    group.sample_size(10);
+    group.bench_function("bayes_logistic evidence fit n2000 d302", |b| {
+        b.iter(|| BayesLogisticParams::default().fit(black_box(&data)))
+    });
+    group.finish();
+}
+
 criterion_group!(
     benches,
+    logistic,
     gradient,
     predict,
     fit,

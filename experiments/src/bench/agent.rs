@@ -1,11 +1,15 @@
 //! The `agent` section of `afford bench`: the cost of one decision (describe the candidates on
 //! the model's active features, posterior at each, choose) on one core; with the hand's yaw,
-//! the candidates are pixels × K orientations, each described in its hand's frame.
+//! the candidates are pixels × K orientations, each described in its hand's frame. The
+//! logistic model is measured on saturation and depth (302 features, every one it reads
+//! described at every candidate) with Thompson sampling, its exact path (one weight draw and
+//! one logit per candidate, no per-candidate variance), and with UCB, which reads every
+//! candidate's full Beta posterior.
 
 use anyhow::Result;
 
-use afford_agent::StrategySpec;
 use afford_agent::fixture::DecisionFixture;
+use afford_agent::{FeatureParams, StrategySpec};
 
 use super::{Figure, median_seconds};
 
@@ -25,6 +29,9 @@ struct Case {
     /// Hand orientations per candidate pixel.
     yaws: u32,
     target: Option<&'static str>,
+    /// A logistic model fitted to the trials on saturation and depth instead of the smoothed
+    /// Beta on saturation ([`DecisionFixture::logistic`]); `active` is then unused.
+    logistic: bool,
 }
 
 /// Measures the agent figures.
@@ -37,6 +44,11 @@ pub fn run() -> Result<Vec<Figure>> {
         noise_aware,
         yaws,
         target,
+        logistic: false,
+    };
+    let logistic = |key, strategy, target| Case {
+        logistic: true,
+        ..case(key, None, strategy, false, 8, target)
     };
     let cases = [
         case(
@@ -79,11 +91,27 @@ pub fn run() -> Result<Vec<Figure>> {
             8,
             Some("<= 10"),
         ),
+        logistic(
+            "agent.decision_ms_k8_bayes_logistic",
+            StrategySpec::Thompson,
+            Some("<= 10"),
+        ),
+        logistic(
+            "agent.decision_ms_k8_bayes_logistic_ucb",
+            StrategySpec::Ucb {
+                kappa: afford_agent::acquisition::DEFAULT_KAPPA,
+            },
+            None,
+        ),
     ];
+    let depth = FeatureParams::from_list("saturation,depth")?;
     let mut figures = Vec::new();
     for c in cases {
-        let mut fixture =
-            DecisionFixture::new(POINTS, c.active, CANDIDATES, c.yaws, c.strategy, 1)?;
+        let mut fixture = if c.logistic {
+            DecisionFixture::logistic(POINTS, CANDIDATES, c.yaws, c.strategy, 1, &depth)?
+        } else {
+            DecisionFixture::new(POINTS, c.active, CANDIDATES, c.yaws, c.strategy, 1)?
+        };
         fixture.noise_aware = c.noise_aware;
         let mut trial = 0;
         let mut failure = None;

@@ -94,3 +94,26 @@ pub fn median_seconds(reps: usize, mut f: impl FnMut()) -> f64 {
     times.sort_by(f64::total_cmp);
     times[times.len() / 2]
 }
+
+/// Runs `f` on a fresh `setup()` `reps` times after one warm-up and returns the median wall
+/// time of `f` alone in seconds (neither the setup nor dropping what `f` returns is timed): for
+/// a measured step that changes its input.
+pub fn median_seconds_with<T, R>(
+    reps: usize,
+    mut setup: impl FnMut() -> T,
+    mut f: impl FnMut(T) -> R,
+) -> f64 {
+    drop(f(setup()));
+    let mut times: Vec<f64> = (0..reps.max(1))
+        .map(|_| {
+            let input = setup();
+            let t = Instant::now();
+            let output = f(input);
+            let elapsed = t.elapsed().as_secs_f64();
+            drop(output);
+            elapsed
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
