@@ -87,9 +87,11 @@ struct FitArgs {
     #[arg(long, value_name = "FAMILY", default_value = "smoothed-beta")]
     model: String,
     /// bayes-logistic: the prior precision of the standardised weights, a positive number, or
-    /// `evidence` to choose it by the evidence.
-    #[arg(long, value_name = "L|evidence", default_value = "evidence")]
-    prior_precision: String,
+    /// `evidence` (the default) to choose it by the evidence.
+    // Hyphen values reach `parse_precision`, so `-1` or `-inf` is refused in one line naming
+    // the value rather than by clap's usage text.
+    #[arg(long, value_name = "L|evidence", allow_hyphen_values = true)]
+    prior_precision: Option<String>,
     /// Prior Beta(A, B), both > 0.
     #[arg(long, value_name = "A,B", default_value = "1,1")]
     prior: String,
@@ -248,6 +250,12 @@ fn fit(args: FitArgs) -> Result<()> {
     if parse_family(&args.model)? == ModelKind::BayesLogistic {
         return fit_logistic(&args);
     }
+    if let Some(text) = &args.prior_precision {
+        bail!(
+            "--prior-precision {text}: a setting of --model bayes-logistic, not of {}",
+            args.model
+        );
+    }
     let prior = parse_prior(&args.prior)?;
     let loo_sample = parse_loo_sample(&args.loo_sample)?;
     let data = read_training(&args.train)?;
@@ -285,7 +293,7 @@ fn fit(args: FitArgs) -> Result<()> {
 }
 
 fn fit_logistic(args: &FitArgs) -> Result<()> {
-    let precision = parse_precision(&args.prior_precision)?;
+    let precision = parse_precision(args.prior_precision.as_deref().unwrap_or("evidence"))?;
     let data = read_training(&args.train)?;
     let model = match BayesLogisticParams::default()
         .prior_precision(precision)
