@@ -174,19 +174,57 @@ impl CurveStatistic {
 impl Default for CompareConfig {
     fn default() -> Self {
         Self {
-            seeds: 8,
+            seeds: 11,
             base_seed: 0,
-            trials: 200,
-            checkpoints: vec![0, 10, 25, 50, 100, 150, 200],
-            strategies: StrategySpec::KNOWN
-                .into_iter()
-                .map(StrategyEntry::named)
-                .collect(),
+            trials: 50,
+            checkpoints: vec![0, 10, 25, 50],
+            strategies: default_strategies(),
             battery: BatteryConfig::defaults(),
             analysis: AnalysisConfig::default(),
             explore: ExploreSettings::default(),
         }
     }
+}
+
+/// The default study's entries: four strategies of the logistic learner with a turning hand
+/// (4 yaws, every 4th pixel) and the depth channel beside saturation, and `paper`, Thompson
+/// sampling in the paper's world (the shared `[explore]`).
+fn default_strategies() -> Vec<StrategyEntry> {
+    let table = |pairs: Vec<(&str, toml::Value)>| -> toml::Table {
+        pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+    };
+    let turning = table(vec![
+        (
+            "candidates",
+            toml::Value::Table(table(vec![
+                ("yaws", toml::Value::Integer(4)),
+                ("stride", toml::Value::Integer(4)),
+            ])),
+        ),
+        (
+            "features",
+            toml::Value::Table(table(vec![(
+                "channels",
+                toml::Value::Array(vec!["saturation".into(), "depth".into()]),
+            )])),
+        ),
+        (
+            "learner",
+            toml::Value::Table(table(vec![("model", "bayes-logistic".into())])),
+        ),
+    ]);
+    let mut entries: Vec<StrategyEntry> = ["random", "thompson", "greedy", "max-variance"]
+        .into_iter()
+        .map(|name| StrategyEntry {
+            explore: Some(turning.clone()),
+            ..StrategyEntry::named(name)
+        })
+        .collect();
+    entries.push(StrategyEntry {
+        kind: Some("thompson".to_string()),
+        ..StrategyEntry::named("paper")
+    });
+    entries
 }
 
 impl Default for AnalysisConfig {
@@ -729,7 +767,7 @@ mod tests {
         assert_eq!(parsed.battery, BatteryConfig::defaults());
         let names: Vec<&str> = parsed.battery.iter().map(|b| b.name.as_str()).collect();
         assert_eq!(names, ["novel", "known"]);
-        assert_eq!(parsed.strategies.len(), 7);
+        assert_eq!(parsed.strategies.len(), 5);
     }
 
     #[test]
@@ -755,7 +793,7 @@ mod tests {
         assert_eq!(parsed.battery.len(), 2);
         assert_eq!(
             (parsed.battery[1].objects.len(), parsed.battery[1].poses),
-            (1, 3)
+            (1, 2)
         );
         Comparison::new(parsed.clone()).unwrap();
         let refused = |edit: &dyn Fn(&mut CompareConfig)| {
@@ -918,6 +956,6 @@ mod tests {
             ..CompareConfig::default()
         };
         assert_eq!(c.effective_checkpoints(), vec![0, 10, 25, 30]);
-        assert_eq!(CompareConfig::default().effective_checkpoints().len(), 7);
+        assert_eq!(CompareConfig::default().effective_checkpoints().len(), 4);
     }
 }

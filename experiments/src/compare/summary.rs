@@ -159,9 +159,11 @@ impl SummaryInput<'_> {
         for b in self.batteries {
             let Some(ceiling) = b.ceiling else { continue };
             let metric = metrics::GREEDY_P.name(Some(&b.name));
+            // With several worlds, each battery scores only the entries of its own.
             let rows: Vec<(&String, &AggregateRow)> = self
                 .strategies
                 .iter()
+                .filter(|s| b.entries.is_empty() || b.entries.contains(s))
                 .filter_map(|s| Some((s, self.find(s, last, &metric, self.statistic)?)))
                 .collect();
             if rows.is_empty() {
@@ -179,8 +181,14 @@ impl SummaryInput<'_> {
             let gap = ceiling - random;
             let _ = writeln!(
                 md,
-                "Battery `{}`: a random pick gets {metric} {}, a logistic model trained on the                  truth of the other objects {} (the ceiling), the best candidate {}.",
+                "Battery `{}`{}: a random pick gets {metric} {}, a logistic model trained on \
+                 the truth of the other objects {} (the ceiling), the best candidate {}.",
                 b.name,
+                if b.entries.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (the world of {})", b.entries.join(", "))
+                },
                 number(random),
                 number(ceiling),
                 number(b.mean_best_p)
@@ -192,7 +200,8 @@ impl SummaryInput<'_> {
             if gap <= half_width {
                 let _ = writeln!(
                     md,
-                    "The ceiling is within the entries' intervals (half-width up to {}) of the                      random pick: no strategy can separate on this battery.",
+                    "The ceiling is within the entries' intervals (half-width up to {}) of the \
+                     random pick: no strategy can separate on this battery.",
                     number(half_width)
                 );
             }

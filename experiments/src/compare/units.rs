@@ -112,9 +112,14 @@ mod tests {
 
     #[test]
     fn units_have_stable_ids_from_the_config() {
+        // The paper's seven strategies in one world.
         let mut config = CompareConfig {
             seeds: 2,
             base_seed: 3,
+            strategies: afford_agent::StrategySpec::KNOWN
+                .into_iter()
+                .map(StrategyEntry::named)
+                .collect(),
             ..CompareConfig::default()
         };
         config.battery[0].objects = vec!["ball".into(), "can".into()];

@@ -101,21 +101,23 @@ pub const NOVEL: &str = "novel";
 pub const KNOWN: &str = "known";
 
 impl Default for BatteryConfig {
-    /// The `novel` battery: 3 poses of each of the 9 test objects.
+    /// The `novel` battery: 2 poses of each of the 9 test objects, 12 candidate pixels per
+    /// scene, 16 Monte-Carlo grasps per candidate.
     fn default() -> Self {
         Self {
             name: NOVEL.to_string(),
             objects: TEST_OBJECTS.into_iter().map(String::from).collect(),
-            poses: 3,
-            candidates_per_scene: 24,
-            truth_samples: 24,
+            poses: 2,
+            candidates_per_scene: 12,
+            truth_samples: 16,
             seed: 1_000_000,
         }
     }
 }
 
 impl BatteryConfig {
-    /// The `known` battery: 3 poses of each of the 6 training objects, in scenes of its own.
+    /// The `known` battery: the `novel` battery's settings on the 6 training objects, in
+    /// scenes of its own.
     pub fn known() -> Self {
         Self {
             name: KNOWN.to_string(),
