@@ -578,7 +578,7 @@ fn a_report_refuses_a_truncated_or_non_finite_metrics_csv() {
 fn the_embedded_default_is_printed_and_loads_back() {
     let output = afford_ok(&["compare", "--print-config"]);
     let text = String::from_utf8(output.stdout).unwrap();
-    assert!(text.contains("seeds = 8") && text.contains("name = \"epsilon-greedy\""));
+    assert!(text.contains("seeds = 11") && text.contains("name = \"paper\""));
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("default.toml");
     std::fs::write(&path, &text).unwrap();

@@ -94,7 +94,17 @@ fn a_wider_hand_variant_opens_wider_and_is_scored_in_its_own_world() {
     assert_eq!(batteries[0]["entries"], serde_json::json!(["narrow"]));
     assert_eq!(batteries[1]["entries"], serde_json::json!(["wide"]));
     assert_ne!(batteries[0]["key"], batteries[1]["key"]);
-    assert_eq!(std::fs::read_dir(&cache).unwrap().count(), 2);
+    // Two battery files, and beside each battery its ceiling.
+    let cached = |prefix: &str| {
+        std::fs::read_dir(&cache)
+            .unwrap()
+            .filter(|e| {
+                let name = e.as_ref().unwrap().file_name();
+                name.to_string_lossy().starts_with(prefix)
+            })
+            .count()
+    };
+    assert_eq!((cached("battery-"), cached("ceiling-")), (2, 2));
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(
         summary.contains("Built in the world of `wide`"),
