@@ -22,7 +22,7 @@ from . import features
 from ._native import Error
 from .env import DEPTH_FAR, GraspEnv
 from .explore import ExploreError, Run, explore
-from .learner import Posteriors, SmoothedBeta
+from .learner import BayesLogistic, Posteriors, SmoothedBeta, load_model
 from .study import Study, compare, load_metrics
 from .ray_sweep import sweep
 
@@ -34,6 +34,8 @@ __all__ = [
     "GraspEnv",
     "Posteriors",
     "SmoothedBeta",
+    "BayesLogistic",
+    "load_model",
     "Study",
     "compare",
     "explore",

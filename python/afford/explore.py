@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from . import _native
-from .learner import SmoothedBeta
+from .learner import SmoothedBeta, load_model, wrap_native
 
 
 class ExploreError(_native.Error):
@@ -62,7 +62,7 @@ class ExploreError(_native.Error):
 @dataclass
 class Run:
     """The result of ``explore``: the trial records (the lines of ``trials.jsonl``), the final
-    model (a ``SmoothedBeta``, or the ``model=`` object), and for a run folder its path and
+    model (a ``SmoothedBeta`` or a ``BayesLogistic``, or the ``model=`` object), and for a run folder its path and
     ``afford explore``'s summary."""
 
     trials: list[dict]
@@ -148,7 +148,7 @@ def _in_folder(args: list[str], folder: Path, resume: bool, strategy: Callable |
         trial = len(records)
         raise ExploreError(f"trial {trial}: {type(e).__name__}: {e}", trial, records) from e
     summary = json.loads(text)
-    return Run(_read_log(folder), SmoothedBeta.load(folder / "model.json"), folder, summary)
+    return Run(_read_log(folder), load_model(folder / "model.json"), folder, summary)
 
 
 def _with_model(strategy, trials, seed, out, model, options) -> Run:
@@ -176,4 +176,4 @@ def _in_memory(native: _native.NativeExplorer) -> Run:
         except Exception as e:
             raise ExploreError(f"trial {trial}: {type(e).__name__}: {e}", trial, records) from e
     native.finish()
-    return Run(records, SmoothedBeta._wrap(native.model()))
+    return Run(records, wrap_native(native.model()))

@@ -119,3 +119,74 @@ class SmoothedBeta:
         """Reads a ``model.json`` written by ``afford learner fit``, ``afford explore`` or
         ``save``."""
         return cls._wrap(_native.NativeSmoothedBeta.load(os.fspath(path)))
+
+
+class BayesLogistic:
+    """Bayesian logistic regression on standardised descriptors with a Laplace posterior (the
+    ``bayes-logistic`` learner of ``afford explore``): its prior precision chosen by the
+    evidence unless given; every posterior is the Beta with the predictive mean and variance of
+    the success probability. Made by ``fit``, ``load`` or an explorer."""
+
+    def __init__(self, native: _native.NativeBayesLogistic):
+        self._native = native
+
+    @classmethod
+    def fit(cls, X, successes, failures, prior_precision: float | None = None) -> "BayesLogistic":
+        """Fits the model to raw features ``X`` (n, d) with per-point counts."""
+        x = _matrix("X", X)
+        n = x.shape[0]
+        return cls(_native.NativeBayesLogistic.fit(
+            x, _vector("successes", successes, n), _vector("failures", failures, n),
+            prior_precision=None if prior_precision is None else float(prior_precision),
+        ))
+
+    @property
+    def prior_precision(self) -> float:
+        """The weights' prior precision of the last fit."""
+        return self._native.prior_precision
+
+    @property
+    def active_features(self) -> list[int]:
+        """The indices of the features of nonzero spread, the model's inputs."""
+        return self._native.active_features
+
+    @property
+    def channels(self) -> list[str] | None:
+        """The descriptor channels recorded, or ``None``."""
+        return self._native.channels
+
+    @property
+    def n(self) -> int:
+        """Training points."""
+        return self._native.n
+
+    def posterior(self, X) -> Posteriors:
+        """The posteriors at the rows of raw features ``X`` (m, d)."""
+        return Posteriors(*self._native.posterior(_matrix("X", X)))
+
+    def add(self, x, s: float, u: float) -> None:
+        """Adds one point and updates the posterior (rank-one update, two Newton steps)."""
+        self._native.add(np.ascontiguousarray(x, dtype=np.float64).reshape(-1), float(s), float(u))
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Writes the model as ``model.json`` (the CLI's format)."""
+        self._native.save(os.fspath(path))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "BayesLogistic":
+        """Reads a logistic ``model.json``."""
+        return cls(_native.NativeBayesLogistic.load(os.fspath(path)))
+
+
+def load_model(path: str | os.PathLike) -> "SmoothedBeta | BayesLogistic":
+    """Reads a ``model.json`` of either family."""
+    if _native.NativeBayesLogistic.family(os.fspath(path)) == "bayes-logistic":
+        return BayesLogistic.load(path)
+    return SmoothedBeta.load(path)
+
+
+def wrap_native(native) -> "SmoothedBeta | BayesLogistic":
+    """The Python model of a native one of either family."""
+    if isinstance(native, _native.NativeBayesLogistic):
+        return BayesLogistic(native)
+    return SmoothedBeta._wrap(native)

@@ -30,7 +30,7 @@ use pyo3::prelude::*;
 use rand::Rng;
 
 use crate::errors::{ToPy, error};
-use crate::learner::{NativeSmoothedBeta, posterior_arrays};
+use crate::learner::{NativeBayesLogistic, NativeSmoothedBeta, posterior_arrays};
 use crate::model::PythonModel;
 
 /// The Python exception of the last failed call, kept for `step` to raise.
@@ -235,15 +235,20 @@ impl NativeExplorer {
         py.detach(|| explorer.finish().map(|_| ())).to_py()
     }
 
-    /// A copy of the current model.
-    fn model(&self) -> PyResult<NativeSmoothedBeta> {
+    /// A copy of the current model: a `NativeSmoothedBeta` or a `NativeBayesLogistic`.
+    fn model(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let channels = self.explorer.config().features.recorded();
-        match self.explorer.model().as_smoothed_beta() {
-            Some(model) => NativeSmoothedBeta::wrap(model.clone().with_channels(channels)),
-            None => Err(crate::errors::error(
-                "the run learns with the bayes-logistic model, which Python cannot hold yet; \
-                 read its model.json, or score it with `afford eval --model`",
-            )),
+        match self.explorer.model() {
+            afford_learner::Model::SmoothedBeta(model) => Ok(Py::new(
+                py,
+                NativeSmoothedBeta::wrap(model.clone().with_channels(channels))?,
+            )?
+            .into_any()),
+            afford_learner::Model::BayesLogistic(model) => Ok(Py::new(
+                py,
+                NativeBayesLogistic::wrap(model.clone().with_channels(channels)),
+            )?
+            .into_any()),
         }
     }
 }

@@ -10,7 +10,10 @@ use std::path::PathBuf;
 use afford_agent::perception::{Channel, DepthImage, View};
 use afford_agent::{FeatureParams, Perception};
 use afford_env::Camera;
-use afford_learner::{Dataset, FitParams, Posterior, Prior, SmoothedBeta as Model};
+use afford_learner::{
+    BayesLogistic, BayesLogisticParams, Dataset, FitParams, Posterior, Prior, PriorPrecision,
+    SmoothedBeta as Model,
+};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
 use numpy::{PyReadonlyArray3, PyUntypedArrayMethods};
@@ -397,5 +400,127 @@ impl NativeSmoothedBeta {
     fn load(path: PathBuf) -> PyResult<Self> {
         let model: Model = afford_experiments::io::read_json(&path, "model").to_py()?;
         Self::wrap(model)
+    }
+}
+
+/// The Bayesian logistic model (native half of `afford.BayesLogistic`), always fitted: built
+/// by `fit`, `load`, or an explorer's `model()`.
+#[pyclass(module = "afford._native", name = "NativeBayesLogistic")]
+pub struct NativeBayesLogistic {
+    model: BayesLogistic,
+}
+
+impl NativeBayesLogistic {
+    /// A model wrapped for Python.
+    pub fn wrap(model: BayesLogistic) -> Self {
+        Self { model }
+    }
+}
+
+#[pymethods]
+impl NativeBayesLogistic {
+    /// Fits the model to raw features `x` (n, d) with per-point counts; `prior_precision`
+    /// `None` lets the evidence choose it.
+    #[staticmethod]
+    #[pyo3(signature = (x, successes, failures, prior_precision=None))]
+    fn fit<'py>(
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+        successes: PyReadonlyArray1<'py, f64>,
+        failures: PyReadonlyArray1<'py, f64>,
+        prior_precision: Option<f64>,
+    ) -> PyResult<Self> {
+        let (values, d) = rows("X", &x)?;
+        let data = Dataset::from_parts(
+            d,
+            values,
+            successes.as_array().to_vec(),
+            failures.as_array().to_vec(),
+        )
+        .to_py()?;
+        let precision = prior_precision.map_or(PriorPrecision::Evidence, PriorPrecision::Fixed);
+        let params = BayesLogisticParams::default().prior_precision(precision);
+        let model = py.detach(|| params.fit(&data)).to_py()?;
+        Ok(Self { model })
+    }
+
+    /// The weights' prior precision λ of the last fit.
+    #[getter]
+    fn prior_precision(&self) -> f64 {
+        self.model.prior_precision()
+    }
+
+    /// The features the model reads (those of nonzero spread), increasing.
+    #[getter]
+    fn active_features(&self) -> Vec<usize> {
+        self.model.active_features()
+    }
+
+    /// The descriptor channels recorded, or `None`.
+    #[getter]
+    fn channels(&self) -> Option<Vec<String>> {
+        match self.model.channels() {
+            [] => None,
+            names => Some(names.to_vec()),
+        }
+    }
+
+    /// Training points.
+    #[getter]
+    fn n(&self) -> usize {
+        self.model.n()
+    }
+
+    /// The posteriors at the rows of `x` (raw features): `(alpha, beta, mean, var)`, the Beta
+    /// of each query's predictive mean and variance.
+    fn posterior<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<PosteriorArrays<'py>> {
+        let (values, d) = rows("X", &x)?;
+        if d != self.model.d() {
+            return Err(error(format!(
+                "X: {d} features per row, the model has {}",
+                self.model.d()
+            )));
+        }
+        let posteriors = py.detach(|| self.model.posteriors(&values));
+        Ok(posterior_arrays(py, &posteriors))
+    }
+
+    /// Adds one trial and updates the posterior (a rank-one update and two Newton steps).
+    fn add(&mut self, x: PyReadonlyArray1<'_, f64>, s: f64, u: f64) -> PyResult<()> {
+        let x = x.as_array().to_vec();
+        if x.len() != self.model.d() {
+            return Err(error(format!(
+                "x: {} features, the model has {}",
+                x.len(),
+                self.model.d()
+            )));
+        }
+        self.model.add(&x, s, u).to_py()
+    }
+
+    /// Writes the model as the CLI's `model.json`.
+    fn save(&self, path: PathBuf) -> PyResult<()> {
+        afford_experiments::io::write_json_atomic(&path, &self.model).to_py()
+    }
+
+    /// Reads a logistic `model.json` (from `afford learner fit --model bayes-logistic`,
+    /// `afford explore`, or `save`).
+    #[staticmethod]
+    fn load(path: PathBuf) -> PyResult<Self> {
+        let model: BayesLogistic = afford_experiments::io::read_json(&path, "model").to_py()?;
+        Ok(Self { model })
+    }
+
+    /// The family a `model.json` holds: "smoothed-beta" or "bayes-logistic".
+    #[staticmethod]
+    fn family(path: PathBuf) -> PyResult<&'static str> {
+        Ok(afford_experiments::io::read_model(&path)
+            .to_py()?
+            .kind()
+            .name())
     }
 }

@@ -29,6 +29,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NUM_FEATURES", afford_learner::features::NUM_FEATURES)?;
     m.add_class::<env::NativeEnv>()?;
     m.add_class::<learner::NativeSmoothedBeta>()?;
+    m.add_class::<learner::NativeBayesLogistic>()?;
     m.add_class::<vector::NativeVecEnv>()?;
     m.add_function(wrap_pyfunction!(learner::feature_names, m)?)?;
     m.add_function(wrap_pyfunction!(learner::bank, m)?)?;

@@ -202,3 +202,35 @@ def test_a_model_of_channels_checks_its_descriptors_and_records_them(tmp_path):
     assert afford.SmoothedBeta().channels is None
     with pytest.raises(afford.Error, match="channel"):
         afford.SmoothedBeta(channels="colour")
+
+
+@pytest.mark.parametrize("prior_precision", [None, 3.0])
+def test_a_logistic_fit_is_the_cli_fit_bit_for_bit(cli, tmp_path, prior_precision):
+    x, s, u = training_set(np.random.default_rng(7))
+    write_training(tmp_path / "t.csv", x, s, u)
+    flags = [] if prior_precision is None else ["--prior-precision", prior_precision]
+    out = json.loads(cli("learner", "fit", "--model", "bayes-logistic", "--train",
+                         tmp_path / "t.csv", "--out", tmp_path / "cli.json", *flags))
+    model = afford.BayesLogistic.fit(x, s, u, prior_precision=prior_precision)
+    assert model.prior_precision == out["prior_precision"]
+    assert model.active_features == out["active"] and model.n == len(x)
+    model.save(tmp_path / "py.json")
+    assert (tmp_path / "py.json").read_bytes() == (tmp_path / "cli.json").read_bytes()
+    q = np.random.default_rng(8).normal(size=(5, x.shape[1]))
+    post = afford.load_model(tmp_path / "cli.json").posterior(q)
+    assert np.all((post.mean > 0) & (post.mean < 1) & (post.var < post.mean * (1 - post.mean)))
+    before = model.posterior(q).mean.copy()
+    model.add(q[0], 1.0, 0.0)
+    assert model.n == len(x) + 1 and model.posterior(q).mean[0] > before[0]
+    with pytest.raises(Exception, match="features"):
+        model.add(q[0][:-1], 1.0, 0.0)
+
+
+def test_an_explorer_with_the_logistic_learner_returns_it(tmp_path):
+    config = tmp_path / "c.toml"
+    config.write_text('[learner]\nmodel = "bayes-logistic"\n')
+    run = afford.explore("thompson", trials=4, seed=1, out=tmp_path / "run", config=config)
+    assert isinstance(run.model, afford.BayesLogistic) and run.model.n <= 4
+    in_memory = afford.explore("thompson", trials=4, seed=1, config=config)
+    assert isinstance(in_memory.model, afford.BayesLogistic)
+    assert [t["pixel"] for t in in_memory.trials] == [t["pixel"] for t in run.trials]
