@@ -44,9 +44,43 @@ def _vector(name: str, x, n: int) -> np.ndarray:
     return array
 
 
-class SmoothedBeta:
+class _Model:
+    """What both model families share: the native model's posteriors, one-point updates,
+    counts, channels and ``model.json``."""
+
+    _native: _native.NativeSmoothedBeta | _native.NativeBayesLogistic
+
+    @property
+    def active_features(self) -> list[int]:
+        """The indices of the features the model reads."""
+        return self._native.active_features
+
+    @property
+    def channels(self) -> list[str] | None:
+        """The descriptor channels in descriptor order, or ``None`` for any descriptors."""
+        return self._native.channels
+
+    @property
+    def n(self) -> int:
+        """Training points."""
+        return self._native.n
+
+    def posterior(self, X) -> Posteriors:
+        """The posteriors at the rows of raw features ``X`` (m, d)."""
+        return Posteriors(*self._native.posterior(_matrix("X", X)))
+
+    def add(self, x, s: float, u: float) -> None:
+        """Adds one point with ``s`` successes and ``u`` failures (see the class)."""
+        self._native.add(np.ascontiguousarray(x, dtype=np.float64).reshape(-1), float(s), float(u))
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Writes the model as ``model.json`` (the CLI's format)."""
+        self._native.save(os.fspath(path))
+
+
+class SmoothedBeta(_Model):
     """The smoothed Beta model with prior ``Beta(prior[0], prior[1])``; empty until ``fit``,
-    ``add`` or ``load``.
+    ``add`` or ``load``. ``add`` is O(d) and keeps the weights.
 
     Descriptors are any numbers, unless ``channels`` (``"saturation,depth"`` or a list, as
     ``afford.features`` takes them) says they are the perception's: then each row must have
@@ -83,36 +117,9 @@ class SmoothedBeta:
         return self._native.weights
 
     @property
-    def active_features(self) -> list[int]:
-        """The indices of the features with a non-zero weight."""
-        return self._native.active_features
-
-    @property
     def prior(self) -> tuple[float, float]:
         """The prior ``(alpha, beta)``."""
         return self._native.prior
-
-    @property
-    def channels(self) -> list[str] | None:
-        """The descriptor channels in descriptor order, or ``None`` for any descriptors."""
-        return self._native.channels
-
-    @property
-    def n(self) -> int:
-        """Training points."""
-        return self._native.n
-
-    def posterior(self, X) -> Posteriors:
-        """The posteriors at the rows of raw features ``X`` (m, d)."""
-        return Posteriors(*self._native.posterior(_matrix("X", X)))
-
-    def add(self, x, s: float, u: float) -> None:
-        """Adds one point with ``s`` successes and ``u`` failures, in O(d), weights unchanged."""
-        self._native.add(np.ascontiguousarray(x, dtype=np.float64).reshape(-1), float(s), float(u))
-
-    def save(self, path: str | os.PathLike) -> None:
-        """Writes the model as ``model.json`` (the CLI's format)."""
-        self._native.save(os.fspath(path))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "SmoothedBeta":
@@ -121,11 +128,12 @@ class SmoothedBeta:
         return cls._wrap(_native.NativeSmoothedBeta.load(os.fspath(path)))
 
 
-class BayesLogistic:
+class BayesLogistic(_Model):
     """Bayesian logistic regression on standardised descriptors with a Laplace posterior (the
     ``bayes-logistic`` learner of ``afford explore``): its prior precision chosen by the
     evidence unless given; every posterior is the Beta with the predictive mean and variance of
-    the success probability. Made by ``fit``, ``load`` or an explorer."""
+    the success probability; ``add`` updates the posterior (a rank-one update and two Newton
+    steps). Made by ``fit``, ``load`` or an explorer."""
 
     def __init__(self, native: _native.NativeBayesLogistic):
         self._native = native
@@ -144,33 +152,6 @@ class BayesLogistic:
     def prior_precision(self) -> float:
         """The weights' prior precision of the last fit."""
         return self._native.prior_precision
-
-    @property
-    def active_features(self) -> list[int]:
-        """The indices of the features of nonzero spread, the model's inputs."""
-        return self._native.active_features
-
-    @property
-    def channels(self) -> list[str] | None:
-        """The descriptor channels recorded, or ``None``."""
-        return self._native.channels
-
-    @property
-    def n(self) -> int:
-        """Training points."""
-        return self._native.n
-
-    def posterior(self, X) -> Posteriors:
-        """The posteriors at the rows of raw features ``X`` (m, d)."""
-        return Posteriors(*self._native.posterior(_matrix("X", X)))
-
-    def add(self, x, s: float, u: float) -> None:
-        """Adds one point and updates the posterior (rank-one update, two Newton steps)."""
-        self._native.add(np.ascontiguousarray(x, dtype=np.float64).reshape(-1), float(s), float(u))
-
-    def save(self, path: str | os.PathLike) -> None:
-        """Writes the model as ``model.json`` (the CLI's format)."""
-        self._native.save(os.fspath(path))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "BayesLogistic":
