@@ -157,6 +157,37 @@ pub fn read_training(path: &Path) -> Result<Dataset> {
     Ok(data)
 }
 
+/// Reads a groups file: header `group`, then one label per training point (any text), `n`
+/// rows; returns each row's group as the index of its label's first appearance.
+pub fn read_groups(path: &Path, n: usize) -> Result<Vec<usize>> {
+    let csv = Csv::read(path)?;
+    let file = &csv.file;
+    let mut records = csv.records();
+    match records.next().transpose()? {
+        Some((_, header)) if header.len() == 1 && &header[0] == "group" => {}
+        _ => bail!("{file}:1: header must be group"),
+    }
+    let mut labels: Vec<String> = Vec::new();
+    let mut groups = Vec::new();
+    for record in records {
+        let (line, fields) = record?;
+        csv.check_width(line, &fields, 1)?;
+        let label = &fields[0];
+        let index = match labels.iter().position(|l| l == label) {
+            Some(index) => index,
+            None => {
+                labels.push(label.to_string());
+                labels.len() - 1
+            }
+        };
+        groups.push(index);
+    }
+    if groups.len() != n {
+        bail!("{file}: {} groups for {n} training rows", groups.len());
+    }
+    Ok(groups)
+}
+
 /// Reads a query file: header `x0,…,x{d-1}` with `d = expected_d`, finite values; returns the
 /// row-major values.
 pub fn read_queries(path: &Path, expected_d: usize) -> Result<Vec<f64>> {

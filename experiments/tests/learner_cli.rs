@@ -252,6 +252,48 @@ fn loo_sample_option() {
     }
 }
 
+#[test]
+fn groups_option_leaves_one_group_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = write_file(dir.path(), "train.csv", &training_text());
+    let rows = training_text().lines().count() - 1;
+    let labels: String = (0..rows).map(|i| format!("object{}\n", i % 4)).collect();
+    let groups = write_file(dir.path(), "groups.csv", &format!("group\n{labels}"));
+    let own: String = (0..rows).map(|i| format!("{i}\n")).collect();
+    let singletons = write_file(dir.path(), "own.csv", &format!("group\n{own}"));
+    let fit = |extra: &[&str], name: &str| {
+        let model = dir.path().join(name);
+        let mut args = vec!["learner", "fit", "--train", arg(&train), "--restarts", "2"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", arg(&model)]);
+        afford_ok(&args);
+        std::fs::read_to_string(&model).unwrap()
+    };
+    let plain = fit(&[], "plain.json");
+    assert_eq!(fit(&["--groups", arg(&singletons)], "own.json"), plain);
+    assert_ne!(fit(&["--groups", arg(&groups)], "grouped.json"), plain);
+    let short = write_file(dir.path(), "short.csv", "group\na\nb\n");
+    let fields = write_file(dir.path(), "fields.csv", "group,x\na,1\n");
+    let cases: [(&Path, &[&str]); 2] = [
+        (
+            &short,
+            &["short.csv", &format!("2 groups for {rows} training rows")],
+        ),
+        (&fields, &["fields.csv:1:", "header must be group"]),
+    ];
+    for (file, expect) in cases {
+        let args = [
+            "learner",
+            "fit",
+            "--train",
+            arg(&train),
+            "--groups",
+            arg(file),
+        ];
+        assert_bad(dir.path(), &args, expect);
+    }
+}
+
 /// Runs `args` (with `{dir}` replaced and `--out` appended) and checks the bad-input
 /// contract: exit code 2, one line on stderr holding every `expect` part, no output file.
 fn assert_bad(dir: &Path, args: &[&str], expect: &[&str]) {

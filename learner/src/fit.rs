@@ -31,7 +31,7 @@ use serde::Serialize;
 
 use crate::dataset::{Dataset, Prior, Standardizer};
 use crate::error::{LearnerError, Result};
-use crate::loo::{LooProblem, check_weights};
+use crate::loo::{LooProblem, check_groups, check_weights};
 use crate::loo_sample::{LooSample, LooSampleUsed};
 use crate::model::SmoothedBeta;
 
@@ -228,13 +228,19 @@ impl FitParams {
     /// Fits the weights from `restarts` seeded random starts
     /// (`w_j = exp(U(ln 0.1, ln 10)) / (d · var x_j)`).
     pub fn fit(&self, data: &Dataset) -> Result<Fit> {
+        self.check_starts()?;
+        self.run(data, None, None)
+    }
+
+    /// A fit without a warm start needs a random one.
+    fn check_starts(&self) -> Result<()> {
         if self.restarts == 0 {
             return Err(LearnerError::BadParameter {
                 name: "restarts",
                 problem: "a fit needs at least one start".into(),
             });
         }
-        self.run(data, None)
+        Ok(())
     }
 
     /// Fits from the warm start `start` (weights in the units of the fit: z-score units when
@@ -243,18 +249,47 @@ impl FitParams {
     /// warm start on ties.
     pub fn fit_from(&self, data: &Dataset, start: &[f64]) -> Result<Fit> {
         check_weights(start, data.d)?;
-        self.run(data, Some(start))
+        self.run(data, Some(start), None)
     }
 
-    fn run(&self, data: &Dataset, warm: Option<&[f64]>) -> Result<Fit> {
+    /// [`FitParams::fit`] (no `start`) or [`FitParams::fit_from`] with the loss left out by
+    /// groups: each point is predicted from the points of the other groups only (`groups`: one
+    /// label per point, for example the object each trial grasped), so the bandwidths are
+    /// chosen for what carries over to an unseen group instead of for a point's own neighbours.
+    pub fn fit_in_groups(
+        &self,
+        data: &Dataset,
+        start: Option<&[f64]>,
+        groups: &[usize],
+    ) -> Result<Fit> {
+        match start {
+            Some(start) => check_weights(start, data.d)?,
+            None => self.check_starts()?,
+        }
+        self.run(data, start, Some(groups))
+    }
+
+    fn run(&self, data: &Dataset, warm: Option<&[f64]>, groups: Option<&[usize]>) -> Result<Fit> {
         self.check()?;
         data.check()?;
+        if let Some(groups) = groups {
+            check_groups(groups, data.n())?;
+        }
+        let grouped = |problem: LooProblem, rows: Option<&[usize]>| match groups {
+            Some(groups) => match rows {
+                Some(rows) => {
+                    problem.with_groups(&rows.iter().map(|&i| groups[i]).collect::<Vec<_>>())
+                }
+                None => problem.with_groups(groups),
+            },
+            None => problem,
+        };
         let standardizer = self.standardize.then(|| Standardizer::fit(data));
         let fit_data = match &standardizer {
             Some(z) => z.apply_dataset(data),
             None => data.clone(),
         };
-        let exact = LooProblem::new(&fit_data, self.prior);
+        let exact = grouped(LooProblem::new(&fit_data, self.prior), None);
         let (best, reports, loo_sample) =
             match self.loo_sample.draw(exact.points_with_trials(), self.seed) {
                 None => {
@@ -263,7 +298,11 @@ impl FitParams {
                 }
                 Some((positions, used)) => {
                     let problem = exact.subsampled(&positions);
-                    let pilot = LooProblem::new(&fit_data.subset(problem.held_out()), self.prior);
+                    let held_out = problem.held_out();
+                    let pilot = grouped(
+                        LooProblem::new(&fit_data.subset(held_out), self.prior),
+                        Some(held_out),
+                    );
                     let mut reports = self.starts(&pilot, warm);
                     let pilot_weights = &reports[best_of(&reports)].weights;
                     let v0 = pilot_weights

@@ -63,7 +63,7 @@ pub use fit::{
     ACTIVE_THRESHOLD, Fit, FitParams, MAX_ITER, MAX_MEMORY, MAX_RESTARTS, StartReport, Stop,
 };
 pub use learned::{Model, ModelKind};
-pub use loo::{loo_loss, loo_loss_grad, loo_loss_grad_sampled};
+pub use loo::{loo_loss, loo_loss_grad, loo_loss_grad_in_groups, loo_loss_grad_sampled};
 pub use loo_sample::{DEFAULT_LOO_SAMPLE, LOO_SAMPLE_ABOVE, LooSample, LooSampleUsed};
 pub use model::SmoothedBeta;
 pub use posterior::Posterior;

@@ -65,6 +65,39 @@ pub fn loo_loss_grad_sampled(
     Ok((loss, gradient))
 }
 
+/// [`loo_loss_grad`] left out by groups ([`crate::FitParams::fit_in_groups`]): each point with
+/// trials is predicted from the points whose label in `groups` (one per point) differs from
+/// its own.
+pub fn loo_loss_grad_in_groups(
+    data: &Dataset,
+    weights: &[f64],
+    prior: Prior,
+    groups: &[usize],
+) -> Result<(f64, Vec<f64>)> {
+    data.check()?;
+    prior.check()?;
+    check_weights(weights, data.d)?;
+    check_groups(groups, data.n())?;
+    let problem = LooProblem::new(data, prior).with_groups(groups);
+    let all: Vec<usize> = (0..data.d).collect();
+    let (loss, gradient) = problem.evaluate(weights, Some(&all));
+    check_finite("loss", &[loss])?;
+    check_finite("gradient", &gradient)?;
+    Ok((loss, gradient))
+}
+
+/// One group label per point.
+pub(crate) fn check_groups(groups: &[usize], n: usize) -> Result<()> {
+    if groups.len() == n {
+        Ok(())
+    } else {
+        Err(LearnerError::BadParameter {
+            name: "groups",
+            problem: format!("{} labels for {n} points", groups.len()),
+        })
+    }
+}
+
 /// The leave-one-out loss alone (cheaper than [`loo_loss_grad`]: no matrix product).
 pub fn loo_loss(data: &Dataset, weights: &[f64], prior: Prior) -> Result<f64> {
     data.check()?;
@@ -108,6 +141,9 @@ pub(crate) struct LooProblem {
     /// unbiased estimates of the full ones (exactly 1 without subsampling, so no bit moves).
     loss_scale: f64,
     variance: Vec<f64>,
+    /// For each point, the other points of its group, left out of its prediction with it
+    /// (leave one group out); empty lists without groups.
+    group_mates: Vec<Vec<usize>>,
 }
 
 impl LooProblem {
@@ -135,7 +171,25 @@ impl LooProblem {
             held_out,
             loss_scale: 1.0,
             variance,
+            group_mates: vec![Vec::new(); n],
         }
+    }
+
+    /// The same problem left out by groups: point i is predicted from the points whose
+    /// `groups` label differs from its own, so a bandwidth is judged by how it carries what was
+    /// learned to another group (another object, another scene) rather than to the points next
+    /// to it. `groups` has one label per point (checked by the caller).
+    pub(crate) fn with_groups(mut self, groups: &[usize]) -> Self {
+        let mut members: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+        for (i, &g) in groups.iter().enumerate() {
+            members.entry(g).or_default().push(i);
+        }
+        self.group_mates = groups
+            .iter()
+            .enumerate()
+            .map(|(i, g)| members[g].iter().copied().filter(|&j| j != i).collect())
+            .collect();
+        self
     }
 
     /// The points the loss sums over, increasing.
@@ -383,6 +437,9 @@ impl BlockContext<'_> {
                 kernel_row(self.columns, &query, mrow);
             }
             mrow[i] = 0.0;
+            for &j in &p.group_mates[i] {
+                mrow[j] = 0.0;
+            }
             let (ks, ku) = weighted_sums(mrow, &p.successes, &p.failures);
             let alpha = p.prior.alpha + ks;
             let beta = p.prior.beta + ku;

@@ -1,6 +1,8 @@
 //! Hand-worked cases, brute-force leave-one-out, finite-difference gradients, far queries.
 
-use afford_learner::{Dataset, Prior, SmoothedBeta, Standardizer, loo_loss, loo_loss_grad};
+use afford_learner::{
+    Dataset, Prior, SmoothedBeta, Standardizer, loo_loss, loo_loss_grad, loo_loss_grad_in_groups,
+};
 
 fn dataset(d: usize, rows: &[(&[f64], f64, f64)]) -> Dataset {
     let mut data = Dataset::new(d);
@@ -17,6 +19,13 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 /// The textbook leave-one-out loss: for each point with trials, a fresh posterior from the
 /// other indices, with libm's exp.
 fn brute_force_loo(data: &Dataset, w: &[f64], prior: Prior) -> f64 {
+    let own: Vec<usize> = (0..data.n()).collect();
+    brute_force_loo_in_groups(data, w, prior, &own)
+}
+
+/// The leave-one-group-out loss the same way: each point's posterior from the points of the
+/// other groups.
+fn brute_force_loo_in_groups(data: &Dataset, w: &[f64], prior: Prior, groups: &[usize]) -> f64 {
     let mut loss = 0.0;
     for i in 0..data.n() {
         let n_i = data.trials(i);
@@ -24,7 +33,7 @@ fn brute_force_loo(data: &Dataset, w: &[f64], prior: Prior) -> f64 {
             continue;
         }
         let (mut a, mut b) = (prior.alpha, prior.beta);
-        for j in (0..data.n()).filter(|&j| j != i) {
+        for j in (0..data.n()).filter(|&j| groups[j] != groups[i]) {
             let d2: f64 = (0..data.d)
                 .map(|k| w[k] * (data.row(i)[k] - data.row(j)[k]).powi(2))
                 .sum();
@@ -179,6 +188,60 @@ fn gradient_equals_finite_differences() {
             );
         }
     }
+}
+
+#[test]
+fn the_grouped_loss_equals_brute_force_and_its_gradient_finite_differences() {
+    for seed in 0..3 {
+        let data = random_data(60, 5, 20 + seed);
+        let groups: Vec<usize> = (0..60).map(|i| (i * 7 + seed as usize) % 6).collect();
+        let prior = Prior::new(0.7, 1.3).unwrap();
+        let w = [0.6, 0.0, 1.7, 0.05, 0.3];
+        let (loss, grad) = loo_loss_grad_in_groups(&data, &w, prior, &groups).unwrap();
+        let brute = brute_force_loo_in_groups(&data, &w, prior, &groups);
+        assert!(close(loss, brute, 1e-10), "seed {seed}: {loss} vs {brute}");
+        assert!(
+            loss != loo_loss(&data, &w, prior).unwrap(),
+            "the groups change the loss"
+        );
+        for k in 0..w.len() {
+            let h = 1e-5;
+            let at = |delta: f64| {
+                let mut w2 = w;
+                w2[k] += delta;
+                loo_loss_grad_in_groups(&data, &w2, prior, &groups)
+                    .unwrap()
+                    .0
+            };
+            let fd = if w[k] == 0.0 {
+                (-3.0 * at(0.0) + 4.0 * at(h) - at(2.0 * h)) / (2.0 * h)
+            } else {
+                (at(h) - at(-h)) / (2.0 * h)
+            };
+            let scale = grad.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
+            assert!(
+                (grad[k] - fd).abs() <= 1e-6 * scale.max(1e-3),
+                "seed {seed} feature {k}: analytic {} vs fd {fd}",
+                grad[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn one_group_per_point_is_the_plain_loss_bit_for_bit_and_a_wrong_count_is_refused() {
+    let data = random_data(40, 3, 7);
+    let w = [0.9, 0.2, 0.0];
+    let own: Vec<usize> = (0..40).collect();
+    assert_eq!(
+        loo_loss_grad_in_groups(&data, &w, Prior::default(), &own).unwrap(),
+        loo_loss_grad(&data, &w, Prior::default()).unwrap()
+    );
+    let short = loo_loss_grad_in_groups(&data, &w, Prior::default(), &own[..39]).unwrap_err();
+    assert!(
+        short.to_string().contains("39 labels for 40 points"),
+        "{short}"
+    );
 }
 
 #[test]

@@ -103,6 +103,24 @@ fn warm_start_alone_and_with_restarts() {
 }
 
 #[test]
+fn a_fit_in_groups_of_one_is_the_plain_fit_and_groups_move_it() {
+    let data = three_feature(120, 6, 5);
+    let params = FitParams::default().restarts(2).max_iter(60);
+    let own: Vec<usize> = (0..data.n()).collect();
+    let plain = params.fit(&data).unwrap();
+    let singletons = params.fit_in_groups(&data, None, &own).unwrap();
+    assert_eq!(singletons.model.weights(), plain.model.weights());
+    let warm = params.fit_from(&data, &[0.1; 6]).unwrap();
+    let warm_singletons = params.fit_in_groups(&data, Some(&[0.1; 6]), &own).unwrap();
+    assert_eq!(warm_singletons.model.weights(), warm.model.weights());
+    let pairs: Vec<usize> = (0..data.n()).map(|i| i / 2).collect();
+    let grouped = params.fit_in_groups(&data, None, &pairs).unwrap();
+    assert_ne!(grouped.loss, plain.loss);
+    assert!(params.fit_in_groups(&data, None, &pairs[1..]).is_err());
+    assert!(params.restarts(0).fit_in_groups(&data, None, &own).is_err());
+}
+
+#[test]
 fn standardized_fit_stores_the_standardizer() {
     let mut data = sinus(200, 3);
     for x in &mut data.x {

@@ -10,7 +10,9 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 use crate::io::{print_json, read_model, write_atomic, write_json_atomic};
-use crate::learner_csv::{parse_prior, predictions_csv, read_queries, read_training, read_weights};
+use crate::learner_csv::{
+    parse_prior, predictions_csv, read_groups, read_queries, read_training, read_weights,
+};
 
 /// Arguments of `afford learner`.
 #[derive(clap::Args, Debug)]
@@ -110,6 +112,11 @@ struct FitArgs {
     /// Held-out points of the leave-one-out loss: M (a seeded sample), all or 0, or auto.
     #[arg(long, value_name = "M|all|auto", default_value = "auto", long_help = loo_sample_help())]
     loo_sample: String,
+    /// Leave one group out: a CSV with the header `group` and one label per training row (any
+    /// text, e.g. the object of each trial); each point is then predicted from the points of
+    /// the other groups only.
+    #[arg(long, value_name = "G.csv")]
+    groups: Option<PathBuf>,
     /// Output model JSON.
     #[arg(long, value_name = "M.json")]
     out: PathBuf,
@@ -256,9 +263,13 @@ fn fit(args: FitArgs) -> Result<()> {
             args.model
         );
     }
+    let data = read_training(&args.train)?;
+    let groups = match &args.groups {
+        Some(path) => Some(read_groups(path, data.n())?),
+        None => None,
+    };
     let prior = parse_prior(&args.prior)?;
     let loo_sample = parse_loo_sample(&args.loo_sample)?;
-    let data = read_training(&args.train)?;
     let params = FitParams::default()
         .prior(prior)
         .restarts(args.restarts)
@@ -266,7 +277,11 @@ fn fit(args: FitArgs) -> Result<()> {
         .standardize(args.standardize)
         .max_iter(args.max_iter)
         .loo_sample(loo_sample);
-    let fit = match params.fit(&data) {
+    let fit = match &groups {
+        Some(groups) => params.fit_in_groups(&data, None, groups),
+        None => params.fit(&data),
+    };
+    let fit = match fit {
         Ok(fit) => fit,
         Err(e) => bail!("{}: {e}", args.train.display()),
     };
