@@ -43,7 +43,7 @@ pub struct ExplorerConfig {
     #[serde(default, skip_serializing_if = "FeatureParams::is_default")]
     pub features: FeatureParams,
     /// The physics world (objects, control noise, hand, camera, …), used by
-    /// [`crate::Explorer::new`]; an explorer built on another world ignores it.
+    /// [`crate::Explorer::builder`]; an explorer built on another world ignores it.
     #[serde(default)]
     pub env: EnvConfig,
 }

@@ -204,38 +204,15 @@ pub struct Explorer<W: World = GraspWorld> {
     trials: Vec<TrialRecord>,
 }
 
-impl Explorer<GraspWorld> {
-    /// An explorer of the physics world built from `config.env`, with no trials yet.
-    pub fn new(config: ValidExplorerConfig) -> Result<Self> {
-        let world = GraspWorld::new(config.env().clone(), &config.features)?;
-        Self::with_world(config, world)
-    }
-
-    /// An explorer of the physics world continued after the logged `records`: replaying them
-    /// gives the model the state it had after those trials (see [`Explorer::replay`]).
-    pub fn resume(
-        config: ValidExplorerConfig,
-        records: impl IntoIterator<Item = TrialRecord>,
-    ) -> Result<Self> {
-        let world = GraspWorld::new(config.env().clone(), &config.features)?;
-        Self::resume_with_world(config, world, records)
-    }
-}
-
 impl<W: World> Explorer<W> {
-    /// An explorer of `world` with no trials yet. Observes the first scene once to set the
-    /// model's default standardisation (see [`crate::model`]).
-    pub fn with_world(config: ValidExplorerConfig, world: W) -> Result<Self> {
-        let strategy = config.strategy.build()?;
-        Self::with_strategy(config, world, strategy)
-    }
-
-    /// [`Explorer::with_world`] choosing with `strategy` instead of the configured one (for
-    /// example a strategy written in Python); the trial records carry its name.
-    pub fn with_strategy(
+    /// An explorer of `world` choosing with `strategy` and learning with `foreign` if given,
+    /// with no trials yet. Observes the first scene once to set the model's default
+    /// standardisation (see [`crate::model`]).
+    pub(crate) fn start(
         config: ValidExplorerConfig,
         mut world: W,
         strategy: Box<dyn Acquisition>,
+        foreign: Option<Box<dyn ForeignModel>>,
     ) -> Result<Self> {
         world.reset(seeds::scene_seed(config.seed, 0))?;
         let candidates = world.candidate_actions(&config.candidates)?;
@@ -248,43 +225,9 @@ impl<W: World> Explorer<W> {
             world,
             strategy,
             model,
-            foreign: None,
+            foreign: foreign.map(ForeignLearner::new),
             trials: Vec::new(),
         })
-    }
-
-    /// [`Explorer::with_strategy`] learning with `model` in place of the smoothed Beta (see
-    /// [`crate::foreign_model`]); [`Explorer::model`] and [`Explorer::fits`] then stay those
-    /// of an unfitted smoothed Beta. Refused with `noise_aware`, which needs the smoothed Beta.
-    pub fn with_model(
-        config: ValidExplorerConfig,
-        world: W,
-        strategy: Box<dyn Acquisition>,
-        model: Box<dyn ForeignModel>,
-    ) -> Result<Self> {
-        if config.noise_aware {
-            return Err(AgentError::BadParameter {
-                name: "noise_aware",
-                problem: "noise-aware scoring needs the smoothed Beta model, not a foreign one"
-                    .to_string(),
-            });
-        }
-        let mut explorer = Self::with_strategy(config, world, strategy)?;
-        explorer.foreign = Some(ForeignLearner::new(model));
-        Ok(explorer)
-    }
-
-    /// An explorer of `world` continued after the logged `records` (see [`Explorer::replay`]).
-    pub fn resume_with_world(
-        config: ValidExplorerConfig,
-        world: W,
-        records: impl IntoIterator<Item = TrialRecord>,
-    ) -> Result<Self> {
-        let mut explorer = Self::with_world(config, world)?;
-        for record in records {
-            explorer.replay(record)?;
-        }
-        Ok(explorer)
     }
 
     /// Runs the next trial and returns its record.

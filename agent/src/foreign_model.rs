@@ -145,10 +145,13 @@ mod tests {
         config.refit.factor = 2;
         let config = config.validate().unwrap();
         let world = SyntheticWorld::new(SyntheticParams::default()).unwrap();
-        let strategy = config.strategy.build().unwrap();
         let model = Counting::default();
         let calls = model.calls.clone();
-        let mut explorer = Explorer::with_model(config, world, strategy, Box::new(model)).unwrap();
+        let mut explorer = Explorer::builder(config)
+            .world(world)
+            .model(Box::new(model))
+            .build()
+            .unwrap();
         while !explorer.is_done() {
             explorer.step().unwrap();
         }
@@ -176,8 +179,10 @@ mod tests {
         config.noise_aware = true;
         let config = config.validate().unwrap();
         let world = SyntheticWorld::new(SyntheticParams::default()).unwrap();
-        let strategy = config.strategy.build().unwrap();
-        let refused = Explorer::with_model(config, world, strategy, Box::new(Counting::default()));
+        let refused = Explorer::builder(config)
+            .world(world)
+            .model(Box::new(Counting::default()))
+            .build();
         assert!(refused.is_err());
     }
 }

@@ -20,13 +20,14 @@
 //! # Use
 //! - [`ExplorerConfig::validate`] checks a configuration once, into the
 //!   [`ValidExplorerConfig`] that the explorer takes.
-//! - [`Explorer::new`]`(config)` builds an explorer of the physics world ([`GraspWorld`], from
-//!   `config.env`), [`Explorer::with_world`]`(config, world)` of any world;
-//!   [`Explorer::step`] runs one trial and returns its [`TrialRecord`];
+//! - [`Explorer::builder`]`(config)…`[`build`](ExplorerBuilder::build)`()` builds an explorer
+//!   of the physics world ([`GraspWorld`], from `config.env`), or with
+//!   [`world`](ExplorerBuilder::world) of any world, with the configured strategy unless
+//!   [`strategy`](ExplorerBuilder::strategy) gives another; [`Explorer::step`] runs one trial and returns its [`TrialRecord`];
 //!   [`Explorer::model`] is the current [`afford_learner::SmoothedBeta`] (raw descriptors in);
 //!   [`Explorer::trials`] the records so far; [`Explorer::finish`] the optional final refit.
-//! - [`Explorer::resume`]`(config, records)` / [`Explorer::resume_with_world`]`(config, world,
-//!   records)` (or [`Explorer::replay`] one record at a time) replays a trial log into the
+//! - [`ExplorerBuilder::resume_from`]`(records)` (or [`Explorer::replay`] one record at a
+//!   time) replays a trial log into the
 //!   model with the same refits, giving the state the run had after those trials.
 //! - [`explorer::decide`] is one decision on the current scene, for callers (benchmarks,
 //!   evaluations) that hold a model of their own; [`fixture`] is the benchmarks' decision.
@@ -34,7 +35,27 @@
 //!   scoring (the paper's Fig. 8): [`noise_aware`]. File I/O (run folders, the trial log) is
 //!   the `experiments` crate's job.
 
+//!
+//! # Example
+//! Twenty trials of Thompson sampling on the synthetic world, then the final refit:
+//! ```
+//! use afford_agent::{Explorer, ExplorerConfig, StrategySpec, SyntheticParams, SyntheticWorld};
+//!
+//! let mut config = ExplorerConfig::new(StrategySpec::Thompson);
+//! config.trials = 20;
+//! let world = SyntheticWorld::new(SyntheticParams::default())?;
+//! let mut explorer = Explorer::builder(config.validate()?).world(world).build()?;
+//! while !explorer.is_done() {
+//!     let record = explorer.step()?;
+//!     assert_eq!(record.strategy, "thompson");
+//! }
+//! explorer.finish()?;
+//! assert_eq!(explorer.trials().len(), 20);
+//! # Ok::<(), afford_agent::AgentError>(())
+//! ```
+
 pub mod acquisition;
+mod builder;
 pub mod candidates;
 pub mod config;
 pub mod error;
@@ -50,6 +71,7 @@ pub mod seeds;
 pub mod world;
 
 pub use acquisition::{Acquisition, StrategySpec};
+pub use builder::ExplorerBuilder;
 pub use candidates::CandidateParams;
 pub use config::{ExplorerConfig, LearnerParams, MAX_TRIALS, RefitSchedule, ValidExplorerConfig};
 pub use error::AgentError;

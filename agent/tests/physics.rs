@@ -12,7 +12,7 @@ fn config() -> ValidExplorerConfig {
 
 #[test]
 fn physics_trials_record_full_descriptors_and_resume_exactly() {
-    let mut whole = Explorer::new(config()).unwrap();
+    let mut whole = Explorer::builder(config()).build().unwrap();
     while !whole.is_done() {
         whole.step().unwrap();
     }
@@ -29,7 +29,10 @@ fn physics_trials_record_full_descriptors_and_resume_exactly() {
         "fitted before trial 5"
     );
 
-    let mut resumed = Explorer::resume(config(), whole.trials()[..5].to_vec()).unwrap();
+    let mut resumed = Explorer::builder(config())
+        .resume_from(whole.trials()[..5].to_vec())
+        .build()
+        .unwrap();
     while !resumed.is_done() {
         resumed.step().unwrap();
     }
@@ -45,7 +48,7 @@ fn explorers_can_run_on_worker_threads() {
     fn assert_send<T: Send>() {}
     assert_send::<Explorer>();
     let handle = std::thread::spawn(|| {
-        let mut explorer = Explorer::new(config()).unwrap();
+        let mut explorer = Explorer::builder(config()).build().unwrap();
         explorer.step().unwrap().trial
     });
     assert_eq!(handle.join().unwrap(), 0);

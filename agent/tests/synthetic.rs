@@ -23,7 +23,10 @@ fn world(params: SyntheticParams) -> SyntheticWorld {
 }
 
 fn run(config: ValidExplorerConfig, params: SyntheticParams) -> Explorer<SyntheticWorld> {
-    let mut explorer = Explorer::with_world(config, world(params)).unwrap();
+    let mut explorer = Explorer::builder(config)
+        .world(world(params))
+        .build()
+        .unwrap();
     while !explorer.is_done() {
         explorer.step().unwrap();
     }
@@ -99,8 +102,11 @@ fn resume_from_a_log_prefix_continues_exactly() {
     let strategy = StrategySpec::EpsilonGreedy { epsilon: 0.2 };
     let whole = run(config(strategy, 70, 2), params);
     let logged: Vec<TrialRecord> = whole.trials()[..37].to_vec();
-    let mut resumed =
-        Explorer::resume_with_world(config(strategy, 70, 2), world(params), logged).unwrap();
+    let mut resumed = Explorer::builder(config(strategy, 70, 2))
+        .world(world(params))
+        .resume_from(logged)
+        .build()
+        .unwrap();
     assert_eq!(resumed.trials().len(), 37);
     while !resumed.is_done() {
         resumed.step().unwrap();
@@ -120,17 +126,15 @@ fn replay_refuses_a_log_of_another_run() {
         SyntheticParams::default(),
     );
     let records = whole.trials().to_vec();
-    let other_seed = Explorer::resume_with_world(
-        config(StrategySpec::Greedy, 3, 2),
-        world(SyntheticParams::default()),
-        records.clone(),
-    );
+    let other_seed = Explorer::builder(config(StrategySpec::Greedy, 3, 2))
+        .world(world(SyntheticParams::default()))
+        .resume_from(records.clone())
+        .build();
     assert!(other_seed.is_err());
-    let skipped = Explorer::resume_with_world(
-        config(StrategySpec::Greedy, 3, 1),
-        world(SyntheticParams::default()),
-        records[1..].to_vec(),
-    );
+    let skipped = Explorer::builder(config(StrategySpec::Greedy, 3, 1))
+        .world(world(SyntheticParams::default()))
+        .resume_from(records[1..].to_vec())
+        .build();
     assert!(skipped.is_err());
 }
 

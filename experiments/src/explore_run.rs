@@ -146,7 +146,7 @@ pub fn run_with_world<W: World>(
     observer: &mut dyn FnMut(&Checkpoint<W>) -> Result<()>,
 ) -> Result<ExploreSummary> {
     let folder = RunFolder::open(dir, COMMAND, &**config, resume)?;
-    let explorer = Explorer::with_world(config.clone(), world)?;
+    let explorer = Explorer::builder(config.clone()).world(world).build()?;
     drive(folder, explorer, bars, observer)
 }
 
@@ -180,8 +180,9 @@ pub fn run_foreign(
         table.insert("strategy".into(), strategy.into());
     }
     let folder = RunFolder::open(dir, COMMAND, &recorded, resume)?;
-    let world = GraspWorld::new(config.env().clone(), &config.features)?;
-    let explorer = Explorer::with_strategy(config.clone(), world, foreign.strategy)?;
+    let explorer = Explorer::builder(config.clone())
+        .strategy(foreign.strategy)
+        .build()?;
     drive(folder, explorer, bars, observer)
 }
 

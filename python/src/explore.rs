@@ -200,10 +200,10 @@ impl NativeExplorer {
         let model = model.map(|object| PythonModel::new(object, failure.clone()));
         let explorer = py
             .detach(|| {
-                let world = GraspWorld::new(config.env().clone(), &config.features)?;
+                let builder = Explorer::builder(config).strategy(strategy);
                 match model {
-                    Some(model) => Explorer::with_model(config, world, strategy, Box::new(model)),
-                    None => Explorer::with_strategy(config, world, strategy),
+                    Some(model) => builder.model(Box::new(model)).build(),
+                    None => builder.build(),
                 }
             })
             .map_err(|e| raised(&failure, format!("{e:#}")))?;

@@ -64,7 +64,7 @@ fn predict_figures() -> Result<Vec<Figure>> {
     let mut config = ExplorerConfig::new(StrategySpec::Thompson);
     config.trials = EXPLORE_TRIALS;
     config.seed = EXPLORE_SEED;
-    let mut explorer = Explorer::new(config.validate()?)?;
+    let mut explorer = Explorer::builder(config.validate()?).build()?;
     while !explorer.is_done() {
         explorer.step()?;
     }

@@ -280,7 +280,9 @@ pub fn collect(
         factor: 2,
         final_fit: false,
     };
-    let mut explorer = Explorer::with_world(explorer_config.validate()?, world)?;
+    let mut explorer = Explorer::builder(explorer_config.validate()?)
+        .world(world)
+        .build()?;
     if logged.len() > config.collect.trials {
         anyhow::bail!(
             "{}: holds {} trials, more than the {} configured",
