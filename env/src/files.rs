@@ -11,10 +11,6 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
-use crate::catalogue::{Catalogue, Geometry};
-use crate::error::EnvError;
-use crate::mesh::load::material_libraries;
-
 /// The shipped files by path, each with how many live [`Shipped`] guards hold it.
 type Table = HashMap<PathBuf, (Arc<[u8]>, usize)>;
 
@@ -68,32 +64,6 @@ pub(crate) fn read(path: &Path) -> std::io::Result<Vec<u8>> {
         return Ok(bytes.to_vec());
     }
     std::fs::read(path)
-}
-
-/// The files the catalogue file `catalogue` makes a world read: itself, each mesh of its
-/// objects and the material libraries each mesh names (those that exist), once each, in
-/// that order.
-pub fn input_files(catalogue: &Path) -> Result<Vec<PathBuf>, EnvError> {
-    let mut files = vec![catalogue.to_path_buf()];
-    for object in Catalogue::load_file(catalogue)? {
-        for part in &object.parts {
-            let Geometry::Mesh(mesh) = &part.geometry else {
-                continue;
-            };
-            let bytes = read(&mesh.file).map_err(|e| EnvError::InvalidMesh {
-                file: mesh.file.display().to_string(),
-                line: None,
-                problem: format!("cannot read the file: {e}"),
-            })?;
-            let libraries = material_libraries(&mesh.file, &bytes);
-            for file in std::iter::once(mesh.file.clone()).chain(libraries) {
-                if !files.contains(&file) && (file == mesh.file || read(&file).is_ok()) {
-                    files.push(file);
-                }
-            }
-        }
-    }
-    Ok(files)
 }
 
 #[cfg(test)]

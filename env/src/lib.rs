@@ -21,6 +21,25 @@
 //! - Units are metres, kilograms, seconds; world y is up and the table top is y = 0; the
 //!   unturned hand (yaw 0) closes along world x, a hand turned by the action's yaw along
 //!   `(cos yaw, 0, -sin yaw)`; the camera looks from +z.
+//!
+//! # Example
+//! A scene reset from a seed is rendered (RGB, depth and the object mask from the same rays);
+//! one grasp at a pixel of the object ends the episode.
+//! ```
+//! use afford_env::{Action, EnvConfig, GraspEnv};
+//!
+//! let mut env = GraspEnv::new(EnvConfig::default())?;
+//! let (observation, _) = env.reset(Some(7));
+//! let (width, height) = (observation.width, observation.height);
+//! assert_eq!(observation.rgb.len(), 3 * (width * height) as usize);
+//! assert_eq!(observation.depth.len(), (width * height) as usize);
+//! let first = observation.mask.iter().position(|&label| label > 0);
+//! let first = first.expect("the object is in view") as u32;
+//! let step = env.step(&Action::at([first % width, first / width]))?;
+//! assert!(step.terminated);
+//! assert!(step.reward == 0.0 || step.reward == 1.0);
+//! # Ok::<(), afford_env::EnvError>(())
+//! ```
 
 mod action;
 mod camera;
@@ -46,13 +65,13 @@ pub use action::{Action, is_unturned};
 pub use camera::Camera;
 pub use catalogue::{
     Catalogue, Geometry, MAX_OBJECTS, ObjectSpec, Part, Pattern, Rest, TEST_OBJECTS, TRAIN_OBJECTS,
-    catalogue, find_object, object_index,
+    catalogue, find_object, input_files, object_index,
 };
 pub use check::check_env;
 pub use config::{CameraConfig, EnvConfig, HandConfig, LightConfig, ValidEnvConfig, resolve_path};
 pub use env::{GraspEnv, Info, Step, Truth};
 pub use error::{EnvError, readable};
-pub use files::{Shipped, input_files, ship};
+pub use files::{Shipped, ship};
 pub use grasp::Reason;
 pub use mesh::{
     Decomposition, DerivedStore, MeshGeometry, MeshSummary, Normals, box_obj,

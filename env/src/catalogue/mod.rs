@@ -9,6 +9,7 @@
 //! configuration carries the one it uses, and the built-in one is shared, not copied.
 
 mod file;
+mod inputs;
 mod shapes;
 
 use std::path::Path;
@@ -19,6 +20,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::EnvError;
 use file::Format;
 
+pub use inputs::input_files;
 pub use shapes::{Geometry, Part, Pattern};
 
 /// Names of the training objects (the paper's Fig. 4 and Fig. 7).
