@@ -14,9 +14,11 @@ use rayon::prelude::*;
 
 use crate::dataset::{Dataset, Prior};
 use crate::error::{LearnerError, MAX_MAGNITUDE, Result, check_finite, check_len};
-use crate::exp2::{coordinate_scale, kernels_in_place};
-use crate::kernel::{DOT_ROWS, kernel_row, matmul, rows_dot_columns, weight_row, weighted_sums};
+use crate::loo_kernel::{
+    DOT_ROWS, kernel_row, matmul, rows_dot_columns, weight_row, weighted_sums,
+};
 use crate::loo_sample::LooSample;
+use crate::query::gaussian::{coordinate_scale, kernels_in_place};
 
 /// Rows per work block: fixed, so the reduction order never depends on the thread count.
 const BLOCK_ROWS: usize = 128;
@@ -256,7 +258,7 @@ impl LooProblem {
     }
 }
 
-/// The active features in scaled coordinates (`exp2::coordinate_scale`), for distances
+/// The active features in scaled coordinates (`query::gaussian::coordinate_scale`), for distances
 /// through a matrix product.
 struct ScaledFeatures {
     /// Row-major n×a.

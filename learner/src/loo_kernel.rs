@@ -1,6 +1,7 @@
-//! The numeric kernels of the leave-one-out loss: the kernel row by row, lane-wise sums, and the matrix products of the gradient.
+//! The leave-one-out loss's Gaussian kernel rows (through [`crate::query::gaussian`]), lane-wise
+//! sums, and the matrix products of its gradient.
 
-use crate::exp2::kernels_in_place;
+use crate::query::gaussian::kernels_in_place;
 
 /// Points per register block of [`kernel_row`]: eight 512-bit accumulators, enough
 /// independent additions to hide their latency.
@@ -8,7 +9,7 @@ const CHUNK: usize = 64;
 
 /// `out[j] = 2^(−Σ_k (q_k − columns[k][j])²/16)`: the kernel between one query and every
 /// stored point, over feature columns already in the scaled coordinates of
-/// [`crate::exp2::coordinate_scale`] (the active ones; the query scaled alike), the squares
+/// [`crate::query::gaussian::coordinate_scale`] (the active ones; the query scaled alike), the squares
 /// summed in feature order with one fused multiply-add per term. The distances of a block of
 /// points stay in registers across all features, so memory traffic is one read per column
 /// value; then [`kernels_in_place`] turns them into kernel values.
@@ -225,7 +226,11 @@ mod tests {
                 let diff = q[k] - columns[k][j];
                 t = (-diff).mul_add(diff, t);
             }
-            assert_eq!(o, crate::exp2::kernel_of_neg_distance(t), "point {j}");
+            assert_eq!(
+                o,
+                crate::query::gaussian::kernel_of_neg_distance(t),
+                "point {j}"
+            );
             assert!((o - (t / 16.0).exp2()).abs() < 1e-15);
         }
     }

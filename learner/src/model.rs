@@ -8,12 +8,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Dataset, Prior, Standardizer};
 use crate::error::{LearnerError, Result};
-use crate::exp2::coordinate_scale;
 use crate::loo::check_weights;
 use crate::loo_sample::LooSampleUsed;
 use crate::posterior::Posterior;
-use crate::pruned::{PRUNE_ABOVE, PrunedPoints};
-use crate::query_sums::{ScaledPoints, kernel_sums};
+use crate::query::gaussian::coordinate_scale;
+use crate::query::pruned::{PRUNE_ABOVE, PrunedPoints};
+use crate::query::sums::{ScaledPoints, kernel_sums};
 
 /// Queries per parallel work item of [`SmoothedBeta::posteriors`], all served by each block of
 /// training points while it is in cache.

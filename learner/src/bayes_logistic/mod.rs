@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Dataset, Standardizer};
 use crate::error::{LearnerError, Result};
-use crate::kernel::matmul;
+use crate::loo_kernel::matmul;
 use crate::posterior::Posterior;
 use newton::{Design, dot, lower_inverse};
 pub use quadrature::{logistic_normal_moments, sigmoid};

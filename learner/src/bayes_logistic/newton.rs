@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use super::quadrature::sigmoid;
 use crate::error::{LearnerError, Result};
-use crate::kernel::matmul;
+use crate::loo_kernel::matmul;
 
 /// Rows per block of the Hessian's data term.
 const HESSIAN_BLOCK: usize = 256;

@@ -3,7 +3,7 @@
 //! passes. Building it once per image size keeps every per-image call free of set-up work;
 //! the map path ([`super::maps`]) and the pixel path ([`super::pixels`]) only read it.
 
-use super::kernels::{FilterSpec, Kernel1d, NUM_SCALES, filter_specs};
+use super::filters::{FilterSpec, Kernel1d, NUM_SCALES, filter_specs};
 use super::maps::{Stage, column_jobs_f32, stages};
 use super::pixels::{ColumnJob, column_jobs};
 use super::scale_groups::{FOLD, ScaleGroups};

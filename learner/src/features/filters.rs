@@ -1,4 +1,4 @@
-//! The bank's 1-D kernels and the 151 filters as sums of separable terms
+//! The bank's 1-D convolution kernels and the 151 filters as sums of separable terms
 //! (docs/design.md#the-151-filters).
 
 /// Radii are `ceil(4σ + |m|)`; products such as `σ_1·√(1/2)` are exactly 1 in exact arithmetic

@@ -16,7 +16,7 @@
 //! about each pixel (bilinear, the border reflected), for descriptors in a grasp's own frame.
 
 mod bank;
-mod kernels;
+mod filters;
 mod maps;
 mod pixels;
 mod scale_groups;
@@ -115,7 +115,7 @@ pub fn saturation(rgb: &[u8], width: usize, height: usize) -> Result<Vec<f32>, F
 
 /// The names of the 151 filters in descriptor order (`gauss_s0`, …, `laplace_2`).
 pub fn feature_names() -> Vec<String> {
-    kernels::filter_specs(MIN_WIDTH)
+    filters::filter_specs(MIN_WIDTH)
         .into_iter()
         .map(|spec| spec.name)
         .collect()

@@ -4,7 +4,7 @@
 //! ([`super::maps`]).
 
 use super::bank::{Filter, PassKernel};
-use super::kernels::SKEWS;
+use super::filters::SKEWS;
 use super::maps::NARROW;
 
 /// Where the y passes read and write: row length of the maps and the intermediate images, and

@@ -1,10 +1,10 @@
 //! Kernel sums of pruned posterior queries: dot products against blocks of points centred at
 //! their boxes, through a power of two without a table.
 //!
-//! In units where the kernel is `2^x` ([`UNIT_SCALE`]: the [`crate::exp2`] coordinates over
+//! In units where the kernel is `2^x` ([`UNIT_SCALE`]: the [`crate::query::gaussian`] coordinates over
 //! 4, an exact scaling), a block of points z with centre c and a query q give
 //! `x = −‖q − z‖² = −‖q − c‖² − ‖z − c‖² + 2 (q − c)·(z − c)`: per pair one addition and a
-//! multiply-add per feature, where the direct differences of [`crate::query_sums`] cost a
+//! multiply-add per feature, where the direct differences of [`crate::query::sums`] cost a
 //! subtraction more. Centring keeps the cancellation small: the rounding of x is a few ulps of
 //! `‖q − c‖² + ‖z − c‖²`, at most about 10⁻¹³ of the kernel for any pair the pruning leaves to
 //! sum (squared distances below a few hundred).
@@ -22,13 +22,13 @@
 //! and the blocks it visits. The AVX-512, AVX2 and portable paths do the same IEEE operations
 //! in the same order and give the same bits.
 
-use crate::exp2::{BLOCK, Vectors};
-use crate::query_sums::Strip;
+use crate::query::gaussian::{BLOCK, Vectors};
+use crate::query::sums::Strip;
 
 /// Lanes of a query's sums: one 512-bit vector, two 256-bit ones.
 const LANES: usize = 8;
 
-/// The factor from [`crate::exp2::coordinate_scale`] coordinates (kernel `2^(−d²/16)`) to
+/// The factor from [`crate::query::gaussian::coordinate_scale`] coordinates (kernel `2^(−d²/16)`) to
 /// these (kernel `2^(−d²)`): a power of two, so the scaling is exact.
 pub(crate) const UNIT_SCALE: f64 = 0.25;
 

@@ -1,4 +1,4 @@
-//! The kernel as a power of two: `2^(T/16)` by a 16-entry table and a degree-6 polynomial, on AVX-512, on AVX2 and in portable code that give the same bits.
+//! The Gaussian kernel `exp(−½ d²)` of the smoothed Beta as a power of two: `2^(T/16)` by a 16-entry table and a degree-6 polynomial, on AVX-512, on AVX2 and in portable code that give the same bits.
 //!
 //! Coordinates are scaled so that the kernel is `2^(T/16)` with `T = −‖q − z‖²`
 //! ([`coordinate_scale`]): the factors ½ and log2(e) of `exp(−½ d²)` cost nothing per pair.

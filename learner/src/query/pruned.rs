@@ -19,7 +19,7 @@
 //! their neglected mass is at most ε α1 ≤ ε α in α and ε β1 ≤ ε β in β. The choice costs a
 //! histogram of the j_b (one pass over the blocks) per query.
 //!
-//! Both passes sum through [`crate::centred_sums`]: dot products about each block's centre
+//! Both passes sum through [`crate::query::centred_sums`]: dot products about each block's centre
 //! (the box's middle) and a power of two without a table, about 40% fewer operations per pair
 //! than the plain sums. Its kernels are within 6·10⁻¹¹ of the exact ones (the polynomial's
 //! error; the distances round by about 10⁻¹³), which with the neglected mass keeps every
@@ -30,9 +30,9 @@
 //! plain sums by rounding as well as by the bounded neglected mass. A query's sums depend on
 //! it and the points only.
 
-use crate::centred_sums::{CentredPoints, Lanes, POLY_ERROR, UNIT_SCALE, accumulate};
 use crate::dataset::Prior;
-use crate::exp2::BLOCK;
+use crate::query::centred_sums::{CentredPoints, Lanes, POLY_ERROR, UNIT_SCALE, accumulate};
+use crate::query::gaussian::BLOCK;
 
 /// Models of more than this many points prune their posterior queries.
 pub const PRUNE_ABOVE: usize = 8192;
@@ -332,7 +332,7 @@ fn kd_order(rows: &[f64], a: usize, order: &mut [usize]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::query_sums::{ScaledPoints, kernel_sums};
+    use crate::query::sums::{ScaledPoints, kernel_sums};
     use rand::rngs::ChaCha12Rng;
     use rand::{RngExt, SeedableRng};
 

@@ -1,10 +1,10 @@
-//! Kernel sums of posterior queries: squared differences over aligned blocks of training points, through the power-of-two kernel of [`crate::exp2`].
+//! Kernel sums of posterior queries: squared differences over aligned blocks of training points, through the power-of-two kernel of [`crate::query::gaussian`].
 //!
 //! Per pair and feature the distance costs a subtraction and a fused multiply-add, so it is as
 //! accurate as the coordinates wherever the points lie. The AVX-512, AVX2 and portable paths
 //! do the same IEEE operations in the same order and give the same bits.
 
-use crate::exp2::{BLOCK, VECTORS, Vectors, WIDTH, kernel_of_neg_distance};
+use crate::query::gaussian::{BLOCK, VECTORS, Vectors, WIDTH, kernel_of_neg_distance};
 
 /// One value per point of a block, on its own cache lines, so that every vector load of the
 /// block loop is aligned (a load that straddles two lines costs two).
@@ -16,7 +16,7 @@ impl Strip {
     pub(crate) const ZERO: Strip = Strip([0.0; BLOCK]);
 }
 
-/// Training points in scaled coordinates ([`crate::exp2::coordinate_scale`]) with their
+/// Training points in scaled coordinates ([`crate::query::gaussian::coordinate_scale`]) with their
 /// trial counts, in blocks of [`BLOCK`] points: per block one [`Strip`] per feature, then the
 /// successes and the failures, contiguous. The last block is padded with points of no trials
 /// (all zero), which add nothing to any sum.
@@ -170,7 +170,7 @@ mod avx512 {
         _mm512_sub_pd,
     };
 
-    use crate::exp2::avx512::kernels_of_neg_distances;
+    use crate::query::gaussian::avx512::kernels_of_neg_distances;
 
     use super::{Block, Lanes, ScaledPoints, Strip, VECTORS, WIDTH, sums_over_blocks};
 
@@ -229,7 +229,7 @@ mod avx2 {
         _mm256_sub_pd,
     };
 
-    use crate::exp2::avx2::{VECTORS, WIDTH, kernels_of_neg_distances};
+    use crate::query::gaussian::avx2::{VECTORS, WIDTH, kernels_of_neg_distances};
 
     use super::{Block, Lanes, ScaledPoints, Strip, sums_over_blocks};
 

@@ -15,7 +15,7 @@
 //! of the order of bilinear resampling's own (the tests state the bound).
 
 use super::super::bank::{Filter, PassKernel, build_filters, reflect101};
-use super::super::kernels::{Kernel1d, Sampling, filter_specs_at};
+use super::super::filters::{Kernel1d, Sampling, filter_specs_at};
 
 /// The coarse samplings of turned patches, finer first; a filter takes the coarsest that has
 /// its twin. Measured on the bench's decision (K = 8, 12 active features, AVX2): one level

@@ -15,7 +15,7 @@ use super::{Plan, TurnedPixel};
 
 /// Which implementation of the patch loops runs: the learner's one choice of vector path
 /// ([`Vectors::detect`]).
-pub(super) use crate::exp2::Vectors as Path;
+pub(super) use crate::query::gaussian::Vectors as Path;
 
 impl Path {
     /// `out[k]` = the image at `(x[k] + step[0], y[k] + step[1])`: a run of one patch column.
