@@ -6,7 +6,7 @@
 //! probability of improvement and a two-sided sign-flip permutation p-value
 //! ([`super::stats::sign_flip_p`]: exact over all 2^n sign patterns up to 16 seeds, 20,000
 //! seeded patterns beyond). Every bootstrap of a metric at a checkpoint draws the same resample
-//! indices whatever the entry (see [`super::aggregate::bootstrap_for`]), so the pairs stay
+//! indices whatever the entry (see [`super::stats::bootstrap_for`]), so the pairs stay
 //! paired inside each resample too; the sign patterns are drawn from a branch of that seed.
 //!
 //! Rows added to `aggregate.csv`, all at the last checkpoint's trial count:
@@ -32,9 +32,9 @@
 
 use std::collections::BTreeMap;
 
-use super::aggregate::{AggregateRow, MetricRow, bootstrap_for, improvement_statistic, row};
+use super::aggregate::{AggregateRow, MetricRow, improvement_statistic, row, strategy_order};
 use super::config::AnalysisConfig;
-use super::stats::{Estimate, iqm, mean, standard_deviation};
+use super::stats::{Estimate, bootstrap_for, iqm, mean, standard_deviation};
 use crate::metrics::{self, GREEDY_P, MSE, Namespace, SUCCESS_RATE, auc_name, lower_is_better};
 
 /// The statistic name of the mean paired difference with `baseline`.
@@ -133,7 +133,7 @@ pub fn effects(rows: &[MetricRow], analysis: &AnalysisConfig) -> Vec<AggregateRo
     }
     let baseline = quantities.get(analysis.baseline.as_str());
     let mut out = Vec::new();
-    for strategy in super::aggregate::strategy_order(rows) {
+    for strategy in strategy_order(rows) {
         let Some(list) = quantities.get(strategy.as_str()) else {
             continue;
         };

@@ -17,7 +17,6 @@ pub mod ceiling;
 pub mod config;
 pub mod curves;
 pub mod effects;
-mod effects_summary;
 pub mod export;
 pub mod reliability;
 pub mod report;

@@ -16,6 +16,8 @@ use afford_seeds::Seed;
 use rand::rngs::ChaCha12Rng;
 use rand::{RngExt, SeedableRng};
 
+use super::config::AnalysisConfig;
+
 /// Up to this many pairs the sign-flip test enumerates all 2^n sign patterns.
 pub const EXACT_SIGN_FLIP_PAIRS: usize = 16;
 
@@ -346,6 +348,20 @@ impl Bootstrap {
             low: quantile_sorted(sorted, tail),
             high: quantile_sorted(sorted, 1.0 - tail),
         }
+    }
+}
+
+/// The bootstrap of `metric` at checkpoint `trials`, seeded from the analysis seed, the metric
+/// and the checkpoint alone: never from an entry's name, so every entry's interval of a cell
+/// draws the same resample indices (paired by construction), an entry renamed keeps its
+/// intervals, and a cell's interval does not depend on which other entries or metrics are
+/// present.
+pub(super) fn bootstrap_for(analysis: &AnalysisConfig, metric: &str, trials: u64) -> Bootstrap {
+    let key = format!("{}\u{1f}{trials}\u{1f}{metric}", analysis.bootstrap_seed);
+    Bootstrap {
+        resamples: analysis.bootstrap_resamples as usize,
+        confidence: analysis.confidence,
+        seed: Seed::labelled(&key).value(),
     }
 }
 

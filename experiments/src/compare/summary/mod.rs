@@ -1,16 +1,26 @@
-//! `summary.md`: what the paired comparisons with the baseline show (learning and earning views, per-object tables; see [`super::effects_summary`]), then every metric at the last checkpoint with its interval, and the model error against each battery's noise floor.
+//! `summary.md`: what the paired comparisons with the baseline show (learning and earning views, per-object tables; see `paired.rs`), then every metric at the last checkpoint with its interval, and the model error against each battery's noise floor.
 //!
 //! The text never calls one entry better than another from point estimates: only the
 //! Holm-corrected paired comparisons of [`super::effects`] may.
+
+mod paired;
 
 use std::fmt::Write as _;
 
 use super::aggregate::{AggregateRow, improvement_statistic};
 use super::battery::evaluate::BatterySummary;
 use super::curves::file_stem;
-use super::effects_summary::with_arrow;
 use super::reliability::{self, RunBins};
-use crate::metrics::{self, ECE, HEADLINE_BATTERY, MSE, headline};
+use crate::metrics::{self, ECE, HEADLINE_BATTERY, MSE, headline, lower_is_better};
+
+/// The metric's name with its better direction (`eval/novel/mse ↓`).
+fn with_arrow(metric: &str) -> String {
+    match lower_is_better(metric) {
+        Some(true) => format!("{metric} ↓"),
+        Some(false) => format!("{metric} ↑"),
+        None => metric.to_string(),
+    }
+}
 
 /// What the summary is about.
 pub struct SummaryInput<'a> {

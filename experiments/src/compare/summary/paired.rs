@@ -8,19 +8,10 @@
 
 use std::fmt::Write as _;
 
-use super::effects::{Verdict, compared_metrics, verdicts};
-use super::stats::{Power, pairs_for_level, smallest_sign_flip_p};
-use super::summary::{SummaryInput, number, with_interval};
-use crate::metrics::{self, GREEDY_P, MSE, Namespace, SUCCESS_RATE, auc_name, lower_is_better};
-
-/// The metric's name with its better direction (`eval/novel/mse ↓`).
-pub(super) fn with_arrow(metric: &str) -> String {
-    match lower_is_better(metric) {
-        Some(true) => format!("{metric} ↓"),
-        Some(false) => format!("{metric} ↑"),
-        None => metric.to_string(),
-    }
-}
+use super::{SummaryInput, number, with_arrow, with_interval};
+use crate::compare::effects::{Verdict, compared_metrics, verdicts};
+use crate::compare::stats::{Power, pairs_for_level, smallest_sign_flip_p};
+use crate::metrics::{self, GREEDY_P, MSE, Namespace, SUCCESS_RATE, auc_name};
 
 /// A difference with its sign (`+0.012`, `-0.0300`).
 fn signed(x: f64) -> String {
