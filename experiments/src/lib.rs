@@ -9,12 +9,11 @@
 //! [`plot`], and the `afford bench` sections in [`bench`].
 
 pub mod bench;
-pub mod cli;
-pub mod cmd;
 pub mod compare;
 pub mod depth_input;
 pub mod derived_store;
 pub mod env_config;
+pub mod explore_options;
 pub mod explore_run;
 pub mod folder_lock;
 pub mod heatmap;

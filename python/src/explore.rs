@@ -2,9 +2,10 @@
 //! built-in strategy or with a Python callable, in memory trial by trial, or into the run
 //! folder `afford explore` writes.
 //!
-//! Options are resolved by the CLI's own code (`afford_experiments::cmd::explore::
-//! config_from_flags`), so `afford.explore(trials=10, noise_aware=True)` means what `afford
-//! explore --trials 10 --noise-aware` means and a bad option is refused with the same line.
+//! The keyword options arrive as `afford explore`'s flags (`afford.explore(trials=10,
+//! noise_aware=True)` as `--trials 10 --noise-aware`) and are mapped onto the study library's
+//! `ExploreOptions`, which the CLI resolves too: an option means what the flag means and a bad
+//! one is refused with the same line.
 //!
 //! A Python strategy is called as `strategy(posteriors, candidates, trial, rng)` with a fresh
 //! `numpy.random.Generator` per trial, seeded from the trial's own branch of the seed tree
@@ -19,7 +20,7 @@ use afford_agent::error::Result as AgentResult;
 use afford_agent::seeds::foreign_strategy_seed;
 use afford_agent::{Acquisition, AgentError, Explorer, GraspWorld};
 use afford_env::Action;
-use afford_experiments::cmd::explore::config_from_flags;
+use afford_experiments::explore_options::ExploreOptions;
 use afford_experiments::explore_run::{self, Bars, ForeignStrategy};
 use afford_learner::Posterior;
 use indicatif::ProgressBar;
@@ -191,7 +192,9 @@ impl NativeExplorer {
         strategy: Option<Py<PyAny>>,
         model: Option<Py<PyAny>>,
     ) -> PyResult<Self> {
-        let config = config_from_flags(&flags).to_py()?;
+        let config = options_from_flags(&flags)
+            .and_then(|o| o.resolve())
+            .to_py()?;
         let failure = Failure::default();
         let strategy: Box<dyn Acquisition> = match strategy {
             Some(callable) => Box::new(PythonStrategy::new(callable, config.seed, failure.clone())),
@@ -268,7 +271,9 @@ fn explore_folder(
     strategy: Option<Py<PyAny>>,
     callable_name: Option<String>,
 ) -> PyResult<String> {
-    let config = config_from_flags(&flags).to_py()?;
+    let config = options_from_flags(&flags)
+        .and_then(|o| o.resolve())
+        .to_py()?;
     let failure = Failure::default();
     let foreign = strategy.map(|callable| ForeignStrategy {
         strategy: Box::new(PythonStrategy::new(callable, config.seed, failure.clone())),
@@ -287,6 +292,49 @@ fn explore_folder(
         })
         .map_err(|e| raised(&failure, format!("{e:#}")))?;
     serde_json::to_string(&summary).map_err(|e| error(e.to_string()))
+}
+
+/// The keyword options as `afford.explore` passes them (`--key value`, a bare `--key` for a
+/// true switch) mapped onto [`ExploreOptions`]; `--out`, `--resume` and `--quiet` play no
+/// part. An unknown key or a value of the wrong kind is refused naming it.
+fn options_from_flags(flags: &[String]) -> anyhow::Result<ExploreOptions> {
+    fn parsed<T: std::str::FromStr>(flag: &str, value: &str) -> anyhow::Result<T>
+    where
+        T::Err: std::fmt::Display,
+    {
+        value
+            .parse()
+            .map_err(|e| anyhow::anyhow!("invalid value '{value}' for '{flag}': {e}"))
+    }
+    let mut options = ExploreOptions::default();
+    let mut flags = flags.iter();
+    while let Some(flag) = flags.next() {
+        let mut value = || {
+            flags
+                .next()
+                .map(String::as_str)
+                .ok_or_else(|| anyhow::anyhow!("a value is required for '{flag}'"))
+        };
+        match flag.as_str() {
+            "--strategy" => options.strategy = Some(value()?.to_string()),
+            "--trials" => options.trials = Some(parsed(flag, value()?)?),
+            "--seed" => options.seed = Some(parsed(flag, value()?)?),
+            "--objects" => options.objects = Some(value()?.to_string()),
+            "--catalogue" => options.catalogue = Some(value()?.into()),
+            "--kappa" => options.kappa = Some(parsed(flag, value()?)?),
+            "--epsilon" => options.epsilon = Some(parsed(flag, value()?)?),
+            "--noise" => options.noise = Some(parsed(flag, value()?)?),
+            "--stride" => options.stride = Some(parsed(flag, value()?)?),
+            "--yaws" => options.yaws = Some(parsed(flag, value()?)?),
+            "--config" => options.config = Some(value()?.into()),
+            "--out" => _ = value()?,
+            "--noise-aware" => options.noise_aware = true,
+            "--use-mask" => options.use_mask = true,
+            "--resume" | "--quiet" => {}
+            other => anyhow::bail!("unexpected argument '{other}' found"),
+        }
+    }
+    Ok(options)
 }
 
 /// Adds the explorer's class and functions to the module.

@@ -19,7 +19,7 @@ pub fn afford_bin() -> PathBuf {
     if !bin.exists() {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
-        cmd.args(["build", "-p", "afford-experiments", "--bin", "afford"]);
+        cmd.args(["build", "-p", "afford-cli", "--bin", "afford"]);
         if profile_dir.file_name().is_some_and(|n| n == "release") {
             cmd.arg("--release");
         }

@@ -9,8 +9,9 @@ use afford_env::Action;
 use anyhow::{Result, anyhow};
 use serde::Serialize;
 
-use crate::env_config::{SceneArgs, YawArg, check_noise, parse_pixel};
-use crate::png::encode_rgb;
+use crate::args::{SceneArgs, YawArg, parse_pixel};
+use afford_experiments::env_config::check_noise;
+use afford_experiments::png::encode_rgb;
 
 /// Physics steps between two frames of `--frames` (4 steps = 30 frames per simulated second at
 /// the default 120 Hz).
@@ -62,10 +63,10 @@ pub fn run(args: Args) -> Result<()> {
             .map(|f| encode_rgb(f.width, f.height, f.rgb.clone()))
             .collect::<Result<Vec<_>>>()?;
         for (i, bytes) in encoded.iter().enumerate() {
-            crate::io::write_atomic(&dir.join(format!("frame_{i:04}.png")), bytes)?;
+            afford_experiments::io::write_atomic(&dir.join(format!("frame_{i:04}.png")), bytes)?;
         }
     }
-    crate::io::print_json(&Output {
+    afford_experiments::io::print_json(&Output {
         info: &step.info,
         reward: step.reward,
         frames: args.frames.as_ref().map(|_| frames.len()),

@@ -7,9 +7,10 @@ use afford_env::{Action, Truth};
 use anyhow::{Result, anyhow, bail};
 use rayon::prelude::*;
 
-use crate::env_config::{SceneArgs, YawArg, check_noise, parse_pixel};
-use crate::io::require_extension;
-use crate::png::encode_rgb;
+use crate::args::{SceneArgs, YawArg, parse_pixel};
+use afford_experiments::env_config::check_noise;
+use afford_experiments::io::require_extension;
+use afford_experiments::png::encode_rgb;
 
 /// Arguments of `afford truth`.
 #[derive(clap::Args, Debug)]
@@ -73,7 +74,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     if let Some(text) = &args.pixel {
         let pixel = parse_pixel(text, w, h)?;
-        return crate::io::print_json(&TruthAt {
+        return afford_experiments::io::print_json(&TruthAt {
             truth: truth(pixel)?,
             yaw,
         });
@@ -89,10 +90,13 @@ pub fn run(args: Args) -> Result<()> {
         .collect();
     let truths: Vec<Truth> = cells.par_iter().map(|p| truth(*p)).collect::<Result<_>>()?;
     let p: Vec<f32> = truths.iter().map(|t| t.p as f32).collect();
-    let npy = crate::npy::to_bytes(&[rows as usize, cols as usize], &p)?;
+    let npy = afford_experiments::npy::to_bytes(&[rows as usize, cols as usize], &p)?;
     let picture = map_picture(env.observation(), stride, cols, &p);
     let png = encode_rgb(w, h, picture)?;
-    crate::io::write_all_atomic(&[(map_path, &png), (&map_path.with_extension("npy"), &npy)])?;
+    afford_experiments::io::write_all_atomic(&[
+        (map_path, &png),
+        (&map_path.with_extension("npy"), &npy),
+    ])?;
     Ok(())
 }
 

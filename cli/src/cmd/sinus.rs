@@ -11,9 +11,9 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::io::{print_json, write_atomic};
-use crate::plot::{FONT, init_fonts};
-use crate::png::encode_rgb;
+use afford_experiments::io::{print_json, write_atomic};
+use afford_experiments::plot::{FONT, init_fonts};
+use afford_experiments::png::encode_rgb;
 
 /// Arguments of `afford sinus`.
 #[derive(clap::Args, Debug)]

@@ -5,9 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use crate::env_config::SceneArgs;
-use crate::io::require_extension;
-use crate::png::{encode_grey, encode_rgb};
+use crate::args::SceneArgs;
+use afford_experiments::io::require_extension;
+use afford_experiments::png::{encode_grey, encode_rgb};
 
 /// Arguments of `afford render`.
 #[derive(clap::Args, Debug)]
@@ -57,7 +57,7 @@ pub fn run(args: Args) -> Result<()> {
         None => None,
     };
     let depth = match &args.depth {
-        Some(_) => Some(crate::npy::to_bytes(
+        Some(_) => Some(afford_experiments::npy::to_bytes(
             &[obs.height as usize, obs.width as usize],
             &obs.depth,
         )?),
@@ -78,6 +78,6 @@ pub fn run(args: Args) -> Result<()> {
             files.push((path, bytes));
         }
     }
-    crate::io::write_all_atomic(&files)?;
+    afford_experiments::io::write_all_atomic(&files)?;
     Ok(())
 }

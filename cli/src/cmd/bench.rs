@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::io::Write as _;
 
-use crate::bench::{Figure, SECTIONS};
+use afford_experiments::bench::{Figure, SECTIONS};
 
 /// Arguments of `afford bench`.
 #[derive(clap::Args, Debug)]
@@ -61,7 +61,7 @@ pub fn run(args: Args) -> Result<()> {
             )?;
         }
     }
-    crate::io::print_text(&out)
+    afford_experiments::io::print_text(&out)
 }
 
 /// The CPU, the threads the parallel parts use and the learner's vector path, which the

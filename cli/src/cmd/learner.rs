@@ -9,8 +9,10 @@ use clap::Subcommand;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-use crate::io::{print_json, read_model, write_atomic, write_json_atomic};
-use crate::learner_csv::{parse_prior, predictions_csv, read_queries, read_training, read_weights};
+use afford_experiments::io::{print_json, read_model, write_atomic, write_json_atomic};
+use afford_experiments::learner_csv::{
+    parse_prior, predictions_csv, read_queries, read_training, read_weights,
+};
 
 /// Arguments of `afford learner`.
 #[derive(clap::Args, Debug)]

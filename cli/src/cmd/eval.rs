@@ -1,11 +1,11 @@
-//! `afford eval`: a model's metrics on every battery of a comparison's configuration, as a comparison records them (see [`crate::compare::export`]).
+//! `afford eval`: a model's metrics on every battery of a comparison's configuration, as a comparison records them (see [`afford_experiments::compare::export`]).
 
 use anyhow::Result;
 use std::path::PathBuf;
 
-use crate::compare::config::{Overrides, resolve};
-use crate::compare::export;
-use crate::io::{print_json, read_model};
+use afford_experiments::compare::config::{Overrides, resolve};
+use afford_experiments::compare::export;
+use afford_experiments::io::{print_json, read_model};
 
 /// Arguments of `afford eval`.
 #[derive(clap::Args, Debug)]
@@ -27,7 +27,7 @@ pub struct Args {
 
 /// Runs `afford eval`: prints `{"eval/<battery>/<metric>": value, ...}`.
 pub fn run(args: Args) -> Result<()> {
-    crate::derived_store::keep_in(&args.cache)?;
+    afford_experiments::derived_store::keep_in(&args.cache)?;
     let model = read_model(&args.model)?;
     let (config, _) = resolve(args.config.as_deref(), &Overrides::default())?;
     print_json(&export::eval(&model, &args.model, &config, &args.cache)?)

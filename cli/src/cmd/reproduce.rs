@@ -1,12 +1,12 @@
-//! `afford reproduce`: the paper's experiment end to end (see [`crate::reproduce`]).
+//! `afford reproduce`: the paper's experiment end to end (see [`afford_experiments::reproduce`]).
 
 use anyhow::Result;
 use std::path::PathBuf;
 
-use crate::env_config::CatalogueArg;
-use crate::io::print_json;
-use crate::reproduce::config::{DEFAULT_TOML, load};
-use crate::run_folder::timestamp;
+use crate::args::CatalogueArg;
+use afford_experiments::io::print_json;
+use afford_experiments::reproduce::config::{DEFAULT_TOML, load};
+use afford_experiments::run_folder::timestamp;
 
 /// Arguments of `afford reproduce`.
 #[derive(clap::Args, Debug)]
@@ -37,7 +37,7 @@ pub struct Args {
 /// Runs `afford reproduce`.
 pub fn run(args: Args) -> Result<()> {
     if args.print_config {
-        return crate::io::print_text(DEFAULT_TOML);
+        return afford_experiments::io::print_text(DEFAULT_TOML);
     }
     let config = load(
         args.config.as_deref(),
@@ -47,6 +47,6 @@ pub fn run(args: Args) -> Result<()> {
     let dir = args
         .out
         .unwrap_or_else(|| PathBuf::from(format!("runs/reproduce__{}", timestamp())));
-    let summary = crate::reproduce::run(&config, &dir, args.resume, true)?;
+    let summary = afford_experiments::reproduce::run(&config, &dir, args.resume, true)?;
     print_json(&summary)
 }

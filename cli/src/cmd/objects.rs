@@ -6,7 +6,7 @@ use std::fmt::Write;
 use afford_env::Catalogue;
 use anyhow::Result;
 
-use crate::env_config::CatalogueArg;
+use crate::args::CatalogueArg;
 
 /// Arguments of `afford objects`.
 #[derive(clap::Args, Debug)]
@@ -24,7 +24,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let catalogue = Catalogue::resolve(args.catalogue.catalogue.as_deref())?;
     if args.json {
-        return crate::io::print_json(&catalogue.objects());
+        return afford_experiments::io::print_json(&catalogue.objects());
     }
     let mut out = String::new();
     writeln!(
@@ -54,5 +54,5 @@ pub fn run(args: Args) -> Result<()> {
             rests.join(", ")
         )?;
     }
-    crate::io::print_text(&out)
+    afford_experiments::io::print_text(&out)
 }

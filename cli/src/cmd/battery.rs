@@ -1,11 +1,11 @@
-//! `afford battery export`: every battery of a comparison's configuration as NumPy and CSV files (see [`crate::compare::export`]).
+//! `afford battery export`: every battery of a comparison's configuration as NumPy and CSV files (see [`afford_experiments::compare::export`]).
 
 use anyhow::Result;
 use std::path::PathBuf;
 
-use crate::compare::config::{Overrides, resolve};
-use crate::compare::export;
-use crate::io::print_json;
+use afford_experiments::compare::config::{Overrides, resolve};
+use afford_experiments::compare::export;
+use afford_experiments::io::print_json;
 
 /// Arguments of `afford battery`.
 #[derive(clap::Args, Debug)]
@@ -43,7 +43,7 @@ struct ExportArgs {
 pub fn run(args: Args) -> Result<()> {
     match args.action {
         Action::Export(a) => {
-            crate::derived_store::keep_in(&a.cache)?;
+            afford_experiments::derived_store::keep_in(&a.cache)?;
             let (config, _) = resolve(a.config.as_deref(), &Overrides::default())?;
             print_json(&export::export(&config, &a.cache, &a.out)?)
         }

@@ -89,7 +89,7 @@ pub fn run(args: Args) -> Result<()> {
     let (rgb, width, height) = load_rgb(image_path)?;
     let perception = Perception::new(width as u32, height as u32, &features)
         .with_context(|| format!("{}", image_path.display()))?;
-    let depth = crate::depth_input::for_channels(
+    let depth = afford_experiments::depth_input::for_channels(
         &features,
         args.depth.as_deref(),
         args.camera.as_deref(),
@@ -114,9 +114,12 @@ pub fn run(args: Args) -> Result<()> {
     if let (Some(out), Some(pixels)) = (&args.out, &pixels) {
         let all: Vec<usize> = (0..names.len()).collect();
         let values = perception.describe(&view, pixels, &all)?;
-        crate::io::write_atomic(out, descriptor_csv(&names, pixels, &values).as_bytes())?;
+        afford_experiments::io::write_atomic(
+            out,
+            descriptor_csv(&names, pixels, &values).as_bytes(),
+        )?;
     } else if let (Some(out), Some(maps)) = (&args.out, &maps) {
-        crate::npy::write(out, &[names.len(), height, width], maps)?;
+        afford_experiments::npy::write(out, &[names.len(), height, width], maps)?;
     }
     if let (Some(path), Some(maps)) = (&args.maps, &maps) {
         let cells: Vec<Cell> = maps
@@ -141,7 +144,7 @@ fn list(width: usize) -> Result<()> {
         let (kw, kh, _) = bank.kernel_2d(index)?;
         writeln!(text, "{index},{name},{kw},{kh}")?;
     }
-    crate::io::print_text(&text)
+    afford_experiments::io::print_text(&text)
 }
 
 /// Decodes a PNG into RGB bytes, width and height.
@@ -291,11 +294,11 @@ fn draw_grid(path: &Path, cells: &[Cell], box_size: usize) -> Result<()> {
             }
         }
     }
-    crate::plot::init_fonts();
+    afford_experiments::plot::init_fonts();
     {
         let root = BitMapBackend::with_buffer(&mut buffer, (img_w as u32, img_h as u32))
             .into_drawing_area();
-        let style = TextStyle::from((crate::plot::FONT, 10).into_font()).color(&BLACK);
+        let style = TextStyle::from((afford_experiments::plot::FONT, 10).into_font()).color(&BLACK);
         for (i, cell) in cells.iter().enumerate() {
             let x = MARGIN + (i % GRID_COLUMNS) * cell_w;
             let y = MARGIN + (i / GRID_COLUMNS) * cell_h + box_size + 2;
@@ -308,6 +311,6 @@ fn draw_grid(path: &Path, cells: &[Cell], box_size: usize) -> Result<()> {
         root.present()
             .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
     }
-    let png = crate::png::encode_rgb(img_w as u32, img_h as u32, buffer)?;
-    crate::io::write_atomic(path, &png)
+    let png = afford_experiments::png::encode_rgb(img_w as u32, img_h as u32, buffer)?;
+    afford_experiments::io::write_atomic(path, &png)
 }

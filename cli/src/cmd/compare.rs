@@ -1,21 +1,21 @@
-//! `afford compare`: strategies × seeds × trials of the explorer, each model evaluated on the battery at checkpoints, aggregated across seeds into tables and learning curves (see [`crate::compare`]).
+//! `afford compare`: strategies × seeds × trials of the explorer, each model evaluated on the battery at checkpoints, aggregated across seeds into tables and learning curves (see [`afford_experiments::compare`]).
 //!
 //! The whole configuration is resolved and checked before anything is written; the work itself
 //! is [`runner::run`] over `--jobs` threads. On a cluster the same work is split in two phases
-//! (see [`crate::compare::shard`]): `--only battery` builds every battery into `--cache` and
+//! (see [`afford_experiments::compare::shard`]): `--only battery` builds every battery into `--cache` and
 //! writes nothing else (it takes no `--out`: there is no comparison folder), then `--shard K/N`
 //! jobs run their share of the run units, each into its own `--out`.
 
 use anyhow::{Result, bail};
 use std::path::{Path, PathBuf};
 
-use crate::compare::battery;
-use crate::compare::config::{Comparison, DEFAULT_TOML, Overrides, resolve};
-use crate::compare::runner::{self, Options};
-use crate::compare::shard::Shard;
-use crate::env_config::CatalogueArg;
-use crate::io::print_text;
-use crate::run_folder::{CONFIG_FILE, refuse_python_resume, timestamp};
+use crate::args::CatalogueArg;
+use afford_experiments::compare::battery;
+use afford_experiments::compare::config::{Comparison, DEFAULT_TOML, Overrides, resolve};
+use afford_experiments::compare::runner::{self, Options};
+use afford_experiments::compare::shard::Shard;
+use afford_experiments::io::print_text;
+use afford_experiments::run_folder::{CONFIG_FILE, refuse_python_resume, timestamp};
 
 /// Arguments of `afford compare`.
 #[derive(clap::Args, Debug)]
@@ -75,7 +75,7 @@ pub fn run(args: Args) -> Result<()> {
     if let (true, Some(out)) = (args.resume, &args.out) {
         refuse_python_resume(out)?;
     }
-    crate::derived_store::keep_in(&args.cache)?;
+    afford_experiments::derived_store::keep_in(&args.cache)?;
     let overrides = Overrides {
         seeds: args.seeds,
         base_seed: args.base_seed,
@@ -148,7 +148,7 @@ pub fn run(args: Args) -> Result<()> {
 /// Refuses, before the comparison folder is written, a battery cache that a battery missing
 /// from it cannot be written into (a comparison whose batteries are all cached only reads it,
 /// so a read-only cache of them is fine): the nearest folder of `cache` that exists must take
-/// a new file, which is tried with a temporary file of [`crate::io`]'s naming, removed at once.
+/// a new file, which is tried with a temporary file of [`afford_experiments::io`]'s naming, removed at once.
 fn check_cache_writable(config: &Comparison, cache: &Path) -> Result<()> {
     let mut missing = Vec::new();
     for world in config.worlds() {
@@ -162,7 +162,7 @@ fn check_cache_writable(config: &Comparison, cache: &Path) -> Result<()> {
     if missing.is_empty() {
         return Ok(());
     }
-    crate::io::check_writable(cache).map_err(|e| {
+    afford_experiments::io::check_writable(cache).map_err(|e| {
         anyhow::anyhow!(
             "{}: the battery cache cannot be written ({e}), and the batteries {} are not in it",
             cache.display(),

@@ -1,10 +1,10 @@
-//! `afford report`: rebuilds `aggregate.csv`, `summary.md` and the learning curves from the `metrics.csv` of one or more comparison folders, merging them when their configurations agree apart from seeds (see [`crate::compare::report`]).
+//! `afford report`: rebuilds `aggregate.csv`, `summary.md` and the learning curves from the `metrics.csv` of one or more comparison folders, merging them when their configurations agree apart from seeds (see [`afford_experiments::compare::report`]).
 
 use anyhow::Result;
 use std::path::PathBuf;
 
-use crate::compare::report::merge;
-use crate::io::print_text;
+use afford_experiments::compare::report::merge;
+use afford_experiments::io::print_text;
 
 /// Arguments of `afford report`.
 #[derive(clap::Args, Debug)]
