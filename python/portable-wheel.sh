@@ -40,7 +40,7 @@ rm -rf "$out"
 "$work/build/bin/maturin" build --release --locked --manifest-path python/Cargo.toml --out "$out"
 wheel="$(ls "$out"/afford-*.whl)"
 echo "portable wheel: $wheel" >&2
-cargo build --release --locked -p afford-experiments
+cargo build --release --locked -p afford-cli
 cli="$CARGO_TARGET_DIR/release/afford"
 # The smoke test: a fresh venv with the wheel (the tests import the installed package: the
 # source package lives in python/afford, which is not on the tests' path), and a subset of the

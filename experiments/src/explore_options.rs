@@ -11,7 +11,7 @@ use afford_env::{Catalogue, EnvError};
 
 use crate::compare::config::refused;
 use crate::env_config::{base_dir, check_noise};
-use crate::run_folder::CONFIG_FILE;
+use crate::io::run_folder::CONFIG_FILE;
 use crate::toml_config::{Source, locate};
 
 /// The options of one explorer. `None` (or `false`) leaves the config file's value, or
@@ -183,7 +183,7 @@ fn read_config(path: &Path, strategy: Option<&str>) -> Result<(ExplorerConfig, S
 
 /// A set label of `catalogue` (`train`, `test`, or a user catalogue's own: the objects of that
 /// set, in catalogue order), or a comma-separated list of names in `catalogue`.
-pub fn parse_objects(spec: &str, catalogue: &Catalogue) -> Result<Vec<String>> {
+fn parse_objects(spec: &str, catalogue: &Catalogue) -> Result<Vec<String>> {
     let members = catalogue.set_members(spec);
     if !members.is_empty() {
         return Ok(members);

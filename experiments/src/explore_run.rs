@@ -27,13 +27,13 @@ use afford_agent::{
     Acquisition, Explorer, GraspWorld, Reason, TrialRecord, ValidExplorerConfig, World,
 };
 
+use crate::io::learner_csv::training_csv;
+use crate::io::run_folder::{CONFIG_FILE, PYTHON_KIND, RunFolder};
 use crate::io::{AppendLog, write_atomic, write_json_atomic};
-use crate::learner_csv::training_csv;
 use crate::metrics::{
     ACTIVE_FEATURES, FIT_ITERATIONS, INVALID, LOO_LOSS, MetricKind, NEG_LOG_POSTERIOR, POINTS,
     PREDICTED_P, PRIOR_PRECISION, SUCCESS_RATE, SUCCESSES, success_rate,
 };
-use crate::run_folder::{CONFIG_FILE, PYTHON_KIND, RunFolder};
 
 /// The command name written into `meta.json`.
 const COMMAND: &str = "explore";
@@ -161,7 +161,7 @@ pub struct ForeignStrategy {
 
 /// [`run`] choosing with `foreign`: `config.toml` records the strategy as
 /// `[strategy] name = "python"` with its `callable`, so the command line refuses to resume the
-/// folder (see [`crate::run_folder::refuse_python_resume`]) and a resume from Python is
+/// folder (see [`crate::io::run_folder::refuse_python_resume`]) and a resume from Python is
 /// accepted only with a callable of the same name.
 pub fn run_foreign(
     dir: &Path,

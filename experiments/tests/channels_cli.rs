@@ -1,7 +1,7 @@
 //! Descriptor channels on the command line: `afford features --channels` on a rendered scene
 //! with its depth and camera, and the channel lists of the compare and reproduce configs.
 
-use afford_experiments::npy;
+use afford_experiments::io::npy;
 use afford_tests::{afford_ok, arg, refused, write_file};
 use std::path::{Path, PathBuf};
 

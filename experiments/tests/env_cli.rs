@@ -136,7 +136,7 @@ fn render_grasp_and_truth_show_the_same_scene() {
         image::open(&map).unwrap().to_rgb8().dimensions(),
         (160, 120)
     );
-    let (shape, p) = afford_experiments::npy::read(&map.with_extension("npy")).unwrap();
+    let (shape, p) = afford_experiments::io::npy::read(&map.with_extension("npy")).unwrap();
     assert_eq!(shape, vec![6, 8]);
     assert!(p.iter().all(|x| (0.0..=1.0).contains(x)));
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use afford_experiments::explore_run::RESULT_FILES;
-use afford_tests::{afford, assert_refusal, stderr};
+use afford_tests::{afford, afford_bin, assert_refusal, stderr};
 
 fn explore(out: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["explore", "--quiet", "--out", out.to_str().unwrap()];
@@ -80,7 +80,7 @@ fn a_run_writes_its_folder_deterministically_and_resumes_exactly() {
     let b = root.path().join("b");
     let mut args = vec!["explore", "--quiet", "--out", b.to_str().unwrap()];
     args.extend_from_slice(&RUN);
-    let single = Command::new(env!("CARGO_BIN_EXE_afford"))
+    let single = Command::new(afford_bin())
         .args(&args)
         .env("RAYON_NUM_THREADS", "1")
         .output()

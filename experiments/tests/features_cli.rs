@@ -1,6 +1,6 @@
 //! `afford features` end to end: list, maps as .npy, descriptors as CSV, pictures, bad input.
 
-use afford_experiments::npy;
+use afford_experiments::io::npy;
 use afford_tests::{afford_ok, arg, refused};
 use std::path::{Path, PathBuf};
 

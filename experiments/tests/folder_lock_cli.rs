@@ -6,7 +6,7 @@ use std::fs::File;
 use std::io::Write;
 use std::path::Path;
 
-use afford_experiments::folder_lock::LOCK_FILE;
+use afford_experiments::io::folder_lock::LOCK_FILE;
 use afford_tests::{afford, afford_ok, arg, assert_refusal, files_under};
 
 /// Holds `dir`'s lock as a running afford would: the file locked, this process's pid in it.

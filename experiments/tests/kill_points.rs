@@ -2,7 +2,7 @@
 //! uninterrupted run.
 //!
 //! Each command is run once uninterrupted, then, for k = 1, 2, … until it ends by itself, killed
-//! at its k-th kill point (`AFFORD_KILL_AT`, see `afford_experiments::kill_point`: every torn
+//! at its k-th kill point (`AFFORD_KILL_AT`, see `afford_experiments::io::kill_point`: every torn
 //! and finished write, rename and log append, folder and lock) and resumed with `--resume`.
 //! Every file of the resumed folder and of its battery cache must equal the uninterrupted
 //! run's (`meta.json`, and the wall times of `reproduce`, aside), with no temporary file and
@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use afford_experiments::kill_point;
+use afford_experiments::io::kill_point;
 use afford_tests::{
     TINY_HEAD, TINY_REPRODUCE, afford_bin, afford_ok, arg, files_under, stderr, tiny_compare,
     write_file,

@@ -8,9 +8,10 @@ use std::path::Path;
 use afford_agent::TrialRecord;
 use afford_experiments::compare::config::{Overrides, resolve};
 use afford_experiments::explore_run::read_log;
-use afford_experiments::learner_csv::{read_queries, read_training, read_weights};
+use afford_experiments::io::learner_csv::{read_queries, read_training, read_weights};
+use afford_experiments::io::npy;
 use afford_experiments::reproduce::config::load as load_reproduce;
-use afford_experiments::{env_config, io, npy};
+use afford_experiments::{env_config, io};
 use afford_learner::SmoothedBeta;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
@@ -215,7 +216,7 @@ proptest! {
     /// refused in one line with exit code 2 and nothing written.
     #[test]
     fn png_images_through_the_cli(edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..6)) {
-        let valid = afford_experiments::png::encode_rgb(4, 3, vec![120; 36]).unwrap();
+        let valid = afford_experiments::io::png::encode_rgb(4, 3, vec![120; 36]).unwrap();
         let bytes = mutated(&valid, &edits);
         let dir = tempfile::tempdir().unwrap();
         let image = dir.path().join("in.png");

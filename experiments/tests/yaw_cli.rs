@@ -77,7 +77,7 @@ fn truth_turns_the_hand_at_a_pixel_and_over_a_map() {
             "--yaw",
             yaw,
         ]);
-        afford_experiments::npy::read(&map.with_extension("npy")).unwrap()
+        afford_experiments::io::npy::read(&map.with_extension("npy")).unwrap()
     };
     let (shape, unturned) = map_at("0");
     let (turned_shape, turned) = map_at("90");

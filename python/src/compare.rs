@@ -44,7 +44,7 @@ pub fn compare(
         None => std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
     let cache = cache.unwrap_or_else(|| PathBuf::from("runs").join(".cache"));
-    afford_experiments::derived_store::keep_in(&cache).to_py()?;
+    afford_experiments::io::derived_store::keep_in(&cache).to_py()?;
     let failure = Failure::default();
     let make = strategy_maker(&strategies, &failure);
     let options = Options {

@@ -23,7 +23,7 @@ use afford_experiments::compare::runner::{
     self, CHECKPOINTS_FILE, COMMAND, Options, UnitFiles, pool, run_unit_files, unit_world,
 };
 use afford_experiments::compare::units::{RunUnit, run_units, scene_units};
-use afford_experiments::run_folder::RunFolder;
+use afford_experiments::io::run_folder::RunFolder;
 use afford_experiments::toml_config::Source;
 use anyhow::{Result, anyhow, bail};
 use indicatif::ProgressBar;
@@ -416,7 +416,7 @@ impl SweepFolder {
                     specs.len()
                 );
             }
-            afford_experiments::derived_store::keep_in(&cache)?;
+            afford_experiments::io::derived_store::keep_in(&cache)?;
             for (spec, bytes) in specs.into_iter().zip(&batteries) {
                 let (key, material) = spec.key()?;
                 if !matches!(

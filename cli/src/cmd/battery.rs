@@ -43,7 +43,7 @@ struct ExportArgs {
 pub fn run(args: Args) -> Result<()> {
     match args.action {
         Action::Export(a) => {
-            afford_experiments::derived_store::keep_in(&a.cache)?;
+            afford_experiments::io::derived_store::keep_in(&a.cache)?;
             let (config, _) = resolve(a.config.as_deref(), &Overrides::default())?;
             print_json(&export::export(&config, &a.cache, &a.out)?)
         }

@@ -15,7 +15,7 @@ use afford_experiments::compare::config::{Comparison, DEFAULT_TOML, Overrides, r
 use afford_experiments::compare::runner::{self, Options};
 use afford_experiments::compare::shard::Shard;
 use afford_experiments::io::print_text;
-use afford_experiments::run_folder::{CONFIG_FILE, refuse_python_resume, timestamp};
+use afford_experiments::io::run_folder::{CONFIG_FILE, refuse_python_resume, timestamp};
 
 /// Arguments of `afford compare`.
 #[derive(clap::Args, Debug)]
@@ -75,7 +75,7 @@ pub fn run(args: Args) -> Result<()> {
     if let (true, Some(out)) = (args.resume, &args.out) {
         refuse_python_resume(out)?;
     }
-    afford_experiments::derived_store::keep_in(&args.cache)?;
+    afford_experiments::io::derived_store::keep_in(&args.cache)?;
     let overrides = Overrides {
         seeds: args.seeds,
         base_seed: args.base_seed,

@@ -27,7 +27,7 @@ pub struct Args {
 
 /// Runs `afford eval`: prints `{"eval/<battery>/<metric>": value, ...}`.
 pub fn run(args: Args) -> Result<()> {
-    afford_experiments::derived_store::keep_in(&args.cache)?;
+    afford_experiments::io::derived_store::keep_in(&args.cache)?;
     let model = read_model(&args.model)?;
     let (config, _) = resolve(args.config.as_deref(), &Overrides::default())?;
     print_json(&export::eval(&model, &args.model, &config, &args.cache)?)

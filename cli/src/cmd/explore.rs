@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use afford_experiments::explore_options::{ExploreOptions, default_out};
 use afford_experiments::explore_run;
 use afford_experiments::io::print_json;
-use afford_experiments::run_folder::refuse_python_resume;
+use afford_experiments::io::run_folder::refuse_python_resume;
 
 use crate::args::CatalogueArg;
 

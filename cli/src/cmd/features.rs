@@ -4,9 +4,11 @@
 use afford_agent::{DepthImage, FeatureParams, Perception};
 use afford_learner::features::{FilterBank, feature_names};
 use anyhow::{Context, Result, bail};
-use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+use afford_experiments::figures::features::{kernel_grid, map_grid};
+use afford_experiments::io::write_atomic;
 
 /// Arguments of `afford features`.
 #[derive(clap::Args, Debug)]
@@ -72,7 +74,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     if let Some(path) = &args.kernels {
         check_width(args.width, MAX_KERNELS_WIDTH, "--kernels")?;
-        return draw_kernels(args.width, path);
+        return write_atomic(path, &kernel_grid(args.width)?);
     }
     let Some(image_path) = &args.image else {
         bail!(
@@ -89,7 +91,7 @@ pub fn run(args: Args) -> Result<()> {
     let (rgb, width, height) = load_rgb(image_path)?;
     let perception = Perception::new(width as u32, height as u32, &features)
         .with_context(|| format!("{}", image_path.display()))?;
-    let depth = afford_experiments::depth_input::for_channels(
+    let depth = afford_experiments::io::depth_input::for_channels(
         &features,
         args.depth.as_deref(),
         args.camera.as_deref(),
@@ -114,25 +116,12 @@ pub fn run(args: Args) -> Result<()> {
     if let (Some(out), Some(pixels)) = (&args.out, &pixels) {
         let all: Vec<usize> = (0..names.len()).collect();
         let values = perception.describe(&view, pixels, &all)?;
-        afford_experiments::io::write_atomic(
-            out,
-            descriptor_csv(&names, pixels, &values).as_bytes(),
-        )?;
+        write_atomic(out, descriptor_csv(&names, pixels, &values).as_bytes())?;
     } else if let (Some(out), Some(maps)) = (&args.out, &maps) {
-        afford_experiments::npy::write(out, &[names.len(), height, width], maps)?;
+        afford_experiments::io::npy::write(out, &[names.len(), height, width], maps)?;
     }
     if let (Some(path), Some(maps)) = (&args.maps, &maps) {
-        let cells: Vec<Cell> = maps
-            .chunks_exact(width * height)
-            .zip(&names)
-            .map(|(map, name)| Cell {
-                label: name.clone(),
-                width,
-                height,
-                values: map.iter().map(|&v| f64::from(v)).collect(),
-            })
-            .collect();
-        draw_grid(path, &cells, 160)?;
+        write_atomic(path, &map_grid(&names, maps, width, height)?)?;
     }
     Ok(())
 }
@@ -200,117 +189,4 @@ fn descriptor_csv(names: &[String], pixels: &[[u32; 2]], values: &[f64]) -> Stri
         text.push('\n');
     }
     text
-}
-
-fn draw_kernels(width: usize, path: &Path) -> Result<()> {
-    let bank = FilterBank::new(width, 1).context("--width")?;
-    let cells = feature_names()
-        .into_iter()
-        .enumerate()
-        .map(|(index, name)| {
-            let (kw, kh, values) = bank.kernel_2d(index)?;
-            Ok(Cell {
-                label: format!("{name}\n{kw}x{kh}"),
-                width: kw,
-                height: kh,
-                values,
-            })
-        })
-        .collect::<Result<Vec<_>>>()?;
-    draw_grid(path, &cells, 110)
-}
-
-/// One labelled picture of a grid: a `height × width` field of values, row-major.
-struct Cell {
-    /// One or two lines of text drawn under the picture.
-    label: String,
-    width: usize,
-    height: usize,
-    values: Vec<f64>,
-}
-
-const GRID_COLUMNS: usize = 12;
-const MARGIN: usize = 6;
-const LABEL_HEIGHT: usize = 26;
-const LINE_HEIGHT: usize = 12;
-
-/// The colour of `v`: blue–white–red around zero for signed fields (scaled by the largest
-/// magnitude), black to white from the minimum to the maximum for non-negative ones (a field
-/// whose negative values are only rounding noise, below 1e-4 of its largest, counts as one).
-fn colour(v: f64, min: f64, max: f64) -> [u8; 3] {
-    if min < -1e-4 * max.abs() {
-        let t = v / min.abs().max(max.abs()).max(f64::MIN_POSITIVE);
-        let fade = |t: f64| (255.0 * (1.0 - t.abs().min(1.0))) as u8;
-        if t >= 0.0 {
-            [255, fade(t), fade(t)]
-        } else {
-            [fade(t), fade(t), 255]
-        }
-    } else {
-        let level = if max > min {
-            (v - min) / (max - min)
-        } else {
-            0.5
-        };
-        let g = (255.0 * level) as u8;
-        [g, g, g]
-    }
-}
-
-/// Draws `cells` in a grid of [`GRID_COLUMNS`] columns, each scaled (nearest neighbour) to fit a
-/// `box_size`-pixel square, labelled below, and writes the PNG atomically.
-fn draw_grid(path: &Path, cells: &[Cell], box_size: usize) -> Result<()> {
-    let (cell_w, cell_h) = (box_size + MARGIN, box_size + LABEL_HEIGHT + MARGIN);
-    let rows = cells.len().div_ceil(GRID_COLUMNS);
-    let (img_w, img_h) = (GRID_COLUMNS * cell_w + MARGIN, rows * cell_h + MARGIN);
-    let mut buffer = vec![255u8; img_w * img_h * 3];
-    for (i, cell) in cells.iter().enumerate() {
-        let (x0, y0) = (
-            MARGIN + (i % GRID_COLUMNS) * cell_w,
-            MARGIN + (i / GRID_COLUMNS) * cell_h,
-        );
-        let scale = box_size as f64 / cell.width.max(cell.height) as f64;
-        let (dw, dh) = (
-            ((cell.width as f64 * scale).round() as usize).max(1),
-            ((cell.height as f64 * scale).round() as usize).max(1),
-        );
-        let (ox, oy) = (
-            x0 + (box_size - dw.min(box_size)) / 2,
-            y0 + (box_size - dh.min(box_size)) / 2,
-        );
-        let min = cell.values.iter().copied().fold(f64::INFINITY, f64::min);
-        let max = cell
-            .values
-            .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max);
-        for py in 0..dh.min(box_size) {
-            let sy = ((py as f64 + 0.5) / scale) as usize;
-            for px in 0..dw.min(box_size) {
-                let sx = ((px as f64 + 0.5) / scale) as usize;
-                let v = cell.values[sy.min(cell.height - 1) * cell.width + sx.min(cell.width - 1)];
-                let at = ((oy + py) * img_w + ox + px) * 3;
-                buffer[at..at + 3].copy_from_slice(&colour(v, min, max));
-            }
-        }
-    }
-    afford_experiments::plot::init_fonts();
-    {
-        let root = BitMapBackend::with_buffer(&mut buffer, (img_w as u32, img_h as u32))
-            .into_drawing_area();
-        let style = TextStyle::from((afford_experiments::plot::FONT, 10).into_font()).color(&BLACK);
-        for (i, cell) in cells.iter().enumerate() {
-            let x = MARGIN + (i % GRID_COLUMNS) * cell_w;
-            let y = MARGIN + (i / GRID_COLUMNS) * cell_h + box_size + 2;
-            for (l, text) in cell.label.lines().enumerate() {
-                let line_y = y + l * LINE_HEIGHT;
-                root.draw_text(text, &style, (x as i32, line_y as i32))
-                    .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
-            }
-        }
-        root.present()
-            .map_err(|e| anyhow::anyhow!("drawing labels: {e}"))?;
-    }
-    let png = afford_experiments::png::encode_rgb(img_w as u32, img_h as u32, buffer)?;
-    afford_experiments::io::write_atomic(path, &png)
 }

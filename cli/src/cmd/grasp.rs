@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::args::{SceneArgs, YawArg, parse_pixel};
 use afford_experiments::env_config::check_noise;
-use afford_experiments::png::encode_rgb;
+use afford_experiments::io::png::encode_rgb;
 
 /// Physics steps between two frames of `--frames` (4 steps = 30 frames per simulated second at
 /// the default 120 Hz).

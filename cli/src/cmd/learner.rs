@@ -9,10 +9,10 @@ use clap::Subcommand;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-use afford_experiments::io::{print_json, read_model, write_atomic, write_json_atomic};
-use afford_experiments::learner_csv::{
+use afford_experiments::io::learner_csv::{
     parse_prior, predictions_csv, read_queries, read_training, read_weights,
 };
+use afford_experiments::io::{print_json, read_model, write_atomic, write_json_atomic};
 
 /// Arguments of `afford learner`.
 #[derive(clap::Args, Debug)]

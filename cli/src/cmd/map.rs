@@ -5,10 +5,10 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::Serialize;
 use std::path::PathBuf;
 
-use afford_experiments::heatmap::{Panel, render_png};
+use afford_experiments::figures::heatmap::{Panel, render_png};
+use afford_experiments::figures::pixel_maps::PixelMaps;
+use afford_experiments::io::npy;
 use afford_experiments::io::{print_json, read_model, write_atomic};
-use afford_experiments::npy;
-use afford_experiments::pixel_maps::PixelMaps;
 
 /// Arguments of `afford map`.
 #[derive(clap::Args, Debug)]
@@ -85,7 +85,7 @@ pub fn run(args: Args) -> Result<()> {
     let first = &args.model[0];
     let features = FeatureParams::from_recorded(models[0].channels())
         .with_context(|| first.display().to_string())?;
-    let depth = afford_experiments::depth_input::for_channels(
+    let depth = afford_experiments::io::depth_input::for_channels(
         &features,
         args.depth.as_deref(),
         args.camera.as_deref(),

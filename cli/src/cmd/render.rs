@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use crate::args::SceneArgs;
+use afford_experiments::io::png::{encode_grey, encode_rgb};
 use afford_experiments::io::require_extension;
-use afford_experiments::png::{encode_grey, encode_rgb};
 
 /// Arguments of `afford render`.
 #[derive(clap::Args, Debug)]
@@ -57,7 +57,7 @@ pub fn run(args: Args) -> Result<()> {
         None => None,
     };
     let depth = match &args.depth {
-        Some(_) => Some(afford_experiments::npy::to_bytes(
+        Some(_) => Some(afford_experiments::io::npy::to_bytes(
             &[obs.height as usize, obs.width as usize],
             &obs.depth,
         )?),

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use crate::args::CatalogueArg;
 use afford_experiments::io::print_json;
+use afford_experiments::io::run_folder::timestamp;
 use afford_experiments::reproduce::config::{DEFAULT_TOML, load};
-use afford_experiments::run_folder::timestamp;
 
 /// Arguments of `afford reproduce`.
 #[derive(clap::Args, Debug)]

@@ -9,8 +9,8 @@ use rayon::prelude::*;
 
 use crate::args::{SceneArgs, YawArg, parse_pixel};
 use afford_experiments::env_config::check_noise;
+use afford_experiments::io::png::encode_rgb;
 use afford_experiments::io::require_extension;
-use afford_experiments::png::encode_rgb;
 
 /// Arguments of `afford truth`.
 #[derive(clap::Args, Debug)]
@@ -90,7 +90,7 @@ pub fn run(args: Args) -> Result<()> {
         .collect();
     let truths: Vec<Truth> = cells.par_iter().map(|p| truth(*p)).collect::<Result<_>>()?;
     let p: Vec<f32> = truths.iter().map(|t| t.p as f32).collect();
-    let npy = afford_experiments::npy::to_bytes(&[rows as usize, cols as usize], &p)?;
+    let npy = afford_experiments::io::npy::to_bytes(&[rows as usize, cols as usize], &p)?;
     let picture = map_picture(env.observation(), stride, cols, &p);
     let png = encode_rgb(w, h, picture)?;
     afford_experiments::io::write_all_atomic(&[

@@ -6,10 +6,8 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
 use super::aggregate::AggregateRow;
-use crate::io::write_atomic;
+use crate::figures::{FONT, Figure, write_png_svg};
 use crate::metrics::describe;
-use crate::plot::{FONT, init_fonts};
-use crate::png::encode_rgb;
 
 /// Figure size in pixels (PNG) and user units (SVG).
 const SIZE: (u32, u32) = (960, 600);
@@ -80,6 +78,17 @@ impl Curves<'_> {
             })
             .filter(|(_, _, line)| !line.is_empty())
             .collect()
+    }
+
+    /// Writes `<dir>/<stem>.png` and `<dir>/<stem>.svg` atomically and returns their paths.
+    pub fn write(&self, dir: &Path) -> Result<[PathBuf; 2]> {
+        write_png_svg(self, dir, &file_stem(self.metric))
+    }
+}
+
+impl Figure for Curves<'_> {
+    fn size(&self) -> (u32, u32) {
+        SIZE
     }
 
     /// Draws the figure on `root`.
@@ -203,29 +212,6 @@ impl Curves<'_> {
             .map_err(|e| fail(&e))?;
         root.present().map_err(|e| fail(&e))?;
         Ok(())
-    }
-
-    /// Writes `<dir>/<stem>.png` and `<dir>/<stem>.svg` atomically and returns their paths.
-    pub fn write(&self, dir: &Path) -> Result<[PathBuf; 2]> {
-        init_fonts();
-        let stem = file_stem(self.metric);
-        let (w, h) = SIZE;
-        let mut pixels = vec![0u8; (w * h * 3) as usize];
-        {
-            let root = BitMapBackend::with_buffer(&mut pixels, SIZE).into_drawing_area();
-            self.draw(&root)?;
-        }
-        let png = encode_rgb(w, h, pixels)?;
-        let png_path = dir.join(format!("{stem}.png"));
-        write_atomic(&png_path, &png)?;
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
-            self.draw(&root)?;
-        }
-        let svg_path = dir.join(format!("{stem}.svg"));
-        write_atomic(&svg_path, svg.as_bytes())?;
-        Ok([png_path, svg_path])
     }
 }
 

@@ -14,9 +14,8 @@ use std::path::{Path, PathBuf};
 
 use super::battery::evaluate::{CalibrationBin, ECE_BINS};
 use super::curves::colour;
+use crate::figures::{FONT, Figure, write_png_svg};
 use crate::io::write_atomic;
-use crate::plot::{FONT, init_fonts};
-use crate::png::encode_rgb;
 
 /// A finished run's reliability bins at its last checkpoint, beside its `checkpoints.csv`
 /// (written before it, as the per-object rows are).
@@ -166,31 +165,9 @@ pub struct Diagram<'a> {
 }
 
 impl Diagram<'_> {
-    fn size(&self, panels: usize) -> (u32, u32) {
-        let columns = panels.clamp(1, COLUMNS);
-        let rows = panels.div_ceil(COLUMNS).max(1);
-        (PANEL.0 * columns as u32, PANEL.1 * rows as u32 + 40)
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        let fail =
-            |e: &dyn std::fmt::Display| anyhow!("cannot draw reliability_{}: {e}", self.battery);
-        root.fill(&WHITE).map_err(|e| fail(&e))?;
-        let title = format!(
-            "battery {}: predicted vs true p after {} trials, each entry's seeds pooled",
-            self.battery, self.trials
-        );
-        let root = root.titled(&title, (FONT, 18)).map_err(|e| fail(&e))?;
-        let entries = pooled(self.runs, self.strategies, self.battery);
-        let rows = entries.len().div_ceil(COLUMNS).max(1);
-        let columns = entries.len().clamp(1, COLUMNS);
-        let panels = root.split_evenly((rows, columns));
-        for ((i, bins), area) in entries.iter().zip(&panels) {
-            self.panel(area, &self.strategies[*i], colour(*i), bins)
-                .map_err(|e| fail(&e))?;
-        }
-        root.present().map_err(|e| fail(&e))?;
-        Ok(())
+    /// Writes `<dir>/reliability_<battery>.png` and `.svg` atomically and returns their paths.
+    pub fn write(&self, dir: &Path) -> Result<[PathBuf; 2]> {
+        write_png_svg(self, dir, &file_stem(self.battery))
     }
 
     fn panel<DB: DrawingBackend>(
@@ -279,28 +256,35 @@ impl Diagram<'_> {
             .map_err(|e| fail(&e))?;
         Ok(())
     }
+}
 
-    /// Writes `<dir>/reliability_<battery>.png` and `.svg` atomically and returns their paths.
-    pub fn write(&self, dir: &Path) -> Result<[PathBuf; 2]> {
-        init_fonts();
-        let stem = file_stem(self.battery);
+impl Figure for Diagram<'_> {
+    fn size(&self) -> (u32, u32) {
         let panels = pooled(self.runs, self.strategies, self.battery).len();
-        let size = self.size(panels);
-        let mut pixels = vec![0u8; (size.0 * size.1 * 3) as usize];
-        {
-            let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
-            self.draw(&root)?;
+        let columns = panels.clamp(1, COLUMNS);
+        let rows = panels.div_ceil(COLUMNS).max(1);
+        (PANEL.0 * columns as u32, PANEL.1 * rows as u32 + 40)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let fail =
+            |e: &dyn std::fmt::Display| anyhow!("cannot draw reliability_{}: {e}", self.battery);
+        root.fill(&WHITE).map_err(|e| fail(&e))?;
+        let title = format!(
+            "battery {}: predicted vs true p after {} trials, each entry's seeds pooled",
+            self.battery, self.trials
+        );
+        let root = root.titled(&title, (FONT, 18)).map_err(|e| fail(&e))?;
+        let entries = pooled(self.runs, self.strategies, self.battery);
+        let rows = entries.len().div_ceil(COLUMNS).max(1);
+        let columns = entries.len().clamp(1, COLUMNS);
+        let panels = root.split_evenly((rows, columns));
+        for ((i, bins), area) in entries.iter().zip(&panels) {
+            self.panel(area, &self.strategies[*i], colour(*i), bins)
+                .map_err(|e| fail(&e))?;
         }
-        let png_path = dir.join(format!("{stem}.png"));
-        write_atomic(&png_path, &encode_rgb(size.0, size.1, pixels)?)?;
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-            self.draw(&root)?;
-        }
-        let svg_path = dir.join(format!("{stem}.svg"));
-        write_atomic(&svg_path, svg.as_bytes())?;
-        Ok([png_path, svg_path])
+        root.present().map_err(|e| fail(&e))?;
+        Ok(())
     }
 }
 

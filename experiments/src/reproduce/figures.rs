@@ -11,9 +11,9 @@ use std::path::Path;
 use super::config::ReproduceConfig;
 use super::transfer::{marks_in_scene, object_points};
 use super::{Purpose, bar, derived_seed, world_of};
-use crate::heatmap::render_png;
+use crate::figures::heatmap::render_png;
+use crate::figures::pixel_maps::PixelMaps;
 use crate::io::write_atomic;
-use crate::pixel_maps::PixelMaps;
 
 /// The legend of an overlay panel with grasp trials.
 pub fn trial_legend() -> Vec<String> {
@@ -141,7 +141,7 @@ pub fn fig7(
     progress_bar.finish();
 
     let mut images = Vec::new();
-    let mut panels_by_object: Vec<(String, Vec<crate::heatmap::Panel>)> = Vec::new();
+    let mut panels_by_object: Vec<(String, Vec<crate::figures::heatmap::Panel>)> = Vec::new();
     let mut offset = 0;
     for (i, scene) in scenes.iter().enumerate() {
         let truth = &truths[offset..offset + pixels[i].len()];

@@ -39,9 +39,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::explore_run;
+use crate::io::run_folder::RunFolder;
 use crate::io::{AppendLog, write_atomic, write_json_atomic};
 use crate::metrics::success_rate;
-use crate::run_folder::RunFolder;
 use config::{ReproduceConfig, ValidReproduceConfig};
 
 /// The command name written into `meta.json`.

@@ -14,9 +14,9 @@ use std::path::Path;
 use super::config::ReproduceConfig;
 use super::table2::{Table2Row, paper_row, to_csv, to_markdown};
 use super::{Purpose, bar, derived_seed, mean, world_of};
-use crate::heatmap::{Mark, MarkKind, render_png};
+use crate::figures::heatmap::{Mark, MarkKind, render_png};
+use crate::figures::pixel_maps::PixelMaps;
 use crate::io::write_atomic;
-use crate::pixel_maps::PixelMaps;
 
 /// One scene of a test object: the choices, the prediction, the truth and the outcome.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -11,7 +11,7 @@ use afford_agent::{GraspWorld, TrialRecord, World};
 use afford_env::Observation;
 use anyhow::Result;
 
-use crate::heatmap::{Mark, MarkKind};
+use crate::figures::heatmap::{Mark, MarkKind};
 
 /// How far (metres, along the optical axis) a carried point may lie from the pictured surface
 /// and still count as visible.

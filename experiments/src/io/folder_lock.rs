@@ -69,7 +69,7 @@ impl FolderLock {
                 .and_then(|()| writeln!(file, "{}", std::process::id()))
                 .and_then(|()| file.flush())
                 .with_context(|| format!("{}: cannot write the lock file", path.display()))?;
-            crate::kill_point::point();
+            crate::io::kill_point::point();
             return Ok(Self {
                 held: Some((file, path)),
             });

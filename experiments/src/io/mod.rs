@@ -1,5 +1,16 @@
-//! File handling shared by every subcommand: atomic writes, JSON on standard output, append-only
-//! logs flushed per record.
+//! Every file the studies read or write: here atomic writes, JSON in files and on standard
+//! output, append-only logs flushed per record; in the modules below, run folders and their
+//! locks, the crash tests' kill points, and the formats (NumPy, PNG, the learner's CSV, the
+//! env's derived meshes, depth input).
+
+pub mod depth_input;
+pub mod derived_store;
+pub mod folder_lock;
+pub mod kill_point;
+pub mod learner_csv;
+pub mod npy;
+pub mod png;
+pub mod run_folder;
 
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -8,8 +19,6 @@ use std::fs::{self, File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-
-use crate::kill_point;
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, flushed and synced, then
 /// renamed over `path`, so a reader never sees half a file and a failure leaves no file.

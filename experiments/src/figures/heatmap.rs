@@ -11,8 +11,7 @@ use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::plot::{FONT, init_fonts};
-use crate::png::encode_rgb;
+use crate::figures::{FONT, png_over};
 
 /// Displayed width an image is magnified towards (by a whole factor, at least 1).
 const TARGET_WIDTH: u32 = 480;
@@ -169,7 +168,6 @@ pub fn render_png(panels: &[Panel], columns: usize) -> Result<Vec<u8>> {
     for panel in panels {
         panel.check()?;
     }
-    init_fonts();
     let columns = columns.min(panels.len());
     let rows = panels.len().div_ceil(columns);
     let scales: Vec<u32> = panels.iter().map(|p| scale_for(p.width)).collect();
@@ -203,15 +201,13 @@ pub fn render_png(panels: &[Panel], columns: usize) -> Result<Vec<u8>> {
     for (panel, place) in panels.iter().zip(&placements) {
         paint_raster(&mut buffer, fig_w, panel, place);
     }
-    {
-        let root = BitMapBackend::with_buffer(&mut buffer, (fig_w, fig_h)).into_drawing_area();
+    png_over(fig_w, fig_h, buffer, |root| {
         for (panel, place) in panels.iter().zip(&placements) {
-            annotate(&root, panel, place).map_err(|e| anyhow::anyhow!("drawing failed: {e}"))?;
+            annotate(root, panel, place).map_err(|e| anyhow::anyhow!("drawing failed: {e}"))?;
         }
         root.present()
-            .map_err(|e| anyhow::anyhow!("drawing failed: {e}"))?;
-    }
-    encode_rgb(fig_w, fig_h, buffer)
+            .map_err(|e| anyhow::anyhow!("drawing failed: {e}"))
+    })
 }
 
 /// Sets one figure pixel.

@@ -7,7 +7,7 @@ use afford_env::Camera;
 use anyhow::{Result, anyhow, bail};
 use std::path::Path;
 
-use crate::npy;
+use crate::io::npy;
 
 /// The depth image and camera that `features` need for a `width × height` image: read from
 /// `depth` and `camera` when the channels include depth (refused, naming `needed_by`, when

@@ -4,7 +4,7 @@ use afford_agent::{Perception, View};
 use afford_learner::Model;
 use anyhow::{Result, bail};
 
-use crate::heatmap::{Layer, Mark, Panel};
+use crate::figures::heatmap::{Layer, Mark, Panel};
 
 /// The posterior mean and variance of grasp success at every pixel of one image.
 #[derive(Debug, Clone, PartialEq)]

@@ -14,9 +14,9 @@ pub const CONFIG_FILE: &str = "config.toml";
 /// (`callable`): such a folder is resumed from Python, which holds the callable.
 pub const PYTHON_KIND: &str = "python";
 
-use crate::folder_lock::{FolderLock, LOCK_FILE};
+use crate::io::folder_lock::{FolderLock, LOCK_FILE};
+use crate::io::kill_point;
 use crate::io::{remove_stale_temporaries, write_atomic, write_json_atomic};
-use crate::kill_point;
 
 /// A run folder whose `config.toml` holds the fully resolved configuration of its run, locked
 /// against other writers while this value lives.
