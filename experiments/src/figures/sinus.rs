@@ -1,33 +1,16 @@
-//! `afford sinus`: the paper's Fig. 3, a sinusoidal success probability learned from
-//! Bernoulli trials, with the posterior mean, a 90% credible band and the posterior densities.
+//! The paper's Fig. 3 (`afford sinus`): a sinusoidal success probability learned from
+//! Bernoulli trials, drawn with the posterior mean, a 90% credible band and the posterior
+//! densities.
 
 use afford_learner::synthetic::{sinus, sinus_probability};
-use afford_learner::{Dataset, FitParams, Posterior, SmoothedBeta};
-use anyhow::{Result, anyhow, bail};
+use afford_learner::{Dataset, Fit, FitParams, Posterior, SmoothedBeta};
+use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
-use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
 
-use crate::io::{print_json, write_atomic};
-use crate::plot::{FONT, init_fonts};
-use crate::png::encode_rgb;
-
-/// Arguments of `afford sinus`.
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    /// Number of training points (x uniform on [-1, 3], one trial each).
-    #[arg(long, default_value_t = 300)]
-    n: usize,
-    /// Seed of the data and of the fit's random starts.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Output folder for sinus.png/.svg, posterior.png/.svg and sinus.csv.
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
-}
+use super::{FONT, Figure, png, svg};
 
 /// The plotted range of x (wider than the data, to show the fall back to the prior).
 const X_RANGE: (f64, f64) = (-2.0, 4.0);
@@ -37,7 +20,7 @@ const GRID: usize = 601;
 const HEAT_CELLS: (usize, usize) = (150, 100);
 /// Lower and upper quantiles of the credible band.
 const BAND: (f64, f64) = (0.05, 0.95);
-/// Size of every figure in pixels.
+/// Size of both figures in pixels.
 const SIZE: (u32, u32) = (900, 540);
 
 /// The curves along x: truth, posterior mean and band.
@@ -49,74 +32,77 @@ struct Curve {
     upper: f64,
 }
 
-#[derive(Serialize)]
-struct Summary {
-    n: usize,
-    seed: u64,
-    weight: f64,
-    bandwidth: f64,
-    loss: f64,
-    files: Vec<String>,
+/// The study: `n` seeded points on [-1, 3], the fitted model and its curves along x.
+pub struct Sinus {
+    /// The training points.
+    pub data: Dataset,
+    /// The bandwidth fit (its model, weight and loss).
+    pub fit: Fit,
+    curves: Vec<Curve>,
 }
 
-/// Runs `afford sinus`.
-pub fn run(args: Args) -> Result<()> {
-    // The exact leave-one-out fit holds an n × n kernel matrix.
-    if !(2..=20_000).contains(&args.n) {
-        bail!("--n {}: must be in [2, 20000] points", args.n);
+impl Sinus {
+    /// Draws `n` points with `seed`, fits the bandwidth from the same seed and computes the
+    /// curves on a grid of x.
+    pub fn new(n: usize, seed: u64) -> Result<Self> {
+        let data = sinus(n, seed);
+        let fit = FitParams::default().seed(seed).fit(&data)?;
+        let model = &fit.model;
+        let curves: Vec<Curve> = (0..GRID)
+            .map(|i| {
+                let x = X_RANGE.0 + (X_RANGE.1 - X_RANGE.0) * i as f64 / (GRID - 1) as f64;
+                let posterior = model.posterior(&[x]);
+                Curve {
+                    x,
+                    truth: sinus_probability(x),
+                    posterior,
+                    lower: posterior.quantile(BAND.0),
+                    upper: posterior.quantile(BAND.1),
+                }
+            })
+            .collect();
+        Ok(Self { data, fit, curves })
     }
-    let data = sinus(args.n, args.seed);
-    let fit = FitParams::default().seed(args.seed).fit(&data)?;
-    let model = &fit.model;
-    let curves: Vec<Curve> = (0..GRID)
-        .map(|i| {
-            let x = X_RANGE.0 + (X_RANGE.1 - X_RANGE.0) * i as f64 / (GRID - 1) as f64;
-            let posterior = model.posterior(&[x]);
-            Curve {
-                x,
-                truth: sinus_probability(x),
-                posterior,
-                lower: posterior.quantile(BAND.0),
-                upper: posterior.quantile(BAND.1),
-            }
-        })
-        .collect();
-    init_fonts();
-    let files = [
-        ("sinus.csv", curves_csv(&curves).into_bytes()),
-        ("sinus.png", png(|area| draw_curves(area, &curves, &data))?),
-        (
-            "sinus.svg",
-            svg(|area| draw_curves(area, &curves, &data))?.into_bytes(),
-        ),
-        (
-            "posterior.png",
-            png(|area| draw_densities(area, model, &curves))?,
-        ),
-        (
-            "posterior.svg",
-            svg(|area| draw_densities(area, model, &curves))?.into_bytes(),
-        ),
-    ];
-    for (name, bytes) in &files {
-        write_atomic(&args.out.join(name), bytes)?;
+
+    /// The files of the study by name: `sinus.csv` (the curves), `sinus.png`/`.svg` (Fig. 3a)
+    /// and `posterior.png`/`.svg` (Fig. 3b).
+    pub fn files(&self) -> Result<[(&'static str, Vec<u8>); 5]> {
+        let curves = CurvesFigure(self);
+        let densities = DensitiesFigure(self);
+        Ok([
+            ("sinus.csv", curves_csv(&self.curves).into_bytes()),
+            ("sinus.png", png(&curves)?),
+            ("sinus.svg", svg(&curves)?.into_bytes()),
+            ("posterior.png", png(&densities)?),
+            ("posterior.svg", svg(&densities)?.into_bytes()),
+        ])
     }
-    let weight = model.weights()[0];
-    print_json(&Summary {
-        n: args.n,
-        seed: args.seed,
-        weight,
-        bandwidth: 1.0 / weight.sqrt(),
-        loss: fit.loss,
-        files: files
-            .iter()
-            .map(|(name, _)| path_string(&args.out.join(name)))
-            .collect(),
-    })
 }
 
-fn path_string(path: &Path) -> String {
-    path.display().to_string()
+/// Fig. 3a of a study.
+struct CurvesFigure<'a>(&'a Sinus);
+
+impl Figure for CurvesFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        SIZE
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        draw_curves(root, &self.0.curves, &self.0.data)
+    }
+}
+
+/// Fig. 3b of a study.
+struct DensitiesFigure<'a>(&'a Sinus);
+
+impl Figure for DensitiesFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        SIZE
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        draw_densities(root, &self.0.fit.model, &self.0.curves)
+    }
 }
 
 fn curves_csv(curves: &[Curve]) -> String {
@@ -135,21 +121,6 @@ fn curves_csv(curves: &[Curve]) -> String {
         );
     }
     out
-}
-
-/// Renders a figure into PNG bytes.
-fn png(draw: impl Fn(DrawingArea<BitMapBackend, Shift>) -> Result<()>) -> Result<Vec<u8>> {
-    let (w, h) = SIZE;
-    let mut rgb = vec![0u8; (w * h * 3) as usize];
-    draw(BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area())?;
-    encode_rgb(w, h, rgb)
-}
-
-/// Renders a figure into an SVG document.
-fn svg(draw: impl Fn(DrawingArea<SVGBackend, Shift>) -> Result<()>) -> Result<String> {
-    let mut text = String::new();
-    draw(SVGBackend::with_string(&mut text, SIZE).into_drawing_area())?;
-    Ok(text)
 }
 
 fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
@@ -175,12 +146,12 @@ fn chart_over_x<'a, DB: DrawingBackend>(
 
 /// Fig. 3a: true p, observations, posterior mean and the 90% band.
 fn draw_curves<DB: DrawingBackend>(
-    area: DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
     curves: &[Curve],
     data: &Dataset,
 ) -> Result<()> {
     let mut chart = chart_over_x(
-        &area,
+        area,
         "Smoothed Beta on p(x) = 0.5 + 0.4 sin 2x",
         -0.05..1.05,
     )?;
@@ -259,11 +230,11 @@ fn draw_curves<DB: DrawingBackend>(
 /// maximum, so a broad prior column and a sharp data column both show their shape), with the
 /// posterior mean on top.
 fn draw_densities<DB: DrawingBackend>(
-    area: DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
     model: &SmoothedBeta,
     curves: &[Curve],
 ) -> Result<()> {
-    let mut chart = chart_over_x(&area, "Posterior Beta densities along x", 0.0..1.0)?;
+    let mut chart = chart_over_x(area, "Posterior Beta densities along x", 0.0..1.0)?;
     chart
         .configure_mesh()
         .x_desc("x")
