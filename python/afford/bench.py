@@ -11,6 +11,9 @@
   ``2·mean(T)/mean(max(T1, T2))`` over consecutive pairs of the 1-world run's trials, T a
   trial's physics steps (a world whose grasp ends early waits for the other's: a lift and hold
   takes far more steps than a miss);
+* ``vector.speedup_16``: the same with 16 worlds over 1 (target on 2 cores: at least 1.8):
+  each step's worlds are rayon tasks that the cores take as they come free, so the step waits
+  only for its last grasp, not for a slowest one per core;
 * ``strategy.python_overhead_ms``: the extra time per decision of a Python strategy (a
   trivial callback, ``rng.integers``) over the built-in ``greedy``, timed on the decisions
   alone (``_native.decision_seconds``: 1000 candidates, 2000 decisions interleaved in blocks
@@ -140,12 +143,16 @@ def main() -> None:
     figures["env.trials_per_s"] = measured("env", env_trials_per_s)
     one, share_1, lengths = measured("vector_1", lambda: vector_trials_per_s(1))
     two, share_2, _ = measured("vector_2", lambda: vector_trials_per_s(2))
+    sixteen, share_16, _ = measured("vector_16", lambda: vector_trials_per_s(16))
     figures["vector.trials_per_s_1"] = one
     figures["vector.trials_per_s_2"] = two
+    figures["vector.trials_per_s_16"] = sixteen
     figures["vector.speedup_2"] = two / one
+    figures["vector.speedup_16"] = sixteen / one
     figures["vector.lockstep_bound_2"] = lockstep_bound(lengths)
     figures["vector.native_share_1"] = share_1
     figures["vector.native_share_2"] = share_2
+    figures["vector.native_share_16"] = share_16
     overhead, python, greedy = measured("strategy", strategy_overhead_ms)
     figures["strategy.python_overhead_ms"] = overhead
     figures["strategy.python_decision_ms"] = python

@@ -21,15 +21,22 @@ Action: ``MultiDiscrete([W, H])``, the pixel ``(u, v)`` (column, row from the to
 the paper's hand, closing along world x), and ``action_mask`` is (K, H, W): the candidate pixels
 at every yaw. ``yaws=1`` (the default) keeps the two-part action and the (H, W) mask.
 
-``step`` returns reward 1.0 on success and 0.0 otherwise, ``terminated=True``,
-``truncated=False`` and an info dict: ``success``, ``reason`` (``success``, ``missed``,
-``slipped``, ``blocked``, ``invalid``), ``pixel``, ``actual_pixel`` (the pixel the hand reached
-after the control noise, or ``None``), ``actual_point``, ``lift``, ``steps``, ``yaw`` (the
-hand's, radians), ``object``,
-``rest``, ``scene_seed`` and ``action_mask``: the agent's candidate pixels as an (H, W) bool
-array (also in ``reset``'s info). With ``record_frames=True`` the step's ``info["frames"]`` is
-the (T, H, W, 3) uint8 grasp film ``afford grasp --frames`` writes. The observation ``step``
-returns is the scene the grasp was made in.
+``reset``'s info describes the scene: ``object``, ``rest``, ``scene_seed`` (a
+``numpy.uint64``: stream seeds use all 64 bits, and Gymnasium's vector envs batch it into a
+uint64 array), ``action_mask`` (the agent's candidate pixels as an (H, W) bool array) and, in
+a randomised world, ``randomization``. ``step`` returns reward 1.0 on success and 0.0
+otherwise, ``terminated=True``, ``truncated=False`` and the scene's info with the grasp's:
+``success``, ``reason`` (``success``, ``missed``, ``slipped``, ``blocked``, ``invalid``),
+``pixel``, ``actual_pixel`` (the pixel the hand reached after the control noise, or ``None``),
+``actual_point``, ``lift``, ``steps`` and ``yaw`` (the hand's, radians). With
+``record_frames=True`` the step's ``info["frames"]`` is the (T, H, W, 3) uint8 grasp film
+``afford grasp --frames`` writes. The observation ``step`` returns is the scene the grasp was
+made in.
+
+The env pickles by its constructor's arguments (paths made absolute): unpickling builds a new
+world, which a ``reset`` starts; the same seed then gives the same bytes. Gymnasium's
+``make_vec`` modes ``"sync"`` and ``"async"`` work (see ``afford.vector`` for the autoreset
+mode to ask them for).
 
 ``reset(seed=s)`` gives the scene ``afford render --seed s`` gives for the same world
 (``options={"object": name}`` for ``afford render --object name``); ``reset()`` without a seed
@@ -56,9 +63,11 @@ _OPTIONS = ("object",)
 
 def native_config(objects=None, noise=None, config=None, catalogue=None) -> dict:
     """The native world's keyword arguments for a config (a dict of ENV.toml's keys, or an
-    ENV.toml path) with ``objects``, ``noise`` and ``catalogue`` overriding it."""
+    ENV.toml path) with ``objects``, ``noise`` and ``catalogue`` overriding it. ``objects`` is
+    a list of names and set labels, or one string of them separated by commas, as ``afford
+    explore --objects`` reads it (``"train"``, ``"mug,ball"``)."""
     if isinstance(objects, str):
-        objects = [objects]
+        objects = [name.strip() for name in objects.split(",")]
     if objects is not None:
         objects = [str(o) for o in objects]
     if noise is not None:
@@ -73,6 +82,25 @@ def native_config(objects=None, noise=None, config=None, catalogue=None) -> dict
     elif config is not None:
         raise TypeError(f"config: expected a dict or a path to ENV.toml, got {type(config).__name__}")
     return kwargs
+
+
+def constructor_paths(config=None, catalogue=None) -> tuple[Any, Any]:
+    """``config`` and ``catalogue`` with a path made absolute, so that an env rebuilt from them
+    (unpickled, perhaps in another working directory) reads the same files."""
+    if isinstance(config, (str, os.PathLike)):
+        config = os.path.abspath(config)
+    if catalogue is not None:
+        catalogue = os.path.abspath(catalogue)
+    return config, catalogue
+
+
+def python_info(info: dict, action_mask: np.ndarray, yaws: int) -> dict:
+    """A native info dict as the env returns it: ``action_mask`` for ``yaws`` and
+    ``scene_seed`` as ``numpy.uint64`` (a stream seed uses all 64 bits, more than the int64
+    Gymnasium's vector envs batch a Python int into)."""
+    info["scene_seed"] = np.uint64(info["scene_seed"])
+    info["action_mask"] = yaw_mask(action_mask, yaws)
+    return info
 
 
 def check_pixel(action: Any, width: int, height: int) -> tuple[int, int]:
@@ -156,7 +184,9 @@ class GraspEnv(gym.Env):
     """afford's grasp world, one grasp per episode (see the module documentation).
 
     Args:
-        objects: catalogue names the scenes are drawn from (default: the 6 training objects).
+        objects: catalogue names and set labels (``"train"``, ``"test"``, a user catalogue's
+            own) the scenes are drawn from, as a list or one comma-separated string (default:
+            the 6 training objects).
         noise: the hand's control noise, metres (default 0.01).
         config: the world's configuration, a dict of ENV.toml's keys or an ENV.toml path;
             ``objects`` and ``noise`` override it.
@@ -180,6 +210,10 @@ class GraspEnv(gym.Env):
         catalogue=None,
         yaws: int = 1,
     ):
+        config, catalogue = constructor_paths(config, catalogue)
+        self._arguments = {"objects": objects, "noise": noise, "config": config,
+                           "render_mode": render_mode, "record_frames": record_frames,
+                           "catalogue": catalogue, "yaws": yaws}
         self.yaws = check_yaws(yaws)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: {render_mode!r}; known: None, 'rgb_array'")
@@ -190,6 +224,16 @@ class GraspEnv(gym.Env):
         self.observation_space, self.action_space = observation_spaces(
             self.width, self.height, self.yaws
         )
+
+    def __getstate__(self) -> dict:
+        """The constructor's arguments and the spec ``gymnasium.make`` gave: the native
+        world is not pickled but built anew."""
+        return {"arguments": self._arguments, "spec": self.spec}
+
+    def __setstate__(self, state: dict) -> None:
+        """A new world of the same arguments, before its first ``reset``."""
+        self.__init__(**state["arguments"])
+        self.spec = state["spec"]
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new scene from ``seed`` (or the stream), of ``options["object"]`` alone if given."""
@@ -203,7 +247,7 @@ class GraspEnv(gym.Env):
         if obj is not None and not isinstance(obj, str):
             raise TypeError(f"options['object']: expected a catalogue name, got {type(obj).__name__}")
         rgb, depth, mask, action_mask, info = self._native.reset(seed, obj)
-        info["action_mask"] = yaw_mask(action_mask, self.yaws)
+        info = python_info(info, action_mask, self.yaws)
         return {"rgb": rgb, "depth": depth, "mask": mask}, info
 
     def step(self, action):
@@ -213,7 +257,7 @@ class GraspEnv(gym.Env):
         reward, (rgb, depth, mask, action_mask, info), frames = self._native.step(
             u, v, self.record_frames, yaw
         )
-        info["action_mask"] = yaw_mask(action_mask, self.yaws)
+        info = python_info(info, action_mask, self.yaws)
         if frames is not None:
             info["frames"] = frames
         return {"rgb": rgb, "depth": depth, "mask": mask}, reward, True, False, info

@@ -3,8 +3,10 @@
 the folder ``afford compare`` writes.
 
 ``python -m afford.sweep --config compare.toml --out DIR [--address auto] [--resume]
-[--cpus-per-task N] [--cache DIR]`` and ``afford.sweep.sweep(config, out, address=None,
-resume=False, cpus_per_task=1, cache=None)`` (``config`` as ``afford.compare`` takes it).
+[--cpus-per-task N] [--cache DIR]`` and ``afford.sweep(config, out, address=None,
+resume=False, cpus_per_task=1, cache=None, strategies=None)`` (``config`` as
+``afford.compare`` takes it; the same call after ``import afford.sweep``, whose module is
+callable).
 Ray is optional: ``pip install 'afford[ray]'`` (or ``ray==2.61.0``); it is imported here only.
 
 No shared file system is needed: each task carries its inputs (the resolved configuration's

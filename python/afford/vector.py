@@ -10,7 +10,16 @@ Every step is a grasp and ends every world's episode, so the autoreset mode is `
 reset with that seed and then with ``reset()`` after every grasp. The keyword arguments are
 the single environment's (``objects``, ``noise``, ``config``, ``catalogue``, ``yaws``; no
 ``record_frames``): with ``yaws=K > 1`` world i's action is ``(u, v, k)``, the hand turned by
-``k·π/K``, and its ``action_mask`` is (K, H, W).
+``k·π/K``, and its ``action_mask`` is (K, H, W). The top-level infos are the next scenes'
+(``object``, ``rest``, ``scene_seed`` as a uint64 array, ``action_mask``), the grasps' keys
+only in ``final_info``. The vector env pickles by its constructor's arguments, as the single
+one does.
+
+Gymnasium's own vector envs work too: ``make_vec(..., vectorization_mode="sync")`` or
+``"async"`` (one process per world). Their default autoreset mode is ``NEXT_STEP``: the step
+after a grasp only resets (its action is ignored, its reward 0, its info the new scene's, no
+grasp keys). Ask for ``vector_kwargs={"autoreset_mode": gymnasium.vector.AutoresetMode.SAME_STEP}``
+to grasp at every step and read the grasps in ``final_info``, as here.
 """
 
 from __future__ import annotations
@@ -20,7 +29,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _native
-from .env import check_action, check_seed, check_yaws, native_config, observation_spaces, yaw_mask
+from .env import (check_action, check_seed, check_yaws, constructor_paths, native_config,
+                  observation_spaces, python_info)
 
 
 class GraspVectorEnv(VectorEnv):
@@ -30,6 +40,10 @@ class GraspVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 1, objects=None, noise=None, config=None,
                  render_mode: str | None = None, catalogue=None, yaws: int = 1):
+        config, catalogue = constructor_paths(config, catalogue)
+        self._arguments = {"num_envs": num_envs, "objects": objects, "noise": noise,
+                           "config": config, "render_mode": render_mode,
+                           "catalogue": catalogue, "yaws": yaws}
         if render_mode is not None:
             raise ValueError("render_mode: the vector environment does not render")
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
@@ -46,6 +60,16 @@ class GraspVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
 
+    def __getstate__(self) -> dict:
+        """The constructor's arguments and the spec ``gymnasium.make`` gave: the native
+        worlds are not pickled but built anew."""
+        return {"arguments": self._arguments, "spec": self.spec}
+
+    def __setstate__(self, state: dict) -> None:
+        """New worlds of the same arguments, before their first ``reset``."""
+        self.__init__(**state["arguments"])
+        self.spec = state["spec"]
+
     def _batch(self, returned):
         obs = {
             "rgb": np.stack([r[0] for r in returned]),
@@ -55,13 +79,8 @@ class GraspVectorEnv(VectorEnv):
         return obs
 
     def _info(self, returned) -> list[dict]:
-        infos = []
-        for rgb, depth, mask, action_mask, info in returned:
-            info["action_mask"] = yaw_mask(action_mask, self.yaws)
-            # Stream seeds use all 64 bits: batched, they need uint64 (Gymnasium's int64 is too small).
-            info["scene_seed"] = np.uint64(info["scene_seed"])
-            infos.append(info)
-        return infos
+        return [python_info(info, action_mask, self.yaws)
+                for _, _, _, action_mask, info in returned]
 
     def reset(self, *, seed=None, options=None):
         """Resets world i with ``seed + i`` (or ``seed[i]``; ``None`` continues its stream)."""

@@ -10,10 +10,10 @@
 //! name so that its reset stream continues.
 
 use std::collections::HashMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use afford_agent::CandidateParams;
-use afford_env::{Action, EnvConfig, GraspEnv, Info, Observation};
+use afford_env::{Action, Catalogue, EnvConfig, GraspEnv, Info, Observation};
 use afford_learner::features::saturation;
 use numpy::ndarray::{Array2, Array3, Array4};
 use numpy::{IntoPyArray, PyArray2, PyArray3, PyArray4};
@@ -44,9 +44,6 @@ pub fn env_config(
         (None, Some(path)) => afford_experiments::env_config::load_env_config(&path).to_py()?,
         (None, None) => EnvConfig::default(),
     };
-    if let Some(objects) = objects {
-        config.objects = objects;
-    }
     if let Some(noise) = noise {
         config.noise = noise;
     }
@@ -55,8 +52,29 @@ pub fn env_config(
     }
     // A dict's relative catalogue path is relative to the working directory.
     config.resolve_paths(std::path::Path::new(""));
+    if let Some(objects) = objects {
+        config.objects = expand_set_labels(objects, config.catalogue.as_deref())?;
+    }
     config.check().to_py()?;
     Ok(config)
+}
+
+/// `objects` with each set label of the catalogue in use (`train`, `test`, or a user
+/// catalogue's own) replaced by its members in catalogue order, as `afford explore --objects`
+/// reads a label; names stay as they are (the configuration's check refuses unknown ones).
+fn expand_set_labels(objects: Vec<String>, catalogue: Option<&Path>) -> PyResult<Vec<String>> {
+    let catalogue = Catalogue::resolve(catalogue).to_py()?;
+    Ok(objects
+        .into_iter()
+        .flat_map(|name| {
+            let members = catalogue.set_members(&name);
+            if members.is_empty() {
+                vec![name]
+            } else {
+                members
+            }
+        })
+        .collect())
 }
 
 /// One grasp world; see the module documentation.
@@ -138,8 +156,13 @@ impl Prepared {
         )
     }
 
-    /// What a reset or a step returns to Python, with `info`.
-    pub fn returned<'py>(self, py: Python<'py>, info: &Info) -> PyResult<Returned<'py>> {
+    /// What a reset or a step returns to Python, with `info`'s `keys`.
+    pub fn returned<'py>(
+        self,
+        py: Python<'py>,
+        info: &Info,
+        keys: Keys,
+    ) -> PyResult<Returned<'py>> {
         let Self {
             rgb,
             depth,
@@ -151,32 +174,45 @@ impl Prepared {
             depth.into_pyarray(py),
             mask.into_pyarray(py),
             action_mask.into_pyarray(py),
-            info_dict(py, info)?,
+            info_dict(py, info, keys)?,
         ))
     }
 }
 
-/// An `Info` as a Python dict: `success`, `reason`, `object`, `rest`, `scene_seed`, `pixel`,
-/// `actual_pixel`, `actual_point`, `lift`, `steps`, `yaw` (the hand's, radians; pixels as `(u, v)` tuples or `None`), and in
-/// a randomised world `randomization`, the scene's drawn values by key (numbers, the table's
-/// colour an `(r, g, b)` tuple).
-pub fn info_dict<'py>(py: Python<'py>, info: &Info) -> PyResult<Bound<'py, PyDict>> {
+/// Which of an `Info`'s keys a dict carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Keys {
+    /// A reset's: the scene's keys alone (a reset has made no grasp, so its grasp fields hold
+    /// placeholders that Gymnasium's conventions leave out).
+    Scene,
+    /// A step's: the scene's keys and the grasp's.
+    Grasp,
+}
+
+/// An `Info` as a Python dict: the scene's `object`, `rest`, `scene_seed` and in a randomised
+/// world `randomization` (the scene's drawn values by key: numbers, the table's colour an
+/// `(r, g, b)` tuple); with [`Keys::Grasp`] also `success`, `reason`, `pixel`,
+/// `actual_pixel`, `actual_point`, `lift`, `steps`, `yaw` (the hand's, radians; pixels as
+/// `(u, v)` tuples or `None`).
+pub fn info_dict<'py>(py: Python<'py>, info: &Info, keys: Keys) -> PyResult<Bound<'py, PyDict>> {
     let dict = PyDict::new(py);
-    dict.set_item("success", info.success)?;
-    let reason = serde_json::to_value(info.reason)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default();
-    dict.set_item("reason", reason)?;
+    if keys == Keys::Grasp {
+        dict.set_item("success", info.success)?;
+        let reason = serde_json::to_value(info.reason)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
+        dict.set_item("reason", reason)?;
+        dict.set_item("pixel", info.pixel.map(|[u, v]| (u, v)))?;
+        dict.set_item("actual_pixel", info.actual_pixel.map(|[u, v]| (u, v)))?;
+        dict.set_item("actual_point", info.actual_point.map(|[x, y, z]| (x, y, z)))?;
+        dict.set_item("lift", info.lift)?;
+        dict.set_item("steps", info.steps)?;
+        dict.set_item("yaw", info.yaw)?;
+    }
     dict.set_item("object", &info.object)?;
     dict.set_item("rest", &info.rest)?;
     dict.set_item("scene_seed", info.scene_seed)?;
-    dict.set_item("pixel", info.pixel.map(|[u, v]| (u, v)))?;
-    dict.set_item("actual_pixel", info.actual_pixel.map(|[u, v]| (u, v)))?;
-    dict.set_item("actual_point", info.actual_point.map(|[x, y, z]| (x, y, z)))?;
-    dict.set_item("lift", info.lift)?;
-    dict.set_item("steps", info.steps)?;
-    dict.set_item("yaw", info.yaw)?;
     if let Some(drawn) = &info.randomization {
         let values = PyDict::new(py);
         if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(drawn) {
@@ -204,9 +240,14 @@ pub type Returned<'py> = (
     Bound<'py, PyDict>,
 );
 
-/// What a reset or a step of `obs` returns to Python, with `info`.
-pub fn returned<'py>(py: Python<'py>, obs: &Observation, info: &Info) -> PyResult<Returned<'py>> {
-    Prepared::new(obs).to_py()?.returned(py, info)
+/// What a reset or a step of `obs` returns to Python, with `info`'s `keys`.
+pub fn returned<'py>(
+    py: Python<'py>,
+    obs: &Observation,
+    info: &Info,
+    keys: Keys,
+) -> PyResult<Returned<'py>> {
+    Prepared::new(obs).to_py()?.returned(py, info, keys)
 }
 
 /// A step's reward, scene and info, and with `record_frames` the (T, H, W, 3) frames.
@@ -275,7 +316,7 @@ impl NativeEnv {
         self.active = object;
         let env = self.current_mut();
         let info = py.detach(|| env.reset(seed).1);
-        returned(py, self.current().observation(), &info)
+        returned(py, self.current().observation(), &info, Keys::Scene)
     }
 
     /// One grasp at pixel `(u, v)` of the current scene with the hand turned by `yaw` radians
@@ -314,7 +355,11 @@ impl NativeEnv {
             None => None,
         };
         let obs = self.current().observation();
-        Ok((step.reward, returned(py, obs, &step.info)?, frames))
+        Ok((
+            step.reward,
+            returned(py, obs, &step.info, Keys::Grasp)?,
+            frames,
+        ))
     }
 
     /// The current scene's camera as JSON (what `afford render --camera` writes).

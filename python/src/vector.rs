@@ -13,7 +13,7 @@ use afford_env::{Action, GraspEnv, Info, Observation, Step, VecEnv};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-use crate::env::{Prepared, Returned, env_config};
+use crate::env::{Keys, Prepared, Returned, env_config};
 use crate::errors::{ToPy, error};
 
 /// One world's step: the reward, the grasped scene with the step's info, the next scene with
@@ -61,7 +61,7 @@ impl NativeVecEnv {
             .to_py()?;
         scenes
             .into_iter()
-            .map(|(scene, info)| scene.returned(py, &info))
+            .map(|(scene, info)| scene.returned(py, &info, Keys::Scene))
             .collect()
     }
 
@@ -82,13 +82,16 @@ impl NativeVecEnv {
             .map(|&(u, v, yaw)| Action::turned([u, v], yaw))
             .collect();
         let envs = self.envs.envs_mut();
-        // Per world, one unit of parallel work: the grasp, its scene's arrays, the next
-        // reset and its arrays; no barrier between a world's step and its reset.
+        // Per world, one task: the grasp, its scene's arrays, the next reset and its arrays;
+        // no barrier between a world's step and its reset. One world per task (not rayon's
+        // default chunks) lets a core that comes free take any world left, so with more
+        // worlds than cores the call waits only for its last grasp.
         let worlds = py
             .detach(
                 || -> anyhow::Result<Vec<(Step, Prepared, Prepared, Info)>> {
                     envs.par_iter_mut()
                         .zip(actions.par_iter())
+                        .with_max_len(1)
                         .map(|(env, action)| {
                             let step = env.step(action)?;
                             let grasped = Prepared::new(env.observation())?;
@@ -105,8 +108,8 @@ impl NativeVecEnv {
             .map(|(step, last, scene, info)| {
                 Ok((
                     step.reward,
-                    last.returned(py, &step.info)?,
-                    scene.returned(py, &info)?,
+                    last.returned(py, &step.info, Keys::Grasp)?,
+                    scene.returned(py, &info, Keys::Scene)?,
                 ))
             })
             .collect()

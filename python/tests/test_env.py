@@ -1,6 +1,7 @@
 """The Gymnasium environment afford/Grasp-v0: the checker, the spaces, the CLI's bytes, bad input."""
 
 import json
+import shutil
 
 import gymnasium as gym
 import numpy as np
@@ -11,6 +12,7 @@ import afford
 from conftest import REPO, read_png
 
 SMALL = {"camera": {"width": 64, "height": 48}}
+TRAIN = ["blue_ball", "pink_box", "plastic_bottle", "mug", "steam_iron", "rubber_duck"]
 
 
 def make(**kwargs):
@@ -166,3 +168,35 @@ def test_the_yaw_is_part_of_the_action_with_more_than_one_orientation(cli):
     assert plain.reset(seed=3)[1]["action_mask"].shape == (120, 160)
     with pytest.raises(ValueError, match="yaws: 0"):
         make(yaws=0)
+
+
+def test_objects_take_set_labels_as_the_cli_does():
+    train = make(config=SMALL, objects="train")
+    named = make(config=SMALL, objects=TRAIN)
+    assert json.loads(train.unwrapped._native.config_json())["objects"] == TRAIN
+    for seed in range(3):
+        obs, info = train.reset(seed=seed)
+        same, same_info = named.reset(seed=seed)
+        assert info["object"] == same_info["object"]
+        assert np.array_equal(obs["rgb"], same["rgb"])
+
+
+def test_a_user_catalogue_s_own_set_label(tmp_path):
+    objects = shutil.copytree(REPO / "experiments" / "examples" / "objects", tmp_path / "objects")
+    path = objects / "catalogue.toml"
+    path.write_text(path.read_text().replace('set = "test"', 'set = "mine"'))
+    env = make(config=SMALL, catalogue=path, objects="mine")
+    seen = {env.reset(seed=seed)[1]["object"] for seed in range(8)}
+    assert seen == {"pill_bottle", "mesh_mug"}
+    with pytest.raises(afford.Error, match="unknown object"):
+        make(config=SMALL, catalogue=path, objects="yours")
+
+
+def test_reset_s_info_has_the_scene_s_keys_and_step_s_the_grasp_s_too():
+    env = make(config=SMALL)
+    _, info = env.reset(seed=1)
+    assert set(info) == {"object", "rest", "scene_seed", "action_mask"}
+    assert isinstance(info["scene_seed"], np.uint64)
+    _, _, _, _, info = env.step(np.array([32, 24]))
+    assert {"success", "reason", "pixel", "actual_pixel", "actual_point", "lift", "steps",
+            "yaw", "object", "rest", "scene_seed", "action_mask"} == set(info)
