@@ -26,6 +26,7 @@ pub mod npy;
 pub mod pixel_maps;
 pub mod plot;
 pub mod png;
+pub mod progress;
 pub mod reproduce;
 pub mod run_folder;
 pub mod toml_config;

@@ -3,7 +3,8 @@ smoothed Beta learner on NumPy arrays, and explorers with strategies written in 
 afford's native (Rust) code.
 
 * ``gymnasium.make("afford/Grasp-v0", objects=[...], noise=..., config=..., render_mode=...)``
-  (registered on import; see ``afford.env``);
+  (registered on import; see ``afford.env``) and ``gymnasium.make_vec`` in every mode (see
+  ``afford.vector``);
 * ``afford.features.names()``, ``.bank(rgb)``, ``.describe(rgb, pixels)``;
 * ``afford.SmoothedBeta`` (fit, posterior, add, save/load of the CLI's ``model.json``);
 * ``afford.explore(strategy=..., trials=..., seed=..., out=None, **options)``;
@@ -12,7 +13,8 @@ afford's native (Rust) code.
 * ``afford.sweep(config=..., out=..., address=None)``: the same comparison as Ray tasks, on a
   cluster or a local Ray (see ``afford.ray_sweep``; ``python -m afford.sweep``; needs ``ray``).
 
-Bad input raises ``afford.Error`` (a ``ValueError``) with the CLI's one-line message, or a
+Long calls report progress (``progress=``, see ``afford.progress``). Bad input raises
+``afford.Error`` (a ``ValueError``) with the CLI's one-line message, or a
 ``TypeError`` for a wrong type.
 """
 

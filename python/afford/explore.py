@@ -4,7 +4,8 @@ add, refit), choosing with a built-in strategy or with a Python callable.
 ``explore(strategy, trials, seed, out=None, resume=False, **options)``: ``options`` are
 ``afford explore``'s flags by their Python names (``objects="train"``, ``noise=0.0``,
 ``noise_aware=True``, ``stride=2``, ``use_mask=True``, ``kappa=2.0``, ``epsilon=0.1``,
-``config="run.toml"``) and mean what the flags mean.
+``config="run.toml"``) and mean what the flags mean. ``progress``: plain progress lines, see
+``afford.progress``.
 
 A strategy is a built-in name (``random``, ``greedy``, ``thompson``, ``ucb``, ``bayes-ucb``,
 ``max-variance``, ``epsilon-greedy``) or a callable ``(posteriors, candidates, trial, rng) ->
@@ -48,6 +49,8 @@ from typing import Any, Callable
 
 from . import _native
 from .learner import SmoothedBeta, load_model, wrap_native
+from .progress import Lines, Progress
+from .progress import sink as progress_sink
 
 
 class ExploreError(_native.Error):
@@ -99,23 +102,25 @@ def explore(
     out: str | os.PathLike | None = None,
     resume: bool = False,
     model: Any = None,
+    progress: Progress = None,
     **options: Any,
 ) -> Run:
     """Runs one explorer; see the module documentation."""
+    lines = progress_sink(progress)
     if model is not None:
-        return _with_model(strategy, trials, seed, out, model, options)
+        return _with_model(strategy, trials, seed, out, model, options, lines)
     if callable(strategy):
         # The configured strategy is not used; `random` takes no parameters of its own.
         args = flags("random", trials, seed, options)
         if out is None:
-            return _in_memory(_native.NativeExplorer(args, strategy))
-        return _in_folder(args, Path(out), resume, strategy)
+            return _in_memory(_native.NativeExplorer(args, strategy), lines)
+        return _in_folder(args, Path(out), resume, strategy, lines)
     if not isinstance(strategy, str):
         raise TypeError(f"strategy: expected a name or a callable, got {type(strategy).__name__}")
     args = flags(strategy, trials, seed, options)
     if out is None:
-        return _in_memory(_native.NativeExplorer(args))
-    return _in_folder(args, Path(out), resume, None)
+        return _in_memory(_native.NativeExplorer(args), lines)
+    return _in_folder(args, Path(out), resume, None, lines)
 
 
 def qualified_name(function: Callable) -> str:
@@ -137,10 +142,12 @@ def _read_log(folder: Path) -> list[dict]:
     return records
 
 
-def _in_folder(args: list[str], folder: Path, resume: bool, strategy: Callable | None) -> Run:
+def _in_folder(args: list[str], folder: Path, resume: bool, strategy: Callable | None,
+               lines: Callable | None) -> Run:
     name = None if strategy is None else qualified_name(strategy)
     try:
-        text = _native.explore_folder(args, os.fspath(folder), bool(resume), strategy, name)
+        text = _native.explore_folder(args, os.fspath(folder), bool(resume), strategy, name,
+                                      lines)
     except _native.Error:
         raise
     except Exception as e:
@@ -151,7 +158,7 @@ def _in_folder(args: list[str], folder: Path, resume: bool, strategy: Callable |
     return Run(_read_log(folder), load_model(folder / "model.json"), folder, summary)
 
 
-def _with_model(strategy, trials, seed, out, model, options) -> Run:
+def _with_model(strategy, trials, seed, out, model, options, lines) -> Run:
     for method in ("posterior", "add"):
         if not callable(getattr(model, method, None)):
             raise TypeError(f"model: expected an object with posterior(X) and add(x, s, u); it has no {method}")
@@ -163,17 +170,20 @@ def _with_model(strategy, trials, seed, out, model, options) -> Run:
         native = _native.NativeExplorer(flags(strategy, trials, seed, options), None, model)
     else:
         raise TypeError(f"strategy: expected a name or a callable, got {type(strategy).__name__}")
-    run = _in_memory(native)
+    run = _in_memory(native, lines)
     return Run(run.trials, model)
 
 
-def _in_memory(native: _native.NativeExplorer) -> Run:
+def _in_memory(native: _native.NativeExplorer, lines: Callable | None) -> Run:
     records: list[dict] = []
+    progress = Lines(lines, "explore", "trials", native.total_trials())
     while not native.is_done():
         trial = native.trials()
         try:
             records.append(json.loads(native.step()))
         except Exception as e:
             raise ExploreError(f"trial {trial}: {type(e).__name__}: {e}", trial, records) from e
+        progress.update(native.trials())
+    progress.finish(native.trials())
     native.finish()
     return Run(records, wrap_native(native.model()))

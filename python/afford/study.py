@@ -2,14 +2,15 @@
 beside the built-in ones, and the long metrics table of a folder as a DataFrame.
 
 ``compare(config=None, out=..., strategies={"mine": callable}, resume=False, jobs=None,
-cache="runs/.cache")`` runs the comparison ``afford compare --config ... --out ...`` runs
-(progress on standard error) and returns its one-screen summary with the folder. ``config`` is
+cache="runs/.cache", progress=None)`` runs the comparison ``afford compare --config ... --out
+...`` runs and returns its one-screen summary with the folder. ``config`` is
 a dict of the comparison file's keys (relative paths relative to the working directory), a
 path to such a TOML file, or ``None`` for the embedded default. Each Python strategy is an
 entry named by its key, after the configuration's entries (or completing the configuration's
 entry of that name with ``kind = "python"``); ``config.toml`` records it as ``kind = "python"``
 with ``callable``, its qualified name. Its runs call it as ``afford.explore`` does, with each
-trial's generator from the run's seed tree. Such a folder is resumed from Python
+trial's generator from the run's seed tree. Progress: a bar on a terminal, else a plain line
+every few seconds (``progress=``, see ``afford.progress``). Such a folder is resumed from Python
 (``resume=True`` with callables of the same names); the CLI refuses to resume it.
 
 ``load_metrics(folder)``: the folder's ``metrics.csv`` (a comparison's ``strategy, seed,
@@ -30,6 +31,8 @@ import numpy as np
 
 from . import _native
 from .explore import qualified_name
+from .progress import Progress
+from .progress import sink as progress_sink
 
 METRICS_FILE = "metrics.csv"
 INTEGER_COLUMNS = ("seed", "trials")
@@ -52,6 +55,7 @@ def compare(
     resume: bool = False,
     jobs: int | None = None,
     cache: str | os.PathLike | None = None,
+    progress: Progress = None,
 ) -> Study:
     """Runs (or continues) a comparison; see the module documentation."""
     if out is None:
@@ -61,7 +65,8 @@ def compare(
     if cache is not None:
         kwargs["cache"] = os.fspath(cache)
     summary = _native.compare(
-        os.fspath(out), strategies=entries, resume=bool(resume), jobs=jobs, **kwargs
+        os.fspath(out), strategies=entries, resume=bool(resume), jobs=jobs,
+        progress=progress_sink(progress), **kwargs
     )
     return Study(Path(out), summary)
 

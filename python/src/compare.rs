@@ -16,16 +16,21 @@ use std::path::{Path, PathBuf};
 use afford_agent::Acquisition;
 use afford_experiments::compare::config::{Comparison, Overrides, resolve, resolve_source};
 use afford_experiments::compare::runner::{self, Options};
+use afford_experiments::compare::units::run_units;
+use afford_experiments::progress::{EVERY, Progress, Sink};
 use afford_experiments::toml_config::Source;
 use pyo3::prelude::*;
 
 use crate::errors::{ToPy, error};
 use crate::explore::{Failure, PythonStrategy};
+use crate::progress::python_lines;
 
 /// Runs (or with `resume` continues) a comparison into `out` and returns the summary
-/// `afford compare` prints. `strategies` are `(entry name, qualified name, callable)`.
+/// `afford compare` prints. `strategies` are `(entry name, qualified name, callable)`;
+/// `progress`, if given, is called with a progress line every few seconds and once more at
+/// the end of a success.
 #[pyfunction]
-#[pyo3(signature = (out, config_json=None, config_path=None, strategies=Vec::new(), resume=false, jobs=None, cache=None))]
+#[pyo3(signature = (out, config_json=None, config_path=None, strategies=Vec::new(), resume=false, jobs=None, cache=None, progress=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn compare(
     py: Python<'_>,
@@ -36,6 +41,7 @@ pub fn compare(
     resume: bool,
     jobs: Option<usize>,
     cache: Option<PathBuf>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<String> {
     let config = resolve_config(config_json, config_path.as_deref(), &strategies)?;
     let jobs = match jobs {
@@ -54,8 +60,14 @@ pub fn compare(
         jobs,
         python: Some(&make),
     };
-    py.detach(|| runner::run(&config, &options))
-        .map_err(|e| stopped(py, &e, &failure))
+    let units = run_units(&config).into_iter().map(|u| u.id).collect();
+    let lines = python_lines(progress);
+    let lines = lines.as_ref().map(|sink| sink as Sink);
+    py.detach(|| {
+        Progress::runs("compare", &out, units)
+            .report(lines, EVERY, || runner::run(&config, &options))
+    })
+    .map_err(|e| stopped(py, &e, &failure))
 }
 
 /// A Python strategy given to the runner: `(entry name, qualified name, callable)`.

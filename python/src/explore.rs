@@ -21,6 +21,7 @@ use afford_agent::{Acquisition, AgentError, Explorer, GraspWorld};
 use afford_env::Action;
 use afford_experiments::cmd::explore::config_from_flags;
 use afford_experiments::explore_run::{self, Bars, ForeignStrategy};
+use afford_experiments::progress::{EVERY, Progress, Sink};
 use afford_learner::Posterior;
 use indicatif::ProgressBar;
 use numpy::IntoPyArray;
@@ -32,6 +33,7 @@ use rand::Rng;
 use crate::errors::{ToPy, error};
 use crate::learner::{NativeBayesLogistic, NativeSmoothedBeta, posterior_arrays};
 use crate::model::PythonModel;
+use crate::progress::python_lines;
 
 /// The Python exception of the last failed call, kept for `step` to raise.
 pub type Failure = Arc<Mutex<Option<PyErr>>>;
@@ -229,6 +231,11 @@ impl NativeExplorer {
         self.explorer.trials().len()
     }
 
+    /// Trials the run makes in all.
+    fn total_trials(&self) -> usize {
+        self.explorer.config().trials
+    }
+
     /// Ends the run with the schedule's final refit, if due.
     fn finish(&mut self, py: Python<'_>) -> PyResult<()> {
         let explorer = &mut self.explorer;
@@ -257,9 +264,10 @@ impl NativeExplorer {
 /// the GIL released; returns the summary `afford explore` prints, as JSON. With `strategy`, a
 /// Python callable whose qualified name is `callable_name`, the run chooses with it and
 /// `config.toml` records it as a Python strategy; a failed call raises its exception, the
-/// trials before it on disk.
+/// trials before it on disk. `progress`, if given, is called with a progress line every few
+/// seconds and once more at the end of a success.
 #[pyfunction]
-#[pyo3(signature = (flags, out, resume=false, strategy=None, callable_name=None))]
+#[pyo3(signature = (flags, out, resume=false, strategy=None, callable_name=None, progress=None))]
 fn explore_folder(
     py: Python<'_>,
     flags: Vec<String>,
@@ -267,6 +275,7 @@ fn explore_folder(
     resume: bool,
     strategy: Option<Py<PyAny>>,
     callable_name: Option<String>,
+    progress: Option<Py<PyAny>>,
 ) -> PyResult<String> {
     let config = config_from_flags(&flags).to_py()?;
     let failure = Failure::default();
@@ -274,16 +283,18 @@ fn explore_folder(
         strategy: Box::new(PythonStrategy::new(callable, config.seed, failure.clone())),
         callable: callable_name.unwrap_or_else(|| "?".to_string()),
     });
+    let lines = python_lines(progress);
+    let lines = lines.as_ref().map(|sink| sink as Sink);
     let summary = py
         .detach(|| {
             let bar = ProgressBar::hidden();
             let bars = Bars::single(&bar);
-            match foreign {
+            Progress::trials("explore", &bar).report(lines, EVERY, || match foreign {
                 Some(foreign) => {
                     explore_run::run_foreign(&out, &config, foreign, resume, bars, &mut |_| Ok(()))
                 }
                 None => explore_run::run(&out, &config, resume, bars, &mut |_| Ok(())),
-            }
+            })
         })
         .map_err(|e| raised(&failure, format!("{e:#}")))?;
     serde_json::to_string(&summary).map_err(|e| error(e.to_string()))

@@ -16,6 +16,7 @@ mod errors;
 mod explore;
 mod learner;
 mod model;
+mod progress;
 mod sweep;
 mod vector;
 
@@ -38,5 +39,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bench::decision_seconds, m)?)?;
     explore::register(m)?;
     sweep::register(m)?;
+    progress::register(m)?;
     Ok(())
 }

@@ -13,8 +13,10 @@ use crate::compare::battery;
 use crate::compare::config::{Comparison, DEFAULT_TOML, Overrides, resolve};
 use crate::compare::runner::{self, Options};
 use crate::compare::shard::Shard;
+use crate::compare::units::run_units;
 use crate::env_config::CatalogueArg;
 use crate::io::print_text;
+use crate::progress::{EVERY, Progress, stderr_lines};
 use crate::run_folder::{CONFIG_FILE, refuse_python_resume, timestamp};
 
 /// Arguments of `afford compare`.
@@ -138,10 +140,16 @@ pub fn run(args: Args) -> Result<()> {
         jobs,
         python: None,
     };
-    let screen = match shard {
-        Some(shard) => runner::run_shard(&config, &options, shard)?,
-        None => runner::run(&config, &options)?,
+    let units = run_units(&config);
+    let units = match shard {
+        Some(shard) => shard.select(&units)?,
+        None => units,
     };
+    let progress = Progress::runs("compare", &out, units.into_iter().map(|u| u.id).collect());
+    let screen = progress.report(stderr_lines(), EVERY, || match shard {
+        Some(shard) => runner::run_shard(&config, &options, shard),
+        None => runner::run(&config, &options),
+    })?;
     print_text(&screen)
 }
 

@@ -10,6 +10,7 @@ use crate::compare::config::refused;
 use crate::env_config::{CatalogueArg, base_dir, check_noise};
 use crate::explore_run;
 use crate::io::print_json;
+use crate::progress::{EVERY, Progress, stderr_lines};
 use crate::run_folder::{CONFIG_FILE, refuse_python_resume};
 use crate::toml_config::{Source, locate};
 
@@ -88,13 +89,16 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         explore_run::progress_bar(config.trials)
     };
-    let result = explore_run::run(
-        &out,
-        &config,
-        args.resume,
-        explore_run::Bars::single(&bar),
-        &mut |_| Ok(()),
-    );
+    let lines = stderr_lines().filter(|_| !args.quiet);
+    let result = Progress::trials("explore", &bar).report(lines, EVERY, || {
+        explore_run::run(
+            &out,
+            &config,
+            args.resume,
+            explore_run::Bars::single(&bar),
+            &mut |_| Ok(()),
+        )
+    });
     bar.finish_and_clear();
     print_json(&result?)
 }
