@@ -66,6 +66,7 @@ pub mod explore_run;
 pub mod figures;
 pub mod io;
 pub mod metrics;
+pub mod progress;
 pub mod reproduce;
 pub mod toml_config;
 

@@ -14,8 +14,10 @@ use afford_experiments::compare::battery;
 use afford_experiments::compare::config::{Comparison, DEFAULT_TOML, Overrides, resolve};
 use afford_experiments::compare::runner::{self, Options};
 use afford_experiments::compare::shard::Shard;
+use afford_experiments::compare::units::run_units;
 use afford_experiments::io::print_text;
 use afford_experiments::io::run_folder::{CONFIG_FILE, refuse_python_resume, timestamp};
+use afford_experiments::progress::{EVERY, Progress, stderr_lines};
 
 /// Arguments of `afford compare`.
 #[derive(clap::Args, Debug)]
@@ -138,10 +140,16 @@ pub fn run(args: Args) -> Result<()> {
         jobs,
         python: None,
     };
-    let screen = match shard {
-        Some(shard) => runner::run_shard(&config, &options, shard)?,
-        None => runner::run(&config, &options)?,
+    let units = run_units(&config);
+    let units = match shard {
+        Some(shard) => shard.select(&units)?,
+        None => units,
     };
+    let progress = Progress::runs("compare", &out, units.into_iter().map(|u| u.id).collect());
+    let screen = progress.report(stderr_lines(), EVERY, || match shard {
+        Some(shard) => runner::run_shard(&config, &options, shard),
+        None => runner::run(&config, &options),
+    })?;
     print_text(&screen)
 }
 

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use afford_experiments::explore_options::{ExploreOptions, default_out};
 use afford_experiments::explore_run;
 use afford_experiments::io::print_json;
+use afford_experiments::progress::{EVERY, Progress, stderr_lines};
 use afford_experiments::io::run_folder::refuse_python_resume;
 
 use crate::args::CatalogueArg;
@@ -107,13 +108,16 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         explore_run::progress_bar(config.trials)
     };
-    let result = explore_run::run(
-        &out,
-        &config,
-        args.resume,
-        explore_run::Bars::single(&bar),
-        &mut |_| Ok(()),
-    );
+    let lines = stderr_lines().filter(|_| !args.quiet);
+    let result = Progress::trials("explore", &bar).report(lines, EVERY, || {
+        explore_run::run(
+            &out,
+            &config,
+            args.resume,
+            explore_run::Bars::single(&bar),
+            &mut |_| Ok(()),
+        )
+    });
     bar.finish_and_clear();
     print_json(&result?)
 }
