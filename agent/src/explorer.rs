@@ -32,7 +32,7 @@ use crate::model::{ExplorerModel, FitSummary};
 use crate::noise_aware::{moment_matched, offsets};
 use crate::record::TrialRecord;
 use crate::seeds::{self, Stream};
-use crate::world::{Action, World};
+use crate::world::{Action, Outcome, World};
 
 /// The outcome of one decision on the current scene.
 #[derive(Debug, Clone, PartialEq)]
@@ -289,12 +289,24 @@ impl<W: World> Explorer<W> {
 
     /// Runs the next trial and returns its record.
     pub fn step(&mut self) -> Result<TrialRecord> {
-        let trial = self.trials.len();
-        let seed = self.config.seed;
-        let scene_seed = seeds::scene_seed(seed, trial);
+        let scene_seed = seeds::scene_seed(self.config.seed, self.trials.len());
         let object = self.world.reset(scene_seed)?;
+        let (candidates, decision) = self.decide_next()?;
+        let outcome = self
+            .world
+            .grasp(Action::turned(decision.pixel, decision.yaw))?;
+        self.record_outcome(object, candidates.len(), &decision, outcome)
+    }
+
+    /// The next trial's decision on the world's current image, without resetting or grasping:
+    /// the candidate grasps and the strategy's choice among them, drawn from the generator of
+    /// `(seed, trial, Choice)`. [`Explorer::step`] is a reset, this, the grasp and
+    /// [`Explorer::record_outcome`]; a caller that owns the world (an ask/tell session) makes
+    /// the grasp itself in between.
+    pub fn decide_next(&self) -> Result<(Vec<Action>, Decision)> {
+        let trial = self.trials.len();
         let candidates = self.world.candidate_actions(&self.config.candidates)?;
-        let mut rng = seeds::rng(seed, trial, Stream::Choice);
+        let mut rng = seeds::rng(self.config.seed, trial, Stream::Choice);
         let decision = match &self.foreign {
             Some(foreign) => {
                 let plain = foreign.posteriors_at(&self.world, &candidates)?;
@@ -321,9 +333,21 @@ impl<W: World> Explorer<W> {
                 &mut rng,
             )?,
         };
-        let outcome = self
-            .world
-            .grasp(Action::turned(decision.pixel, decision.yaw))?;
+        Ok((candidates, decision))
+    }
+
+    /// Records the next trial, `decision` (made by [`Explorer::decide_next`] among
+    /// `candidates` grasps on the world's current image, which must still show that scene) and
+    /// its `outcome` on `object`: the descriptor at the pixel actually reached, the record, and
+    /// the model's update (refitting when due). Returns the record.
+    pub fn record_outcome(
+        &mut self,
+        object: String,
+        candidates: usize,
+        decision: &Decision,
+        outcome: Outcome,
+    ) -> Result<TrialRecord> {
+        let trial = self.trials.len();
         let descriptor = match outcome.actual_pixel {
             Some(p) => {
                 let all: Vec<usize> = (0..self.world.num_features()).collect();
@@ -338,9 +362,9 @@ impl<W: World> Explorer<W> {
         let record = TrialRecord {
             trial,
             object,
-            scene_seed,
+            scene_seed: seeds::scene_seed(self.config.seed, trial),
             strategy: self.strategy.name().to_string(),
-            candidates: candidates.len(),
+            candidates,
             pixel: decision.pixel,
             yaw: (self.config.candidates.yaws > 1).then_some(decision.yaw),
             actual_pixel: outcome.actual_pixel,

@@ -1,7 +1,7 @@
 //! The physics world as a [`World`]: the env's `GraspEnv` seen through the agent's
 //! [`Perception`].
 
-use afford_env::{Action, GraspEnv, Observation, ValidEnvConfig};
+use afford_env::{Action, Camera, GraspEnv, Observation, ValidEnvConfig};
 
 use crate::error::Result;
 use crate::perception::{FeatureParams, Perception, View};
@@ -87,31 +87,15 @@ impl World for GraspWorld {
         self.env.config().noise
     }
 
-    /// Lifts the pixel to the 3-D point its depth gives, moves it by `offset` along world x
-    /// and z (the table plane; y is up), and projects it back. A pixel with no depth (the ray
-    /// meets nothing) stays where it is.
     fn offset_pixel(&self, pixel: [u32; 2], offset: [f64; 2]) -> [u32; 2] {
         let obs = self.env.observation();
-        let index = pixel[1] as usize * obs.width as usize + pixel[0] as usize;
-        let depth = f64::from(obs.depth.get(index).copied().unwrap_or(f32::INFINITY));
-        if !depth.is_finite() {
-            return pixel;
-        }
-        let camera = &obs.camera;
-        let (dir, cosine) = camera.ray_at(f64::from(pixel[0]) + 0.5, f64::from(pixel[1]) + 0.5);
-        let distance = depth / cosine;
-        let point = [
-            camera.position[0] + dir[0] * distance + offset[0],
-            camera.position[1] + dir[1] * distance,
-            camera.position[2] + dir[2] * distance + offset[1],
-        ];
-        match camera.project(point) {
-            Some([u, v]) => [
-                u.floor().clamp(0.0, f64::from(obs.width - 1)) as u32,
-                v.floor().clamp(0.0, f64::from(obs.height - 1)) as u32,
-            ],
-            None => pixel,
-        }
+        offset_on_table(
+            &obs.camera,
+            &obs.depth,
+            (obs.width, obs.height),
+            pixel,
+            offset,
+        )
     }
 
     fn grasp(&mut self, action: Action) -> Result<Outcome> {
@@ -124,5 +108,37 @@ impl World for GraspWorld {
             lift: info.lift,
             randomization: info.randomization,
         })
+    }
+}
+
+/// The pixel of a `width × height` image taken by `camera` with `depth` that the hand reaches
+/// aiming at `pixel` with `offset`: the pixel lifted to the 3-D point its depth gives, moved
+/// by `offset` along world x and z (the table plane; y is up), and projected back, clamped into
+/// the image. A pixel with no depth (the ray meets nothing) stays where it is.
+pub fn offset_on_table(
+    camera: &Camera,
+    depth: &[f32],
+    (width, height): (u32, u32),
+    pixel: [u32; 2],
+    offset: [f64; 2],
+) -> [u32; 2] {
+    let index = pixel[1] as usize * width as usize + pixel[0] as usize;
+    let depth = f64::from(depth.get(index).copied().unwrap_or(f32::INFINITY));
+    if !depth.is_finite() {
+        return pixel;
+    }
+    let (dir, cosine) = camera.ray_at(f64::from(pixel[0]) + 0.5, f64::from(pixel[1]) + 0.5);
+    let distance = depth / cosine;
+    let point = [
+        camera.position[0] + dir[0] * distance + offset[0],
+        camera.position[1] + dir[1] * distance,
+        camera.position[2] + dir[2] * distance + offset[1],
+    ];
+    match camera.project(point) {
+        Some([u, v]) => [
+            u.floor().clamp(0.0, f64::from(width - 1)) as u32,
+            v.floor().clamp(0.0, f64::from(height - 1)) as u32,
+        ],
+        None => pixel,
     }
 }

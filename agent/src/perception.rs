@@ -307,6 +307,25 @@ impl View {
         self.mask.as_deref()
     }
 
+    /// This view with `mask` (row-major, one value per pixel) as its object mask, as an
+    /// image from outside the env may bring one.
+    pub fn with_mask(mut self, mask: Vec<bool>) -> Result<Self> {
+        let pixels = self.width as usize * self.height as usize;
+        if mask.len() != pixels {
+            return Err(AgentError::BadParameter {
+                name: "mask",
+                problem: format!(
+                    "{} values for a {}×{} image",
+                    mask.len(),
+                    self.width,
+                    self.height
+                ),
+            });
+        }
+        self.mask = Some(mask);
+        Ok(self)
+    }
+
     /// The saturation channel, given up (for pictures drawn over it).
     pub fn into_saturation(self) -> Vec<f32> {
         self.saturation

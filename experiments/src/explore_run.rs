@@ -324,7 +324,7 @@ pub fn read_log(path: &Path) -> Result<(Vec<TrialRecord>, Vec<String>)> {
 
 /// Writes `train.csv` (the model's data in the learner's training format: raw descriptors at
 /// the actual pixels, 1/0 counts), `metrics.csv` and `model.json` from the final state.
-fn write_results<W: World>(folder: &RunFolder, explorer: &Explorer<W>) -> Result<()> {
+pub(crate) fn write_results<W: World>(folder: &RunFolder, explorer: &Explorer<W>) -> Result<()> {
     let train = training_csv(explorer.model().data());
     let metrics = metrics_csv(explorer);
     write_atomic(&folder.path(TRAIN_FILE), train.as_bytes())?;

@@ -28,4 +28,5 @@ pub mod plot;
 pub mod png;
 pub mod reproduce;
 pub mod run_folder;
+pub mod session;
 pub mod toml_config;
