@@ -31,6 +31,8 @@ enum Command {
     Truth(cmd::truth::Args),
     /// Explore: one agent, one strategy, grasping and learning.
     Explore(cmd::explore::Args),
+    /// Ask/tell exploration in a world of your own: new, ask (an image in, a grasp out), tell.
+    Session(cmd::session::Args),
     /// The main job: compare acquisition strategies across seeds, with learning curves.
     Compare(cmd::compare::Args),
     /// A comparison's batteries as NumPy and CSV files, to score a learner of your own on.
@@ -72,6 +74,8 @@ where
         Command::Grasp(a) => cmd::grasp::run(a),
         Command::Truth(a) => cmd::truth::run(a),
         Command::Explore(a) => cmd::explore::run(a),
+        // A session takes `afford explore`'s options, resolved by explore's own parser.
+        Command::Session(a) => cmd::session::run(a, cmd::explore::config_from_flags),
         Command::Compare(a) => cmd::compare::run(a),
         Command::Battery(a) => cmd::battery::run(a),
         Command::Eval(a) => cmd::eval::run(a),

@@ -13,5 +13,6 @@ pub mod objects;
 pub mod render;
 pub mod report;
 pub mod reproduce;
+pub mod session;
 pub mod sinus;
 pub mod truth;
