@@ -68,6 +68,7 @@ pub mod io;
 pub mod metrics;
 pub mod progress;
 pub mod reproduce;
+pub mod session;
 pub mod toml_config;
 
 // The comparison's modules name these at the crate root.

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use afford_experiments::explore_options::{ExploreOptions, default_out};
 use afford_experiments::explore_run;
 use afford_experiments::io::print_json;
-use afford_experiments::progress::{EVERY, Progress, stderr_lines};
 use afford_experiments::io::run_folder::refuse_python_resume;
+use afford_experiments::progress::{EVERY, Progress, stderr_lines};
 
 use crate::args::CatalogueArg;
 
