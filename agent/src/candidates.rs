@@ -6,7 +6,7 @@
 //! ([`CandidateParams::use_mask`]), for experiments that want to separate "where is the object"
 //! from "where can it be grasped".
 //!
-//! A candidate grasp is a pixel and the hand's yaw (issue 18): the candidate pixels ×
+//! A candidate grasp is a pixel and the hand's yaw: the candidate pixels ×
 //! [`CandidateParams::yaws`] evenly spaced yaws `k·π/K` ([`CandidateParams::actions`], pixel
 //! by pixel, each pixel's yaws in increasing order). `K = 1`, the default, is the paper's
 //! fixed hand: yaw 0 alone, and the key is not written out, so configs and battery keys keep

@@ -19,7 +19,7 @@
 //! Descriptors come either at a few pixels on a subset of features ([`Perception::describe`],
 //! exact f64) or as whole response maps ([`Perception::response_maps`], f32, every pixel).
 //!
-//! Descriptors in the hand's frame ([`Perception::describe_at`], issue 18): a grasp with the
+//! Descriptors in the hand's frame ([`Perception::describe_at`]): a grasp with the
 //! hand turned by a yaw is described by the bank on every channel's image turned about the
 //! pixel (the learner's [`FilterBank::turned_descriptors`]: bilinear, the border reflected) so
 //! that the hand's closing direction appears there as the unturned hand's does. The angle is

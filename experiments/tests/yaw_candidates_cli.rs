@@ -1,4 +1,4 @@
-//! Candidates as (pixel, yaw) on the command line (issue 18, item 2): `explore --yaws K` tries
+//! Candidates as (pixel, yaw) on the command line: `explore --yaws K` tries
 //! every candidate pixel at K yaws and logs the yaw chosen, resumes exactly, and refuses a K
 //! outside 1..=16 in one line naming `candidates.yaws`; a comparison's config and the
 //! reproduction's refuse it too. The reproduction keeps the paper's fixed hand unless its
