@@ -120,7 +120,8 @@ impl GraspEnv {
     }
 
     /// A world drawing its scenes from the given object specifications (for example a catalogue
-    /// object made narrower); `config.objects` is then not used. Reset with seed 0.
+    /// object made narrower); `config.objects` is then not used. A spec that gives no rest
+    /// finds its rests by dropping. Reset with seed 0.
     pub fn with_objects(config: EnvConfig, specs: Vec<ObjectSpec>) -> Result<Self, EnvError> {
         Self::build(config.validate()?, specs)
     }
@@ -133,7 +134,7 @@ impl GraspEnv {
             .into_iter()
             .map(|spec| {
                 let id = config.catalogue().mask_label(&spec.name);
-                PreparedObject::new(spec, id)
+                PreparedObject::new(crate::rests::with_rests(spec)?, id)
             })
             .collect::<Result<Vec<_>, _>>()?;
         let scene = Scene::random(&config, &objects, 0, &mut Seed::new(0).rng(), None);

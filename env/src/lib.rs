@@ -57,6 +57,7 @@ mod mesh;
 mod observation;
 mod randomize;
 mod render;
+mod rests;
 mod spaces;
 mod vec_env;
 mod world;

@@ -49,7 +49,10 @@ fn decompositions_and_rests_are_kept_read_back_and_rederived_when_damaged() {
     std::fs::write(dir.path().join("mug.obj"), mug_obj(16, Some(0.004))).unwrap();
     let file = dir.path().join("cup.toml");
     std::fs::write(&file, MUG).unwrap();
-    let load = || Catalogue::load_file(&file).unwrap().remove(0);
+    let load = || {
+        let catalogue = Catalogue::resolve(Some(&file)).unwrap();
+        catalogue.find("cup").unwrap().clone()
+    };
 
     let first = load();
     let puts = store.puts.lock().unwrap().clone();

@@ -304,12 +304,21 @@ fn an_stl_mesh_loads_like_its_obj() {
     assert_eq!(a[0].size, b[0].size);
 }
 
+/// The object of [`MESH_OBJECT`] with `file`, as the catalogue in use holds it.
+fn resolved_with(dir: &Path, file: &str) -> ObjectSpec {
+    parse_with(dir, file).unwrap();
+    let catalogue = Catalogue::resolve(Some(&dir.join("user.toml"))).unwrap();
+    catalogue.find("thing").unwrap().clone()
+}
+
 #[test]
-fn a_mesh_object_without_rests_gets_them_by_dropping() {
+fn a_mesh_object_without_rests_gets_them_by_dropping_when_the_catalogue_is_resolved() {
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), "box.obj", &box_obj([0.05, 0.02, 0.03]));
-    let objects = parse_with(dir.path(), "box.obj").unwrap();
-    let rests = &objects[0].rests;
+    let parsed = parse_with(dir.path(), "box.obj").unwrap();
+    assert!(parsed[0].rests.is_empty(), "parsing runs no physics");
+    let object = resolved_with(dir.path(), "box.obj");
+    let rests = &object.rests;
     let total: f64 = rests.iter().map(|r| r.weight).sum();
     assert!((total - 1.0).abs() < 1e-9, "{rests:?}");
     assert!(
@@ -345,7 +354,7 @@ fn a_mesh_object_without_rests_gets_them_by_dropping() {
         );
     }
     // Same file, same rests: the drops are seeded.
-    assert_eq!(&parse_with(dir.path(), "box.obj").unwrap()[0].rests, rests);
+    assert_eq!(&resolved_with(dir.path(), "box.obj").rests, rests);
 }
 
 #[test]
@@ -360,7 +369,8 @@ fn the_worked_example_mug_is_the_generators_and_loads() {
     let objects = Catalogue::load_file(&dir.join("catalogue.toml")).unwrap();
     let mug = objects.iter().find(|o| o.name == "mesh_mug").unwrap();
     assert!(mug.mass > 0.1 && mug.mass < 0.5, "{}", mug.mass);
-    assert!(!mug.rests.is_empty());
+    assert!(mug.rests.is_empty(), "parsing runs no physics");
+    // The world drops it to find its rests.
     let mut env = GraspEnv::with_objects(EnvConfig::default(), vec![mug.clone()]).unwrap();
     let (obs, _) = env.reset(Some(0));
     assert!(obs.mask.iter().any(|&m| m != 0));

@@ -200,6 +200,13 @@ fn require_finite(object: &str, key: &str, values: &[f64]) -> Result<(), String>
     }
 }
 
+/// Whether a part of `parts` is a mesh, whose object may give no rest.
+fn has_mesh(parts: &[Part]) -> bool {
+    parts
+        .iter()
+        .any(|p| matches!(p.geometry, Geometry::Mesh(_)))
+}
+
 /// Degrees to radians, per component.
 fn radians(degrees: [f64; 3]) -> [f64; 3] {
     degrees.map(f64::to_radians)
@@ -238,7 +245,7 @@ fn checked(mut spec: ObjectSpec) -> Result<ObjectSpec, String> {
     for (i, part) in spec.parts.iter().enumerate() {
         check_part(name, &format!("part[{i}]"), part)?;
     }
-    if spec.rests.is_empty() {
+    if spec.rests.is_empty() && !has_mesh(&spec.parts) {
         return Err(format!("object `{name}`: needs at least one rest"));
     }
     for rest in &spec.rests {
@@ -355,18 +362,8 @@ impl ObjectEntry {
         error: &dyn Fn(String) -> EnvError,
     ) -> Result<ObjectSpec, EnvError> {
         load_meshes(self.parts.iter_mut().map(|p| &mut p.geometry), base_dir)?;
-        let drop_for_rests = self.rests.is_empty()
-            && self
-                .parts
-                .iter()
-                .any(|p| matches!(p.geometry, Geometry::Mesh(_)));
-        let rests = if self.rests.is_empty() {
-            vec![Rest {
-                name: "upright".into(),
-                rotation: [0.0; 3],
-                weight: 1.0,
-            }]
-        } else {
+        let parts: Vec<Part> = self.parts.into_iter().map(PartEntry::into_part).collect();
+        let rests = if !self.rests.is_empty() {
             self.rests
                 .into_iter()
                 .map(|r| Rest {
@@ -375,8 +372,16 @@ impl ObjectEntry {
                     weight: r.weight,
                 })
                 .collect()
+        } else if has_mesh(&parts) {
+            // Found by dropping where the catalogue is resolved: parsing runs no physics.
+            Vec::new()
+        } else {
+            vec![Rest {
+                name: "upright".into(),
+                rotation: [0.0; 3],
+                weight: 1.0,
+            }]
         };
-        let parts: Vec<Part> = self.parts.into_iter().map(PartEntry::into_part).collect();
         let name = self.name;
         let mass = match (self.mass, self.density) {
             (Some(mass), None) => mass,
@@ -402,7 +407,7 @@ impl ObjectEntry {
                 )));
             }
         };
-        let spec = ObjectSpec {
+        Ok(ObjectSpec {
             size: [0.0; 3],
             name,
             set: self.set,
@@ -412,14 +417,7 @@ impl ObjectEntry {
             restitution: self.restitution,
             parts,
             rests,
-        };
-        if !drop_for_rests {
-            return Ok(spec);
-        }
-        // A mesh object that gives no rest finds its rests by dropping, once it is checked.
-        let mut spec = checked(spec).map_err(error)?;
-        spec.rests = crate::mesh::computed_rests(&spec)?;
-        Ok(spec)
+        })
     }
 }
 

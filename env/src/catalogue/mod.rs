@@ -84,7 +84,8 @@ pub struct ObjectSpec {
     pub restitution: f64,
     /// The rigid parts.
     pub parts: Vec<Part>,
-    /// The stable resting poses.
+    /// The stable resting poses; none for a mesh object of a parsed file that gives none, until
+    /// [`Catalogue::resolve`] (or [`crate::GraspEnv::with_objects`]) drops it to find them.
     pub rests: Vec<Rest>,
 }
 
@@ -185,19 +186,11 @@ impl Catalogue {
         builtin().cloned()
     }
 
-    /// The catalogue in use for a world: the built-in one, or with `user` (a catalogue file,
-    /// [`Catalogue::load_file`]) laid over it.
-    pub fn resolve(user: Option<&Path>) -> Result<Arc<Catalogue>, EnvError> {
-        let builtin = Self::builtin()?;
-        match user {
-            None => Ok(builtin),
-            Some(path) => Ok(Arc::new(builtin.overlaid(path, Self::load_file(path)?)?)),
-        }
-    }
-
     /// The objects of the catalogue file at `path`, TOML or JSON by its extension (`.toml`,
     /// `.json`; any other extension is refused). Relative paths inside the file are relative to
     /// the file's folder. Errors name the file, and the line where the parser gives one.
+    /// Parsing runs no physics: a mesh object that gives no rest has none here, and
+    /// [`Catalogue::resolve`] finds them.
     pub fn load_file(path: &Path) -> Result<Vec<ObjectSpec>, EnvError> {
         let refuse = |problem: String| EnvError::InvalidCatalogue {
             origin: path.display().to_string(),
@@ -221,7 +214,11 @@ impl Catalogue {
 
     /// This catalogue with `user`'s objects (from the file `origin`) laid over it: an object
     /// of a built-in name takes that object's place (and mask label), a new one is appended.
-    fn overlaid(&self, origin: &Path, user: Vec<ObjectSpec>) -> Result<Catalogue, EnvError> {
+    pub(crate) fn overlaid(
+        &self,
+        origin: &Path,
+        user: Vec<ObjectSpec>,
+    ) -> Result<Catalogue, EnvError> {
         let mut objects = self.objects.clone();
         for spec in user {
             match objects.iter_mut().find(|o| o.name == spec.name) {

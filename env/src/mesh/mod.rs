@@ -23,7 +23,6 @@ mod generate;
 pub(crate) mod load;
 mod mass;
 mod ray;
-mod rest;
 mod store;
 mod validate;
 
@@ -41,7 +40,6 @@ use crate::error::EnvError;
 use crate::math::Vec3;
 
 pub use generate::{box_obj, mug_obj};
-pub(crate) use rest::computed_rests;
 pub(crate) use store::derived;
 pub use store::{DerivedStore, set_derived_store};
 

@@ -1,4 +1,8 @@
-//! Rest poses of an object that gives none: dropped onto the table from [`DROPS`] orientations
+//! Rest poses of an object that gives none, and the catalogue in use, whose every object has
+//! its rests. They live above the catalogue because finding them runs the world: parsing a
+//! catalogue runs no physics.
+//!
+//! An object's rests are found by being dropped onto the table from [`DROPS`] orientations
 //! drawn from the seed tree (`labelled("rest/<object>")`, `nth(i)` for drop i), each simulated
 //! until it lies still, and grouped by the direction of world up in the object's frame (so two
 //! poses that differ by a yaw about the vertical are one), within [`GROUP_TOLERANCE_DEG`].
@@ -7,11 +11,14 @@
 //! The drops run with damping on the object (linear 1/s, angular 2/s): it changes how fast a
 //! pose is reached, not which poses are stable, and stops a lying cylinder from rolling off.
 
+use std::path::Path;
+use std::sync::Arc;
+
 use afford_seeds::Seed;
 use rand_distr::{Distribution, StandardNormal};
 use rapier3d::prelude::RigidBodyHandle;
 
-use crate::catalogue::{Geometry, ObjectSpec, Rest};
+use crate::catalogue::{Catalogue, Geometry, ObjectSpec, Rest};
 use crate::config::EnvConfig;
 use crate::error::EnvError;
 use crate::math::{Pose, Rotation, Vec3, arr3};
@@ -29,9 +36,33 @@ const MAX_TIME: f64 = 4.0;
 const STILL_SPEED: (f32, f32) = (2e-3, 2e-2);
 const STILL_STEPS: usize = 30;
 
+impl Catalogue {
+    /// The catalogue in use for a world: the built-in one, or with `user` (a catalogue file,
+    /// [`Catalogue::load_file`]) laid over it, every object with its rests.
+    pub fn resolve(user: Option<&Path>) -> Result<Arc<Catalogue>, EnvError> {
+        let builtin = Self::builtin()?;
+        let Some(path) = user else {
+            return Ok(builtin);
+        };
+        let objects = Self::load_file(path)?
+            .into_iter()
+            .map(with_rests)
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Arc::new(builtin.overlaid(path, objects)?))
+    }
+}
+
+/// `spec` with its rests: found by dropping it if it gives none.
+pub(crate) fn with_rests(mut spec: ObjectSpec) -> Result<ObjectSpec, EnvError> {
+    if spec.rests.is_empty() {
+        spec.rests = computed_rests(&spec)?;
+    }
+    Ok(spec)
+}
+
 /// The rest poses of `spec` found by dropping it, kept in the derived store under the whole
 /// entry and its meshes' fingerprints; an error if no drop stays on the table.
-pub(crate) fn computed_rests(spec: &ObjectSpec) -> Result<Vec<Rest>, EnvError> {
+fn computed_rests(spec: &ObjectSpec) -> Result<Vec<Rest>, EnvError> {
     let mut key = format!(
         "rests\u{1f}{}",
         serde_json::to_string(spec).map_err(|e| EnvError::InvalidArgument(e.to_string()))?
@@ -39,10 +70,10 @@ pub(crate) fn computed_rests(spec: &ObjectSpec) -> Result<Vec<Rest>, EnvError> {
     for part in &spec.parts {
         if let Geometry::Mesh(mesh) = &part.geometry {
             key.push('\u{1f}');
-            key.push_str(&super::fingerprint(&mesh.file)?);
+            key.push_str(&crate::mesh::fingerprint(&mesh.file)?);
         }
     }
-    super::derived(&key, || dropped_rests(spec))
+    crate::mesh::derived(&key, || dropped_rests(spec))
 }
 
 /// The rest poses of `spec` found by dropping it.
