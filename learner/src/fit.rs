@@ -254,13 +254,8 @@ impl FitParams {
         if let Some(groups) = groups {
             check_groups(groups, data.n())?;
         }
-        let grouped = |problem: LooProblem, rows: Option<&[usize]>| match groups {
-            Some(groups) => match rows {
-                Some(rows) => {
-                    problem.with_groups(&rows.iter().map(|&i| groups[i]).collect::<Vec<_>>())
-                }
-                None => problem.with_groups(groups),
-            },
+        let grouped = |problem: LooProblem, rows| match groups {
+            Some(groups) => problem.with_groups(groups, rows),
             None => problem,
         };
         let standardizer = self.standardize.then(|| Standardizer::fit(data));

@@ -80,7 +80,7 @@ pub fn loo_loss_grad_in_groups(
     prior.check()?;
     check_weights(weights, data.d)?;
     check_groups(groups, data.n())?;
-    let problem = LooProblem::new(data, prior).with_groups(groups);
+    let problem = LooProblem::new(data, prior).with_groups(groups, None);
     let all: Vec<usize> = (0..data.d).collect();
     let (loss, gradient) = problem.evaluate(weights, Some(&all));
     check_finite("loss", &[loss])?;
@@ -180,16 +180,22 @@ impl LooProblem {
     /// The same problem left out by groups: point i is predicted from the points whose
     /// `groups` label differs from its own, so a bandwidth is judged by how it carries what was
     /// learned to another group (another object, another scene) rather than to the points next
-    /// to it. `groups` has one label per point (checked by the caller).
-    pub(crate) fn with_groups(mut self, groups: &[usize]) -> Self {
+    /// to it. `groups` has one label per row of the data (checked by the caller); when this
+    /// problem holds a subset of the data, `rows` maps its point i to row `rows[i]`.
+    pub(crate) fn with_groups(mut self, groups: &[usize], rows: Option<&[usize]>) -> Self {
+        let group = |i: usize| groups[rows.map_or(i, |rows| rows[i])];
         let mut members: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-        for (i, &g) in groups.iter().enumerate() {
-            members.entry(g).or_default().push(i);
+        for i in 0..self.n {
+            members.entry(group(i)).or_default().push(i);
         }
-        self.group_mates = groups
-            .iter()
-            .enumerate()
-            .map(|(i, g)| members[g].iter().copied().filter(|&j| j != i).collect())
+        self.group_mates = (0..self.n)
+            .map(|i| {
+                members[&group(i)]
+                    .iter()
+                    .copied()
+                    .filter(|&j| j != i)
+                    .collect()
+            })
             .collect();
         self
     }

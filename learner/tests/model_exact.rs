@@ -160,6 +160,36 @@ fn many_active_features_take_the_product_path_and_agree() {
     }
 }
 
+/// Checks `grad` against central differences of `loss` at `w` (one-sided, second order, at a
+/// zero weight, which sits on the bound), relative to the largest component.
+fn assert_gradient_is_finite_differences(
+    w: &[f64],
+    grad: &[f64],
+    loss: impl Fn(&[f64]) -> f64,
+    seed: u64,
+) {
+    let h = 1e-5;
+    let scale = grad.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
+    for k in 0..w.len() {
+        let at = |delta: f64| {
+            let mut moved = w.to_vec();
+            moved[k] += delta;
+            loss(&moved)
+        };
+        let fd = if w[k] == 0.0 {
+            // (−3f(0) + 4f(h) − f(2h)) / 2h.
+            (-3.0 * at(0.0) + 4.0 * at(h) - at(2.0 * h)) / (2.0 * h)
+        } else {
+            (at(h) - at(-h)) / (2.0 * h)
+        };
+        assert!(
+            (grad[k] - fd).abs() <= 1e-6 * scale.max(1e-3),
+            "seed {seed} feature {k}: analytic {} vs fd {fd}",
+            grad[k]
+        );
+    }
+}
+
 #[test]
 fn gradient_equals_finite_differences() {
     for seed in 0..4 {
@@ -167,26 +197,12 @@ fn gradient_equals_finite_differences() {
         let prior = Prior::default();
         let w = [0.6, 0.0, 1.7, 0.05, 0.0];
         let (_, grad) = loo_loss_grad(&data, &w, prior).unwrap();
-        for k in 0..w.len() {
-            let h = 1e-5;
-            let at = |delta: f64| {
-                let mut w2 = w;
-                w2[k] += delta;
-                loo_loss(&data, &w2, prior).unwrap()
-            };
-            let fd = if w[k] == 0.0 {
-                // One-sided at the bound, second order: (−3f(0) + 4f(h) − f(2h)) / 2h.
-                (-3.0 * at(0.0) + 4.0 * at(h) - at(2.0 * h)) / (2.0 * h)
-            } else {
-                (at(h) - at(-h)) / (2.0 * h)
-            };
-            let scale = grad.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
-            assert!(
-                (grad[k] - fd).abs() <= 1e-6 * scale.max(1e-3),
-                "seed {seed} feature {k}: analytic {} vs fd {fd}",
-                grad[k]
-            );
-        }
+        assert_gradient_is_finite_differences(
+            &w,
+            &grad,
+            |w| loo_loss(&data, w, prior).unwrap(),
+            seed,
+        );
     }
 }
 
@@ -204,27 +220,12 @@ fn the_grouped_loss_equals_brute_force_and_its_gradient_finite_differences() {
             loss != loo_loss(&data, &w, prior).unwrap(),
             "the groups change the loss"
         );
-        for k in 0..w.len() {
-            let h = 1e-5;
-            let at = |delta: f64| {
-                let mut w2 = w;
-                w2[k] += delta;
-                loo_loss_grad_in_groups(&data, &w2, prior, &groups)
-                    .unwrap()
-                    .0
-            };
-            let fd = if w[k] == 0.0 {
-                (-3.0 * at(0.0) + 4.0 * at(h) - at(2.0 * h)) / (2.0 * h)
-            } else {
-                (at(h) - at(-h)) / (2.0 * h)
-            };
-            let scale = grad.iter().fold(0.0_f64, |m, g| m.max(g.abs()));
-            assert!(
-                (grad[k] - fd).abs() <= 1e-6 * scale.max(1e-3),
-                "seed {seed} feature {k}: analytic {} vs fd {fd}",
-                grad[k]
-            );
-        }
+        assert_gradient_is_finite_differences(
+            &w,
+            &grad,
+            |w| loo_loss_grad_in_groups(&data, w, prior, &groups).unwrap().0,
+            seed,
+        );
     }
 }
 
