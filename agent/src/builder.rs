@@ -93,6 +93,12 @@ impl<W: World> ExplorerBuilder<W> {
                     .to_string(),
             });
         }
+        if self.model.is_some() && self.config.batch > 1 {
+            return Err(AgentError::BadParameter {
+                name: "batch",
+                problem: "a batch needs a model of the agent's own, not a foreign one".to_string(),
+            });
+        }
         let world = match self.world {
             WorldSource::Given(world) => world,
             WorldSource::Made(make) => make(&self.config)?,

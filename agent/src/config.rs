@@ -27,6 +27,11 @@ pub struct ExplorerConfig {
     /// [`crate::noise_aware`]).
     #[serde(default)]
     pub noise_aware: bool,
+    /// Grasps per round (default 1, then not written out): each round chooses this many
+    /// candidates, one in the scene of each of its worlds, grasps them in parallel and then
+    /// records the outcomes in order (see [`crate::batch`]); at most [`MAX_BATCH`].
+    #[serde(default = "default_batch", skip_serializing_if = "is_one")]
+    pub batch: usize,
     /// The acquisition strategy.
     pub strategy: StrategySpec,
     /// How candidate pixels are picked.
@@ -52,6 +57,14 @@ fn default_trials() -> usize {
     100
 }
 
+fn default_batch() -> usize {
+    1
+}
+
+fn is_one(batch: &usize) -> bool {
+    *batch == 1
+}
+
 impl ExplorerConfig {
     /// The default configuration for `strategy`.
     pub fn new(strategy: StrategySpec) -> Self {
@@ -59,6 +72,7 @@ impl ExplorerConfig {
             trials: default_trials(),
             seed: 0,
             noise_aware: false,
+            batch: default_batch(),
             strategy,
             candidates: CandidateParams::default(),
             refit: RefitSchedule::default(),
@@ -75,6 +89,12 @@ impl ExplorerConfig {
             return Err(AgentError::BadParameter {
                 name: "trials",
                 problem: format!("{} is more than the most, {MAX_TRIALS}", self.trials),
+            });
+        }
+        if !(1..=MAX_BATCH).contains(&self.batch) {
+            return Err(AgentError::BadParameter {
+                name: "batch",
+                problem: format!("{} is not in 1..={MAX_BATCH}", self.batch),
             });
         }
         self.strategy.check()?;
@@ -99,6 +119,10 @@ impl ExplorerConfig {
 
 /// The most trials of one run (its log holds a record, with a descriptor, per trial).
 pub const MAX_TRIALS: usize = 1_000_000;
+
+/// The most grasps of one round: the worlds a round holds (each a copy of the world, its
+/// image and its physics).
+pub const MAX_BATCH: usize = 64;
 
 /// An [`ExplorerConfig`] that passed [`ExplorerConfig::validate`], with its world's
 /// configuration checked too; it reads as the config it holds.

@@ -18,12 +18,13 @@
 //! fits with the same seeds), and the next [`Explorer::step`] is the one the uninterrupted run
 //! would have made.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 
 use afford_learner::{Model, Posterior, Standardizer};
 use rand::Rng;
 
 use crate::acquisition::{Acquisition, argmax};
+use crate::batch::{self, Grasped, Scene};
 use crate::config::{ExplorerConfig, ValidExplorerConfig};
 use crate::error::{AgentError, Result};
 use crate::foreign_model::{ForeignLearner, ForeignModel};
@@ -51,7 +52,7 @@ pub struct Decision {
 
 /// The model's posteriors for the grasps `actions` on the world's current image, describing
 /// only the model's active features (in each grasp's hand frame).
-pub fn posteriors_at<W: World + ?Sized>(
+pub fn posteriors_at<W: World>(
     world: &W,
     model: &Model,
     actions: &[Action],
@@ -74,7 +75,7 @@ pub fn posteriors_at<W: World + ?Sized>(
 /// rounding (σ of about 0.6 px) to a noise of several pixels, and cuts the extra descriptors
 /// several-fold. A landing keeps its candidate's yaw (the control noise moves the hand, it
 /// does not turn it).
-pub fn noisy_posteriors<W: World + ?Sized>(
+pub fn noisy_posteriors<W: World>(
     world: &W,
     model: &Model,
     candidates: &[Action],
@@ -149,7 +150,7 @@ fn snap(pixel: [u32; 2], grid: u32, (width, height): (u32, u32)) -> [u32; 2] {
 /// the largest drawn success probability chosen (ties by `rng`), and only its posterior
 /// computed. Otherwise every candidate's Beta posterior is computed and handed to the
 /// strategy.
-pub fn decide<W: World + ?Sized>(
+pub fn decide<W: World>(
     world: &W,
     model: &Model,
     strategy: &dyn Acquisition,
@@ -196,12 +197,18 @@ pub fn decide<W: World + ?Sized>(
 /// An agent exploring a world: its configuration, strategy, model and trial history.
 pub struct Explorer<W: World = GraspWorld> {
     config: ValidExplorerConfig,
-    world: W,
+    /// The world, then its copies for the other grasps of a round (see [`crate::batch`]).
+    worlds: Vec<W>,
     strategy: Box<dyn Acquisition>,
     model: ExplorerModel,
+    /// The model before any trial: a round resumed after a kill is decided on the model of
+    /// its start, rebuilt from it.
+    unfitted: ExplorerModel,
     /// A model written outside the agent that takes the smoothed Beta's place, if any.
     foreign: Option<ForeignLearner>,
     trials: Vec<TrialRecord>,
+    /// The records of the current round not yet taken, in trial order.
+    ready: VecDeque<TrialRecord>,
 }
 
 impl<W: World> Explorer<W> {
@@ -220,25 +227,95 @@ impl<W: World> Explorer<W> {
         let xs = world.describe_at(&candidates, &features)?;
         let scale = Standardizer::fit_rows(&xs, features.len());
         let model = ExplorerModel::unfitted(scale, config.refit, config.learner)?;
+        let worlds = vec![world; config.batch];
         Ok(Self {
             config,
-            world,
+            worlds,
             strategy,
+            unfitted: model.clone(),
             model,
             foreign: foreign.map(ForeignLearner::new),
             trials: Vec::new(),
+            ready: VecDeque::new(),
         })
     }
 
-    /// Runs the next trial and returns its record.
+    /// Runs the next trial and returns its record: with `batch = 1` a reset, the decision
+    /// ([`Explorer::decide_next`]), the grasp and the update ([`Explorer::record_outcome`]);
+    /// with a batch, the first trial of a round plays the whole round (see [`crate::batch`])
+    /// and each call takes the next of its records into the model.
     pub fn step(&mut self) -> Result<TrialRecord> {
-        let scene_seed = seeds::scene_seed(self.config.seed, self.trials.len());
-        let object = self.world.reset(scene_seed)?;
-        let (candidates, decision) = self.decide_next()?;
-        let outcome = self
-            .world
-            .grasp(Action::turned(decision.pixel, decision.yaw))?;
-        self.record_outcome(object, candidates.len(), &decision, outcome)
+        let trial = self.trials.len();
+        let record = match self.ready.pop_front().filter(|r| r.trial == trial) {
+            Some(record) => record,
+            None => {
+                self.ready = self.play_round()?.into();
+                self.ready.pop_front().ok_or(AgentError::NoCandidates)?
+            }
+        };
+        self.absorb(&record)?;
+        self.trials.push(record.clone());
+        Ok(record)
+    }
+
+    /// The records of the round of the next trial, from the next trial on, none of them taken
+    /// into the model yet: resets, choices and grasps of the round's worlds in parallel.
+    fn play_round(&mut self) -> Result<Vec<TrialRecord>> {
+        let done = self.trials.len();
+        let (start, end) = batch::round_of(done, self.config.batch, self.config.trials);
+        // After a resume mid-round, the round's choices are the ones made on its start.
+        let rebuilt = match done > start {
+            true => Some(self.model_after(start)?),
+            false => None,
+        };
+        let model = rebuilt.as_ref().unwrap_or(&self.model).model();
+        let worlds = &mut self.worlds[..end - start];
+        let mut scenes =
+            batch::reset_all(worlds, self.config.seed, start, &self.config.candidates)?;
+        let decide = |world: &W, model: &Model, candidates: &[Action], j: usize| {
+            self.decide_on(world, model, candidates, start + j)
+        };
+        let decisions = batch::choose_all(
+            &self.worlds[..end - start],
+            &mut scenes,
+            model,
+            self.strategy.chooses_independently(),
+            decide,
+        )?;
+        for (record, decision) in self.trials[start..].iter().zip(&decisions) {
+            let yaw = (self.config.candidates.yaws > 1).then_some(decision.yaw);
+            if (record.pixel, record.yaw) != (decision.pixel, yaw) {
+                return Err(AgentError::LogMismatch {
+                    trial: record.trial,
+                    problem: format!(
+                        "the logged grasp at {:?} is not the round's choice, {:?}",
+                        record.pixel, decision.pixel
+                    ),
+                });
+            }
+        }
+        let fresh = done - start;
+        let grasped = batch::grasp_all(&mut self.worlds[fresh..end - start], &decisions[fresh..])?;
+        let active = self.active_features(model);
+        Ok(scenes
+            .into_iter()
+            .zip(decisions)
+            .skip(fresh)
+            .zip(grasped)
+            .enumerate()
+            .map(|(i, ((scene, decision), grasped))| {
+                self.make_record(done + i, scene, &decision, grasped, active)
+            })
+            .collect())
+    }
+
+    /// The model after the first `trials` logged trials, rebuilt from the unfitted one.
+    fn model_after(&self, trials: usize) -> Result<ExplorerModel> {
+        let mut model = self.unfitted.clone();
+        for record in &self.trials[..trials] {
+            feed(&mut model, self.config.seed, record)?;
+        }
+        Ok(model)
     }
 
     /// The next trial's decision on the world's current image, without resetting or grasping:
@@ -247,36 +324,56 @@ impl<W: World> Explorer<W> {
     /// [`Explorer::record_outcome`]; a caller that owns the world (an ask/tell session) makes
     /// the grasp itself in between.
     pub fn decide_next(&self) -> Result<(Vec<Action>, Decision)> {
-        let trial = self.trials.len();
-        let candidates = self.world.candidate_actions(&self.config.candidates)?;
+        let world = &self.worlds[0];
+        let candidates = world.candidate_actions(&self.config.candidates)?;
+        let decision = self.decide_on(world, self.model.model(), &candidates, self.trials.len())?;
+        Ok((candidates, decision))
+    }
+
+    /// The decision of trial `trial` among `candidates` on `world`'s current image, with
+    /// `model` (or the foreign one), drawn from the generator of `(seed, trial, Choice)`.
+    fn decide_on(
+        &self,
+        world: &W,
+        model: &Model,
+        candidates: &[Action],
+        trial: usize,
+    ) -> Result<Decision> {
         let mut rng = seeds::rng(self.config.seed, trial, Stream::Choice);
-        let decision = match &self.foreign {
+        match &self.foreign {
             Some(foreign) => {
-                let plain = foreign.posteriors_at(&self.world, &candidates)?;
+                let plain = foreign.posteriors_at(world, candidates)?;
                 let index = self
                     .strategy
-                    .choose_at(&plain, &candidates, trial, &mut rng)?;
-                Decision {
+                    .choose_at(&plain, candidates, trial, &mut rng)?;
+                Ok(Decision {
                     index,
                     pixel: candidates[index].pixel,
                     yaw: candidates[index].yaw,
                     posterior: plain[index],
                     noisy: None,
-                }
+                })
             }
             None => decide(
-                &self.world,
-                self.model.model(),
+                world,
+                model,
                 self.strategy.as_ref(),
                 self.config
                     .noise_aware
                     .then_some(self.config.candidates.stride),
-                &candidates,
+                candidates,
                 trial,
                 &mut rng,
-            )?,
-        };
-        Ok((candidates, decision))
+            ),
+        }
+    }
+
+    /// The features the records of decisions made with `model` name as active.
+    fn active_features(&self, model: &Model) -> usize {
+        match &self.foreign {
+            Some(_) => self.worlds[0].num_features(),
+            None => model.active_features().len(),
+        }
     }
 
     /// Records the next trial, `decision` (made by [`Explorer::decide_next`] among
@@ -290,24 +387,42 @@ impl<W: World> Explorer<W> {
         decision: &Decision,
         outcome: Outcome,
     ) -> Result<TrialRecord> {
-        let trial = self.trials.len();
-        let descriptor = match outcome.actual_pixel {
-            Some(p) => {
-                let all: Vec<usize> = (0..self.world.num_features()).collect();
-                Some(
-                    self.world
-                        .describe_at(&[Action::turned(p, decision.yaw)], &all)?,
-                )
-            }
-            None => None,
-        };
-        let posterior = decision.posterior;
-        let record = TrialRecord {
-            trial,
+        let descriptor = batch::reached_descriptor(&self.worlds[0], &outcome, decision.yaw)?;
+        let scene = Scene {
             object,
+            candidates: Vec::new(),
+        };
+        let active = self.active_features(self.model.model());
+        let mut record = self.make_record(
+            self.trials.len(),
+            scene,
+            decision,
+            (outcome, descriptor),
+            active,
+        );
+        record.candidates = candidates;
+        self.absorb(&record)?;
+        self.trials.push(record.clone());
+        Ok(record)
+    }
+
+    /// The record of trial `trial`: `decision` among `scene`'s candidates, its outcome and
+    /// the descriptor reached, with `active` features in the deciding model.
+    fn make_record(
+        &self,
+        trial: usize,
+        scene: Scene,
+        decision: &Decision,
+        (outcome, descriptor): Grasped,
+        active: usize,
+    ) -> TrialRecord {
+        let posterior = decision.posterior;
+        TrialRecord {
+            trial,
+            object: scene.object,
             scene_seed: seeds::scene_seed(self.config.seed, trial),
             strategy: self.strategy.name().to_string(),
-            candidates,
+            candidates: scene.candidates.len(),
             pixel: decision.pixel,
             yaw: (self.config.candidates.yaws > 1).then_some(decision.yaw),
             actual_pixel: outcome.actual_pixel,
@@ -321,15 +436,9 @@ impl<W: World> Explorer<W> {
             noisy_mean: decision.noisy.map(|p| p.mean()),
             noisy_var: decision.noisy.map(|p| p.variance()),
             randomization: outcome.randomization,
-            active_features: match &self.foreign {
-                Some(_) => self.world.num_features(),
-                None => self.model.model().active_features().len(),
-            },
+            active_features: active,
             descriptor,
-        };
-        self.absorb(&record)?;
-        self.trials.push(record.clone());
-        Ok(record)
+        }
     }
 
     /// Takes a logged trial as if it had just been run: checks that it is the next trial of
@@ -351,7 +460,7 @@ impl<W: World> Explorer<W> {
         if record.strategy != self.strategy.name() {
             return mismatch(format!("strategy '{}'", record.strategy));
         }
-        let d = self.world.num_features();
+        let d = self.worlds[0].num_features();
         if let Some(x) = record.descriptor.as_ref().filter(|x| x.len() != d) {
             return mismatch(format!("descriptor of {} features instead of {d}", x.len()));
         }
@@ -367,11 +476,7 @@ impl<W: World> Explorer<W> {
         {
             return foreign.add(x, record.success, &self.config.refit);
         }
-        if let (true, Some(x)) = (record.is_data(), &record.descriptor) {
-            let fit_seed = seeds::derive(self.config.seed, self.model.model().n() + 1, Stream::Fit);
-            self.model.add(x, record.success, fit_seed)?;
-        }
-        Ok(())
+        feed(&mut self.model, self.config.seed, record)
     }
 
     /// Ends the run: refits on all the data when the schedule's `final_fit` asks for it and
@@ -420,16 +525,27 @@ impl<W: World> Explorer<W> {
         self.strategy.as_ref()
     }
 
-    /// The world (showing the scene of the last trial or of the last reset).
+    /// The world (showing the scene of the last trial or of the last reset; with a batch,
+    /// of the first trial of the last round).
     pub fn world(&self) -> &W {
-        &self.world
+        &self.worlds[0]
     }
 
     /// The world, mutably (for example to evaluate the model on other scenes between trials;
     /// the next [`Explorer::step`] resets it anyway).
     pub fn world_mut(&mut self) -> &mut W {
-        &mut self.world
+        &mut self.worlds[0]
     }
+}
+
+/// Feeds a valid trial of the run seeded `seed` to `model` (refitting when due, with the seed
+/// of its size); an invalid one is left out.
+fn feed(model: &mut ExplorerModel, seed: u64, record: &TrialRecord) -> Result<()> {
+    if let (true, Some(x)) = (record.is_data(), &record.descriptor) {
+        let fit_seed = seeds::derive(seed, model.model().n() + 1, Stream::Fit);
+        model.add(x, record.success, fit_seed)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

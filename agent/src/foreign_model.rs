@@ -47,11 +47,7 @@ impl ForeignLearner {
     /// The posteriors of the world's current image for the grasps `actions` (in the hand's
     /// frame), on every feature; a posterior whose shapes are not finite and positive is
     /// refused.
-    pub fn posteriors_at<W: World + ?Sized>(
-        &self,
-        world: &W,
-        actions: &[Action],
-    ) -> Result<Vec<Posterior>> {
+    pub fn posteriors_at<W: World>(&self, world: &W, actions: &[Action]) -> Result<Vec<Posterior>> {
         let d = world.num_features();
         let all: Vec<usize> = (0..d).collect();
         let xs = world.describe_at(actions, &all)?;

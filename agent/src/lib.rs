@@ -55,6 +55,7 @@
 //! ```
 
 pub mod acquisition;
+pub mod batch;
 mod builder;
 pub mod candidates;
 pub mod config;
@@ -74,7 +75,9 @@ pub mod world;
 pub use acquisition::{Acquisition, StrategySpec};
 pub use builder::ExplorerBuilder;
 pub use candidates::CandidateParams;
-pub use config::{ExplorerConfig, LearnerParams, MAX_TRIALS, RefitSchedule, ValidExplorerConfig};
+pub use config::{
+    ExplorerConfig, LearnerParams, MAX_BATCH, MAX_TRIALS, RefitSchedule, ValidExplorerConfig,
+};
 pub use error::AgentError;
 pub use explorer::{Decision, Explorer};
 pub use foreign_model::ForeignModel;

@@ -119,10 +119,7 @@ impl ExplorerModel {
         fit_seed: u64,
     ) -> Result<Option<&FitSummary>> {
         let (s, u) = if success { (1.0, 0.0) } else { (0.0, 1.0) };
-        match &mut self.model {
-            Model::SmoothedBeta(m) => m.add(descriptor, s, u)?,
-            Model::BayesLogistic(m) => m.add(descriptor, s, u)?,
-        }
+        add_counts(&mut self.model, descriptor, s, u)?;
         if self.schedule.is_due(self.model.n()) {
             self.refit(fit_seed).map(Some)
         } else {
@@ -204,4 +201,19 @@ impl ExplorerModel {
         };
         Ok((fit.model, summary))
     }
+}
+
+/// Adds `successes` and `failures` (fractional for a fantasised outcome) at `descriptor` to
+/// `model` of either family, without refitting.
+pub(crate) fn add_counts(
+    model: &mut Model,
+    descriptor: &[f64],
+    successes: f64,
+    failures: f64,
+) -> Result<()> {
+    match model {
+        Model::SmoothedBeta(m) => m.add(descriptor, successes, failures)?,
+        Model::BayesLogistic(m) => m.add(descriptor, successes, failures)?,
+    }
+    Ok(())
 }

@@ -30,8 +30,9 @@ pub struct Outcome {
     pub randomization: Option<Randomization>,
 }
 
-/// A world the explorer can look at and grasp in, one scene per trial.
-pub trait World {
+/// A world the explorer can look at and grasp in, one scene per trial. A batch explores
+/// copies of it in parallel, one per grasp of a round.
+pub trait World: Clone + Send + Sync {
     /// Puts the scene of `scene_seed` in front of the agent; returns its object's name. The same
     /// seed gives the same scene and the same grasp noise.
     fn reset(&mut self, scene_seed: u64) -> Result<String>;

@@ -38,6 +38,9 @@ pub struct ExploreOptions {
     pub epsilon: Option<f64>,
     /// Score candidates by the posterior averaged over the control noise.
     pub noise_aware: bool,
+    /// Grasps per round, chosen in as many scenes and grasped in parallel (1 to
+    /// [`afford_agent::MAX_BATCH`], default 1).
+    pub batch: Option<usize>,
     /// Control noise σ of the hand, metres (default 0.01).
     pub noise: Option<f64>,
     /// Grid stride of the candidate pixels (default 2).
@@ -121,6 +124,9 @@ impl ExploreOptions {
         }
         if let Some(seed) = self.seed {
             config.seed = seed;
+        }
+        if let Some(batch) = self.batch {
+            config.batch = batch;
         }
         if let Some(path) = &self.catalogue {
             config.env.catalogue = Some(path.clone());

@@ -388,6 +388,7 @@ mod tests {
     };
 
     /// A synthetic world that counts its grasps.
+    #[derive(Clone)]
     struct Counting {
         inner: SyntheticWorld,
         grasps: usize,
@@ -443,20 +444,35 @@ mod tests {
     }
 
     fn config() -> ValidExplorerConfig {
+        batch_config(1)
+    }
+
+    fn batch_config(batch: usize) -> ValidExplorerConfig {
         let mut config = afford_agent::ExplorerConfig::new(StrategySpec::Thompson);
         config.trials = 40;
         config.seed = 3;
+        config.batch = batch;
         config.refit.first = 10;
         config.validate().unwrap()
     }
 
     fn run_in(dir: &Path, world: Counting, resume: bool) -> (ExploreSummary, usize) {
+        run_batch_in(dir, world, resume, 1)
+    }
+
+    /// A run in rounds of `batch`, and the grasps of the world of each round's first trial.
+    fn run_batch_in(
+        dir: &Path,
+        world: Counting,
+        resume: bool,
+        batch: usize,
+    ) -> (ExploreSummary, usize) {
         let mut world = Some(world);
         let mut checkpoints = 0;
         let mut grasps = 0;
         let summary = run_with_world(
             dir,
-            &config(),
+            &batch_config(batch),
             world.take().unwrap(),
             resume,
             Bars::single(&ProgressBar::hidden()),
@@ -493,6 +509,36 @@ mod tests {
         let (resumed, grasps) = run_in(cut.path(), world(), true);
         assert_eq!((resumed.replayed, grasps), (17, 23));
         assert_eq!(resumed.warnings.len(), 1, "{:?}", resumed.warnings);
+        for name in RESULT_FILES {
+            let a = std::fs::read(whole.path().join(name)).unwrap();
+            let b = std::fs::read(cut.path().join(name)).unwrap();
+            assert!(a == b, "{name} differs after resume");
+        }
+    }
+
+    #[test]
+    fn a_batch_killed_mid_round_resumes_to_the_same_files_without_regrasping() {
+        let whole = tempfile::tempdir().unwrap();
+        let (summary, grasps) = run_batch_in(whole.path(), world(), false, 8);
+        assert_eq!(
+            (summary.trials, grasps),
+            (40, 5),
+            "one grasp per round in world 0"
+        );
+
+        // A kill after 18 trials, two into the third round of 8.
+        let cut = tempfile::tempdir().unwrap();
+        std::fs::copy(whole.path().join(CONFIG_FILE), cut.path().join(CONFIG_FILE)).unwrap();
+        let log = std::fs::read_to_string(whole.path().join(TRIALS_FILE)).unwrap();
+        let kept: String = log.lines().take(18).map(|l| format!("{l}\n")).collect();
+        std::fs::write(cut.path().join(TRIALS_FILE), kept).unwrap();
+
+        let (resumed, grasps) = run_batch_in(cut.path(), world(), true, 8);
+        assert_eq!(resumed.replayed, 18);
+        assert_eq!(
+            grasps, 2,
+            "the third round's first trial is logged: not grasped again"
+        );
         for name in RESULT_FILES {
             let a = std::fs::read(whole.path().join(name)).unwrap();
             let b = std::fs::read(cut.path().join(name)).unwrap();

@@ -197,6 +197,26 @@ fn an_explore_killed_at_any_write_resumes_to_the_uninterrupted_files() {
 }
 
 #[test]
+fn a_batch_explore_killed_at_any_write_resumes_to_the_uninterrupted_files() {
+    let dir = tempfile::tempdir().unwrap();
+    // Rounds of 4 grasps, the last of 2, on the kriging believer.
+    let args = [
+        "explore",
+        "--strategy",
+        "ucb",
+        "--batch",
+        "4",
+        "--trials",
+        "10",
+        "--seed",
+        "5",
+        "--quiet",
+    ];
+    let points = every_kill_point_resumes(&Case::new("explore --batch", &args, false), dir.path());
+    assert!(points >= 20, "only {points} kill points in an explore");
+}
+
+#[test]
 fn a_reproduce_killed_at_any_write_resumes_to_the_uninterrupted_files() {
     let dir = tempfile::tempdir().unwrap();
     let config = write_file(dir.path(), "small.toml", TINY_REPRODUCE);

@@ -59,6 +59,13 @@ pub trait Acquisition: Send + Sync + std::fmt::Debug {
     fn is_thompson(&self) -> bool {
         false
     }
+
+    /// Whether the choices of a batch are independent: each world's own draw from the same
+    /// posteriors (Thompson's samples, random's picks), with no fantasised outcomes between
+    /// them (see [`crate::batch`]).
+    fn chooses_independently(&self) -> bool {
+        false
+    }
 }
 
 /// The default κ of [`Ucb`].

@@ -19,4 +19,8 @@ impl Acquisition for Random {
     fn choose(&self, posteriors: &[Posterior], _trial: usize, rng: &mut dyn Rng) -> Result<usize> {
         uniform(posteriors.len(), rng)
     }
+
+    fn chooses_independently(&self) -> bool {
+        true
+    }
 }

@@ -26,4 +26,8 @@ impl Acquisition for Thompson {
     fn is_thompson(&self) -> bool {
         true
     }
+
+    fn chooses_independently(&self) -> bool {
+        true
+    }
 }

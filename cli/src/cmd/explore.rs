@@ -39,6 +39,10 @@ pub struct Args {
     /// Score candidates by the posterior averaged over the control noise.
     #[arg(long)]
     noise_aware: bool,
+    /// Grasps per round, chosen in as many scenes and grasped in parallel (1 to 64,
+    /// default 1).
+    #[arg(long)]
+    batch: Option<usize>,
     /// Control noise σ of the hand, metres (default 0.01).
     #[arg(long)]
     noise: Option<f64>,
@@ -78,6 +82,7 @@ impl Args {
             kappa: self.kappa,
             epsilon: self.epsilon,
             noise_aware: self.noise_aware,
+            batch: self.batch,
             noise: self.noise,
             stride: self.stride,
             yaws: self.yaws,

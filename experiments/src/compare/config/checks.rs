@@ -159,6 +159,7 @@ impl CompareConfig {
                 trials: self.trials as usize,
                 seed: self.base_seed,
                 noise_aware: e.noise_aware,
+                batch: e.batch,
                 strategy,
                 candidates: e.candidates,
                 refit: e.refit,

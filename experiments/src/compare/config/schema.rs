@@ -38,11 +38,14 @@ pub struct CompareConfig {
 
 /// The explorer's settings shared by every run of a comparison; the strategy, seed and trial
 /// count of each run come from the comparison.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExploreSettings {
     /// Score candidates by the posterior averaged over the control noise.
     pub noise_aware: bool,
+    /// Grasps per round (default 1, then not written out; see the agent's `batch`).
+    #[serde(skip_serializing_if = "is_one")]
+    pub batch: usize,
     /// The agent's candidate rule (also used for the battery's candidates).
     pub candidates: CandidateParams,
     /// When the bandwidths are refitted.
@@ -54,6 +57,24 @@ pub struct ExploreSettings {
     pub features: FeatureParams,
     /// The world of the training runs (each battery uses it with its own objects).
     pub env: EnvConfig,
+}
+
+impl Default for ExploreSettings {
+    fn default() -> Self {
+        Self {
+            noise_aware: false,
+            batch: 1,
+            candidates: CandidateParams::default(),
+            refit: RefitSchedule::default(),
+            learner: LearnerParams::default(),
+            features: FeatureParams::default(),
+            env: EnvConfig::default(),
+        }
+    }
+}
+
+fn is_one(batch: &usize) -> bool {
+    *batch == 1
 }
 
 /// One strategy of a comparison: a name (its folder and legend label) and a kind with its
