@@ -5,11 +5,15 @@
 //! described at every candidate) with Thompson sampling, its exact path (one weight draw and
 //! one logit per candidate, no per-candidate variance), and with UCB, which reads every
 //! candidate's full Beta posterior.
+//!
+//! `agent.explore_trials_per_s_b1` and `_b8` are whole explorer loops on the physics world
+//! (reset and render, descriptors, posteriors, Thompson's choice, grasp, update; no refit), one
+//! grasp at a time and in rounds of 8 on every core of the pool.
 
 use anyhow::Result;
 
 use afford_agent::fixture::DecisionFixture;
-use afford_agent::{FeatureParams, StrategySpec};
+use afford_agent::{Explorer, ExplorerConfig, FeatureParams, StrategySpec};
 
 use super::{Figure, median_seconds};
 
@@ -18,6 +22,9 @@ const CANDIDATES: usize = 200;
 const POINTS: usize = 500;
 const ACTIVE: usize = 12;
 const REPS: usize = 50;
+/// Grasps of one measured explorer loop (8 rounds of 8), and its repetitions.
+const EXPLORE_TRIALS: usize = 64;
+const EXPLORE_REPS: usize = 3;
 
 /// One measured decision setting.
 struct Case {
@@ -126,5 +133,41 @@ pub fn run() -> Result<Vec<Figure>> {
         }
         figures.push(Figure::new(c.key, seconds * 1e3, "ms", c.target));
     }
+    for (batch, target) in [(1, None), (8, Some(">= 1.8 x b1 on 2 cores"))] {
+        let per_s = explore_trials_per_s(batch)?;
+        let key = format!("agent.explore_trials_per_s_b{batch}");
+        figures.push(Figure::new(&key, per_s, "trials/s", target));
+    }
     Ok(figures)
+}
+
+/// Grasps per second of Thompson sampling on the physics world in rounds of `batch` (median
+/// of [`EXPLORE_REPS`] loops of [`EXPLORE_TRIALS`]); the refits are scheduled past the loop.
+fn explore_trials_per_s(batch: usize) -> Result<f64> {
+    let mut config = ExplorerConfig::new(StrategySpec::Thompson);
+    config.trials = EXPLORE_TRIALS;
+    config.batch = batch;
+    config.refit.first = EXPLORE_TRIALS + 1;
+    let config = config.validate()?;
+    let mut failure = None;
+    let seconds = super::median_seconds_with(
+        EXPLORE_REPS,
+        || Explorer::builder(config.clone()).build(),
+        |explorer| {
+            let run = || -> Result<()> {
+                let mut explorer = explorer?;
+                while !explorer.is_done() {
+                    explorer.step()?;
+                }
+                Ok(())
+            };
+            if let Err(e) = run() {
+                failure = Some(e);
+            }
+        },
+    );
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(EXPLORE_TRIALS as f64 / seconds),
+    }
 }
