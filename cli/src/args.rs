@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use afford_env::{EnvConfig, GraspEnv};
-use afford_experiments::env_config::load_env_config;
+use afford_experiments::env_config::{load_env_config, yaw_radians};
 use anyhow::{Context, Result, anyhow, bail};
 
 /// The `--catalogue` option of every command that builds a world.
@@ -44,11 +44,7 @@ pub struct YawArg {
 impl YawArg {
     /// The yaw in radians: finite degrees in [0, 180), else an error naming the value.
     pub fn radians(&self) -> Result<f64> {
-        let degrees = self.yaw;
-        if !(degrees.is_finite() && (0.0..180.0).contains(&degrees)) {
-            bail!("--yaw {degrees}: the yaw must be finite degrees in [0, 180)");
-        }
-        Ok(degrees.to_radians())
+        yaw_radians(self.yaw)
     }
 }
 

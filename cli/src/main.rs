@@ -1,10 +1,5 @@
-//! The `afford` command line: argument parsing ([`cli`]) and one module per subcommand
-//! ([`cmd`]) over the study library `afford_experiments`.
-
-mod args;
-mod cli;
-mod cmd;
+//! The `afford` binary: [`afford_cli::run`] on the process's arguments.
 
 fn main() {
-    std::process::exit(cli::run(std::env::args_os()));
+    std::process::exit(afford_cli::run(std::env::args_os()));
 }

@@ -1,5 +1,6 @@
 //! The world's configuration file `ENV.toml` (unknown keys refused with file, line and key; its
-//! `catalogue` path relative to it) and the check of a control-noise option.
+//! `catalogue` path relative to it), the checks of the scene options (control noise, yaw,
+//! ground-truth samples) and the seed of a scene's ground truth.
 
 use std::path::Path;
 
@@ -32,6 +33,34 @@ pub fn check_noise(noise: Option<f64>) -> Result<Option<f64>> {
         }
         other => Ok(other),
     }
+}
+
+/// Checks a `--yaw` value (degrees) and returns it in radians: finite, in [0, 180).
+pub fn yaw_radians(degrees: f64) -> Result<f64> {
+    if !(degrees.is_finite() && (0.0..180.0).contains(&degrees)) {
+        bail!("--yaw {degrees}: the yaw must be finite degrees in [0, 180)");
+    }
+    Ok(degrees.to_radians())
+}
+
+/// The most Monte-Carlo samples of a ground truth: a battery's `truth_samples` bound.
+pub const MAX_TRUTH_SAMPLES: usize = 100_000;
+
+/// Checks a `--samples` value: 1 to [`MAX_TRUTH_SAMPLES`].
+pub fn check_truth_samples(samples: usize) -> Result<()> {
+    if samples == 0 {
+        bail!("--samples 0: at least one sample is needed");
+    }
+    if samples > MAX_TRUTH_SAMPLES {
+        bail!("--samples {samples}: must be at most {MAX_TRUTH_SAMPLES}");
+    }
+    Ok(())
+}
+
+/// The Monte-Carlo seed of the ground truth in the scene of `scene_seed` (distinct from the
+/// grasp's own noise).
+pub fn truth_seed(scene_seed: u64) -> u64 {
+    scene_seed ^ 0x7275_7468_5f6d_6373
 }
 
 #[cfg(test)]

@@ -6,8 +6,9 @@
 use anyhow::{Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 
-use afford_agent::{AgentError, ExplorerConfig, StrategySpec, ValidExplorerConfig};
+use afford_agent::{AgentError, ExplorerConfig, FeatureParams, StrategySpec, ValidExplorerConfig};
 use afford_env::{Catalogue, EnvError};
+use afford_learner::ModelKind;
 
 use crate::compare::config::refused;
 use crate::env_config::{base_dir, check_noise};
@@ -47,6 +48,11 @@ pub struct ExploreOptions {
     pub yaws: Option<u32>,
     /// Candidates from the env's object mask instead of the saturation threshold.
     pub use_mask: bool,
+    /// The descriptor channels, in order, separated by commas: `saturation`, `depth`
+    /// (default `saturation`).
+    pub channels: Option<String>,
+    /// The model family: `smoothed-beta` (the default) or `bayes-logistic`.
+    pub model: Option<String>,
     /// A TOML config (the format of a run folder's `config.toml`); the options override it.
     pub config: Option<PathBuf>,
 }
@@ -141,11 +147,32 @@ impl ExploreOptions {
         }
         config.noise_aware |= self.noise_aware;
         config.candidates.use_mask |= self.use_mask;
+        if let Some(channels) = &self.channels {
+            config.features = FeatureParams::from_list(channels)?;
+        }
+        if let Some(name) = &self.model {
+            config.learner.model = model_kind(name)?;
+        }
         if i64::try_from(config.seed).is_err() {
             bail!("--seed {} is too large (at most {})", config.seed, i64::MAX);
         }
         Ok(())
     }
+}
+
+/// The model family named `name`, else an error naming the known ones.
+fn model_kind(name: &str) -> Result<ModelKind> {
+    let known = [ModelKind::SmoothedBeta, ModelKind::BayesLogistic];
+    known
+        .into_iter()
+        .find(|kind| kind.name() == name)
+        .ok_or_else(|| {
+            let names: Vec<&str> = known.iter().map(|kind| kind.name()).collect();
+            anyhow!(
+                "--model {name}: unknown model (one of {})",
+                names.join(", ")
+            )
+        })
 }
 
 /// The run folder of `strategy` and `seed` when none is given: `runs/explore__<strategy>__<seed>`.
@@ -229,5 +256,20 @@ mod tests {
         assert_eq!(err, "--kappa applies to ucb only, not greedy");
         let err = ExploreOptions::default().resolve().unwrap_err().to_string();
         assert!(err.starts_with("--strategy is required"), "{err}");
+        let logistic = ExploreOptions {
+            strategy: Some("greedy".into()),
+            model: Some("bayes-logistic".into()),
+            channels: Some("saturation,depth".into()),
+            ..ExploreOptions::default()
+        };
+        let config = logistic.resolve().unwrap();
+        assert_eq!(config.learner.model, ModelKind::BayesLogistic);
+        assert_eq!(config.features.channels.len(), 2);
+        let unknown = ExploreOptions {
+            model: Some("forest".into()),
+            ..logistic
+        };
+        let err = unknown.resolve().unwrap_err().to_string();
+        assert!(err.starts_with("--model forest: unknown model"), "{err}");
     }
 }

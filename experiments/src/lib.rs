@@ -7,12 +7,13 @@
 //! write nothing; here is everything that reads a configuration, writes a result file or
 //! draws a figure, grouped by what a caller asks for. Options come as typed structs checked
 //! with the configuration files' messages ([`explore_options::ExploreOptions`],
-//! [`compare::runner::Options`]); every file is read and written through [`io`] (atomically,
+//! [`compare_options::CompareOptions`]); every file is read and written through [`io`] (atomically,
 //! one writer per folder); every picture through [`figures`].
 //!
 //! - [`compare`]: the main study (`afford compare`): batteries, runs, aggregates, effects,
 //!   summary, curves, reports.
 //! - [`reproduce`]: the paper's experiment end to end (Table II, Fig. 7, Fig. 8).
+//! - [`compare_options`]: a comparison's options, resolved.
 //! - [`explore_run`] and [`explore_options`]: one explorer into a run folder.
 //! - [`metrics`]: the metric kinds and their names.
 //! - [`toml_config`] and [`env_config`]: configuration files and their one error style.
@@ -60,6 +61,7 @@
 
 pub mod bench;
 pub mod compare;
+pub mod compare_options;
 pub mod env_config;
 pub mod explore_options;
 pub mod explore_run;

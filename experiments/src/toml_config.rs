@@ -6,7 +6,7 @@
 //! line of the key in the file's text ([`line_of_key`]) or without a line when the key is not in
 //! the file (a default value). `afford compare` and `afford reproduce` both report this way.
 
-use anyhow::{Result, anyhow};
+use anyhow::{Context, Result, anyhow};
 use serde::de::DeserializeOwned;
 use std::path::Path;
 
@@ -29,7 +29,7 @@ impl Source {
     /// The file at `path`.
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow!("{}: cannot read: {e}", path.display()))?;
+            .with_context(|| format!("{}: cannot read", path.display()))?;
         Ok(Self {
             name: path.display().to_string(),
             text,

@@ -13,15 +13,21 @@ afford's native (Rust) code.
 * ``afford.sweep(config=..., out=..., address=None)``: the same comparison as Ray tasks, on a
   cluster or a local Ray (see ``afford.ray_sweep``; ``python -m afford.sweep``; needs ``ray``).
 
-Long calls report progress (``progress=``, see ``afford.progress``). Bad input raises
-``afford.Error`` (a ``ValueError``) with the CLI's one-line message, or a
-``TypeError`` for a wrong type.
+* ``afford.objects()``, ``afford.print_config("compare")``, ``afford.truth(object, pixel)``,
+  and the ``afford`` console script: the command line itself (see ``afford.cli``).
+
+Long calls report progress (``progress=``, see ``afford.progress``). Bad input raises an
+``afford.Error`` (a ``ValueError``) with the CLI's one-line message: ``afford.ConfigError`` for
+a bad option or configuration, ``afford.FileError`` (also an ``OSError``) for a file that
+cannot be read or written, ``afford.ExploreError`` for a run stopped by a failing Python
+strategy or model; a wrong type or an unknown keyword raises a ``TypeError``.
 """
 
 import gymnasium as _gym
 
 from . import features
-from ._native import Error
+from ._native import ConfigError, Error, FileError
+from .cli import default_config, objects, print_config, truth
 from .env import DEPTH_FAR, GraspEnv
 from .explore import ExploreError, Run, explore
 from .learner import BayesLogistic, Posteriors, SmoothedBeta, load_model
@@ -31,6 +37,8 @@ from .ray_sweep import sweep
 __all__ = [
     "DEPTH_FAR",
     "Error",
+    "ConfigError",
+    "FileError",
     "ExploreError",
     "Run",
     "GraspEnv",
@@ -44,6 +52,10 @@ __all__ = [
     "load_metrics",
     "sweep",
     "features",
+    "objects",
+    "default_config",
+    "print_config",
+    "truth",
 ]
 
 ENV_ID = "afford/Grasp-v0"

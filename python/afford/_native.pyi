@@ -14,6 +14,17 @@ NUM_FEATURES: int
 class Error(ValueError):
     """Bad input: the CLI's one-line message."""
 
+class ConfigError(Error):
+    """A bad option or configuration value."""
+
+class FileError(Error, OSError):
+    """A file that cannot be read or written."""
+
+class ExploreError(Error):
+    """A run stopped by a failing Python strategy or model."""
+    trial: int
+    trials: list[dict[str, Any]]
+
 class NativeEnv:
     width: int
     height: int
@@ -113,9 +124,33 @@ class NativeBayesLogistic:
     @staticmethod
     def family(path: str | PathLike[str]) -> str: ...
 
+class ExploreOptions:
+    """The study library's ``ExploreOptions``: ``afford explore``'s flags, typed; ``None`` (or
+    ``False``) leaves the config file's value or the default."""
+    def __init__(
+        self,
+        *,
+        strategy: str | None = None,
+        trials: int | None = None,
+        seed: int | None = None,
+        objects: str | None = None,
+        catalogue: str | PathLike[str] | None = None,
+        kappa: float | None = None,
+        epsilon: float | None = None,
+        noise_aware: bool = False,
+        noise: float | None = None,
+        stride: int | None = None,
+        yaws: int | None = None,
+        use_mask: bool = False,
+        channels: str | None = None,
+        model: str | None = None,
+        config: str | PathLike[str] | None = None,
+    ) -> None: ...
+    def config_toml(self) -> str: ...
+
 class NativeExplorer:
     def __init__(
-        self, flags: list[str], strategy: Callable[..., int] | None = None, model: Any = None
+        self, options: ExploreOptions, strategy: Callable[..., int] | None = None, model: Any = None
     ) -> None: ...
     def step(self) -> str: ...
     def is_done(self) -> bool: ...
@@ -125,22 +160,49 @@ class NativeExplorer:
     def model(self) -> NativeSmoothedBeta | NativeBayesLogistic: ...
 
 def explore_folder(
-    flags: list[str],
+    options: ExploreOptions,
     out: str | PathLike[str],
     resume: bool = False,
     strategy: Callable[..., int] | None = None,
     callable_name: str | None = None,
     progress: Callable[[str], object] | None = None,
 ) -> str: ...
+class CompareOptions:
+    """The study library's ``CompareOptions``: the configuration (a dict's JSON, a TOML path,
+    or neither: the default), ``afford compare``'s overriding flags, the folder, the cache
+    (default ``runs/.cache``), the worker threads (1 to 256, default the cores) and resume."""
+    def __init__(
+        self,
+        *,
+        config_json: str | None = None,
+        config_path: str | PathLike[str] | None = None,
+        seeds: int | None = None,
+        base_seed: int | None = None,
+        trials: int | None = None,
+        catalogue: str | PathLike[str] | None = None,
+        out: str | PathLike[str] | None = None,
+        cache: str | PathLike[str] | None = None,
+        jobs: int | None = None,
+        resume: bool = False,
+    ) -> None: ...
+
 def compare(
-    out: str | PathLike[str],
-    config_json: str | None = None,
-    config_path: str | PathLike[str] | None = None,
+    options: CompareOptions,
     strategies: list[tuple[str, str, Callable[..., int]]] = ...,
-    resume: bool = False,
-    jobs: int | None = None,
-    cache: str | PathLike[str] | None = None,
     progress: Callable[[str], object] | None = None,
+) -> str: ...
+
+def run_cli(args: list[str]) -> int: ...
+def objects_json(catalogue: str | PathLike[str] | None = None) -> str: ...
+def default_config(command: str) -> str: ...
+def truth_json(
+    object: str,
+    pixel: tuple[int, int],
+    yaw: float = 0.0,
+    samples: int = 64,
+    seed: int = 0,
+    noise: float | None = None,
+    catalogue: str | PathLike[str] | None = None,
 ) -> str: ...
 
 class SweepPlan:

@@ -1,11 +1,16 @@
 """Explorers from Python: afford's own exploration loop (observe, describe, choose, grasp,
 add, refit), choosing with a built-in strategy or with a Python callable.
 
-``explore(strategy, trials, seed, out=None, resume=False, **options)``: ``options`` are
-``afford explore``'s flags by their Python names (``objects="train"``, ``noise=0.0``,
-``noise_aware=True``, ``stride=2``, ``use_mask=True``, ``kappa=2.0``, ``epsilon=0.1``,
-``config="run.toml"``) and mean what the flags mean. ``progress``: plain progress lines, see
-``afford.progress``.
+``explore(strategy, trials, seed, out=None, resume=False, model=None, progress=None, *,
+objects=None, catalogue=None, kappa=None, epsilon=None, noise_aware=False, noise=None,
+stride=None, yaws=None, use_mask=False, channels=None, config=None)``: the options are
+``afford explore``'s flags by their Python names and mean what the flags mean (``None`` leaves
+the config file's value or the default); they go to the study library's typed
+``ExploreOptions`` and are checked as a config file is, so a bad value raises
+``afford.ConfigError`` with the CLI's line (a missing file ``afford.FileError``), a wrong type
+or an unknown keyword a ``TypeError`` naming it. ``objects`` and ``channels`` take a list or
+one comma-separated string; ``model="bayes-logistic"`` names the model family (the ``[learner]
+model`` key). ``progress``: plain progress lines, see ``afford.progress``.
 
 A strategy is a built-in name (``random``, ``greedy``, ``thompson``, ``ucb``, ``bayes-ucb``,
 ``max-variance``, ``epsilon-greedy``) or a callable ``(posteriors, candidates, trial, rng) ->
@@ -23,7 +28,7 @@ qualified name (``module.function``): such a folder is resumed from Python with 
 the same name (the CLI refuses it), and since each trial's generator comes from the seed tree,
 a resumed run gives the same files as an uninterrupted one.
 
-``model``: a model of your own in place of the smoothed Beta, any object with
+``model`` (not a name): a model of your own in place of the smoothed Beta, any object with
 ``posterior(X) -> (alpha, beta)`` (X the (m, d) float64 raw descriptors of the candidates,
 every feature of the perception; alpha and beta (m,) arrays of positive shapes),
 ``add(x, s, u)`` (one trial's (d,) descriptor at the pixel the hand reached, with 1.0/0.0
@@ -45,7 +50,7 @@ import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 from . import _native
 from .learner import SmoothedBeta, load_model, wrap_native
@@ -53,13 +58,16 @@ from .progress import Lines, Progress
 from .progress import sink as progress_sink
 
 
-class ExploreError(_native.Error):
-    """A run stopped at trial ``trial``; ``trials`` holds the records of the trials before it."""
+ExploreError = _native.ExploreError
 
-    def __init__(self, message: str, trial: int, trials: list[dict]):
-        super().__init__(message)
-        self.trial = trial
-        self.trials = trials
+
+def explore_error(message: str, trial: int, trials: list[dict]) -> ExploreError:
+    """An ``ExploreError``: the run stopped at trial ``trial``; ``trials`` holds the records of
+    the trials before it."""
+    error = ExploreError(message)
+    error.trial = trial
+    error.trials = trials
+    return error
 
 
 @dataclass
@@ -74,25 +82,20 @@ class Run:
     summary: dict = field(default_factory=dict)
 
 
-def flags(strategy: str, trials: int | None, seed: int | None, options: dict[str, Any]) -> list[str]:
-    """``afford explore``'s flags for these arguments."""
-    out = ["--strategy", strategy]
-    if trials is not None:
-        out += ["--trials", str(int(trials))]
-    if seed is not None:
-        out += ["--seed", str(int(seed))]
-    for key, value in options.items():
-        flag = "--" + key.replace("_", "-")
-        if isinstance(value, bool):
-            if value:
-                out.append(flag)
-        elif isinstance(value, (list, tuple)):
-            out += [flag, ",".join(str(v) for v in value)]
-        elif isinstance(value, os.PathLike):
-            out += [flag, os.fspath(value)]
-        else:
-            out += [flag, str(value)]
-    return out
+def options(strategy: str, trials: int | None, seed: int | None, objects: str | Sequence[str] | None,
+            channels: str | Sequence[str] | None, **rest: Any) -> _native.ExploreOptions:
+    """The typed options of these arguments: lists joined by commas, the rest as given."""
+    return _native.ExploreOptions(strategy=strategy, trials=trials, seed=seed,
+                                  objects=_listed(objects), channels=_listed(channels), **rest)
+
+
+def _listed(value: str | Sequence[str] | None) -> str | None:
+    """A list option as one comma-separated string (a string as it is)."""
+    if value is None or isinstance(value, str):
+        return value
+    if isinstance(value, (list, tuple)):
+        return ",".join(str(v) for v in value)
+    raise TypeError(f"expected a str or a list of str, got {type(value).__name__}")
 
 
 def explore(
@@ -103,24 +106,36 @@ def explore(
     resume: bool = False,
     model: Any = None,
     progress: Progress = None,
-    **options: Any,
+    *,
+    objects: str | Sequence[str] | None = None,
+    catalogue: str | os.PathLike | None = None,
+    kappa: float | None = None,
+    epsilon: float | None = None,
+    noise_aware: bool = False,
+    noise: float | None = None,
+    stride: int | None = None,
+    yaws: int | None = None,
+    use_mask: bool = False,
+    channels: str | Sequence[str] | None = None,
+    config: str | os.PathLike | None = None,
 ) -> Run:
     """Runs one explorer; see the module documentation."""
     lines = progress_sink(progress)
-    if model is not None:
-        return _with_model(strategy, trials, seed, out, model, options, lines)
-    if callable(strategy):
-        # The configured strategy is not used; `random` takes no parameters of its own.
-        args = flags("random", trials, seed, options)
-        if out is None:
-            return _in_memory(_native.NativeExplorer(args, strategy), lines)
-        return _in_folder(args, Path(out), resume, strategy, lines)
-    if not isinstance(strategy, str):
+    family = model if isinstance(model, str) else None
+    model = None if isinstance(model, str) else model
+    if not (callable(strategy) or isinstance(strategy, str)):
         raise TypeError(f"strategy: expected a name or a callable, got {type(strategy).__name__}")
-    args = flags(strategy, trials, seed, options)
+    # A Python strategy replaces the configured one; `random` takes no parameters of its own.
+    named = "random" if callable(strategy) else strategy
+    python_strategy = strategy if callable(strategy) else None
+    typed = options(named, trials, seed, objects, channels, catalogue=catalogue, kappa=kappa,
+                    epsilon=epsilon, noise_aware=noise_aware, noise=noise, stride=stride,
+                    yaws=yaws, use_mask=use_mask, model=family, config=config)
+    if model is not None:
+        return _with_model(typed, python_strategy, out, model, lines)
     if out is None:
-        return _in_memory(_native.NativeExplorer(args), lines)
-    return _in_folder(args, Path(out), resume, None, lines)
+        return _in_memory(_native.NativeExplorer(typed, python_strategy), lines)
+    return _in_folder(typed, Path(out), resume, python_strategy, lines)
 
 
 def qualified_name(function: Callable) -> str:
@@ -142,35 +157,30 @@ def _read_log(folder: Path) -> list[dict]:
     return records
 
 
-def _in_folder(args: list[str], folder: Path, resume: bool, strategy: Callable | None,
-               lines: Callable | None) -> Run:
+def _in_folder(typed: _native.ExploreOptions, folder: Path, resume: bool,
+               strategy: Callable | None, lines: Callable | None) -> Run:
     name = None if strategy is None else qualified_name(strategy)
     try:
-        text = _native.explore_folder(args, os.fspath(folder), bool(resume), strategy, name,
+        text = _native.explore_folder(typed, os.fspath(folder), bool(resume), strategy, name,
                                       lines)
     except _native.Error:
         raise
     except Exception as e:
         records = _read_log(folder)
         trial = len(records)
-        raise ExploreError(f"trial {trial}: {type(e).__name__}: {e}", trial, records) from e
+        raise explore_error(f"trial {trial}: {type(e).__name__}: {e}", trial, records) from e
     summary = json.loads(text)
     return Run(_read_log(folder), load_model(folder / "model.json"), folder, summary)
 
 
-def _with_model(strategy, trials, seed, out, model, options, lines) -> Run:
+def _with_model(typed: _native.ExploreOptions, strategy: Callable | None, out, model,
+                lines: Callable | None) -> Run:
     for method in ("posterior", "add"):
         if not callable(getattr(model, method, None)):
             raise TypeError(f"model: expected an object with posterior(X) and add(x, s, u); it has no {method}")
     if out is not None:
         raise ValueError("out: a run folder records the smoothed Beta model; run a Python model without out=")
-    if callable(strategy):
-        native = _native.NativeExplorer(flags("random", trials, seed, options), strategy, model)
-    elif isinstance(strategy, str):
-        native = _native.NativeExplorer(flags(strategy, trials, seed, options), None, model)
-    else:
-        raise TypeError(f"strategy: expected a name or a callable, got {type(strategy).__name__}")
-    run = _in_memory(native, lines)
+    run = _in_memory(_native.NativeExplorer(typed, strategy, model), lines)
     return Run(run.trials, model)
 
 
@@ -182,7 +192,7 @@ def _in_memory(native: _native.NativeExplorer, lines: Callable | None) -> Run:
         try:
             records.append(json.loads(native.step()))
         except Exception as e:
-            raise ExploreError(f"trial {trial}: {type(e).__name__}: {e}", trial, records) from e
+            raise explore_error(f"trial {trial}: {type(e).__name__}: {e}", trial, records) from e
         progress.update(native.trials())
     progress.finish(native.trials())
     native.finish()

@@ -2,10 +2,15 @@
 beside the built-in ones, and the long metrics table of a folder as a DataFrame.
 
 ``compare(config=None, out=..., strategies={"mine": callable}, resume=False, jobs=None,
-cache="runs/.cache", progress=None)`` runs the comparison ``afford compare --config ... --out
-...`` runs and returns its one-screen summary with the folder. ``config`` is
-a dict of the comparison file's keys (relative paths relative to the working directory), a
-path to such a TOML file, or ``None`` for the embedded default. Each Python strategy is an
+cache="runs/.cache", progress=None, *, seeds=None, base_seed=None, trials=None,
+catalogue=None)`` runs the comparison ``afford compare --config ... --out ...`` runs and
+returns its one-screen summary with the folder. ``config`` is a dict of the comparison file's
+keys (relative paths relative to the working directory), a path to such a TOML file, or
+``None`` for the embedded default (on resume, the folder's own ``config.toml``). ``seeds``,
+``base_seed``, ``trials`` and ``catalogue`` override the configuration as ``afford compare``'s
+flags do; ``jobs`` is ``--jobs`` (worker threads, 1 to 256; results do not depend on it). The
+options go to the study library's typed ``CompareOptions``: a bad value raises
+``afford.ConfigError`` with the CLI's line, a missing file ``afford.FileError``. Each Python strategy is an
 entry named by its key, after the configuration's entries (or completing the configuration's
 entry of that name with ``kind = "python"``); ``config.toml`` records it as ``kind = "python"``
 with ``callable``, its qualified name. Its runs call it as ``afford.explore`` does, with each
@@ -56,18 +61,21 @@ def compare(
     jobs: int | None = None,
     cache: str | os.PathLike | None = None,
     progress: Progress = None,
+    *,
+    seeds: int | None = None,
+    base_seed: int | None = None,
+    trials: int | None = None,
+    catalogue: str | os.PathLike | None = None,
 ) -> Study:
     """Runs (or continues) a comparison; see the module documentation."""
     if out is None:
         raise TypeError("compare: out= (the comparison folder) is required")
     entries = python_entries(strategies)
-    kwargs = config_arguments(config)
-    if cache is not None:
-        kwargs["cache"] = os.fspath(cache)
-    summary = _native.compare(
-        os.fspath(out), strategies=entries, resume=bool(resume), jobs=jobs,
-        progress=progress_sink(progress), **kwargs
+    options = _native.CompareOptions(
+        **config_arguments(config), seeds=seeds, base_seed=base_seed, trials=trials,
+        catalogue=catalogue, out=out, cache=cache, jobs=jobs, resume=resume,
     )
+    summary = _native.compare(options, strategies=entries, progress=progress_sink(progress))
     return Study(Path(out), summary)
 
 

@@ -53,7 +53,7 @@ pub fn decision_seconds(
             }
             Ok((python_s, greedy_s))
         })
-        .map_err(|e| raised(&failure, format!("{e:#}")))?;
+        .map_err(|e| raised(&failure, e))?;
     let n = (decisions.div_ceil(10) * 10) as f64;
     Ok((python_s / n, greedy_s / n))
 }

@@ -2,10 +2,9 @@
 //! built-in strategy or with a Python callable, in memory trial by trial, or into the run
 //! folder `afford explore` writes.
 //!
-//! The keyword options arrive as `afford explore`'s flags (`afford.explore(trials=10,
-//! noise_aware=True)` as `--trials 10 --noise-aware`) and are mapped onto the study library's
-//! `ExploreOptions`, which the CLI resolves too: an option means what the flag means and a bad
-//! one is refused with the same line.
+//! The keyword options arrive typed, as [`NativeExploreOptions`], the study library's
+//! `ExploreOptions` that `afford explore`'s flags fill too: an option means what the flag means
+//! and a bad one is refused with the same line.
 //!
 //! A Python strategy is called as `strategy(posteriors, candidates, trial, rng)` with a fresh
 //! `numpy.random.Generator` per trial, seeded from the trial's own branch of the seed tree
@@ -14,6 +13,7 @@
 //! A failing call (an exception, a non-integer, an index out of range) ends `step` with that
 //! Python exception; the trials before it stay in the explorer.
 
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
 use afford_agent::error::Result as AgentResult;
@@ -31,7 +31,7 @@ use pyo3::exceptions::{PyIndexError, PyTypeError};
 use pyo3::prelude::*;
 use rand::Rng;
 
-use crate::errors::{ToPy, error};
+use crate::errors::{ToPy, error, python_error};
 use crate::learner::{NativeBayesLogistic, NativeSmoothedBeta, posterior_arrays};
 use crate::model::PythonModel;
 use crate::progress::python_lines;
@@ -39,12 +39,11 @@ use crate::progress::python_lines;
 /// The Python exception of the last failed call, kept for `step` to raise.
 pub type Failure = Arc<Mutex<Option<PyErr>>>;
 
-/// The Python exception kept in `failure`, if a call failed, else an `afford.Error` with
-/// `message` (the failure's one line, `{:#}`).
-pub fn raised(failure: &Failure, message: String) -> PyErr {
+/// The Python exception kept in `failure`, if a call failed, else the exception of `e`.
+pub fn raised(failure: &Failure, e: impl Into<anyhow::Error>) -> PyErr {
     match failure.lock().ok().and_then(|mut slot| slot.take()) {
-        Some(python_error) => python_error,
-        None => error(message),
+        Some(failed_call) => failed_call,
+        None => python_error(&e.into()),
     }
 }
 
@@ -183,20 +182,18 @@ pub struct NativeExplorer {
 
 #[pymethods]
 impl NativeExplorer {
-    /// An explorer configured by `afford explore`'s `flags`, choosing with `strategy` when it
-    /// is a Python callable (else with the configured strategy), and learning with `model`
-    /// when it is a Python model (else with the smoothed Beta).
+    /// An explorer configured by `options`, choosing with `strategy` when it is a Python
+    /// callable (else with the configured strategy), and learning with `model` when it is a
+    /// Python model (else with the configured family).
     #[new]
-    #[pyo3(signature = (flags, strategy=None, model=None))]
+    #[pyo3(signature = (options, strategy=None, model=None))]
     fn new(
         py: Python<'_>,
-        flags: Vec<String>,
+        options: &NativeExploreOptions,
         strategy: Option<Py<PyAny>>,
         model: Option<Py<PyAny>>,
     ) -> PyResult<Self> {
-        let config = options_from_flags(&flags)
-            .and_then(|o| o.resolve())
-            .to_py()?;
+        let config = options.0.resolve().to_py()?;
         let failure = Failure::default();
         let strategy: Box<dyn Acquisition> = match strategy {
             Some(callable) => Box::new(PythonStrategy::new(callable, config.seed, failure.clone())),
@@ -211,7 +208,7 @@ impl NativeExplorer {
                     None => builder.build(),
                 }
             })
-            .map_err(|e| raised(&failure, format!("{e:#}")))?;
+            .map_err(|e| raised(&failure, e))?;
         Ok(Self { explorer, failure })
     }
 
@@ -220,7 +217,7 @@ impl NativeExplorer {
         let explorer = &mut self.explorer;
         match py.detach(|| explorer.step()) {
             Ok(record) => serde_json::to_string(&record).map_err(|e| error(e.to_string())),
-            Err(e) => Err(raised(&self.failure, format!("{e:#}"))),
+            Err(e) => Err(raised(&self.failure, e)),
         }
     }
 
@@ -263,26 +260,24 @@ impl NativeExplorer {
     }
 }
 
-/// Runs (or with `resume` continues) `afford explore` with `flags` into the run folder `out`,
+/// Runs (or with `resume` continues) `afford explore` with `options` into the run folder `out`,
 /// the GIL released; returns the summary `afford explore` prints, as JSON. With `strategy`, a
 /// Python callable whose qualified name is `callable_name`, the run chooses with it and
 /// `config.toml` records it as a Python strategy; a failed call raises its exception, the
 /// trials before it on disk. `progress`, if given, is called with a progress line every few
 /// seconds and once more at the end of a success.
 #[pyfunction]
-#[pyo3(signature = (flags, out, resume=false, strategy=None, callable_name=None, progress=None))]
+#[pyo3(signature = (options, out, resume=false, strategy=None, callable_name=None, progress=None))]
 fn explore_folder(
     py: Python<'_>,
-    flags: Vec<String>,
+    options: &NativeExploreOptions,
     out: std::path::PathBuf,
     resume: bool,
     strategy: Option<Py<PyAny>>,
     callable_name: Option<String>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<String> {
-    let config = options_from_flags(&flags)
-        .and_then(|o| o.resolve())
-        .to_py()?;
+    let config = options.0.resolve().to_py()?;
     let failure = Failure::default();
     let foreign = strategy.map(|callable| ForeignStrategy {
         strategy: Box::new(PythonStrategy::new(callable, config.seed, failure.clone())),
@@ -301,56 +296,71 @@ fn explore_folder(
                 None => explore_run::run(&out, &config, resume, bars, &mut |_| Ok(())),
             })
         })
-        .map_err(|e| raised(&failure, format!("{e:#}")))?;
+        .map_err(|e| raised(&failure, e))?;
     serde_json::to_string(&summary).map_err(|e| error(e.to_string()))
 }
 
-/// The keyword options as `afford.explore` passes them (`--key value`, a bare `--key` for a
-/// true switch) mapped onto [`ExploreOptions`]; `--out`, `--resume` and `--quiet` play no
-/// part. An unknown key or a value of the wrong kind is refused naming it.
-fn options_from_flags(flags: &[String]) -> anyhow::Result<ExploreOptions> {
-    fn parsed<T: std::str::FromStr>(flag: &str, value: &str) -> anyhow::Result<T>
-    where
-        T::Err: std::fmt::Display,
-    {
-        value
-            .parse()
-            .map_err(|e| anyhow::anyhow!("invalid value '{value}' for '{flag}': {e}"))
+/// The study library's `ExploreOptions`, typed from Python's keywords (their Python names
+/// are the flags' without `--`); `None` (or `False`) leaves the config file's value or the
+/// default. A value of the wrong type is a `TypeError` naming the argument.
+#[pyclass(module = "afford._native", name = "ExploreOptions", frozen)]
+pub struct NativeExploreOptions(ExploreOptions);
+
+#[pymethods]
+impl NativeExploreOptions {
+    #[new]
+    #[pyo3(signature = (*, strategy=None, trials=None, seed=None, objects=None, catalogue=None,
+        kappa=None, epsilon=None, noise_aware=false, noise=None, stride=None, yaws=None,
+        use_mask=false, channels=None, model=None, config=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        strategy: Option<String>,
+        trials: Option<usize>,
+        seed: Option<u64>,
+        objects: Option<String>,
+        catalogue: Option<PathBuf>,
+        kappa: Option<f64>,
+        epsilon: Option<f64>,
+        noise_aware: bool,
+        noise: Option<f64>,
+        stride: Option<u32>,
+        yaws: Option<u32>,
+        use_mask: bool,
+        channels: Option<String>,
+        model: Option<String>,
+        config: Option<PathBuf>,
+    ) -> Self {
+        Self(ExploreOptions {
+            strategy,
+            trials,
+            seed,
+            objects,
+            catalogue,
+            kappa,
+            epsilon,
+            noise_aware,
+            noise,
+            stride,
+            yaws,
+            use_mask,
+            channels,
+            model,
+            config,
+        })
     }
-    let mut options = ExploreOptions::default();
-    let mut flags = flags.iter();
-    while let Some(flag) = flags.next() {
-        let mut value = || {
-            flags
-                .next()
-                .map(String::as_str)
-                .ok_or_else(|| anyhow::anyhow!("a value is required for '{flag}'"))
-        };
-        match flag.as_str() {
-            "--strategy" => options.strategy = Some(value()?.to_string()),
-            "--trials" => options.trials = Some(parsed(flag, value()?)?),
-            "--seed" => options.seed = Some(parsed(flag, value()?)?),
-            "--objects" => options.objects = Some(value()?.to_string()),
-            "--catalogue" => options.catalogue = Some(value()?.into()),
-            "--kappa" => options.kappa = Some(parsed(flag, value()?)?),
-            "--epsilon" => options.epsilon = Some(parsed(flag, value()?)?),
-            "--noise" => options.noise = Some(parsed(flag, value()?)?),
-            "--stride" => options.stride = Some(parsed(flag, value()?)?),
-            "--yaws" => options.yaws = Some(parsed(flag, value()?)?),
-            "--config" => options.config = Some(value()?.into()),
-            "--out" => _ = value()?,
-            "--noise-aware" => options.noise_aware = true,
-            "--use-mask" => options.use_mask = true,
-            "--resume" | "--quiet" => {}
-            other => anyhow::bail!("unexpected argument '{other}' found"),
-        }
+
+    /// The options' run configuration, resolved and checked, as the TOML of a run folder's
+    /// `config.toml`.
+    fn config_toml(&self) -> PyResult<String> {
+        let config = self.0.resolve().to_py()?;
+        toml::to_string_pretty(&*config).to_py()
     }
-    Ok(options)
 }
 
 /// Adds the explorer's class and functions to the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeExplorer>()?;
+    m.add_class::<NativeExploreOptions>()?;
     m.add_function(wrap_pyfunction!(explore_folder, m)?)?;
     Ok(())
 }

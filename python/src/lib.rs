@@ -6,10 +6,11 @@
 //! module exposes the calls it needs: [`env`] (the world), [`learner`] (the filter bank and
 //! the smoothed Beta model), [`explore`] (the explorer, with strategies or models written in
 //! Python), [`compare`] (studies with Python entries) and [`sweep`] (a comparison as tasks
-//! that carry their inputs, for Ray). Errors are `afford.Error` ([`errors`]) with the CLI's
-//! one-line message.
+//! that carry their inputs, for Ray), and [`cli`] (the `afford` command line itself). Errors are `afford.Error`
+//! and its subclasses ([`errors`]) with the CLI's one-line message.
 
 mod bench;
+mod cli;
 mod compare;
 mod env;
 mod errors;
@@ -25,7 +26,7 @@ use pyo3::prelude::*;
 /// The module `afford._native`.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add("Error", m.py().get_type::<errors::Error>())?;
+    errors::register(m)?;
     m.add("DEPTH_FAR", env::DEPTH_FAR)?;
     m.add("NUM_FEATURES", afford_learner::features::NUM_FEATURES)?;
     m.add_class::<env::NativeEnv>()?;
@@ -36,9 +37,11 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(learner::bank, m)?)?;
     m.add_function(wrap_pyfunction!(learner::describe, m)?)?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
+    m.add_class::<compare::NativeCompareOptions>()?;
     m.add_function(wrap_pyfunction!(bench::decision_seconds, m)?)?;
     explore::register(m)?;
     sweep::register(m)?;
     progress::register(m)?;
+    cli::register(m)?;
     Ok(())
 }

@@ -11,12 +11,13 @@ use std::path::{Path, PathBuf};
 
 use crate::args::CatalogueArg;
 use afford_experiments::compare::battery;
-use afford_experiments::compare::config::{Comparison, DEFAULT_TOML, Overrides, resolve};
+use afford_experiments::compare::config::{Comparison, DEFAULT_TOML, Overrides};
 use afford_experiments::compare::runner::{self, Options};
 use afford_experiments::compare::shard::Shard;
 use afford_experiments::compare::units::run_units;
+use afford_experiments::compare_options::{CompareOptions, ConfigInput, DEFAULT_CACHE};
 use afford_experiments::io::print_text;
-use afford_experiments::io::run_folder::{CONFIG_FILE, refuse_python_resume, timestamp};
+use afford_experiments::io::run_folder::refuse_python_resume;
 use afford_experiments::progress::{EVERY, Progress, stderr_lines};
 
 /// Arguments of `afford compare`.
@@ -46,7 +47,7 @@ pub struct Args {
     #[arg(long, value_name = "J", allow_negative_numbers = true)]
     jobs: Option<i64>,
     /// Folder of the battery cache.
-    #[arg(long, value_name = "DIR", default_value = "runs/.cache")]
+    #[arg(long, value_name = "DIR", default_value = DEFAULT_CACHE)]
     cache: PathBuf,
     /// Comparison folder (default runs/compare__<timestamp>).
     #[arg(long, value_name = "DIR")]
@@ -69,8 +70,29 @@ pub struct Args {
     print_config: bool,
 }
 
-/// The most worker threads (`--jobs`): each holds a world and a model.
-const MAX_JOBS: i64 = 256;
+impl Args {
+    /// The options these flags give (`--shard`, `--only` and `--print-config` play no part).
+    fn options(&self) -> CompareOptions {
+        CompareOptions {
+            config: self
+                .config
+                .clone()
+                .map_or(ConfigInput::Default, ConfigInput::File),
+            overrides: Overrides {
+                seeds: self.seeds,
+                base_seed: self.base_seed,
+                trials: self.trials,
+                strategies: self.strategies.clone(),
+                catalogue: self.catalogue.catalogue.clone(),
+                python: Vec::new(),
+            },
+            out: self.out.clone(),
+            cache: self.cache.clone(),
+            jobs: self.jobs,
+            resume: self.resume,
+        }
+    }
+}
 
 /// Runs `afford compare`.
 pub fn run(args: Args) -> Result<()> {
@@ -78,23 +100,8 @@ pub fn run(args: Args) -> Result<()> {
         refuse_python_resume(out)?;
     }
     afford_experiments::io::derived_store::keep_in(&args.cache)?;
-    let overrides = Overrides {
-        seeds: args.seeds,
-        base_seed: args.base_seed,
-        trials: args.trials,
-        strategies: args.strategies.clone(),
-        catalogue: args.catalogue.catalogue.clone(),
-        python: Vec::new(),
-    };
-    // A resumed comparison without --config is the folder's own configuration.
-    let folder_config = match (&args.config, args.resume, &args.out) {
-        (None, true, Some(out)) => Some(out.join(CONFIG_FILE)).filter(|path| path.is_file()),
-        _ => None,
-    };
-    let (config, origin) = resolve(
-        folder_config.as_deref().or(args.config.as_deref()),
-        &overrides,
-    )?;
+    let options = args.options();
+    let (config, origin) = options.resolve()?;
     if args.print_config {
         let text = if origin.is_default() {
             DEFAULT_TOML.to_string()
@@ -103,11 +110,7 @@ pub fn run(args: Args) -> Result<()> {
         };
         return print_text(&text);
     }
-    let jobs = match args.jobs {
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        Some(j) if (1..=MAX_JOBS).contains(&j) => j as usize,
-        Some(j) => bail!("--jobs {j}: must be in [1, {MAX_JOBS}]"),
-    };
+    let jobs = options.jobs()?;
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     if let Some(phase) = &args.only {
         if phase != "battery" {
@@ -125,13 +128,7 @@ pub fn run(args: Args) -> Result<()> {
         }
         return print_text(&runner::build_batteries(&config, &args.cache, jobs)?);
     }
-    if args.resume && args.out.is_none() {
-        bail!("--resume needs --out DIR, the comparison folder to continue");
-    }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("compare__{}", timestamp())));
+    let out = options.out()?;
     check_cache_writable(&config, &args.cache)?;
     let options = Options {
         out: &out,

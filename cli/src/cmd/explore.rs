@@ -52,6 +52,13 @@ pub struct Args {
     /// Use the env's object mask for the candidates instead of the saturation threshold.
     #[arg(long)]
     use_mask: bool,
+    /// Descriptor channels, in order, separated by commas: saturation, depth (default
+    /// saturation).
+    #[arg(long, value_name = "A,B")]
+    channels: Option<String>,
+    /// Model family: smoothed-beta (the default) or bayes-logistic.
+    #[arg(long)]
+    model: Option<String>,
     /// A TOML config (the format of a run folder's `config.toml`); flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -82,6 +89,8 @@ impl Args {
             stride: self.stride,
             yaws: self.yaws,
             use_mask: self.use_mask,
+            channels: self.channels.clone(),
+            model: self.model.clone(),
             config: self.config.clone(),
         }
     }

@@ -8,7 +8,7 @@ use anyhow::{Result, anyhow, bail};
 use rayon::prelude::*;
 
 use crate::args::{SceneArgs, YawArg, parse_pixel};
-use afford_experiments::env_config::check_noise;
+use afford_experiments::env_config::{check_noise, check_truth_samples, truth_seed};
 use afford_experiments::io::png::encode_rgb;
 use afford_experiments::io::require_extension;
 
@@ -41,22 +41,9 @@ pub struct Args {
     samples: usize,
 }
 
-/// The most `--samples`: a battery's `truth_samples` bound.
-const MAX_SAMPLES: usize = 100_000;
-
-/// The Monte-Carlo seed of the scene seed `seed` (distinct from the grasp's own noise).
-fn mc_seed(seed: u64) -> u64 {
-    seed ^ 0x7275_7468_5f6d_6373
-}
-
 /// Runs `afford truth`.
 pub fn run(args: Args) -> Result<()> {
-    if args.samples == 0 {
-        bail!("--samples 0: at least one sample is needed");
-    }
-    if args.samples > MAX_SAMPLES {
-        bail!("--samples {}: must be at most {MAX_SAMPLES}", args.samples);
-    }
+    check_truth_samples(args.samples)?;
     if args.stride == 0 {
         bail!("--stride 0: the stride must be at least 1");
     }
@@ -67,7 +54,7 @@ pub fn run(args: Args) -> Result<()> {
     let yaw = args.yaw.radians()?;
     let env = args.scene.env(noise)?;
     let (w, h) = (env.observation().width, env.observation().height);
-    let seed = mc_seed(args.scene.seed);
+    let seed = truth_seed(args.scene.seed);
     let truth = |pixel| {
         env.success_probability_at(&Action::turned(pixel, yaw), args.samples, seed)
             .map_err(|e| anyhow!("{e}"))

@@ -4,7 +4,7 @@
 
 use afford_agent::{Channel, FeatureParams};
 use afford_env::Camera;
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use std::path::Path;
 
 use crate::io::npy;
@@ -58,7 +58,7 @@ pub fn read(
         );
     }
     let text = std::fs::read_to_string(camera)
-        .map_err(|e| anyhow!("{}: cannot read: {e}", camera.display()))?;
+        .with_context(|| format!("{}: cannot read", camera.display()))?;
     let model: Camera = serde_json::from_str(&text).map_err(|e| {
         anyhow!(
             "{}:{}:{}: not a camera file: {e}",

@@ -231,8 +231,8 @@ pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<()> {
 /// where serde_json found the problem, or without any when it knows none (a check that runs
 /// after the whole value is read, such as the model's own, has no position).
 pub fn read_json<T: DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
-    let text = fs::read_to_string(path)
-        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+    let text =
+        fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
     serde_json::from_str(&text).map_err(|e| {
         let message = e.to_string();
         match e.line() {
@@ -260,8 +260,8 @@ pub fn read_model(path: &Path) -> Result<afford_learner::Model> {
         model: Option<serde_json::Value>,
         format: Option<serde_json::Value>,
     }
-    let text = fs::read_to_string(path)
-        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+    let text =
+        fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
     let peek = serde_json::from_str::<Peek>(&text).ok();
     let named = peek.as_ref().and_then(|p| p.model.as_ref());
     let kind = match named {
