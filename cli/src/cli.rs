@@ -17,6 +17,8 @@ pub struct Cli {
 enum Command {
     /// The smoothed Beta learner on CSV data: predict, leave-one-out loss, bandwidth fit.
     Learner(cmd::learner::Args),
+    /// Fit a model to a grasp log of your own: images, pixels, outcomes.
+    Learn(cmd::learner::LearnArgs),
     /// The paper's Fig. 3: a sinusoidal success probability learned from Bernoulli trials.
     Sinus(cmd::sinus::Args),
     /// The 151-filter bank: list, response maps, descriptors at pixels, pictures.
@@ -67,6 +69,7 @@ where
     };
     let result = match cli.command {
         Command::Learner(a) => cmd::learner::run(a),
+        Command::Learn(a) => cmd::learner::learn(a),
         Command::Sinus(a) => cmd::sinus::run(a),
         Command::Features(a) => cmd::features::run(a),
         Command::Objects(a) => cmd::objects::run(a),

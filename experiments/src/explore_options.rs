@@ -6,8 +6,9 @@
 use anyhow::{Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 
-use afford_agent::{AgentError, ExplorerConfig, StrategySpec, ValidExplorerConfig};
+use afford_agent::{AgentError, ExplorerConfig, FeatureParams, StrategySpec, ValidExplorerConfig};
 use afford_env::{Catalogue, EnvError};
+use afford_learner::ModelKind;
 
 use crate::compare::config::refused;
 use crate::env_config::{base_dir, check_noise};
@@ -49,6 +50,10 @@ pub struct ExploreOptions {
     pub use_mask: bool,
     /// A TOML config (the format of a run folder's `config.toml`); the options override it.
     pub config: Option<PathBuf>,
+    /// The model family: `smoothed-beta` or `bayes-logistic` (default smoothed-beta).
+    pub model: Option<String>,
+    /// The descriptor channels, comma-separated (`saturation,depth`; default saturation).
+    pub channels: Option<String>,
 }
 
 impl ExploreOptions {
@@ -139,6 +144,13 @@ impl ExploreOptions {
         if let Some(yaws) = self.yaws {
             config.candidates.yaws = yaws;
         }
+        if let Some(name) = &self.model {
+            config.learner.model = parse_model(name)?;
+        }
+        if let Some(channels) = &self.channels {
+            config.features = FeatureParams::from_list(channels)
+                .map_err(|e| anyhow!("--channels {channels}: {e}"))?;
+        }
         config.noise_aware |= self.noise_aware;
         config.candidates.use_mask |= self.use_mask;
         if i64::try_from(config.seed).is_err() {
@@ -146,6 +158,14 @@ impl ExploreOptions {
         }
         Ok(())
     }
+}
+
+/// The model family named `name`.
+fn parse_model(name: &str) -> Result<ModelKind> {
+    [ModelKind::SmoothedBeta, ModelKind::BayesLogistic]
+        .into_iter()
+        .find(|kind| kind.name() == name)
+        .ok_or_else(|| anyhow!("--model {name}: not a model (smoothed-beta, bayes-logistic)"))
 }
 
 /// The run folder of `strategy` and `seed` when none is given: `runs/explore__<strategy>__<seed>`.

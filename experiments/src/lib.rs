@@ -64,6 +64,7 @@ pub mod env_config;
 pub mod explore_options;
 pub mod explore_run;
 pub mod figures;
+pub mod grasp_log;
 pub mod io;
 pub mod metrics;
 pub mod progress;

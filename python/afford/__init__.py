@@ -10,6 +10,10 @@ afford's native (Rust) code.
 * ``afford.explore(strategy=..., trials=..., seed=..., out=None, **options)``;
 * ``afford.compare(config=..., out=..., strategies={"mine": callable})`` and
   ``afford.load_metrics(folder)`` (see ``afford.study``);
+* ``afford.Session(out, strategy=..., seed=...)``: ask/tell exploration in a world of your own
+  (``ask(rgb)`` → a grasp, ``tell(success)``; see ``afford.session``);
+* ``afford.learn(log, images, out=...)``: a model fitted to a grasp log of your own (see
+  ``afford.learn``'s module);
 * ``afford.sweep(config=..., out=..., address=None)``: the same comparison as Ray tasks, on a
   cluster or a local Ray (see ``afford.ray_sweep``; ``python -m afford.sweep``; needs ``ray``).
 
@@ -27,12 +31,16 @@ from .explore import ExploreError, Run, explore
 from .learner import BayesLogistic, Posteriors, SmoothedBeta, load_model
 from .study import Study, compare, load_metrics
 from .ray_sweep import sweep
+from .session import Grasp, Session
+from .learn import learn
 
 __all__ = [
     "DEPTH_FAR",
     "Error",
     "ExploreError",
     "Run",
+    "Grasp",
+    "Session",
     "GraspEnv",
     "Posteriors",
     "SmoothedBeta",
@@ -41,6 +49,7 @@ __all__ = [
     "Study",
     "compare",
     "explore",
+    "learn",
     "load_metrics",
     "sweep",
     "features",

@@ -139,13 +139,16 @@ class BayesLogistic(_Model):
         self._native = native
 
     @classmethod
-    def fit(cls, X, successes, failures, prior_precision: float | None = None) -> "BayesLogistic":
-        """Fits the model to raw features ``X`` (n, d) with per-point counts."""
+    def fit(cls, X, successes, failures, prior_precision: float | None = None,
+            channels: str | None = None) -> "BayesLogistic":
+        """Fits the model to raw features ``X`` (n, d) with per-point counts; ``channels``
+        (``"saturation,depth"``), if given, are recorded as the descriptors'."""
         x = _matrix("X", X)
         n = x.shape[0]
         return cls(_native.NativeBayesLogistic.fit(
             x, _vector("successes", successes, n), _vector("failures", failures, n),
             prior_precision=None if prior_precision is None else float(prior_precision),
+            channels=channels,
         ))
 
     @property

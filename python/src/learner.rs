@@ -31,7 +31,7 @@ pub fn feature_names(channels: &str) -> PyResult<Vec<String>> {
 }
 
 /// An (H, W, 3) uint8 image as the row-major bytes and the size.
-fn rgb_bytes(rgb: &PyReadonlyArray3<u8>) -> PyResult<(Vec<u8>, u32, u32)> {
+pub fn rgb_bytes(rgb: &PyReadonlyArray3<u8>) -> PyResult<(Vec<u8>, u32, u32)> {
     let shape = rgb.shape();
     if shape[2] != 3 {
         return Err(error(format!(
@@ -41,6 +41,40 @@ fn rgb_bytes(rgb: &PyReadonlyArray3<u8>) -> PyResult<(Vec<u8>, u32, u32)> {
     }
     let bytes: Vec<u8> = rgb.as_array().iter().copied().collect();
     Ok((bytes, shape[1] as u32, shape[0] as u32))
+}
+
+/// An (H, W) float32 depth array and a camera's JSON, checked against a `width × height`
+/// image: the depth's shape and the camera's size must be the image's, every depth a number
+/// (the env's [`DEPTH_FAR`] and beyond read as a miss, `+inf`).
+pub fn depth_and_camera(
+    depth: &PyReadonlyArray2<f32>,
+    camera: &str,
+    width: u32,
+    height: u32,
+) -> PyResult<(Vec<f32>, Camera)> {
+    let shape = depth.shape();
+    if shape != [height as usize, width as usize] {
+        return Err(error(format!(
+            "depth: the depth image has shape {shape:?}, the image is {height}×{width} (H×W)"
+        )));
+    }
+    let values: Vec<f32> = depth
+        .as_array()
+        .iter()
+        .map(|&d| if d >= DEPTH_FAR { f32::INFINITY } else { d })
+        .collect();
+    if values.iter().any(|d| d.is_nan()) {
+        return Err(error("depth: every value must be a number, found NaN"));
+    }
+    let camera: Camera =
+        serde_json::from_str(camera).map_err(|e| error(format!("camera: not a camera: {e}")))?;
+    if (camera.width, camera.height) != (width, height) {
+        return Err(error(format!(
+            "camera: the camera is {}×{}, the image {width}×{height}",
+            camera.width, camera.height
+        )));
+    }
+    Ok((values, camera))
 }
 
 /// An image to describe: its RGB bytes and size, the channels, and for the depth channel the
@@ -72,29 +106,7 @@ impl Image {
                      camera= (the camera, as afford render --camera writes it)",
                 ));
             };
-            let shape = depth.shape();
-            if shape != [height as usize, width as usize] {
-                return Err(error(format!(
-                    "depth: the depth image has shape {shape:?}, the image is {height}×{width} (H×W)"
-                )));
-            }
-            let values: Vec<f32> = depth
-                .as_array()
-                .iter()
-                .map(|&d| if d >= DEPTH_FAR { f32::INFINITY } else { d })
-                .collect();
-            if values.iter().any(|d| d.is_nan()) {
-                return Err(error("depth: every value must be a number, found NaN"));
-            }
-            let camera: Camera = serde_json::from_str(camera)
-                .map_err(|e| error(format!("camera: not a camera: {e}")))?;
-            if (camera.width, camera.height) != (width, height) {
-                return Err(error(format!(
-                    "camera: the camera is {}×{}, the image {width}×{height}",
-                    camera.width, camera.height
-                )));
-            }
-            Some((values, camera))
+            Some(depth_and_camera(&depth, camera, width, height)?)
         } else {
             None
         };
@@ -420,16 +432,22 @@ impl NativeBayesLogistic {
 #[pymethods]
 impl NativeBayesLogistic {
     /// Fits the model to raw features `x` (n, d) with per-point counts; `prior_precision`
-    /// `None` lets the evidence choose it.
+    /// `None` lets the evidence choose it; `channels` (comma-separated), if given, are
+    /// recorded as the descriptors' channels.
     #[staticmethod]
-    #[pyo3(signature = (x, successes, failures, prior_precision=None))]
+    #[pyo3(signature = (x, successes, failures, prior_precision=None, channels=None))]
     fn fit<'py>(
         py: Python<'py>,
         x: PyReadonlyArray2<'py, f64>,
         successes: PyReadonlyArray1<'py, f64>,
         failures: PyReadonlyArray1<'py, f64>,
         prior_precision: Option<f64>,
+        channels: Option<&str>,
     ) -> PyResult<Self> {
+        let recorded = match channels {
+            Some(list) => FeatureParams::from_list(list).to_py()?.recorded(),
+            None => Vec::new(),
+        };
         let (values, d) = rows("X", &x)?;
         let data = Dataset::from_parts(
             d,
@@ -441,7 +459,9 @@ impl NativeBayesLogistic {
         let precision = prior_precision.map_or(PriorPrecision::Evidence, PriorPrecision::Fixed);
         let params = BayesLogisticParams::default().prior_precision(precision);
         let model = py.detach(|| params.fit(&data)).to_py()?;
-        Ok(Self { model })
+        Ok(Self {
+            model: model.with_channels(recorded),
+        })
     }
 
     /// The weights' prior precision λ of the last fit.

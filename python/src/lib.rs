@@ -14,9 +14,11 @@ mod compare;
 mod env;
 mod errors;
 mod explore;
+mod grasp_log;
 mod learner;
 mod model;
 mod progress;
+mod session;
 mod sweep;
 mod vector;
 
@@ -40,5 +42,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     explore::register(m)?;
     sweep::register(m)?;
     progress::register(m)?;
+    session::register(m)?;
+    grasp_log::register(m)?;
     Ok(())
 }

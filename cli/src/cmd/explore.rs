@@ -83,6 +83,7 @@ impl Args {
             yaws: self.yaws,
             use_mask: self.use_mask,
             config: self.config.clone(),
+            ..ExploreOptions::default()
         }
     }
 }

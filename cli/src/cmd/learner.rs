@@ -1,14 +1,16 @@
 //! `afford learner`: the learners on CSV files: predict, leave-one-out (smoothed Beta), fit.
 
+use afford_agent::FeatureParams;
 use afford_learner::{
-    BayesLogisticParams, DEFAULT_LOO_SAMPLE, FitParams, LOO_SAMPLE_ABOVE, LooSample, LooSampleUsed,
-    ModelKind, Prior, PriorPrecision, SmoothedBeta, Stop, loo_loss_grad,
+    BayesLogisticParams, DEFAULT_LOO_SAMPLE, Dataset, FitParams, LOO_SAMPLE_ABOVE, LooSample,
+    LooSampleUsed, ModelKind, Prior, PriorPrecision, SmoothedBeta, Stop, loo_loss_grad,
 };
 use anyhow::{Result, bail};
 use clap::Subcommand;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
+use afford_experiments::grasp_log;
 use afford_experiments::io::learner_csv::{
     parse_prior, predictions_csv, read_groups, read_queries, read_training, read_weights,
 };
@@ -84,6 +86,42 @@ struct FitArgs {
     /// Training CSV `x0,…,x{d-1},successes,failures`.
     #[arg(long, value_name = "T.csv")]
     train: PathBuf,
+    #[command(flatten)]
+    fit: FitFlags,
+    /// Leave one group out: a CSV with the header `group` and one label per training row (any
+    /// text, e.g. the object of each trial); each point is then predicted from the points of
+    /// the other groups only.
+    #[arg(long, value_name = "G.csv")]
+    groups: Option<PathBuf>,
+    /// Output model JSON.
+    #[arg(long, value_name = "M.json")]
+    out: PathBuf,
+}
+
+/// Arguments of `afford learn`: a model fitted to a grasp log of your own.
+#[derive(clap::Args, Debug)]
+pub struct LearnArgs {
+    /// The grasp log: a CSV with the header `image,u,v[,yaw],success[,depth,camera]`, one
+    /// grasp per row (the pixel reached, the yaw in radians, 1 or 0; depth `.npy` and camera
+    /// JSON where the channels or a turned hand need them).
+    #[arg(long, value_name = "grasps.csv")]
+    log: PathBuf,
+    /// The folder the log's file names are relative to.
+    #[arg(long, value_name = "DIR")]
+    images: PathBuf,
+    /// The descriptor channels, comma-separated (default saturation; `saturation,depth`).
+    #[arg(long, default_value = "saturation")]
+    channels: String,
+    #[command(flatten)]
+    fit: FitFlags,
+    /// Output model JSON (records the channels, for `afford map` and sessions).
+    #[arg(long, value_name = "M.json")]
+    out: PathBuf,
+}
+
+/// The fit's options, shared by `afford learner fit` and `afford learn`.
+#[derive(clap::Args, Debug)]
+struct FitFlags {
     /// The model family: smoothed-beta (bandwidths by leave-one-out; the options below) or
     /// bayes-logistic (Laplace posterior; only --prior-precision applies).
     #[arg(long, value_name = "FAMILY", default_value = "smoothed-beta")]
@@ -112,14 +150,20 @@ struct FitArgs {
     /// Held-out points of the leave-one-out loss: M (a seeded sample), all or 0, or auto.
     #[arg(long, value_name = "M|all|auto", default_value = "auto", long_help = loo_sample_help())]
     loo_sample: String,
-    /// Leave one group out: a CSV with the header `group` and one label per training row (any
-    /// text, e.g. the object of each trial); each point is then predicted from the points of
-    /// the other groups only.
-    #[arg(long, value_name = "G.csv")]
-    groups: Option<PathBuf>,
-    /// Output model JSON.
-    #[arg(long, value_name = "M.json")]
-    out: PathBuf,
+}
+
+impl FitFlags {
+    /// The model family, refusing a setting of the other family.
+    fn family(&self) -> Result<ModelKind> {
+        let family = parse_family(&self.model)?;
+        if let (ModelKind::SmoothedBeta, Some(text)) = (family, &self.prior_precision) {
+            bail!(
+                "--prior-precision {text}: a setting of --model bayes-logistic, not of {}",
+                self.model
+            );
+        }
+        Ok(family)
+    }
 }
 
 /// The long help of `--loo-sample`, with the thresholds of the library.
@@ -254,45 +298,77 @@ struct LogisticFitOutput<'a> {
 }
 
 fn fit(args: FitArgs) -> Result<()> {
-    if parse_family(&args.model)? == ModelKind::BayesLogistic {
-        return fit_logistic(&args);
-    }
-    if let Some(text) = &args.prior_precision {
-        bail!(
-            "--prior-precision {text}: a setting of --model bayes-logistic, not of {}",
-            args.model
-        );
-    }
+    let family = args.fit.family()?;
     let data = read_training(&args.train)?;
-    let groups = match &args.groups {
-        Some(path) => Some(read_groups(path, data.n())?),
-        None => None,
+    let groups = match (&args.groups, family) {
+        (Some(path), ModelKind::SmoothedBeta) => Some(read_groups(path, data.n())?),
+        _ => None,
     };
-    let prior = parse_prior(&args.prior)?;
-    let loo_sample = parse_loo_sample(&args.loo_sample)?;
+    fit_and_write(
+        &args.fit,
+        &data,
+        groups.as_deref(),
+        &args.train,
+        &args.out,
+        Vec::new(),
+    )
+}
+
+/// Runs `afford learn`: the grasp log's descriptors fitted as `afford learner fit` fits a
+/// training CSV.
+pub fn learn(args: LearnArgs) -> Result<()> {
+    let features = FeatureParams::from_list(&args.channels)
+        .map_err(|e| anyhow::anyhow!("--channels {}: {e}", args.channels))?;
+    args.fit.family()?;
+    let data = grasp_log::read(&args.log, &args.images, &features)?;
+    fit_and_write(
+        &args.fit,
+        &data,
+        None,
+        &args.log,
+        &args.out,
+        features.recorded(),
+    )
+}
+
+/// Fits `data` (read from `source`) with `flags`, writes the model recording `channels` to
+/// `out` and prints the fit's summary.
+fn fit_and_write(
+    flags: &FitFlags,
+    data: &Dataset,
+    groups: Option<&[usize]>,
+    source: &Path,
+    out: &Path,
+    channels: Vec<String>,
+) -> Result<()> {
+    if flags.family()? == ModelKind::BayesLogistic {
+        return fit_logistic(flags, data, source, out, channels);
+    }
+    let prior = parse_prior(&flags.prior)?;
+    let loo_sample = parse_loo_sample(&flags.loo_sample)?;
     let params = FitParams::default()
         .prior(prior)
-        .restarts(args.restarts)
-        .seed(args.seed)
-        .standardize(args.standardize)
-        .max_iter(args.max_iter)
+        .restarts(flags.restarts)
+        .seed(flags.seed)
+        .standardize(flags.standardize)
+        .max_iter(flags.max_iter)
         .loo_sample(loo_sample);
-    let fit = match &groups {
-        Some(groups) => params.fit_in_groups(&data, None, groups),
-        None => params.fit(&data),
+    let fit = match groups {
+        Some(groups) => params.fit_in_groups(data, None, groups),
+        None => params.fit(data),
     };
     let fit = match fit {
         Ok(fit) => fit,
-        Err(e) => bail!("{}: {e}", args.train.display()),
+        Err(e) => bail!("{}: {e}", source.display()),
     };
-    write_json_atomic(&args.out, &fit.model)?;
+    write_json_atomic(out, &fit.model.clone().with_channels(channels))?;
     print_json(&FitOutput {
         loss: fit.loss,
         weights: fit.model.weights(),
         active: &fit.active,
         iterations: fit.iterations,
         best_start: fit.best,
-        standardize: args.standardize,
+        standardize: flags.standardize,
         loo_sample: fit.loo_sample,
         starts: fit
             .starts
@@ -307,17 +383,22 @@ fn fit(args: FitArgs) -> Result<()> {
     })
 }
 
-fn fit_logistic(args: &FitArgs) -> Result<()> {
-    let precision = parse_precision(args.prior_precision.as_deref().unwrap_or("evidence"))?;
-    let data = read_training(&args.train)?;
+fn fit_logistic(
+    flags: &FitFlags,
+    data: &Dataset,
+    source: &Path,
+    out: &Path,
+    channels: Vec<String>,
+) -> Result<()> {
+    let precision = parse_precision(flags.prior_precision.as_deref().unwrap_or("evidence"))?;
     let model = match BayesLogisticParams::default()
         .prior_precision(precision)
-        .fit(&data)
+        .fit(data)
     {
-        Ok(model) => model,
-        Err(e) => bail!("{}: {e}", args.train.display()),
+        Ok(model) => model.with_channels(channels),
+        Err(e) => bail!("{}: {e}", source.display()),
     };
-    write_json_atomic(&args.out, &model)?;
+    write_json_atomic(out, &model)?;
     let report = model.fit_report();
     print_json(&LogisticFitOutput {
         model: ModelKind::BayesLogistic.name(),

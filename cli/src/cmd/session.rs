@@ -2,15 +2,13 @@
 //! robot, another simulator), one process per step. Parsing and printing only: the session is
 //! [`crate::session::Session`].
 
-use afford_agent::{Reason, SceneImage};
 use afford_experiments::explore_options::ExploreOptions;
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Result, bail};
 use serde::Serialize;
 use std::path::PathBuf;
 
-use afford_experiments::io::depth_input;
 use afford_experiments::io::print_json;
-use afford_experiments::session::{Session, images};
+use afford_experiments::session::{Session, images, parse_reason};
 
 /// Arguments of `afford session`.
 #[derive(clap::Args, Debug)]
@@ -129,29 +127,12 @@ fn new(args: NewArgs) -> Result<()> {
 }
 
 fn ask(args: AskArgs) -> Result<()> {
-    let (rgb, width, height) = images::read_rgb(&args.image)?;
-    let depth = match (&args.depth, &args.camera) {
-        (Some(depth), Some(camera)) => Some(depth_input::read(
-            depth,
-            camera,
-            width as usize,
-            height as usize,
-        )?),
-        (None, None) => None,
-        (Some(_), None) => bail!("--depth needs --camera C.json, which turns depth into height"),
-        (None, Some(_)) => bail!("--camera goes with --depth D.npy"),
-    };
-    let mask = match &args.mask {
-        Some(path) => Some(images::read_mask(path, width, height)?),
-        None => None,
-    };
-    let image = SceneImage {
-        width,
-        height,
-        rgb,
-        depth,
-        mask,
-    };
+    let image = images::from_files(
+        &args.image,
+        args.depth.as_deref(),
+        args.camera.as_deref(),
+        args.mask.as_deref(),
+    )?;
     let mut session = Session::open(&args.out)?;
     let (asked, _) = session.ask(image)?;
     print_json(&asked)
@@ -171,12 +152,5 @@ fn tell(args: TellArgs) -> Result<()> {
         success: record.success,
         told: session.trials().len(),
         done: session.is_done(),
-    })
-}
-
-/// The reason named `name` as the trial log writes it.
-fn parse_reason(name: &str) -> Result<Reason> {
-    serde_json::from_value(serde_json::Value::String(name.to_string())).map_err(|_| {
-        anyhow!("--reason {name}: not a reason (success, missed, slipped, blocked, invalid)")
     })
 }

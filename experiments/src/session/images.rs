@@ -87,6 +87,38 @@ pub fn load(dir: &Path, trial: usize) -> Result<SceneImage> {
     })
 }
 
+/// The image of the files a caller names: the RGB image, its depth with the camera that took
+/// it (both or neither), and its object mask, each checked against the RGB's size.
+pub fn from_files(
+    rgb: &Path,
+    depth: Option<&Path>,
+    camera: Option<&Path>,
+    mask: Option<&Path>,
+) -> Result<SceneImage> {
+    let (rgb, width, height) = read_rgb(rgb)?;
+    let depth = match (depth, camera) {
+        (Some(depth), Some(camera)) => Some(crate::io::depth_input::read(
+            depth,
+            camera,
+            width as usize,
+            height as usize,
+        )?),
+        (None, None) => None,
+        (Some(_), None) => bail!("--depth needs --camera C.json, which turns depth into height"),
+        (None, Some(_)) => bail!("--camera goes with --depth D.npy"),
+    };
+    let mask = mask
+        .map(|path| read_mask(path, width, height))
+        .transpose()?;
+    Ok(SceneImage {
+        width,
+        height,
+        rgb,
+        depth,
+        mask,
+    })
+}
+
 /// An image file as 8-bit RGB: its bytes, width and height.
 pub fn read_rgb(path: &Path) -> Result<(Vec<u8>, u32, u32)> {
     let image = image::open(path)

@@ -22,6 +22,8 @@ mod ask;
 pub mod images;
 mod tell;
 
+pub use tell::parse_reason;
+
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -86,6 +86,15 @@ impl Session {
     }
 }
 
+/// The reason named `name` as the trial log writes it.
+pub fn parse_reason(name: &str) -> Result<Reason> {
+    serde_json::from_value(serde_json::Value::String(name.to_string())).map_err(|_| {
+        anyhow::anyhow!(
+            "--reason {name}: not a reason (success, missed, slipped, blocked, invalid)"
+        )
+    })
+}
+
 /// The name of `reason` in the trial log.
 fn reason_name(reason: Reason) -> String {
     serde_json::to_value(reason)
