@@ -13,7 +13,7 @@ pub struct Args {
     /// Print one JSON object `{key: value}` instead of a table.
     #[arg(long)]
     json: bool,
-    /// Run only this section (env, features, learner, agent, reproduce; learner-large, the
+    /// Run only this section (env, features, learner, agent, session, reproduce; learner-large, the
     /// longest, runs only when named here).
     #[arg(long, value_name = "SECTION")]
     only: Option<String>,

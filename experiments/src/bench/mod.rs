@@ -8,6 +8,7 @@ pub mod learner;
 pub mod learner_large;
 pub mod mesh;
 pub mod reproduce;
+pub mod session;
 
 use serde::Serialize;
 use std::time::Instant;
@@ -72,6 +73,11 @@ pub const SECTIONS: &[Section] = &[
     Section {
         name: "agent",
         run: agent::run,
+        by_default: true,
+    },
+    Section {
+        name: "session",
+        run: session::run,
         by_default: true,
     },
     Section {
