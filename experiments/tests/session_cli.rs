@@ -70,6 +70,26 @@ fn a_session_asks_and_tells_through_the_command_line_and_refuses_bad_input() {
         "2",
     ]));
     assert_eq!(created["strategy"], "thompson");
+    // A batch of grasps is a round of several worlds; a session has one.
+    let batched = root.path().join("batched.toml");
+    std::fs::write(
+        &batched,
+        "trials = 4\nbatch = 2\n[strategy]\nname = \"ucb\"\n",
+    )
+    .unwrap();
+    let unbatched = root.path().join("unbatched");
+    refused(
+        &[
+            "session",
+            "new",
+            "--out",
+            arg(&unbatched),
+            "--config",
+            arg(&batched),
+        ],
+        &["batch = 2", "one grasp at a time"],
+    );
+    assert!(!unbatched.exists(), "a refused session leaves no folder");
     assert!(out.join("config.toml").is_file());
     refused_unchanged(
         &out,

@@ -15,9 +15,11 @@ mod compare;
 mod env;
 mod errors;
 mod explore;
+mod grasp_log;
 mod learner;
 mod model;
 mod progress;
+mod session;
 mod sweep;
 mod vector;
 
@@ -43,5 +45,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sweep::register(m)?;
     progress::register(m)?;
     cli::register(m)?;
+    session::register(m)?;
+    grasp_log::register(m)?;
     Ok(())
 }

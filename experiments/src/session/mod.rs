@@ -22,6 +22,8 @@ mod ask;
 pub mod images;
 mod tell;
 
+pub use tell::parse_reason;
+
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -79,6 +81,12 @@ pub struct Session {
 impl Session {
     /// A new session in `dir` with `config` (refused when the folder already holds a run).
     pub fn create(dir: &Path, config: &ValidExplorerConfig) -> Result<Self> {
+        if config.batch > 1 {
+            bail!(
+                "batch = {}: a session asks for one grasp at a time (batch = 1)",
+                config.batch
+            );
+        }
         let folder = RunFolder::open(dir, COMMAND, &**config, false)?;
         Ok(Self {
             folder,
