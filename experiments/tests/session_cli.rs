@@ -7,7 +7,8 @@ use std::path::Path;
 
 use afford_tests::{afford_ok, arg, refused, stdout_json};
 
-/// Every file under `dir` but `meta.json` (which holds times) and the lock, with its bytes.
+/// Every file under `dir` but the lock (which a refused command takes and gives back), with
+/// its bytes.
 fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut files = BTreeMap::new();
     let mut stack = vec![dir.to_path_buf()];
@@ -17,7 +18,7 @@ fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
             let name = path.strip_prefix(dir).unwrap().display().to_string();
             if path.is_dir() {
                 stack.push(path);
-            } else if name != "meta.json" && name != ".lock" {
+            } else if name != ".lock" {
                 files.insert(name, std::fs::read(&path).unwrap());
             }
         }

@@ -49,8 +49,16 @@ impl RunFolder {
     /// A new or empty folder gets `config.toml` at once. A folder that already holds a run is
     /// reopened only with `resume`, and only if its `config.toml` equals `config`; otherwise the
     /// first differing key is named. Without `resume`, a folder holding a run is refused and
-    /// nothing in it is touched.
+    /// nothing in it is touched. `meta.json` is written (unfinished) once the folder is open.
     pub fn open<C: Serialize>(dir: &Path, command: &str, config: &C, resume: bool) -> Result<Self> {
+        let folder = Self::claim(dir, config, resume)?;
+        folder.write_meta(command, false)?;
+        Ok(folder)
+    }
+
+    /// [`open`](Self::open) without writing `meta.json`: for a writer that may refuse its
+    /// input after opening and then leaves the folder as it was (an ask/tell session).
+    pub fn claim<C: Serialize>(dir: &Path, config: &C, resume: bool) -> Result<Self> {
         let wanted = toml::Value::try_from(config).context("config does not serialise to TOML")?;
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create folder", dir.display()))?;
@@ -91,7 +99,6 @@ impl RunFolder {
             started: SystemTime::now(),
             resumed,
         };
-        folder.write_meta(command, false)?;
         Ok(folder)
     }
 

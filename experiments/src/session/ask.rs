@@ -5,7 +5,7 @@ use anyhow::{Result, bail};
 use afford_agent::{Explorer, ImageWorld, SceneImage};
 use afford_env::Action;
 
-use super::{Ask, PENDING_FILE, Session, images};
+use super::{Ask, COMMAND, PENDING_FILE, Session, images};
 use crate::io::write_json_atomic;
 
 impl Session {
@@ -63,6 +63,7 @@ impl Session {
         };
         images::store(self.dir(), trial, &image)?;
         write_json_atomic(&self.folder.path(PENDING_FILE), &ask)?;
+        self.folder.write_meta(COMMAND, false)?;
         self.pending = Some(ask.clone());
         Ok((ask, candidates))
     }

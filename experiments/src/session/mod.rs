@@ -8,7 +8,7 @@
 //! update and refits as in `afford explore`. Driven by afford's own env (its render asked
 //! about, its grasp told), a session writes `afford explore`'s run folder.
 //!
-//! The session is a run folder ([`crate::run_folder::RunFolder`], locked for one writer):
+//! The session is a run folder ([`crate::io::run_folder::RunFolder`], locked for one writer):
 //! `config.toml` first, the images of every decision ([`images`]), `trials.jsonl` appended per
 //! outcome, and after every outcome `train.csv`, `metrics.csv` and `model.json` of the model so
 //! far (after the last configured trial, of [`afford_agent::Explorer::finish`]'s model, as a
@@ -16,7 +16,7 @@
 //! answered, so a session killed between ask and tell resumes with that decision.
 //!
 //! A refused input (a second ask, a tell without an ask, an image of another size, …) leaves
-//! every file of the folder but `meta.json` as it was.
+//! every file of the folder as it was: `meta.json` is written by a successful ask or tell.
 
 mod ask;
 pub mod images;
@@ -101,7 +101,7 @@ impl Session {
     /// and its pending decision, if any.
     pub fn open(dir: &Path) -> Result<Self> {
         let config = read_config(dir)?;
-        let folder = RunFolder::open(dir, COMMAND, &*config, true)?;
+        let folder = RunFolder::claim(dir, &*config, true)?;
         let (records, warnings) = read_log(&folder.path(TRIALS_FILE))?;
         let pending = read_pending(&folder, records.len())?;
         let mut session = Self {

@@ -70,9 +70,7 @@ impl Session {
             explorer.finish()?;
         }
         write_results(&self.folder, explorer)?;
-        if done {
-            self.folder.write_meta(COMMAND, true)?;
-        }
+        self.folder.write_meta(COMMAND, done)?;
         Ok(record)
     }
 
