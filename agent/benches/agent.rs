@@ -3,8 +3,9 @@
 //! Thompson sampling (one weight draw) and with UCB (every candidate's Beta posterior), as
 //! `afford bench --only agent`.
 
+use afford_agent::FeatureParams;
+use afford_agent::acquisition::StrategySpec;
 use afford_agent::fixture::DecisionFixture;
-use afford_agent::{FeatureParams, StrategySpec};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn decisions(c: &mut Criterion) {

@@ -107,7 +107,8 @@ impl ForeignLearner {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Explorer, ExplorerConfig, StrategySpec, SyntheticParams, SyntheticWorld};
+    use crate::acquisition::StrategySpec;
+    use crate::{Explorer, ExplorerConfig, SyntheticParams, SyntheticWorld};
     use std::sync::{Arc, Mutex};
 
     /// Beta(1 + points, 1) everywhere, counting its calls.

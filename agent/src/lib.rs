@@ -39,7 +39,8 @@
 //! # Example
 //! Twenty trials of Thompson sampling on the synthetic world, then the final refit:
 //! ```
-//! use afford_agent::{Explorer, ExplorerConfig, StrategySpec, SyntheticParams, SyntheticWorld};
+//! use afford_agent::acquisition::StrategySpec;
+//! use afford_agent::{Explorer, ExplorerConfig, SyntheticParams, SyntheticWorld};
 //!
 //! let mut config = ExplorerConfig::new(StrategySpec::Thompson);
 //! config.trials = 20;
@@ -55,35 +56,34 @@
 //! ```
 
 pub mod acquisition;
-pub mod batch;
+mod batch;
 mod builder;
-pub mod candidates;
-pub mod config;
-pub mod error;
-pub mod explorer;
+mod candidates;
+mod config;
+mod error;
+mod explorer;
 pub mod fixture;
-pub mod foreign_model;
-pub mod grasp_world;
-pub mod image_world;
-pub mod model;
-pub mod noise_aware;
-pub mod perception;
-pub mod record;
+mod foreign_model;
+mod grasp_world;
+mod image_world;
+mod model;
+mod noise_aware;
+mod perception;
+mod record;
 pub mod seeds;
-pub mod world;
+mod world;
 
-pub use acquisition::{Acquisition, StrategySpec};
 pub use builder::ExplorerBuilder;
 pub use candidates::CandidateParams;
 pub use config::{
     ExplorerConfig, LearnerParams, MAX_BATCH, MAX_TRIALS, RefitSchedule, ValidExplorerConfig,
 };
-pub use error::AgentError;
-pub use explorer::{Decision, Explorer};
+pub use error::{AgentError, Result};
+pub use explorer::{Decision, Explorer, decide, noisy_posteriors, posteriors_at};
 pub use foreign_model::ForeignModel;
 pub use grasp_world::GraspWorld;
 pub use image_world::{ImageWorld, SceneImage};
 pub use model::FitSummary;
-pub use perception::{Channel, DepthImage, FeatureParams, Perception, View};
+pub use perception::{Channel, DepthImage, FeatureParams, Perception, View, hand_turn};
 pub use record::TrialRecord;
-pub use world::{Outcome, Reason, SyntheticParams, SyntheticWorld, World};
+pub use world::{Outcome, Reason, SYNTHETIC_FEATURES, SyntheticParams, SyntheticWorld, World};

@@ -105,11 +105,6 @@ impl ExplorerModel {
         &self.fits
     }
 
-    /// Whether the bandwidths have been fitted at least once.
-    pub fn is_fitted(&self) -> bool {
-        !self.fits.is_empty()
-    }
-
     /// Adds one trial (O(d)) and, when the schedule says so, refits with `fit_seed`; returns
     /// the fit if one happened.
     pub fn add(

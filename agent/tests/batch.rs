@@ -2,11 +2,12 @@
 //! bytes do not depend on the thread count, a batch never repeats a candidate of one image,
 //! and a run resumed mid-round continues as the uninterrupted one.
 
-use afford_agent::world::Action;
+use afford_agent::acquisition::StrategySpec;
 use afford_agent::{
-    Explorer, ExplorerConfig, Outcome, StrategySpec, SyntheticParams, SyntheticWorld, TrialRecord,
+    Explorer, ExplorerConfig, Outcome, SyntheticParams, SyntheticWorld, TrialRecord,
     ValidExplorerConfig, World,
 };
+use afford_env::Action;
 
 fn config(strategy: StrategySpec, trials: usize, batch: usize) -> ValidExplorerConfig {
     let mut config = ExplorerConfig::new(strategy);
@@ -100,7 +101,7 @@ fn a_batch_gives_the_same_records_at_one_and_two_threads() {
 struct OneScene(SyntheticWorld);
 
 impl World for OneScene {
-    fn reset(&mut self, _scene_seed: u64) -> afford_agent::error::Result<String> {
+    fn reset(&mut self, _scene_seed: u64) -> afford_agent::Result<String> {
         self.0.reset(7)
     }
     fn size(&self) -> (u32, u32) {
@@ -115,7 +116,7 @@ impl World for OneScene {
     fn num_features(&self) -> usize {
         self.0.num_features()
     }
-    fn describe(&self, p: &[[u32; 2]], f: &[usize]) -> afford_agent::error::Result<Vec<f64>> {
+    fn describe(&self, p: &[[u32; 2]], f: &[usize]) -> afford_agent::Result<Vec<f64>> {
         self.0.describe(p, f)
     }
     fn control_noise(&self) -> f64 {
@@ -124,7 +125,7 @@ impl World for OneScene {
     fn offset_pixel(&self, pixel: [u32; 2], offset: [f64; 2]) -> [u32; 2] {
         self.0.offset_pixel(pixel, offset)
     }
-    fn grasp(&mut self, action: Action) -> afford_agent::error::Result<Outcome> {
+    fn grasp(&mut self, action: Action) -> afford_agent::Result<Outcome> {
         self.0.grasp(action)
     }
 }

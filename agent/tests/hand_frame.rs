@@ -2,7 +2,7 @@
 //! bit, the turn is measured through the camera (world −z appears towards the top of the
 //! image), and every channel turns alike.
 
-use afford_agent::perception::hand_turn;
+use afford_agent::hand_turn;
 use afford_agent::{Channel, FeatureParams, Perception};
 use afford_env::{Action, EnvConfig, GraspEnv, Observation};
 use afford_learner::features::NUM_FEATURES;

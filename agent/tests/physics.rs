@@ -1,6 +1,7 @@
 //! The explorer on the physics world, with a tiny budget (run in release mode).
 
-use afford_agent::{Explorer, ExplorerConfig, StrategySpec, ValidExplorerConfig};
+use afford_agent::acquisition::StrategySpec;
+use afford_agent::{Explorer, ExplorerConfig, ValidExplorerConfig};
 
 fn config() -> ValidExplorerConfig {
     let mut config = ExplorerConfig::new(StrategySpec::Ucb { kappa: 2.0 });

@@ -2,9 +2,10 @@
 //! random, noise-aware choice, determinism, exact resume, invalid trials.
 
 use afford_agent::acquisition::Greedy;
-use afford_agent::explorer::decide;
+use afford_agent::acquisition::StrategySpec;
+use afford_agent::decide;
 use afford_agent::{
-    Explorer, ExplorerConfig, Reason, StrategySpec, SyntheticParams, SyntheticWorld, TrialRecord,
+    Explorer, ExplorerConfig, Reason, SyntheticParams, SyntheticWorld, TrialRecord,
     ValidExplorerConfig, World,
 };
 use afford_learner::{Dataset, Prior, SmoothedBeta};
@@ -202,7 +203,7 @@ fn noise_aware_choice_is_the_plain_choice_without_noise() {
 /// A hand-built model on the horizontal offset `dx` (feature 1, in disc radii) alone: a broad
 /// hill of p ≈ 0.7 over dx in [−0.6, 0.2] and a narrow peak of p ≈ 0.95 at dx = 0.6.
 fn hill_and_peak() -> SmoothedBeta {
-    let d = afford_agent::world::SYNTHETIC_FEATURES;
+    let d = afford_agent::SYNTHETIC_FEATURES;
     let mut data = Dataset::new(d);
     let row = |dx: f64| {
         let mut x = vec![0.0; d];

@@ -6,7 +6,8 @@
 use anyhow::{Result, anyhow, bail};
 use std::path::{Path, PathBuf};
 
-use afford_agent::{AgentError, ExplorerConfig, FeatureParams, StrategySpec, ValidExplorerConfig};
+use afford_agent::acquisition::StrategySpec;
+use afford_agent::{AgentError, ExplorerConfig, FeatureParams, ValidExplorerConfig};
 use afford_env::{Catalogue, EnvError};
 use afford_learner::ModelKind;
 

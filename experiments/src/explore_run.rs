@@ -23,9 +23,8 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use afford_agent::{
-    Acquisition, Explorer, GraspWorld, Reason, TrialRecord, ValidExplorerConfig, World,
-};
+use afford_agent::acquisition::Acquisition;
+use afford_agent::{Explorer, GraspWorld, Reason, TrialRecord, ValidExplorerConfig, World};
 
 use crate::io::learner_csv::training_csv;
 use crate::io::run_folder::{CONFIG_FILE, PYTHON_KIND, RunFolder};
@@ -382,10 +381,11 @@ fn metrics_csv<W: World>(explorer: &Explorer<W>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use afford_agent::acquisition::StrategySpec;
     use afford_agent::{
-        CandidateParams, Outcome, StrategySpec, SyntheticParams, SyntheticWorld,
-        world::{Action, SYNTHETIC_FEATURES},
+        CandidateParams, Outcome, SYNTHETIC_FEATURES, SyntheticParams, SyntheticWorld,
     };
+    use afford_env::Action;
 
     /// A synthetic world that counts its grasps.
     #[derive(Clone)]
@@ -395,7 +395,7 @@ mod tests {
     }
 
     impl World for Counting {
-        fn reset(&mut self, scene_seed: u64) -> afford_agent::error::Result<String> {
+        fn reset(&mut self, scene_seed: u64) -> afford_agent::Result<String> {
             self.inner.reset(scene_seed)
         }
         fn size(&self) -> (u32, u32) {
@@ -410,7 +410,7 @@ mod tests {
         fn num_features(&self) -> usize {
             self.inner.num_features()
         }
-        fn describe(&self, p: &[[u32; 2]], f: &[usize]) -> afford_agent::error::Result<Vec<f64>> {
+        fn describe(&self, p: &[[u32; 2]], f: &[usize]) -> afford_agent::Result<Vec<f64>> {
             self.inner.describe(p, f)
         }
         fn control_noise(&self) -> f64 {
@@ -419,14 +419,11 @@ mod tests {
         fn offset_pixel(&self, pixel: [u32; 2], offset: [f64; 2]) -> [u32; 2] {
             self.inner.offset_pixel(pixel, offset)
         }
-        fn grasp(&mut self, action: Action) -> afford_agent::error::Result<Outcome> {
+        fn grasp(&mut self, action: Action) -> afford_agent::Result<Outcome> {
             self.grasps += 1;
             self.inner.grasp(action)
         }
-        fn candidates(
-            &self,
-            params: &CandidateParams,
-        ) -> afford_agent::error::Result<Vec<[u32; 2]>> {
+        fn candidates(&self, params: &CandidateParams) -> afford_agent::Result<Vec<[u32; 2]>> {
             self.inner.candidates(params)
         }
     }

@@ -92,7 +92,7 @@ pub fn read(log: &Path, images: &Path, features: &FeatureParams) -> Result<Datas
         };
         let depth_image = depth
             .as_ref()
-            .map(|(depth, camera)| afford_agent::perception::DepthImage { depth, camera });
+            .map(|(depth, camera)| afford_agent::DepthImage { depth, camera });
         let view = perception
             .look_at(&rgb, depth_image)
             .with_context(|| at(first))?;

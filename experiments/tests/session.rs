@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use afford_agent::{ExplorerConfig, Outcome, SceneImage, StrategySpec, ValidExplorerConfig, seeds};
+use afford_agent::acquisition::StrategySpec;
+use afford_agent::{ExplorerConfig, Outcome, SceneImage, ValidExplorerConfig, seeds};
 use afford_env::{Action, GraspEnv, Observation};
 use afford_experiments::explore_run::{self, Bars, RESULT_FILES};
 use afford_experiments::session::{PENDING_FILE, Session};

@@ -7,8 +7,8 @@
 
 use std::time::Instant;
 
+use afford_agent::acquisition::{Acquisition, StrategySpec};
 use afford_agent::seeds::{self, Stream};
-use afford_agent::{Acquisition, StrategySpec};
 use afford_env::Action;
 use afford_learner::Posterior;
 use pyo3::prelude::*;

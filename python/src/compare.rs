@@ -13,7 +13,7 @@
 
 use std::path::{Path, PathBuf};
 
-use afford_agent::Acquisition;
+use afford_agent::acquisition::Acquisition;
 use afford_experiments::compare::config::{Comparison, Overrides};
 use afford_experiments::compare::runner::{self, Options};
 use afford_experiments::compare::units::run_units;

@@ -16,9 +16,10 @@
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
-use afford_agent::error::Result as AgentResult;
+use afford_agent::Result as AgentResult;
+use afford_agent::acquisition::Acquisition;
 use afford_agent::seeds::foreign_strategy_seed;
-use afford_agent::{Acquisition, AgentError, Explorer, GraspWorld};
+use afford_agent::{AgentError, Explorer, GraspWorld};
 use afford_env::Action;
 use afford_experiments::explore_options::ExploreOptions;
 use afford_experiments::explore_run::{self, Bars, ForeignStrategy};

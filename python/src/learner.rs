@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-use afford_agent::perception::{Channel, DepthImage, View};
+use afford_agent::{Channel, DepthImage, View};
 use afford_agent::{FeatureParams, Perception};
 use afford_env::Camera;
 use afford_learner::{

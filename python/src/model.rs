@@ -8,7 +8,7 @@
 //! Each call takes the GIL; an exception, or a result of the wrong shape, is kept for the
 //! explorer to raise, as a strategy's is.
 
-use afford_agent::error::Result as AgentResult;
+use afford_agent::Result as AgentResult;
 use afford_agent::{AgentError, ForeignModel};
 use afford_learner::Posterior;
 use numpy::ndarray::Array2;

@@ -12,8 +12,9 @@
 
 use anyhow::Result;
 
+use afford_agent::acquisition::StrategySpec;
 use afford_agent::fixture::DecisionFixture;
-use afford_agent::{Explorer, ExplorerConfig, FeatureParams, StrategySpec};
+use afford_agent::{Explorer, ExplorerConfig, FeatureParams};
 
 use super::{Figure, median_seconds};
 

@@ -11,7 +11,8 @@
 //! there, and 10⁵ from other scenes as the queries. An explorer of 20,000 trials would take
 //! far longer to run for the same geometry of points.
 
-use afford_agent::{CandidateParams, Explorer, ExplorerConfig, StrategySpec, World};
+use afford_agent::acquisition::StrategySpec;
+use afford_agent::{CandidateParams, Explorer, ExplorerConfig, World};
 use afford_learner::synthetic::three_feature;
 use afford_learner::{Dataset, FitParams, SmoothedBeta};
 use anyhow::Result;

@@ -3,7 +3,8 @@
 //! every candidate, the posterior, the choice, the images stored) with K = 1 and K = 8 hand
 //! orientations, and a tell between refits (the update and the results written).
 
-use afford_agent::{ExplorerConfig, SceneImage, StrategySpec};
+use afford_agent::acquisition::StrategySpec;
+use afford_agent::{ExplorerConfig, SceneImage};
 use afford_env::{EnvConfig, GraspEnv};
 use anyhow::{Result, anyhow};
 use std::time::Instant;

@@ -16,7 +16,8 @@ use rayon::prelude::*;
 use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use afford_agent::{Acquisition, GraspWorld};
+use afford_agent::GraspWorld;
+use afford_agent::acquisition::Acquisition;
 
 use super::aggregate::{MetricRow, read_run_metrics, sort_rows, write_metrics, write_run_metrics};
 use super::battery::evaluate::BatterySummary;

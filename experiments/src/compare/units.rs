@@ -116,7 +116,7 @@ mod tests {
         let mut config = CompareConfig {
             seeds: 2,
             base_seed: 3,
-            strategies: afford_agent::StrategySpec::KNOWN
+            strategies: afford_agent::acquisition::StrategySpec::KNOWN
                 .into_iter()
                 .map(StrategyEntry::named)
                 .collect(),

@@ -26,9 +26,10 @@ pub mod table;
 pub mod table2;
 pub mod transfer;
 
+use afford_agent::acquisition::StrategySpec;
 use afford_agent::seeds::{self, Stream};
 use afford_agent::{
-    CandidateParams, Explorer, ExplorerConfig, GraspWorld, RefitSchedule, StrategySpec, TrialRecord,
+    CandidateParams, Explorer, ExplorerConfig, GraspWorld, RefitSchedule, TrialRecord,
 };
 use afford_env::EnvConfig;
 use afford_learner::{Dataset, Fit, FitParams, Model, Prior, SmoothedBeta, Stop};

@@ -1,8 +1,8 @@
 //! Step 4, the paper's Table II and Fig. 8: grasps on the novel objects at the best point taking the control error into account.
 
 use afford_agent::acquisition::{Acquisition, Greedy};
-use afford_agent::explorer::{noisy_posteriors, posteriors_at};
 use afford_agent::{GraspWorld, Reason, World};
+use afford_agent::{noisy_posteriors, posteriors_at};
 use afford_learner::Model;
 use anyhow::Result;
 use rand::SeedableRng;

@@ -1,9 +1,7 @@
 //! The checks of a configuration, and the explorer configuration of each entry.
 
-use afford_agent::{
-    ExplorerConfig, StrategySpec, ValidExplorerConfig,
-    acquisition::{DEFAULT_EPSILON, DEFAULT_KAPPA},
-};
+use afford_agent::acquisition::{DEFAULT_EPSILON, DEFAULT_KAPPA, StrategySpec};
+use afford_agent::{ExplorerConfig, ValidExplorerConfig};
 
 use super::schema::{CompareConfig, ExploreSettings, MAX_SEEDS, MAX_TRIALS, StrategyEntry};
 use crate::run_folder::PYTHON_KIND;

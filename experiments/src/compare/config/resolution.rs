@@ -3,7 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use afford_agent::{StrategySpec, ValidExplorerConfig};
+use afford_agent::ValidExplorerConfig;
+use afford_agent::acquisition::StrategySpec;
 use anyhow::{Result, bail};
 
 use super::DEFAULT_TOML;
