@@ -1,10 +1,12 @@
 //! The options shared by several subcommands: `--catalogue` of every command that builds a
-//! world, and the scene options of `render`, `grasp` and `truth`.
+//! world, the explorer's options of `explore` and `session new`, and the scene options of
+//! `render`, `grasp` and `truth`.
 
 use std::path::{Path, PathBuf};
 
 use afford_env::{EnvConfig, GraspEnv};
 use afford_experiments::env_config::{load_env_config, yaw_radians};
+use afford_experiments::explore_options::ExploreOptions;
 use anyhow::{Context, Result, anyhow, bail};
 
 /// The `--catalogue` option of every command that builds a world.
@@ -24,6 +26,87 @@ impl CatalogueArg {
         if let Some(path) = &self.catalogue {
             config.catalogue = Some(path.clone());
             config.resolve_paths(Path::new(""));
+        }
+    }
+}
+
+/// The explorer's options of `afford explore` and `afford session new`.
+#[derive(clap::Args, Debug)]
+pub struct ExploreFlags {
+    /// Acquisition strategy: random, greedy, thompson, ucb, bayes-ucb, max-variance,
+    /// epsilon-greedy (required unless the config names one).
+    #[arg(long)]
+    strategy: Option<String>,
+    /// Number of trials (default 100).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Run seed (default 0): the same seed shows every strategy the same scenes.
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Objects of the scenes: `train` or `test` (the catalogue's objects of that set), or
+    /// names in the catalogue in use separated by commas.
+    #[arg(long)]
+    objects: Option<String>,
+    #[command(flatten)]
+    catalogue: CatalogueArg,
+    /// κ of `ucb` (default 2).
+    #[arg(long)]
+    kappa: Option<f64>,
+    /// ε of `epsilon-greedy` (default 0.1).
+    #[arg(long)]
+    epsilon: Option<f64>,
+    /// Score candidates by the posterior averaged over the control noise.
+    #[arg(long)]
+    noise_aware: bool,
+    /// Grasps per round, chosen in as many scenes and grasped in parallel (1 to 64,
+    /// default 1).
+    #[arg(long)]
+    batch: Option<usize>,
+    /// Control noise σ of the hand, metres (default 0.01).
+    #[arg(long)]
+    noise: Option<f64>,
+    /// Grid stride of the candidate pixels (default 2).
+    #[arg(long)]
+    stride: Option<u32>,
+    /// Orientations of the hand tried at every candidate pixel, evenly spaced over a half
+    /// turn (1 to 16, default 1: the paper's fixed hand).
+    #[arg(long)]
+    yaws: Option<u32>,
+    /// Use the env's object mask for the candidates instead of the saturation threshold.
+    #[arg(long)]
+    use_mask: bool,
+    /// Descriptor channels, in order, separated by commas: saturation, depth (default
+    /// saturation).
+    #[arg(long, value_name = "A,B")]
+    channels: Option<String>,
+    /// Model family: smoothed-beta (the default) or bayes-logistic.
+    #[arg(long)]
+    model: Option<String>,
+    /// A TOML config (the format of a run folder's `config.toml`); flags override it.
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+impl ExploreFlags {
+    /// The study library's options these flags give.
+    pub fn options(&self) -> ExploreOptions {
+        ExploreOptions {
+            strategy: self.strategy.clone(),
+            trials: self.trials,
+            seed: self.seed,
+            objects: self.objects.clone(),
+            catalogue: self.catalogue.catalogue.clone(),
+            kappa: self.kappa,
+            epsilon: self.epsilon,
+            noise_aware: self.noise_aware,
+            batch: self.batch,
+            noise: self.noise,
+            stride: self.stride,
+            yaws: self.yaws,
+            use_mask: self.use_mask,
+            channels: self.channels.clone(),
+            model: self.model.clone(),
+            config: self.config.clone(),
         }
     }
 }

@@ -91,6 +91,26 @@ fn a_session_asks_and_tells_through_the_command_line_and_refuses_bad_input() {
         &["batch = 2", "one grasp at a time"],
     );
     assert!(!unbatched.exists(), "a refused session leaves no folder");
+    // Every option of `afford explore` sets up a session.
+    let turning = root.path().join("turning");
+    afford_ok(&[
+        "session",
+        "new",
+        "--out",
+        arg(&turning),
+        "--strategy",
+        "ucb",
+        "--yaws",
+        "2",
+        "--model",
+        "bayes-logistic",
+        "--channels",
+        "saturation,depth",
+    ]);
+    let config = std::fs::read_to_string(turning.join("config.toml")).unwrap();
+    for needle in ["yaws = 2", "model = \"bayes-logistic\"", "\"depth\""] {
+        assert!(config.contains(needle), "{needle}: {config}");
+    }
     assert!(out.join("config.toml").is_file());
     refused_unchanged(
         &out,

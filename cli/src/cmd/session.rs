@@ -2,13 +2,14 @@
 //! robot, another simulator), one process per step. Parsing and printing only: the session is
 //! [`crate::session::Session`].
 
-use afford_experiments::explore_options::ExploreOptions;
 use anyhow::{Result, bail};
 use serde::Serialize;
 use std::path::PathBuf;
 
 use afford_experiments::io::print_json;
 use afford_experiments::session::{Session, images, parse_reason};
+
+use crate::args::ExploreFlags;
 
 /// Arguments of `afford session`.
 #[derive(clap::Args, Debug)]
@@ -32,19 +33,10 @@ struct NewArgs {
     /// The session folder (must not hold a run).
     #[arg(long)]
     out: PathBuf,
-    /// Acquisition strategy, as `afford explore --strategy` (required unless the config
-    /// names one).
-    #[arg(long)]
-    strategy: Option<String>,
-    /// Session seed (default 0): the seed tree of every decision and fit.
-    #[arg(long)]
-    seed: Option<u64>,
-    /// Trials the session makes (default 100); the model is finished after the last.
-    #[arg(long)]
-    trials: Option<usize>,
-    /// A TOML config in the format of a run folder's `config.toml`; flags override it.
-    #[arg(long)]
-    config: Option<PathBuf>,
+    /// The session's options, as `afford explore` takes them (the seed: the seed tree of
+    /// every decision and fit; the model is finished after the last trial).
+    #[command(flatten)]
+    options: ExploreFlags,
 }
 
 #[derive(clap::Args, Debug)]
@@ -109,14 +101,7 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 fn new(args: NewArgs) -> Result<()> {
-    let config = ExploreOptions {
-        strategy: args.strategy,
-        seed: args.seed,
-        trials: args.trials,
-        config: args.config,
-        ..ExploreOptions::default()
-    }
-    .resolve()?;
+    let config = args.options.options().resolve()?;
     let session = Session::create(&args.out, &config)?;
     print_json(&Created {
         dir: session.dir().to_path_buf(),
